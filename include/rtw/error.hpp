@@ -1,0 +1,29 @@
+// Errors raised by librtw. Programs map them to exit codes (rtw-stream(5)):
+// DataError -> 1 (bad data or runtime failure), UsageError -> 2 (bad usage).
+#pragma once
+
+#include <stdexcept>
+#include <string>
+
+namespace rtw {
+
+// Bad data or a runtime failure. `source` names the file (or "stdin") it concerns.
+class DataError : public std::runtime_error {
+ public:
+  DataError(std::string source, const std::string& what)
+      : std::runtime_error(what), source_(std::move(source)) {}
+  explicit DataError(const std::string& what) : std::runtime_error(what) {}
+  const std::string& source() const { return source_; }
+  void set_source(std::string source) { source_ = std::move(source); }
+
+ private:
+  std::string source_;
+};
+
+// Bad usage: an unknown option, a missing argument, a value out of range.
+class UsageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+}  // namespace rtw

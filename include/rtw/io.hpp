@@ -1,0 +1,67 @@
+// Byte-level input and output for rtw programs: buffered, every call checked,
+// output files written under a temporary name and renamed only on commit().
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+namespace rtw {
+
+// A buffered reader over a file or standard input ("-" or "").
+class Input {
+ public:
+  explicit Input(const std::string& path);
+  ~Input();
+  Input(const Input&) = delete;
+  Input& operator=(const Input&) = delete;
+
+  // Name used in messages: the path, or "stdin".
+  const std::string& name() const { return name_; }
+
+  // Reads up to n bytes; returns fewer only at the end of input. Throws DataError on failure.
+  std::size_t read(void* dst, std::size_t n);
+
+  // Reads one line without its '\n' (and without a trailing '\r' when strip_cr). Returns false
+  // at the end of input with nothing read. Throws DataError("...longer than max") past max bytes.
+  bool read_line(std::string& line, std::size_t max_bytes, bool strip_cr = false);
+
+  // Bytes consumed so far.
+  std::size_t offset() const { return offset_; }
+
+ private:
+  bool fill();
+  int fd_ = -1;
+  bool owns_fd_ = false;
+  bool eof_ = false;
+  std::string name_;
+  std::vector<char> buffer_;
+  std::size_t begin_ = 0, end_ = 0, offset_ = 0;
+};
+
+// A buffered writer to a file or standard output ("-" or ""). A file is created under a
+// temporary name beside the target and renamed to it by commit(); destroyed uncommitted, the
+// temporary file is removed, so a failed run never leaves a half-written output file.
+class Output {
+ public:
+  explicit Output(const std::string& path);
+  ~Output();
+  Output(const Output&) = delete;
+  Output& operator=(const Output&) = delete;
+
+  const std::string& name() const { return name_; }
+  void write(const void* src, std::size_t n);
+  void write(const std::string& text) { write(text.data(), text.size()); }
+  // Flushes, closes (stdout too: a full disk is reported here) and renames into place.
+  void commit();
+
+ private:
+  void flush();
+  int fd_ = -1;
+  bool is_file_ = false, committed_ = false;
+  std::string name_, temp_path_;
+  std::vector<char> buffer_;
+  std::size_t used_ = 0;
+};
+
+}  // namespace rtw

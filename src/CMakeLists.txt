@@ -1,0 +1,3 @@
+# One folder per concern of librtw; each adds its sources and the libraries it uses.
+add_subdirectory(io)
+add_subdirectory(cli)

@@ -1,0 +1,1 @@
+target_sources(rtw PRIVATE cli.cpp)

@@ -1,0 +1,227 @@
+#include "rtw/cli.hpp"
+
+#include <unistd.h>
+
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+
+#include "rtw/error.hpp"
+#include "rtw/stream.hpp"
+#include "rtw/version.hpp"
+
+namespace rtw::cli {
+namespace {
+
+std::vector<std::string> split_names(const std::string& names) {
+  std::vector<std::string> out;
+  std::stringstream ss(names);
+  for (std::string n; std::getline(ss, n, '|');) out.push_back(n);
+  return out;
+}
+
+std::string dashed(const std::string& name) { return (name.size() == 1 ? "-" : "--") + name; }
+
+std::string shell_quote(const std::string& arg) {
+  bool plain = !arg.empty() && arg.find_first_not_of(
+                                   "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
+                                   "0123456789-_./=:,+@%") == std::string::npos;
+  if (plain) return arg;
+  std::string out = "'";
+  for (char c : arg) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+}  // namespace
+
+double to_double(const std::string& option, const std::string& text) {
+  auto v = parse_number(text);
+  if (!v || !std::isfinite(*v)) throw UsageError(option + ": '" + text + "' is not a number");
+  return *v;
+}
+
+int to_int(const std::string& option, const std::string& text) {
+  int v = 0;
+  auto r = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (r.ec != std::errc() || r.ptr != text.data() + text.size())
+    throw UsageError(option + ": '" + text + "' is not a whole number");
+  return v;
+}
+
+Parser::Parser(std::string program, std::string usage)
+    : program_(std::move(program)), usage_(std::move(usage)) {}
+
+void Parser::option(const std::string& names, int nargs, const std::string& metavar,
+                    const std::string& help, Handler handler) {
+  specs_.push_back({split_names(names), nargs, metavar, help, std::move(handler)});
+}
+
+void Parser::flag(const std::string& name, bool* target, const std::string& help) {
+  option(name, 0, "", help, [target](auto) { *target = true; });
+}
+
+void Parser::option(const std::string& names, std::string* target, const std::string& metavar,
+                    const std::string& help) {
+  option(names, 1, metavar, help, [target](auto v) { *target = v[0]; });
+}
+
+void Parser::option(const std::string& names, double* target, const std::string& metavar,
+                    const std::string& help) {
+  auto n = dashed(split_names(names).back());
+  option(names, 1, metavar, help, [target, n](auto v) { *target = to_double(n, v[0]); });
+}
+
+void Parser::option(const std::string& names, int* target, const std::string& metavar,
+                    const std::string& help) {
+  auto n = dashed(split_names(names).back());
+  option(names, 1, metavar, help, [target, n](auto v) { *target = to_int(n, v[0]); });
+}
+
+void Parser::option(const std::string& names, std::vector<std::string>* target,
+                    const std::string& metavar, const std::string& help) {
+  option(names, 1, metavar, help, [target](auto v) { target->push_back(v[0]); });
+}
+
+void Parser::input(std::string* path) {
+  option("i|input", path, "FILE", "read FILE instead of standard input");
+}
+
+void Parser::output(std::string* path) {
+  option("o|output", path, "FILE",
+         "write FILE instead of standard output (written whole or not at all)");
+}
+
+void Parser::positional(std::vector<std::string>* target, const std::string& metavar, int min,
+                        int max) {
+  positional_ = target;
+  positional_metavar_ = metavar;
+  positional_min_ = min;
+  positional_max_ = max;
+}
+
+const Parser::Spec* Parser::find(const std::string& name) const {
+  for (const auto& s : specs_)
+    for (const auto& n : s.names)
+      if (n == name) return &s;
+  return nullptr;
+}
+
+bool Parser::parse(int argc, char** argv) {
+  std::vector<std::string> args(argv + 1, argv + argc);
+  std::vector<std::string> rest;
+  bool only_positional = false;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    if (only_positional || a == "-" || a.empty() || a[0] != '-') {
+      rest.push_back(a);
+      continue;
+    }
+    if (a == "--") {
+      only_positional = true;
+      continue;
+    }
+    if (a == "--help" || a == "-h") {
+      std::cout << help();
+      return false;
+    }
+    if (a == "--version") {
+      std::cout << program_ << " (rtw) " << kVersion << "\n";
+      return false;
+    }
+    std::string name = a.substr(a[1] == '-' ? 2 : 1);
+    std::vector<std::string> values;
+    if (auto eq = name.find('='); a[1] == '-' && eq != std::string::npos) {
+      values.push_back(name.substr(eq + 1));
+      name = name.substr(0, eq);
+    }
+    // A single dash takes one-letter options only ("-i"); "-5" is a positional number.
+    if (a[1] != '-' && name.size() != 1) {
+      if (parse_number(a)) {
+        rest.push_back(a);
+        continue;
+      }
+      throw UsageError("unknown option '" + a + "'");
+    }
+    const Spec* spec = find(name);
+    if (!spec) throw UsageError("unknown option '" + a + "'");
+    if (!values.empty() && spec->nargs != 1)
+      throw UsageError(a + ": takes " + std::to_string(spec->nargs) + " values, not '='");
+    while (static_cast<int>(values.size()) < spec->nargs) {
+      if (++i >= args.size())
+        throw UsageError(dashed(name) + " needs " +
+                         (spec->metavar.empty() ? std::string("a value") : spec->metavar));
+      values.push_back(args[i]);
+    }
+    spec->handler(values);
+  }
+  if (!positional_ && !rest.empty()) throw UsageError("unexpected argument '" + rest[0] + "'");
+  if (positional_) {
+    int n = static_cast<int>(rest.size());
+    if (n < positional_min_) throw UsageError("missing " + positional_metavar_);
+    if (positional_max_ >= 0 && n > positional_max_)
+      throw UsageError("unexpected argument '" + rest[positional_max_] + "'");
+    *positional_ = rest;
+  }
+  return true;
+}
+
+std::string Parser::help() const {
+  std::ostringstream out;
+  out << usage_;
+  if (!usage_.empty() && usage_.back() != '\n') out << "\n";
+  out << "\nOptions:\n";
+  for (const auto& s : specs_) {
+    std::string left;
+    for (const auto& n : s.names) {
+      if (!left.empty()) left += ", ";
+      left += dashed(n);
+    }
+    if (!s.metavar.empty()) left += " " + s.metavar;
+    out << "  " << left;
+    if (left.size() < 26) out << std::string(26 - left.size(), ' ');
+    else out << "\n" << std::string(28, ' ');
+    out << s.help << "\n";
+  }
+  out << "  -h, --help                show this help and exit\n"
+      << "      --version             show the version and exit\n"
+      << "\nExit status: 0 success, 1 bad data or runtime failure, 2 bad usage.\n"
+      << "See man " << program_ << ".\n";
+  return out.str();
+}
+
+Tool::Tool(std::string program, std::string usage, int argc, char** argv)
+    : parser_(program, std::move(usage)), argc_(argc), argv_(argv) {
+  command_line_ = program;
+  for (int i = 1; i < argc; ++i) command_line_ += " " + shell_quote(argv[i]);
+}
+
+int Tool::run(const std::function<void()>& body) {
+  const std::string& p = parser_.program();
+  try {
+    if (!parser_.parse(argc_, argv_)) {
+      std::cout.flush();
+      return std::cout ? 0 : 1;
+    }
+    body();
+    return 0;
+  } catch (const UsageError& e) {
+    std::cerr << p << ": error: " << e.what() << " (see " << p << " --help)\n";
+    return 2;
+  } catch (const DataError& e) {
+    std::cerr << p << ": error: " << (e.source().empty() ? "" : e.source() + ": ") << e.what()
+              << "\n";
+    return 1;
+  } catch (const std::bad_alloc&) {
+    std::cerr << p << ": error: out of memory\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << p << ": error: " << e.what() << "\n";
+    return 1;
+  }
+}
+
+bool stderr_is_terminal() { return ::isatty(STDERR_FILENO) == 1; }
+
+}  // namespace rtw::cli

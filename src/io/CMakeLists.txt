@@ -1,0 +1,1 @@
+target_sources(rtw PRIVATE io.cpp stream.cpp csv.cpp stats.cpp convert.cpp summary.cpp json.cpp)

@@ -1,0 +1,186 @@
+#include "rtw/io.hpp"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <cstdlib>
+
+#include "rtw/error.hpp"
+
+namespace rtw {
+namespace {
+
+constexpr std::size_t kBufferBytes = 1 << 20;
+
+bool is_stdio(const std::string& path) { return path.empty() || path == "-"; }
+
+std::string errno_text() { return std::strerror(errno); }
+
+}  // namespace
+
+Input::Input(const std::string& path) : buffer_(kBufferBytes) {
+  if (is_stdio(path)) {
+    fd_ = STDIN_FILENO;
+    name_ = "stdin";
+    return;
+  }
+  name_ = path;
+  fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd_ < 0) throw DataError(name_, "cannot open: " + errno_text());
+  owns_fd_ = true;
+  struct stat st {};
+  if (::fstat(fd_, &st) == 0 && S_ISDIR(st.st_mode)) {
+    ::close(fd_);
+    throw DataError(name_, "is a directory");
+  }
+}
+
+Input::~Input() {
+  if (owns_fd_) ::close(fd_);
+}
+
+bool Input::fill() {
+  if (eof_) return false;
+  if (begin_ == end_) begin_ = end_ = 0;
+  if (end_ == buffer_.size()) {  // compact to make room
+    std::memmove(buffer_.data(), buffer_.data() + begin_, end_ - begin_);
+    end_ -= begin_;
+    begin_ = 0;
+  }
+  for (;;) {
+    ssize_t got = ::read(fd_, buffer_.data() + end_, buffer_.size() - end_);
+    if (got > 0) {
+      end_ += static_cast<std::size_t>(got);
+      return true;
+    }
+    if (got == 0) {
+      eof_ = true;
+      return false;
+    }
+    if (errno != EINTR) throw DataError(name_, "read failed: " + errno_text());
+  }
+}
+
+std::size_t Input::read(void* dst, std::size_t n) {
+  auto* out = static_cast<char*>(dst);
+  std::size_t done = 0;
+  while (done < n) {
+    if (begin_ == end_) {
+      // Large reads bypass the buffer.
+      if (n - done >= buffer_.size() && !eof_) {
+        ssize_t got = ::read(fd_, out + done, n - done);
+        if (got > 0) {
+          done += static_cast<std::size_t>(got);
+          continue;
+        }
+        if (got == 0) eof_ = true;
+        else if (errno != EINTR) throw DataError(name_, "read failed: " + errno_text());
+        continue;
+      }
+      if (!fill()) break;
+    }
+    std::size_t take = std::min(n - done, end_ - begin_);
+    std::memcpy(out + done, buffer_.data() + begin_, take);
+    begin_ += take;
+    done += take;
+  }
+  offset_ += done;
+  return done;
+}
+
+bool Input::read_line(std::string& line, std::size_t max_bytes, bool strip_cr) {
+  line.clear();
+  bool any = false;
+  for (;;) {
+    if (begin_ == end_ && !fill()) {
+      if (!any) return false;
+      break;
+    }
+    any = true;
+    const char* start = buffer_.data() + begin_;
+    const auto* nl = static_cast<const char*>(std::memchr(start, '\n', end_ - begin_));
+    std::size_t take = nl ? static_cast<std::size_t>(nl - start) : end_ - begin_;
+    if (line.size() + take > max_bytes)
+      throw DataError(name_, "line longer than " + std::to_string(max_bytes) + " bytes");
+    line.append(start, take);
+    begin_ += take + (nl ? 1 : 0);
+    offset_ += take + (nl ? 1 : 0);
+    if (nl) break;
+  }
+  if (strip_cr && !line.empty() && line.back() == '\r') line.pop_back();
+  return true;
+}
+
+Output::Output(const std::string& path) : buffer_(kBufferBytes) {
+  if (is_stdio(path)) {
+    fd_ = STDOUT_FILENO;
+    name_ = "stdout";
+    return;
+  }
+  name_ = path;
+  is_file_ = true;
+  temp_path_ = path + ".tmp.XXXXXX";
+  fd_ = ::mkostemp(temp_path_.data(), O_CLOEXEC);
+  if (fd_ < 0) throw DataError(name_, "cannot create: " + errno_text());
+}
+
+Output::~Output() {
+  if (is_file_ && !committed_) {
+    ::close(fd_);
+    ::unlink(temp_path_.c_str());
+  }
+}
+
+void Output::flush() {
+  std::size_t done = 0;
+  while (done < used_) {
+    ssize_t put = ::write(fd_, buffer_.data() + done, used_ - done);
+    if (put < 0) {
+      if (errno == EINTR) continue;
+      used_ = 0;
+      throw DataError(name_, "write failed: " + errno_text());
+    }
+    done += static_cast<std::size_t>(put);
+  }
+  used_ = 0;
+}
+
+void Output::write(const void* src, std::size_t n) {
+  const auto* in = static_cast<const char*>(src);
+  while (n > 0) {
+    if (used_ == buffer_.size()) flush();
+    std::size_t take = std::min(n, buffer_.size() - used_);
+    std::memcpy(buffer_.data() + used_, in, take);
+    used_ += take;
+    in += take;
+    n -= take;
+  }
+}
+
+void Output::commit() {
+  if (committed_) return;
+  flush();
+  if (!is_file_) {
+    // Some file systems report a failed write only at close.
+    committed_ = true;
+    if (::close(fd_) != 0 && errno != EINTR) throw DataError(name_, "write failed: " + errno_text());
+    return;
+  }
+  // mkostemp creates 0600; give the file the permissions an ordinary create would.
+  mode_t mask = ::umask(0);
+  ::umask(mask);
+  ::fchmod(fd_, 0666 & ~mask);
+  if (::close(fd_) != 0) throw DataError(name_, "write failed: " + errno_text());
+  committed_ = true;
+  if (::rename(temp_path_.c_str(), name_.c_str()) != 0) {
+    std::string why = errno_text();
+    ::unlink(temp_path_.c_str());
+    throw DataError(name_, "cannot rename into place: " + why);
+  }
+}
+
+}  // namespace rtw

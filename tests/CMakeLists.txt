@@ -1,0 +1,29 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Unit tests of librtw (GoogleTest). Golden vectors live in tests/data, made by scripts in tools/.
+function(rtw_add_unit_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE rtw::rtw GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE RTW_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+# Program tests: shell scripts that run the built programs (tests/programs/lib.sh).
+function(rtw_add_program_test name)
+  add_test(NAME program.${name}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/programs/${name}.sh)
+  set_tests_properties(program.${name} PROPERTIES ENVIRONMENT
+    "RTW_BIN=${PROJECT_BINARY_DIR}/tools;RTW_SOURCE=${PROJECT_SOURCE_DIR};RTW_TEST_DATA=${CMAKE_CURRENT_SOURCE_DIR}/data")
+endfunction()
+
+rtw_add_unit_test(test_io unit/test_stream.cpp unit/test_csv.cpp unit/test_stats.cpp unit/test_cli.cpp)
+rtw_add_unit_test(test_dependencies unit/test_dependencies.cpp)
+target_link_libraries(test_dependencies PRIVATE ${RTW_SUNDIALS_TARGETS} ${RTW_NLOPT_TARGET}
+                      Ceres::ceres opencv_core)
+
+
+
+
+
+
