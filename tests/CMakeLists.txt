@@ -27,3 +27,8 @@ target_link_libraries(test_dependencies PRIVATE ${RTW_SUNDIALS_TARGETS} ${RTW_NL
 
 
 
+rtw_add_program_test(convert)
+rtw_add_program_test(info)
+rtw_add_program_test(compare)
+rtw_add_program_test(conventions)
+rtw_add_program_test(man_pages)

@@ -1,0 +1,39 @@
+# rtw-compare: error measures over the common span, checked against exact values.
+source "$(dirname "$0")/lib.sh"
+printf 'p\n1\n2\n3\n4\n5\n' | rtw-convert --from csv --rate 10 > a.rtw
+# b starts one sample later (start 0.1) and differs by +1 except one sample by +3.
+printf 'p\n3\n4\n7\n6\n' | rtw-convert --from csv --rate 10 --start 0.1 > b.rtw
+out=$(rtw-compare a.rtw b.rtw --json)
+/usr/bin/python3 -c '
+import json, sys, math
+r = json.loads(sys.argv[1])[0]
+# common span: a = 2 3 4 5, b = 3 4 7 6 -> errors -1 -1 -3 -1
+assert r["count"] == 4, r
+assert math.isclose(r["rmse"], math.sqrt(12 / 4)), r
+assert math.isclose(r["mae"], 1.5) and r["max_abs_error"] == 3, r
+a, b = [2, 3, 4, 5], [3, 4, 7, 6]
+ma, mb = sum(a) / 4, sum(b) / 4
+cov = sum((x - ma) * (y - mb) for x, y in zip(a, b))
+corr = cov / math.sqrt(sum((x - ma) ** 2 for x in a) * sum((y - mb) ** 2 for y in b))
+assert math.isclose(r["correlation"], corr, rel_tol=1e-12), (r, corr)
+assert math.isclose(r["rms_a"], math.sqrt(sum(x * x for x in a) / 4)), r
+' "$out" || die "compare values: $out"
+rtw-compare a.rtw b.rtw | grep -q '^p p 4 ' || die "text output"
+# --channels picks differently named channels
+printf 'u,v\n1,1\n2,2\n' | rtw-convert --from csv --rate 10 > uv.rtw
+printf 'w\n1\n2\n' | rtw-convert --from csv --rate 10 > w.rtw
+rtw-compare uv.rtw w.rtw --channels v w | grep -q '^v w 2 0 0 0 ' || die "--channels"
+fails 1 "no channel 'zz'" rtw-compare uv.rtw w.rtw --channel zz
+fails 1 'no channel name in common' rtw-compare uv.rtw w.rtw
+printf 'p\n1\n2\n' | rtw-convert --from csv --rate 20 > r20.rtw
+fails 1 'rates differ' rtw-compare a.rtw r20.rtw
+printf 'p\n1\n2\n' | rtw-convert --from csv --rate 10 --domain space > sp.rtw
+fails 1 'domains differ' rtw-compare a.rtw sp.rtw
+printf 'p\n1\n2\n' | rtw-convert --from csv --rate 10 --start 0.05 > half.rtw
+fails 1 'offset by' rtw-compare a.rtw half.rtw
+printf 'p\n1\n2\n' | rtw-convert --from csv --rate 10 --start 100 > far.rtw
+fails 1 'no common span' rtw-compare a.rtw far.rtw
+printf 'p\n1\nnan\n' | rtw-convert --from csv --rate 10 > nan.rtw
+fails 1 'nan.rtw: channel p sample 1 is NaN' rtw-compare a.rtw nan.rtw
+fails 2 'missing A B' rtw-compare a.rtw
+echo "compare: ok"
