@@ -24,6 +24,25 @@ std::vector<std::string> split_names(const std::string& names) {
 
 std::string dashed(const std::string& name) { return (name.size() == 1 ? "-" : "--") + name; }
 
+// Word-wraps text to `width` columns, continuation lines indented by `indent`.
+std::string wrap(const std::string& text, std::size_t indent, std::size_t width) {
+  std::string out, word;
+  std::size_t column = indent;
+  std::istringstream words(text);
+  while (words >> word) {
+    if (column > indent && column + 1 + word.size() > width) {
+      out += "\n" + std::string(indent, ' ');
+      column = indent;
+    } else if (column > indent) {
+      out += ' ';
+      ++column;
+    }
+    out += word;
+    column += word.size();
+  }
+  return out;
+}
+
 std::string shell_quote(const std::string& arg) {
   bool plain = !arg.empty() && arg.find_first_not_of(
                                    "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
@@ -182,7 +201,7 @@ std::string Parser::help() const {
     out << "  " << left;
     if (left.size() < 26) out << std::string(26 - left.size(), ' ');
     else out << "\n" << std::string(28, ' ');
-    out << s.help << "\n";
+    out << wrap(s.help, 28, 100) << "\n";
   }
   out << "  -h, --help                show this help and exit\n"
       << "      --version             show the version and exit\n"
