@@ -1,0 +1,82 @@
+#include <cmath>
+#include <limits>
+#include <opencv2/core.hpp>
+#include <stdexcept>
+
+#include "rtw/align.hpp"
+#include "rtw/error.hpp"
+
+namespace rtw::align {
+namespace {
+
+cv::Mat padded_spectrum(const Eigen::VectorXd& x, int size) {
+  cv::Mat m = cv::Mat::zeros(1, size, CV_64F);
+  const double mean = x.mean();
+  for (Eigen::Index i = 0; i < x.size(); ++i) m.at<double>(0, static_cast<int>(i)) = x[i] - mean;
+  cv::Mat spectrum;
+  cv::dft(m, spectrum, cv::DFT_COMPLEX_OUTPUT);
+  return spectrum;
+}
+
+double centred_norm(const Eigen::VectorXd& x) { return (x.array() - x.mean()).matrix().norm(); }
+
+// Index range [lo, hi] of the lobe around the peak: as far as c keeps falling on each side.
+std::pair<Eigen::Index, Eigen::Index> main_lobe(const Eigen::VectorXd& c, Eigen::Index peak) {
+  Eigen::Index lo = peak, hi = peak;
+  while (lo > 0 && c[lo - 1] <= c[lo]) --lo;
+  while (hi + 1 < c.size() && c[hi + 1] <= c[hi]) ++hi;
+  return {lo, hi};
+}
+
+}  // namespace
+
+Eigen::VectorXd cross_correlation(const Eigen::VectorXd& a, const Eigen::VectorXd& b, int max_lag) {
+  if (a.size() < 2 || b.size() < 2) throw DataError("cross-correlation needs two signals of 2+ samples");
+  const int size = cv::getOptimalDFTSize(static_cast<int>(a.size() + b.size()) + 2 * max_lag);
+  cv::Mat A = padded_spectrum(a, size), B = padded_spectrum(b, size), C, r;
+  cv::mulSpectrums(A, B, C, 0, /*conjB=*/true);
+  cv::dft(C, r, cv::DFT_INVERSE | cv::DFT_REAL_OUTPUT | cv::DFT_SCALE);
+  const double norm = centred_norm(a) * centred_norm(b);
+  if (!(norm > 0)) throw DataError("cannot correlate a flat signal");
+  Eigen::VectorXd c(2 * max_lag + 1);
+  for (int k = -max_lag; k <= max_lag; ++k)
+    c[k + max_lag] = r.at<double>(0, (k + size) % size) / norm;
+  return c;
+}
+
+Shift estimate_shift(const std::vector<Eigen::VectorXd>& signals,
+                     const std::vector<Eigen::VectorXd>& references, int max_lag) {
+  if (signals.empty() || signals.size() != references.size())
+    throw std::invalid_argument("estimate_shift: pairs of signal and reference expected");
+  Eigen::VectorXd c = Eigen::VectorXd::Zero(2 * max_lag + 1);
+  for (std::size_t i = 0; i < signals.size(); ++i)
+    c += cross_correlation(signals[i], references[i], max_lag);
+  c /= static_cast<double>(signals.size());
+
+  Shift s;
+  Eigen::Index peak = 0;
+  c.maxCoeff(&peak);
+  s.at_limit = peak == 0 || peak == c.size() - 1;
+  double delta = 0, vertex = c[peak];
+  if (!s.at_limit) {
+    const double l = c[peak - 1], m = c[peak], r = c[peak + 1];
+    const double curvature = l - 2 * m + r;
+    if (curvature < 0) {
+      delta = 0.5 * (l - r) / curvature;
+      vertex = m - 0.25 * (l - r) * delta;
+    }
+  }
+  s.lag = static_cast<double>(peak - max_lag) + delta;
+  s.peak = vertex;
+  auto [lo, hi] = main_lobe(c, peak);
+  s.next_peak = -std::numeric_limits<double>::infinity();
+  for (Eigen::Index k = 0; k < c.size(); ++k) {
+    if (k >= lo && k <= hi) continue;
+    const bool local_max = (k == 0 || c[k] >= c[k - 1]) && (k + 1 == c.size() || c[k] >= c[k + 1]);
+    if (local_max) s.next_peak = std::max(s.next_peak, c[k]);
+  }
+  s.confidence = s.next_peak > 0 ? s.peak / s.next_peak : std::numeric_limits<double>::infinity();
+  return s;
+}
+
+}  // namespace rtw::align
