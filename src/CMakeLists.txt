@@ -2,3 +2,4 @@
 add_subdirectory(io)
 add_subdirectory(cli)
 add_subdirectory(align)
+add_subdirectory(plot)

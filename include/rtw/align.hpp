@@ -14,11 +14,11 @@ namespace rtw::align {
 Eigen::VectorXd cross_correlation(const Eigen::VectorXd& a, const Eigen::VectorXd& b, int max_lag);
 
 struct Shift {
-  double lag = 0;           // samples, sub-sample refined: a[n] ~ b[n - lag]
-  double peak = 0;          // normalised correlation at the peak (parabola vertex)
-  double next_peak = 0;     // highest correlation outside the main lobe of the peak
-  double confidence = 0;    // peak / next_peak (infinite when nothing else correlates)
-  bool at_limit = false;    // the peak lies on the edge of the searched lags
+  double lag = 0;         // samples, sub-sample refined: a[n] ~ b[n - lag]
+  double peak = 0;        // normalised correlation at the peak (parabola vertex)
+  double next_peak = 0;   // highest correlation outside the main lobe of the peak
+  double confidence = 0;  // peak / next_peak (infinite when nothing else correlates)
+  bool at_limit = false;  // the peak lies on the edge of the searched lags
 };
 
 // Confidence below which a shift is flagged as doubtful.

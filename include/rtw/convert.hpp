@@ -12,7 +12,7 @@
 namespace rtw {
 
 struct CsvImportOptions {
-  std::optional<double> rate;   // samples per s or per m; required unless `axis` is given
+  std::optional<double> rate;  // samples per s or per m; required unless `axis` is given
   Domain domain = Domain::time;
   std::optional<double> start;  // default 0, or the first axis value
   SampleFormat format = SampleFormat::f64;

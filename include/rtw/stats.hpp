@@ -11,7 +11,7 @@ namespace rtw {
 class ChannelStats {
  public:
   void add(double v);
-  std::int64_t count() const { return count_; }        // all samples
+  std::int64_t count() const { return count_; }  // all samples
   std::int64_t nonfinite() const { return nonfinite_; }
   double min() const { return finite() ? min_ : nan(); }
   double max() const { return finite() ? max_ : nan(); }

@@ -40,7 +40,8 @@ class Header {
   // Parses the lines between "RTW1" and the empty line, and validates them. Throws DataError.
   static Header parse(std::string_view lines);
   // A header for a new stream with the required keys set.
-  static Header make(int channels, Domain domain, double rate, SampleFormat format = SampleFormat::f64);
+  static Header make(int channels, Domain domain, double rate,
+                     SampleFormat format = SampleFormat::f64);
   // "RTW1\n", one line per entry, "\n".
   std::string serialize() const;
   // Throws DataError if a required key is missing or any standard value is malformed.

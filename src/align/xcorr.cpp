@@ -18,7 +18,9 @@ cv::Mat padded_spectrum(const Eigen::VectorXd& x, int size) {
   return spectrum;
 }
 
-double centred_norm(const Eigen::VectorXd& x) { return (x.array() - x.mean()).matrix().norm(); }
+double centred_norm(const Eigen::VectorXd& x) {
+  return (x.array() - x.mean()).matrix().norm();
+}
 
 // Index range [lo, hi] of the lobe around the peak: as far as c keeps falling on each side.
 std::pair<Eigen::Index, Eigen::Index> main_lobe(const Eigen::VectorXd& c, Eigen::Index peak) {
@@ -31,7 +33,8 @@ std::pair<Eigen::Index, Eigen::Index> main_lobe(const Eigen::VectorXd& c, Eigen:
 }  // namespace
 
 Eigen::VectorXd cross_correlation(const Eigen::VectorXd& a, const Eigen::VectorXd& b, int max_lag) {
-  if (a.size() < 2 || b.size() < 2) throw DataError("cross-correlation needs two signals of 2+ samples");
+  if (a.size() < 2 || b.size() < 2)
+    throw DataError("cross-correlation needs two signals of 2+ samples");
   const int size = cv::getOptimalDFTSize(static_cast<int>(a.size() + b.size()) + 2 * max_lag);
   cv::Mat A = padded_spectrum(a, size), B = padded_spectrum(b, size), C, r;
   cv::mulSpectrums(A, B, C, 0, /*conjB=*/true);

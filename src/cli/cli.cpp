@@ -22,7 +22,9 @@ std::vector<std::string> split_names(const std::string& names) {
   return out;
 }
 
-std::string dashed(const std::string& name) { return (name.size() == 1 ? "-" : "--") + name; }
+std::string dashed(const std::string& name) {
+  return (name.size() == 1 ? "-" : "--") + name;
+}
 
 // Word-wraps text to `width` columns, continuation lines indented by `indent`.
 std::string wrap(const std::string& text, std::size_t indent, std::size_t width) {
@@ -129,12 +131,18 @@ const Parser::Spec* Parser::find(const std::string& name) const {
 
 bool Parser::parse(int argc, char** argv) {
   std::vector<std::string> args(argv + 1, argv + argc);
+  // Positionals are stored as they come, so an option's handler can see how many came before it.
   std::vector<std::string> rest;
+  if (positional_) positional_->clear();
+  auto add_positional = [&](const std::string& a) {
+    rest.push_back(a);
+    if (positional_) positional_->push_back(a);
+  };
   bool only_positional = false;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     if (only_positional || a == "-" || a.empty() || a[0] != '-') {
-      rest.push_back(a);
+      add_positional(a);
       continue;
     }
     if (a == "--") {
@@ -158,7 +166,7 @@ bool Parser::parse(int argc, char** argv) {
     // A single dash takes one-letter options only ("-i"); "-5" is a positional number.
     if (a[1] != '-' && name.size() != 1) {
       if (parse_number(a)) {
-        rest.push_back(a);
+        add_positional(a);
         continue;
       }
       throw UsageError("unknown option '" + a + "'");
@@ -181,7 +189,6 @@ bool Parser::parse(int argc, char** argv) {
     if (n < positional_min_) throw UsageError("missing " + positional_metavar_);
     if (positional_max_ >= 0 && n > positional_max_)
       throw UsageError("unexpected argument '" + rest[positional_max_] + "'");
-    *positional_ = rest;
   }
   return true;
 }
@@ -199,8 +206,10 @@ std::string Parser::help() const {
     }
     if (!s.metavar.empty()) left += " " + s.metavar;
     out << "  " << left;
-    if (left.size() < 26) out << std::string(26 - left.size(), ' ');
-    else out << "\n" << std::string(28, ' ');
+    if (left.size() < 26)
+      out << std::string(26 - left.size(), ' ');
+    else
+      out << "\n" << std::string(28, ' ');
     out << wrap(s.help, 28, 100) << "\n";
   }
   out << "  -h, --help                show this help and exit\n"
@@ -241,6 +250,8 @@ int Tool::run(const std::function<void()>& body) {
   }
 }
 
-bool stderr_is_terminal() { return ::isatty(STDERR_FILENO) == 1; }
+bool stderr_is_terminal() {
+  return ::isatty(STDERR_FILENO) == 1;
+}
 
 }  // namespace rtw::cli

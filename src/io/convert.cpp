@@ -73,11 +73,10 @@ void fill_frame(Frames& block, Eigen::Index row, const std::vector<double>& valu
     block(row, static_cast<Eigen::Index>(c)) = values[lay.columns[c]] * lay.factors[c];
 }
 
-
 // Start and rate from a uniformly spaced axis column; throws naming the first deviating line.
 std::pair<double, double> axis_grid(const std::vector<double>& axis,
-                                    const std::vector<std::size_t>& lines, const CsvImportOptions& o,
-                                    const std::string& source) {
+                                    const std::vector<std::size_t>& lines,
+                                    const CsvImportOptions& o, const std::string& source) {
   if (axis.size() < 2) throw DataError(source, "--axis needs at least two rows");
   const double step = (axis.back() - axis.front()) / static_cast<double>(axis.size() - 1);
   if (!(step > 0) || !std::isfinite(step))
@@ -136,8 +135,8 @@ void csv_to_stream(Input& in, Output& out, const CsvImportOptions& o) {
   }
   auto [start, rate] = axis_grid(axis, lines, o, in.name());
   StreamWriter writer(out, csv_header(lay, o, rate, o.start.value_or(start), in.name()));
-  writer.write(Eigen::Map<const Frames>(samples.data(), static_cast<Eigen::Index>(axis.size()),
-                                        channels));
+  writer.write(
+      Eigen::Map<const Frames>(samples.data(), static_cast<Eigen::Index>(axis.size()), channels));
 }
 
 void stream_to_csv(StreamReader& in, Output& out, const std::string& axis_column) {

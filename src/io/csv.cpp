@@ -56,8 +56,8 @@ bool CsvReader::next(std::vector<double>& values) {
   split(text_, fields_);
   const std::string where = "line " + std::to_string(line_);
   if (fields_.size() != columns_.size())
-    throw DataError(in_.name(), where + ": " + std::to_string(fields_.size()) + " fields, expected " +
-                                    std::to_string(columns_.size()));
+    throw DataError(in_.name(), where + ": " + std::to_string(fields_.size()) +
+                                    " fields, expected " + std::to_string(columns_.size()));
   values.resize(fields_.size());
   for (std::size_t i = 0; i < fields_.size(); ++i) {
     auto v = parse_number(fields_[i]);

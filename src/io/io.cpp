@@ -6,8 +6,8 @@
 
 #include <cerrno>
 #include <cstdio>
-#include <cstring>
 #include <cstdlib>
+#include <cstring>
 
 #include "rtw/error.hpp"
 
@@ -16,9 +16,13 @@ namespace {
 
 constexpr std::size_t kBufferBytes = 1 << 20;
 
-bool is_stdio(const std::string& path) { return path.empty() || path == "-"; }
+bool is_stdio(const std::string& path) {
+  return path.empty() || path == "-";
+}
 
-std::string errno_text() { return std::strerror(errno); }
+std::string errno_text() {
+  return std::strerror(errno);
+}
 
 }  // namespace
 
@@ -77,8 +81,10 @@ std::size_t Input::read(void* dst, std::size_t n) {
           done += static_cast<std::size_t>(got);
           continue;
         }
-        if (got == 0) eof_ = true;
-        else if (errno != EINTR) throw DataError(name_, "read failed: " + errno_text());
+        if (got == 0)
+          eof_ = true;
+        else if (errno != EINTR)
+          throw DataError(name_, "read failed: " + errno_text());
         continue;
       }
       if (!fill()) break;
@@ -167,7 +173,8 @@ void Output::commit() {
   if (!is_file_) {
     // Some file systems report a failed write only at close.
     committed_ = true;
-    if (::close(fd_) != 0 && errno != EINTR) throw DataError(name_, "write failed: " + errno_text());
+    if (::close(fd_) != 0 && errno != EINTR)
+      throw DataError(name_, "write failed: " + errno_text());
     return;
   }
   // mkostemp creates 0600; give the file the permissions an ordinary create would.

@@ -11,11 +11,21 @@ std::string quote(std::string_view text) {
   std::string out = "\"";
   for (char c : text) {
     switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\t': out += "\\t"; break;
-      case '\r': out += "\\r"; break;
+      case '"':
+        out += "\\\"";
+        break;
+      case '\\':
+        out += "\\\\";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
+      case '\t':
+        out += "\\t";
+        break;
+      case '\r':
+        out += "\\r";
+        break;
       default:
         if (static_cast<unsigned char>(c) < 0x20) {
           char buf[8];
@@ -29,6 +39,8 @@ std::string quote(std::string_view text) {
   return out + "\"";
 }
 
-std::string number(double v) { return std::isfinite(v) ? format_number(v) : "null"; }
+std::string number(double v) {
+  return std::isfinite(v) ? format_number(v) : "null";
+}
 
 }  // namespace rtw::json

@@ -16,8 +16,8 @@ static_assert(std::endian::native == std::endian::little,
 
 namespace {
 
-const std::set<std::string, std::less<>> kSingleKeys = {"channels", "format", "domain",
-                                                         "rate",     "start",  "names", "units"};
+const std::set<std::string, std::less<>> kSingleKeys = {"channels", "format", "domain", "rate",
+                                                        "start",    "names",  "units"};
 
 bool valid_key(std::string_view k) {
   if (k.empty() || k[0] < 'a' || k[0] > 'z') return false;
@@ -38,7 +38,11 @@ bool valid_utf8(std::string_view s) {
   while (i < s.size()) {
     auto c = static_cast<unsigned char>(s[i]);
     if (c == 0) return false;
-    int extra = c < 0x80 ? 0 : (c >> 5) == 0x6 ? 1 : (c >> 4) == 0xE ? 2 : (c >> 3) == 0x1E ? 3 : -1;
+    int extra = c < 0x80           ? 0
+                : (c >> 5) == 0x6  ? 1
+                : (c >> 4) == 0xE  ? 2
+                : (c >> 3) == 0x1E ? 3
+                                   : -1;
     if (extra < 0 || (extra == 1 && c < 0xC2)) return false;
     if (extra > 0 && i + extra >= s.size()) return false;
     for (int k = 1; k <= extra; ++k)
@@ -76,12 +80,18 @@ std::string join(const std::vector<std::string>& words) {
   return out;
 }
 
-[[noreturn]] void bad(const std::string& what) { throw DataError(what); }
+[[noreturn]] void bad(const std::string& what) {
+  throw DataError(what);
+}
 
 }  // namespace
 
-std::string to_string(SampleFormat f) { return f == SampleFormat::f32 ? "f32" : "f64"; }
-std::string to_string(Domain d) { return d == Domain::time ? "time" : "space"; }
+std::string to_string(SampleFormat f) {
+  return f == SampleFormat::f32 ? "f32" : "f64";
+}
+std::string to_string(Domain d) {
+  return d == Domain::time ? "time" : "space";
+}
 
 std::string format_number(double v) {
   char buf[64];
@@ -227,7 +237,8 @@ Domain Header::domain() const {
 double Header::rate() const {
   auto v = get("rate").value_or("");
   auto r = parse_number(v);
-  if (!r || !std::isfinite(*r) || *r <= 0) bad("'rate' must be a positive finite number, not '" + v + "'");
+  if (!r || !std::isfinite(*r) || *r <= 0)
+    bad("'rate' must be a positive finite number, not '" + v + "'");
   return *r;
 }
 
@@ -316,7 +327,8 @@ StreamReader::StreamReader(Input& in, Options options) : in_(in), options_(optio
     return got;
   };
   if (!next_line()) throw DataError(in_.name(), "empty input");
-  if (line != "RTW1") throw DataError(in_.name(), "not an RTW stream (the first line is not 'RTW1')");
+  if (line != "RTW1")
+    throw DataError(in_.name(), "not an RTW stream (the first line is not 'RTW1')");
   for (;;) {
     if (!next_line()) throw DataError(in_.name(), "header has no ending empty line");
     if (line.empty()) break;
@@ -411,7 +423,8 @@ void StreamWriter::write(const Eigen::Ref<const Frames>& block) {
     if (block.outerStride() == block.cols()) {
       out_.write(block.data(), count * 8);
     } else {
-      for (Eigen::Index i = 0; i < block.rows(); ++i) out_.write(block.row(i).data(), block.cols() * 8);
+      for (Eigen::Index i = 0; i < block.rows(); ++i)
+        out_.write(block.row(i).data(), block.cols() * 8);
     }
   } else {
     bytes_.resize(count * 4);

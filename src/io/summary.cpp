@@ -9,7 +9,9 @@
 namespace rtw {
 namespace {
 
-std::string num(double v) { return format_number(v); }
+std::string num(double v) {
+  return format_number(v);
+}
 
 // Frames to skip in a and in b so that both start at the same axis value.
 std::pair<Eigen::Index, Eigen::Index> common_start(const Header& a, const Header& b,
@@ -23,10 +25,11 @@ std::pair<Eigen::Index, Eigen::Index> common_start(const Header& a, const Header
   const double offset = (b.start() - a.start()) * a.rate();  // in samples
   const double whole = std::round(offset);
   if (std::abs(offset - whole) > 1e-6)
-    throw DataError(sa + " and " + sb + ": sample grids are offset by " +
-                    num(offset - whole) + " of a sample; resample one onto the other's grid");
+    throw DataError(sa + " and " + sb + ": sample grids are offset by " + num(offset - whole) +
+                    " of a sample; resample one onto the other's grid");
   const auto k = static_cast<Eigen::Index>(whole);
-  return k >= 0 ? std::pair<Eigen::Index, Eigen::Index>{k, 0} : std::pair<Eigen::Index, Eigen::Index>{0, -k};
+  return k >= 0 ? std::pair<Eigen::Index, Eigen::Index>{k, 0}
+                : std::pair<Eigen::Index, Eigen::Index>{0, -k};
 }
 
 void skip(StreamReader& r, Eigen::Index n) {
@@ -139,9 +142,8 @@ std::string comparison_text(const std::vector<ChannelComparison>& cs) {
   out << "channel_a channel_b count rmse mae max_abs_error correlation rms_a rms_b\n";
   for (const auto& c : cs)
     out << c.name_a << " " << c.name_b << " " << c.stats.count << " " << num(c.stats.rmse) << " "
-        << num(c.stats.mae) << " " << num(c.stats.max_abs_error) << " "
-        << num(c.stats.correlation) << " " << num(c.stats.rms_a) << " " << num(c.stats.rms_b)
-        << "\n";
+        << num(c.stats.mae) << " " << num(c.stats.max_abs_error) << " " << num(c.stats.correlation)
+        << " " << num(c.stats.rms_a) << " " << num(c.stats.rms_b) << "\n";
   return out.str();
 }
 

@@ -54,7 +54,8 @@ TEST(CrossCorrelation, MatchesTheDirectSumAtEveryLag) {
 }
 
 TEST(CrossCorrelation, FlatSignalIsRefused) {
-  EXPECT_ANY_THROW(cross_correlation(Eigen::VectorXd::Constant(100, 2.0), Eigen::VectorXd::Random(100), 5));
+  EXPECT_ANY_THROW(
+      cross_correlation(Eigen::VectorXd::Constant(100, 2.0), Eigen::VectorXd::Random(100), 5));
 }
 
 class KnownShift : public ::testing::TestWithParam<double> {};
@@ -95,7 +96,8 @@ TEST(EstimateShift, UnrelatedSignalsGiveLowConfidence) {
 
 TEST(EstimateShift, ShiftBeyondTheSearchIsAtTheLimit) {
   Profile p(9);
-  Eigen::VectorXd ref = p.sample(0, 0.002, 20000, 0, 0, 0), sig = p.sample(0, 0.002, 20000, 3, 0, 0);
+  Eigen::VectorXd ref = p.sample(0, 0.002, 20000, 0, 0, 0),
+                  sig = p.sample(0, 0.002, 20000, 3, 0, 0);
   Shift s = estimate_shift({sig}, {ref}, 500);  // +-1 m searched, 3 m shift
   EXPECT_TRUE(s.at_limit || s.confidence < kLowConfidence);
 }

@@ -71,7 +71,8 @@ TEST(CsvImport, RoundTripIsBitExactForF64) {
   f(1, 1) = -0.0;
   f(2, 2) = std::nan("");
   std::string csv = "x,y,z\n";
-  for (Eigen::Index i = 0; i < f.rows(); ++i) csv += csv_line(std::span<const double>(f.row(i).data(), 3));
+  for (Eigen::Index i = 0; i < f.rows(); ++i)
+    csv += csv_line(std::span<const double>(f.row(i).data(), 3));
   Signal s = import(csv, {.rate = 20625});
   ASSERT_EQ(s.frames.rows(), f.rows());
   EXPECT_EQ(std::memcmp(s.frames.data(), f.data(), 8 * f.size()), 0);

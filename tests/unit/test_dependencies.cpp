@@ -10,10 +10,10 @@
 #include <sunmatrix/sunmatrix_dense.h>
 
 #include <Eigen/Dense>
-#include <unsupported/Eigen/MatrixFunctions>
 #include <cmath>
 #include <nlopt.hpp>
 #include <opencv2/core.hpp>
+#include <unsupported/Eigen/MatrixFunctions>
 
 namespace {
 
@@ -46,11 +46,9 @@ TEST(Dependencies, NloptFindsTheMinimumOfAQuadratic) {
   nlopt::opt opt(nlopt::GN_DIRECT_L, 2);
   opt.set_lower_bounds({-10, -10});
   opt.set_upper_bounds({10, 10});
-  opt.set_min_objective(
-      [](const std::vector<double>& x, std::vector<double>&, void*) {
-        return (x[0] - 3) * (x[0] - 3) + (x[1] + 1) * (x[1] + 1);
-      },
-      nullptr);
+  opt.set_min_objective([](const std::vector<double>& x, std::vector<double>&,
+                           void*) { return (x[0] - 3) * (x[0] - 3) + (x[1] + 1) * (x[1] + 1); },
+                        nullptr);
   opt.set_maxeval(2000);
   std::vector<double> x = {0, 0};
   double f = 0;

@@ -183,7 +183,8 @@ TEST(Stream, F32StoresTheNearestFloat) {
   test::write_stream(file.path(), h, f);
   EXPECT_EQ(file.contents().size(), h.serialize().size() + 12u);
   Frames back = read_signal(file.path()).frames;
-  for (int i = 0; i < 3; ++i) EXPECT_EQ(back(i, 0), static_cast<double>(static_cast<float>(f(i, 0))));
+  for (int i = 0; i < 3; ++i)
+    EXPECT_EQ(back(i, 0), static_cast<double>(static_cast<float>(f(i, 0))));
 }
 
 TEST(Stream, LittleEndianBytesOnDisk) {
@@ -207,7 +208,8 @@ TEST(Output, UncommittedFileLeavesNothingBehind) {
     out.write("partial");
   }
   EXPECT_FALSE(std::filesystem::exists(target));
-  for (const auto& e : std::filesystem::directory_iterator(std::filesystem::path(target).parent_path()))
+  for (const auto& e :
+       std::filesystem::directory_iterator(std::filesystem::path(target).parent_path()))
     EXPECT_FALSE(e.path().string().starts_with(target)) << e.path();
 }
 

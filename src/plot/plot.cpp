@@ -1,0 +1,245 @@
+#include "rtw/plot.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "rtw/error.hpp"
+
+namespace rtw::plot {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+const int kLeft = 110, kRight = 30, kTop = 50, kBottom = 60, kGap = 30;
+const cv::Scalar kBlack(0, 0, 0), kGrid(225, 225, 225), kWhite(255, 255, 255);
+// Series colours (BGR): blue, black, red, green, orange, purple: the first is the prediction.
+const cv::Scalar kColours[] = {{180, 110, 30}, {40, 40, 40},   {40, 40, 210},
+                               {60, 150, 60},  {20, 130, 240}, {150, 60, 140}};
+const int kFont = cv::FONT_HERSHEY_SIMPLEX;
+
+std::string tick_label(double v, double step) {
+  int decimals = std::max(0, static_cast<int>(-std::floor(std::log10(step) + 1e-9)));
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, std::abs(v) < step * 1e-9 ? 0.0 : v);
+  return buf;
+}
+
+void text(cv::Mat& img, const std::string& s, cv::Point at, double scale = 0.5, int align = 0) {
+  int base = 0;
+  cv::Size size = cv::getTextSize(s, kFont, scale, 1, &base);
+  if (align == 1) at.x -= size.width / 2;  // centred
+  if (align == 2) at.x -= size.width;      // right aligned
+  cv::putText(img, s, at, kFont, scale, kBlack, 1, cv::LINE_AA);
+}
+
+std::pair<double, double> x_span(const Figure& f) {
+  if (f.range) return *f.range;
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (const auto& panel : f.panels)
+    for (const auto& t : panel) lo = std::min(lo, t.start), hi = std::max(hi, t.x_end());
+  return {lo, hi};
+}
+
+std::pair<double, double> y_span(const std::vector<Envelope>& envs) {
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (const auto& e : envs)
+    for (std::size_t i = 0; i < e.lo.size(); ++i)
+      if (!std::isnan(e.lo[i])) lo = std::min(lo, e.lo[i]), hi = std::max(hi, e.hi[i]);
+  if (!std::isfinite(lo)) return {-1, 1};
+  double pad = hi > lo ? 0.05 * (hi - lo) : std::max(1e-12, std::abs(lo) * 0.1 + 1e-12);
+  return {lo - pad, hi + pad};
+}
+
+// Legend in the top-left corner of the panel, on white so the data does not hide it.
+void draw_legend(cv::Mat& img, const std::vector<Trace>& traces, cv::Rect box) {
+  int widest = 0, base = 0;
+  for (const auto& t : traces)
+    widest = std::max(widest, cv::getTextSize(t.label, kFont, 0.5, 1, &base).width);
+  cv::Rect area(box.x + 6, box.y + 6, widest + 50, 20 * static_cast<int>(traces.size()) + 8);
+  cv::rectangle(img, area, kWhite, cv::FILLED);
+  cv::rectangle(img, area, kGrid);
+  for (std::size_t s = 0; s < traces.size(); ++s) {
+    cv::Point at(area.x + 8, area.y + 19 + 20 * static_cast<int>(s));
+    cv::line(img, at + cv::Point(0, -5), at + cv::Point(24, -5), kColours[s % std::size(kColours)],
+             2);
+    text(img, traces[s].label, at + cv::Point(32, 0), 0.5);
+  }
+}
+
+// The y-axis label: the units of the panel's traces.
+std::string units_label(const std::vector<Trace>& traces) {
+  std::string out;
+  for (const auto& t : traces)
+    if (!t.unit.empty() && out.find(t.unit) == std::string::npos)
+      out += (out.empty() ? "" : ", ") + t.unit;
+  return out;
+}
+
+void draw_panel(cv::Mat& img, const std::vector<Trace>& traces, cv::Rect box, double x0, double x1,
+                bool x_labels, const std::string& x_name) {
+  std::vector<Envelope> envs;
+  for (const auto& t : traces) envs.push_back(envelope(t, x0, x1, box.width));
+  auto [y0, y1] = y_span(envs);
+  auto px = [&](double x) {
+    return box.x + static_cast<int>(std::lround((x - x0) / (x1 - x0) * box.width));
+  };
+  auto py = [&](double y) {
+    return box.y + box.height - static_cast<int>(std::lround((y - y0) / (y1 - y0) * box.height));
+  };
+  auto xt = nice_ticks(x0, x1, 10), yt = nice_ticks(y0, y1, 5);
+  for (double x : xt)
+    if (x >= x0 && x <= x1) {
+      cv::line(img, {px(x), box.y}, {px(x), box.y + box.height}, kGrid);
+      if (x_labels)
+        text(img, tick_label(x, xt.size() > 1 ? xt[1] - xt[0] : 1),
+             {px(x), box.y + box.height + 20}, 0.45, 1);
+    }
+  for (double y : yt)
+    if (y >= y0 && y <= y1) {
+      cv::line(img, {box.x, py(y)}, {box.x + box.width, py(y)}, kGrid);
+      text(img, tick_label(y, yt.size() > 1 ? yt[1] - yt[0] : 1), {box.x - 8, py(y) + 5}, 0.45, 2);
+    }
+  cv::rectangle(img, box, kBlack);
+  if (x_labels) text(img, x_name, {box.x + box.width / 2, box.y + box.height + 45}, 0.55, 1);
+  std::string unit = units_label(traces);
+  cv::Mat label_img(30, box.height, CV_8UC3, kWhite);
+  text(label_img, unit, {box.height / 2, 20}, 0.55, 1);
+  cv::rotate(label_img, label_img, cv::ROTATE_90_COUNTERCLOCKWISE);
+  label_img.copyTo(img(cv::Rect(8, box.y, 30, box.height)));
+
+  cv::Mat plot = img(box);
+  for (std::size_t s = 0; s < envs.size(); ++s) {
+    const cv::Scalar colour = kColours[s % std::size(kColours)];
+    const auto& e = envs[s];
+    cv::Point prev(-1, -1);
+    for (int c = 0; c < box.width; ++c) {
+      if (std::isnan(e.lo[c])) {
+        prev = {-1, -1};
+        continue;
+      }
+      cv::Point lo(c, py(e.lo[c]) - box.y), hi(c, py(e.hi[c]) - box.y);
+      cv::line(plot, lo, hi, colour, 1);  // the column's envelope
+      if (prev.x >= 0) cv::line(plot, prev, {c, (lo.y + hi.y) / 2}, colour, 1, cv::LINE_AA);
+      prev = {c, (lo.y + hi.y) / 2};
+    }
+  }
+  draw_legend(img, traces, box);
+}
+
+}  // namespace
+
+SeriesSpec parse_series(const std::string& spec) {
+  auto first = spec.find(':');
+  if (first == std::string::npos || first == 0 || first + 1 == spec.size())
+    throw UsageError("series '" + spec + "' is not FILE:CHANNEL[:label]");
+  SeriesSpec s;
+  s.file = spec.substr(0, first);
+  auto second = spec.find(':', first + 1);
+  s.channel =
+      spec.substr(first + 1, second == std::string::npos ? std::string::npos : second - first - 1);
+  if (s.channel.empty()) throw UsageError("series '" + spec + "' has no channel");
+  s.label = second == std::string::npos ? s.channel : spec.substr(second + 1);
+  return s;
+}
+
+std::pair<std::string, double> display_unit(const std::string& unit) {
+  if (unit == "m") return {"mm", 1e3};
+  if (unit == "-") return {"", 1.0};
+  std::string shown = unit;  // the Hershey fonts have no caret: m/s^2 is shown as m/s2
+  std::erase(shown, '^');
+  return {shown, 1.0};
+}
+
+Trace load_trace(const SeriesSpec& spec) {
+  Input in(spec.file);
+  StreamReader reader(in);
+  const Header& h = reader.header();
+  int channel = 0;
+  try {
+    channel = h.channel_index(spec.channel);
+  } catch (DataError& e) {
+    e.set_source(spec.file);
+    throw;
+  }
+  auto [unit, factor] = display_unit(h.units()[channel]);
+  std::vector<double> y;
+  Frames block;
+  while (Eigen::Index n = reader.read(block))
+    for (Eigen::Index i = 0; i < n; ++i) y.push_back(block(i, channel) * factor);
+  if (y.empty()) throw DataError(spec.file, "no samples");
+  Trace t;
+  t.y = Eigen::Map<Eigen::VectorXd>(y.data(), static_cast<Eigen::Index>(y.size()));
+  t.start = h.start();
+  t.rate = h.rate();
+  t.domain = h.domain();
+  t.label = spec.label;
+  t.unit = unit;
+  return t;
+}
+
+Envelope envelope(const Trace& t, double x0, double x1, int columns) {
+  Envelope e{std::vector<double>(columns, kNaN), std::vector<double>(columns, kNaN)};
+  const double per_column = (x1 - x0) / columns;
+  // Only the samples inside [x0, x1) are visited.
+  auto first = static_cast<Eigen::Index>(std::max(0.0, std::ceil((x0 - t.start) * t.rate - 1e-9)));
+  for (Eigen::Index i = first; i < t.y.size(); ++i) {
+    const double x = t.start + static_cast<double>(i) / t.rate;
+    if (x >= x1) break;
+    const int c = std::min(columns - 1, static_cast<int>((x - x0) / per_column));
+    if (c < 0) continue;
+    const double v = t.y[i];
+    if (std::isnan(e.lo[c]))
+      e.lo[c] = e.hi[c] = v;
+    else
+      e.lo[c] = std::min(e.lo[c], v), e.hi[c] = std::max(e.hi[c], v);
+  }
+  return e;
+}
+
+std::vector<double> nice_ticks(double lo, double hi, int target) {
+  if (!(hi > lo)) return {lo};
+  const double raw = (hi - lo) / std::max(1, target);
+  const double magnitude = std::pow(10.0, std::floor(std::log10(raw)));
+  double step = magnitude;
+  for (double m : {1.0, 2.0, 5.0, 10.0})
+    if (m * magnitude >= raw) {
+      step = m * magnitude;
+      break;
+    }
+  std::vector<double> ticks;
+  for (double k = std::ceil(lo / step - 1e-9); k * step <= hi + step * 1e-9; k += 1)
+    ticks.push_back(k * step);
+  return ticks;
+}
+
+cv::Mat render(const Figure& f) {
+  if (f.panels.empty()) throw DataError("nothing to plot");
+  const Domain domain = f.panels[0].at(0).domain;
+  for (const auto& panel : f.panels)
+    for (const auto& t : panel)
+      if (t.domain != domain)
+        throw DataError("series '" + t.label + "' is in another domain than the first");
+  auto [x0, x1] = x_span(f);
+  if (!(x1 > x0)) throw DataError("empty x range");
+  const int n = static_cast<int>(f.panels.size());
+  const int height = kTop + n * f.panel_height + (n - 1) * kGap + kBottom;
+  cv::Mat img(height, f.width, CV_8UC3, kWhite);
+  if (!f.title.empty()) text(img, f.title, {f.width / 2, 30}, 0.7, 1);
+  const std::string x_name = domain == Domain::time ? "time (s)" : "distance (m)";
+  for (int p = 0; p < n; ++p) {
+    cv::Rect box(kLeft, kTop + p * (f.panel_height + kGap), f.width - kLeft - kRight,
+                 f.panel_height);
+    draw_panel(img, f.panels[p], box, x0, x1, p == n - 1, x_name);
+  }
+  return img;
+}
+
+void write_png(const cv::Mat& image, Output& out) {
+  std::vector<unsigned char> bytes;
+  if (!cv::imencode(".png", image, bytes)) throw DataError(out.name(), "PNG encoding failed");
+  out.write(bytes.data(), bytes.size());
+}
+
+}  // namespace rtw::plot

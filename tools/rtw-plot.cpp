@@ -1,0 +1,65 @@
+// rtw-plot: line plots of stream channels as PNG.
+#include "rtw/cli.hpp"
+#include "rtw/error.hpp"
+#include "rtw/plot.hpp"
+
+namespace {
+
+const char* kUsage =
+    "Usage: rtw-plot -o FIG.png [--title T] [--range A B] SERIES... [--panel SERIES...]...\n"
+    "Draws each SERIES, FILE:CHANNEL[:label], as a line over time (s) or distance (m); profiles\n"
+    "(unit m) are shown in mm. --panel starts a new panel below, sharing the x axis. Long\n"
+    "signals are drawn as their min/max envelope per pixel column, so short defects show.\n";
+
+struct Options {
+  std::string output, title;
+  std::vector<std::string> series;
+  std::vector<std::size_t> panel_starts;  // index into series where each new panel begins
+  std::optional<std::pair<double, double>> range;
+  int width = 1400, panel_height = 340;
+
+  void register_on(rtw::cli::Parser& p) {
+    p.option("o|output", &output, "FIG.png", "the PNG file to write (required)");
+    p.option("title", &title, "T", "title above the figure");
+    p.option(
+        "range", 2, "A B", "x range shown (s or m); default the span of the series",
+        [this](auto v) {
+          range = {{rtw::cli::to_double("--range", v[0]), rtw::cli::to_double("--range", v[1])}};
+        });
+    p.option("panel", 0, "", "start a new panel with the series that follow",
+             [this](auto) { panel_starts.push_back(series.size()); });
+    p.option("width", &width, "PX", "figure width in pixels (default 1400)");
+    p.option("panel-height", &panel_height, "PX", "height of each panel (default 340)");
+    p.positional(&series, "SERIES", 1);
+  }
+
+  void validate() const {
+    if (output.empty()) throw rtw::UsageError("-o FIG.png is required");
+    if (range && !(range->second > range->first)) throw rtw::UsageError("--range A B needs A < B");
+    if (width < 300 || width > 20000 || panel_height < 100 || panel_height > 5000)
+      throw rtw::UsageError("--width must be 300..20000 and --panel-height 100..5000");
+  }
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  rtw::cli::Tool tool("rtw-plot", kUsage, argc, argv);
+  Options o;
+  o.register_on(tool.parser());
+  return tool.run([&] {
+    o.validate();
+    std::vector<rtw::plot::SeriesSpec> specs;
+    for (const auto& s : o.series) specs.push_back(rtw::plot::parse_series(s));
+    rtw::plot::Figure figure{o.title, o.range, {{}}, o.width, o.panel_height};
+    for (std::size_t i = 0; i < specs.size(); ++i) {
+      if (std::find(o.panel_starts.begin(), o.panel_starts.end(), i) != o.panel_starts.end() &&
+          !figure.panels.back().empty())
+        figure.panels.emplace_back();
+      figure.panels.back().push_back(rtw::plot::load_trace(specs[i]));
+    }
+    rtw::Output out(o.output);
+    rtw::plot::write_png(rtw::plot::render(figure), out);
+    out.commit();
+  });
+}
