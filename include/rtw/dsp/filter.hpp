@@ -1,0 +1,131 @@
+// Digital Butterworth filters as second-order sections, causal and zero-phase filtering.
+//
+// Everything here reproduces SciPy 1.10 (scipy.signal.butter(..., output='sos'), sosfilt,
+// sosfilt_zi, sosfiltfilt) so that a user's SciPy script and the rtw command give the same
+// numbers. The paper's pre-processing (section 3.2) band-passes the ABA forwards and backwards
+// with a second-order Butterworth filter, 1 Hz to 1 000 Hz.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+namespace rtw::dsp {
+
+// Second-order sections, one row per section: b0 b1 b2 a0 a1 a2 (a0 = 1), as SciPy's `sos`.
+using Sos = Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor>;
+
+enum class BandType { lowpass, highpass, bandpass, bandstop };
+BandType parse_band_type(const std::string& name);  // "lowpass", "highpass", ... (UsageError)
+
+// scipy.signal.butter(order, cutoffs, btype, fs=rate, output='sos'): the analog prototype,
+// prewarped band edges, the bilinear transform and zpk2sos with 'nearest' pairing.
+// `order` as in SciPy: a band-pass or band-stop of order N has 2N poles. cutoffs: one value
+// (low/high-pass) or two (band-pass/stop), in Hz (or cycles per metre) with `rate` samples per
+// second (per metre). Throws UsageError for order outside 1..20, cut-offs not inside
+// (0, rate/2), LO >= HI or the wrong number of cut-offs.
+Sos design_butterworth(int order, BandType type, const std::vector<double>& cutoffs, double rate);
+
+// Initial state of every section for a unit step's steady state (scipy.signal.sosfilt_zi):
+// row s = the two delay values of section s (transposed direct form II).
+Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor> sosfilt_zi(const Sos& sos);
+
+// Causal filtering, as scipy.signal.sosfilt (transposed direct form II, same operation
+// order). `state` (sections x 2) is used as the initial state and holds the final one.
+void sosfilt_inplace(const Sos& sos, double* x, Eigen::Index n,
+                     Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor>& state);
+// sosfilt with zero initial state.
+Eigen::VectorXd sosfilt(const Sos& sos, Eigen::Ref<const Eigen::VectorXd> x);
+
+enum class PadType { odd, even, constant, none };
+PadType parse_pad_type(const std::string& name);  // "odd" ... "none" (UsageError)
+
+struct PadOptions {
+  PadType type = PadType::odd;
+  int padlen = -1;  // -1: SciPy's default, default_padlen(sos)
+};
+// sosfiltfilt's default: 3 * (2 * sections + 1 - min(#(b2 == 0), #(a2 == 0))).
+int default_padlen(const Sos& sos);
+// The pad length used for `pad` (0 for PadType::none).
+int effective_padlen(const Sos& sos, const PadOptions& pad);
+
+// Zero-phase forward-backward filtering of a whole signal, exactly scipy.signal.sosfiltfilt:
+// the signal is extended by padlen samples at each end (odd/even/constant), filtered forwards
+// from sosfilt_zi * first sample, backwards from sosfilt_zi * last forward output, and the pads
+// removed. Throws DataError if x.size() <= padlen (as SciPy refuses it).
+Eigen::VectorXd filtfilt(const Sos& sos, Eigen::Ref<const Eigen::VectorXd> x, PadOptions pad = {});
+
+// Samples after which the effect of a wrong initial state on the output has decayed below
+// `tolerance` (relative): from the largest pole radius r, log(tolerance) / log(r), with margin
+// for near-repeated poles. This is the overlap of the blocks of ZeroPhaseFilter.
+Eigen::Index settle_length(const Sos& sos, double tolerance = 1e-17);
+
+// Zero-phase filtering of a stream of any length in bounded memory, equal to filtfilt() of the
+// whole signal to ~1e-15 of its peak (tested at 1e-12).
+//
+// Why it works: the forward output at sample i depends on the input before i only through a
+// state whose influence decays like r^k (r = largest pole radius < 1); likewise the backward
+// pass and the future. So output block [a, b) is computed exactly enough from the extended
+// input [a - L, b + L) alone, L = settle_length(sos), starting each pass from the sosfilt_zi
+// steady state of its first sample, and exactly like SciPy at the two ends of the signal.
+// Blocks are independent: they are filtered four at a time in SIMD lanes and on several
+// threads. Memory per channel is about (lanes * threads + 1) * (block + 2 L) samples.
+class ZeroPhaseFilter {
+ public:
+  struct Options {
+    PadOptions pad;
+    Eigen::Index block = 0;    // output samples per block; 0: max(4 L, 65536)
+    Eigen::Index overlap = 0;  // L; 0: settle_length(sos)
+    int threads = 0;           // 0: std::thread::hardware_concurrency()
+  };
+  ZeroPhaseFilter(Sos sos, int channels, Options options);
+  ZeroPhaseFilter(Sos sos, int channels) : ZeroPhaseFilter(std::move(sos), channels, Options{}) {}
+
+  int channels() const { return channels_; }
+  // Appends frames (rows) of the channels (columns).
+  void push(const Eigen::Ref<const Eigen::MatrixXd>& x);
+  // Declares the end of the signal. Throws DataError if it is not longer than the pad length.
+  void finish();
+  // Returns and removes the output frames ready so far (in order; all of them after finish()).
+  Eigen::MatrixXd take();
+  Eigen::Index overlap() const { return overlap_; }
+  Eigen::Index block() const { return block_; }
+  Eigen::Index padlen() const { return padlen_; }
+
+ private:
+  struct Job {
+    int channel;
+    Eigen::Index s, e, a, b;  // extended-signal span filtered [s, e), kept [a, b)
+  };
+  void append_input(int c, const double* x, Eigen::Index n);
+  void fill_left_pad();
+  void run(bool final);
+  void run_jobs(const std::vector<Job>& jobs);
+
+  Sos sos_;
+  Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor> zi_;
+  int channels_, threads_;
+  PadType pad_type_;
+  Eigen::Index padlen_, overlap_, block_;
+  Eigen::Index n_in_ = 0;        // input samples per channel so far
+  Eigen::Index base_ = 0;        // extended-signal index of buf_[c][0]
+  Eigen::Index next_block_ = 0;  // first output block not yet computed
+  Eigen::Index total_ = -1;      // extended length, known after finish()
+  bool left_done_ = false, finished_ = false;
+  std::vector<std::vector<double>> buf_;  // extended input per channel, from base_
+  std::vector<std::vector<double>> out_;  // finished output per channel
+};
+
+// Causal streaming filter (sosfilt with zero initial state, state carried across blocks).
+class CausalFilter {
+ public:
+  CausalFilter(Sos sos, int channels);
+  // Filters the columns of x in place.
+  void process(Eigen::Ref<Eigen::MatrixXd> x);
+
+ private:
+  Sos sos_;
+  std::vector<Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor>> state_;
+};
+
+}  // namespace rtw::dsp

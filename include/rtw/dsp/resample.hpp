@@ -1,0 +1,65 @@
+// Rational sample-rate change with a polyphase FIR, equal to scipy.signal.resample_poly.
+// The paper (section 3.2) resamples the band-passed ABA from 20 625 Hz to 2 667 Hz
+// (up/down = 889/6875).
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+namespace rtw::dsp {
+
+// Largest up or down accepted: the FIR has 20 * max(up, down) + 1 taps (SciPy's default), so
+// this bounds the filter to 2 000 001 taps (16 MB) instead of allocating gigabytes.
+inline constexpr long kMaxResampleFactor = 100000;
+
+struct Ratio {
+  long up = 1, down = 1;
+};
+// The reduced factor up/down with to_rate / from_rate = up / down (to 1e-12 relative).
+// Throws UsageError if the rates are not positive or the factor needs up or down above
+// kMaxResampleFactor.
+Ratio rational_factor(double from_rate, double to_rate);
+
+// scipy.signal.firwin(numtaps, cutoff, window=('kaiser', beta)): low-pass, cut-off relative to
+// Nyquist, scaled to unit gain at DC.
+Eigen::VectorXd firwin_kaiser(Eigen::Index numtaps, double cutoff, double beta);
+
+struct ResampleOptions {
+  double beta = 5.0;      // Kaiser window parameter
+  long half_length = -1;  // taps each side of the centre; -1: SciPy's 10 * max(up, down)
+};
+// The FIR resample_poly uses (already multiplied by up), 2 * half_length + 1 taps.
+Eigen::VectorXd resample_filter(long up, long down, const ResampleOptions& o = {});
+// resample_poly's output length: ceil(n * up / down).
+Eigen::Index resample_length(Eigen::Index n, long up, long down);
+
+// scipy.signal.resample_poly(x, up, down, window=('kaiser', beta)) of a whole signal (zero
+// padding at both ends, as SciPy's default padtype='constant').
+Eigen::VectorXd resample_poly(Eigen::Ref<const Eigen::VectorXd> x, long up, long down,
+                              const ResampleOptions& o = {});
+
+// Streaming polyphase resampler, several channels, memory independent of the stream length
+// (the input history of one filter span plus one block). Equal to resample_poly of the whole
+// signal: every output sample is one dot product of a phase of the filter with the input.
+// Large batches are split over threads.
+class PolyphaseResampler {
+ public:
+  PolyphaseResampler(long up, long down, int channels, const ResampleOptions& o = {},
+                     int threads = 0);
+  void push(const Eigen::Ref<const Eigen::MatrixXd>& x);  // frames x channels
+  void finish();
+  Eigen::MatrixXd take();  // output frames ready so far
+
+ private:
+  void compute(Eigen::Index available_end);
+  long up_, down_, half_;
+  int channels_, threads_;
+  std::vector<std::vector<double>> phase_;  // phase_[ph]: taps reversed, paired with x ascending
+  std::vector<std::vector<double>> in_;     // input history per channel, from base_
+  Eigen::Index base_ = 0;                   // input index of in_[c][0] (negative: zeros)
+  Eigen::Index n_in_ = 0, next_out_ = 0, n_out_total_ = -1;
+  bool finished_ = false;
+  std::vector<std::vector<double>> out_;
+};
+
+}  // namespace rtw::dsp

@@ -1,0 +1,174 @@
+#include "rtw/dsp/domain.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "rtw/error.hpp"
+#include "rtw/stream.hpp"
+
+namespace rtw::dsp {
+
+Interp parse_interp(const std::string& name) {
+  if (name == "linear") return Interp::linear;
+  if (name == "cubic") return Interp::cubic;
+  throw UsageError("--interp must be linear or cubic, not '" + name + "'");
+}
+
+namespace {
+
+// Second derivatives of the not-a-knot cubic spline through (x, y) (as CubicSpline's default
+// boundary condition: the third derivative is continuous at x1 and x_{n-2}).
+Eigen::VectorXd spline_m(const Eigen::VectorXd& x, const Eigen::VectorXd& y) {
+  const Eigen::Index n = x.size();
+  Eigen::VectorXd m = Eigen::VectorXd::Zero(n);
+  if (n < 3) return m;
+  Eigen::VectorXd h = x.tail(n - 1) - x.head(n - 1);
+  if (n == 3) {
+    // One parabola through the three points: constant second derivative.
+    const double d0 = (y(1) - y(0)) / h(0), d1 = (y(2) - y(1)) / h(1);
+    m.setConstant(2 * (d1 - d0) / (h(0) + h(1)));
+    return m;
+  }
+  // Unknowns M1..M_{n-2}; M0 and M_{n-1} eliminated with the not-a-knot conditions.
+  const Eigen::Index k = n - 2;
+  Eigen::VectorXd lo(k), di(k), up(k), r(k);
+  for (Eigen::Index i = 1; i <= k; ++i) {
+    lo(i - 1) = h(i - 1);
+    di(i - 1) = 2 * (h(i - 1) + h(i));
+    up(i - 1) = h(i);
+    r(i - 1) = 6 * ((y(i + 1) - y(i)) / h(i) - (y(i) - y(i - 1)) / h(i - 1));
+  }
+  // M0 = ((h0 + h1) M1 - h0 M2) / h1
+  di(0) += h(0) * (h(0) + h(1)) / h(1);
+  up(0) -= h(0) * h(0) / h(1);
+  // M_{n-1} = ((h_{n-3} + h_{n-2}) M_{n-2} - h_{n-2} M_{n-3}) / h_{n-3}
+  const double ha = h(n - 3), hb = h(n - 2);
+  di(k - 1) += hb * (ha + hb) / ha;
+  lo(k - 1) -= hb * hb / ha;
+  if (k == 1) {
+    m(1) = r(0) / di(0);
+  } else {
+    // Thomas algorithm.
+    for (Eigen::Index i = 1; i < k; ++i) {
+      const double w = lo(i) / di(i - 1);
+      di(i) -= w * up(i - 1);
+      r(i) -= w * r(i - 1);
+    }
+    m(k) = r(k - 1) / di(k - 1);
+    for (Eigen::Index i = k - 2; i >= 0; --i) m(i + 1) = (r(i) - up(i) * m(i + 2)) / di(i);
+  }
+  m(0) = ((h(0) + h(1)) * m(1) - h(0) * m(2)) / h(1);
+  m(n - 1) = ((ha + hb) * m(n - 2) - hb * m(n - 3)) / ha;
+  return m;
+}
+
+}  // namespace
+
+Eigen::MatrixXd interpolate(Eigen::Ref<const Eigen::VectorXd> x,
+                            Eigen::Ref<const Eigen::MatrixXd> y,
+                            Eigen::Ref<const Eigen::VectorXd> xq, Interp interp) {
+  const Eigen::Index n = x.size();
+  if (n < 2) throw DataError("interpolation needs at least two samples");
+  Eigen::MatrixXd out(xq.size(), y.cols());
+  std::vector<Eigen::VectorXd> m;
+  if (interp == Interp::cubic)
+    for (Eigen::Index c = 0; c < y.cols(); ++c) m.push_back(spline_m(x, y.col(c)));
+  Eigen::Index j = 0;
+  for (Eigen::Index q = 0; q < xq.size(); ++q) {
+    const double t = std::clamp(xq(q), x(0), x(n - 1));
+    // Interval [x_j, x_{j+1}] holding t (queries are usually increasing: search from j).
+    if (t < x(j)) j = 0;
+    while (j + 2 < n && x(j + 1) <= t) ++j;
+    if (x(j + 1) < t) j = std::upper_bound(x.data(), x.data() + n, t) - x.data() - 1;
+    j = std::clamp<Eigen::Index>(j, 0, n - 2);
+    const double h = x(j + 1) - x(j), a = (x(j + 1) - t) / h, b = (t - x(j)) / h;
+    for (Eigen::Index c = 0; c < y.cols(); ++c) {
+      if (interp == Interp::linear) {
+        // numpy.interp: slope * (x - xp[j]) + fp[j]
+        const double slope = (y(j + 1, c) - y(j, c)) / h;
+        out(q, c) = t == x(j + 1) ? y(j + 1, c) : slope * (t - x(j)) + y(j, c);
+      } else {
+        const double mj = m[c](j), mk = m[c](j + 1);
+        out(q, c) = a * y(j, c) + b * y(j + 1, c) +
+                    ((a * a * a - a) * mj + (b * b * b - b) * mk) * h * h / 6.0;
+      }
+    }
+  }
+  return out;
+}
+
+SpaceSignal to_space(Eigen::Ref<const Eigen::VectorXd> position,
+                     Eigen::Ref<const Eigen::MatrixXd> values, const ToSpaceOptions& o) {
+  if (!(o.spacing > 0)) throw UsageError("--spacing must be positive");
+  const Eigen::Index n = position.size();
+  if (n < 2) throw DataError("--to-space needs at least two samples");
+  const double dir = position(n - 1) - position(0);
+  if (dir == 0) throw DataError("the position channel does not move (first and last equal)");
+  const bool decreasing = dir < 0;
+  // Visit samples in the order of increasing position.
+  std::vector<Eigen::Index> keep;
+  keep.reserve(n);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const Eigen::Index i = decreasing ? n - 1 - k : k;
+    if (!keep.empty()) {
+      const double last = position(keep.back());
+      if (position(i) == last) continue;  // standstill
+      if (position(i) < last) {
+        if (o.drop_reversals) continue;
+        throw DataError("position is not monotone: sample " + std::to_string(i) + " at " +
+                        format_number(position(i)) + " m goes back past " + format_number(last) +
+                        " m (use --drop-reversals to skip such samples)");
+      }
+    }
+    keep.push_back(i);
+  }
+  if (keep.size() < 2) throw DataError("fewer than two samples with increasing position");
+  Eigen::VectorXd x(keep.size());
+  Eigen::MatrixXd y(keep.size(), values.cols());
+  for (std::size_t k = 0; k < keep.size(); ++k) {
+    x(k) = position(keep[k]);
+    y.row(k) = values.row(keep[k]);
+  }
+  const double eps = 1e-9;
+  const double k0 = std::ceil(x(0) / o.spacing - eps),
+               k1 = std::floor(x(x.size() - 1) / o.spacing + eps);
+  if (k1 < k0) throw DataError("the positions cover less than one grid spacing");
+  if (k1 - k0 > 2e9) throw DataError("the space grid would have more than 2e9 points");
+  const Eigen::Index m = static_cast<Eigen::Index>(k1 - k0) + 1;
+  Eigen::VectorXd grid(m);
+  for (Eigen::Index i = 0; i < m; ++i) grid(i) = (k0 + static_cast<double>(i)) * o.spacing;
+  SpaceSignal s;
+  s.values = interpolate(x, y, grid, o.interp);
+  s.start = k0 * o.spacing;
+  s.kept = static_cast<Eigen::Index>(keep.size());
+  return s;
+}
+
+Eigen::MatrixXd to_time(double start, double rate, Eigen::Ref<const Eigen::MatrixXd> values,
+                        Eigen::Ref<const Eigen::VectorXd> positions, Interp interp,
+                        std::optional<double> fill) {
+  const Eigen::Index n = values.rows();
+  if (n < 2) throw DataError("the space-domain stream needs at least two samples");
+  Eigen::VectorXd x(n);
+  for (Eigen::Index i = 0; i < n; ++i) x(i) = start + static_cast<double>(i) / rate;
+  const double lo = x(0), hi = x(n - 1), tol = 1e-9 / rate;
+  std::vector<Eigen::Index> inside;
+  for (Eigen::Index i = 0; i < positions.size(); ++i) {
+    const double p = positions(i);
+    if (p >= lo - tol && p <= hi + tol)
+      inside.push_back(i);
+    else if (!fill)
+      throw DataError("position " + format_number(p) + " m of frame " + std::to_string(i) +
+                      " is outside the space-domain stream [" + format_number(lo) + ", " +
+                      format_number(hi) + "] m (use --fill VALUE)");
+  }
+  Eigen::VectorXd q(inside.size());
+  for (std::size_t k = 0; k < inside.size(); ++k) q(k) = positions(inside[k]);
+  Eigen::MatrixXd v = interpolate(x, values, q, interp);
+  Eigen::MatrixXd out =
+      Eigen::MatrixXd::Constant(positions.size(), values.cols(), fill.value_or(0));
+  for (std::size_t k = 0; k < inside.size(); ++k) out.row(inside[k]) = v.row(k);
+  return out;
+}
+
+}  // namespace rtw::dsp

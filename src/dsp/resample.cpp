@@ -1,0 +1,214 @@
+// Polyphase resampling as scipy.signal.resample_poly (scipy/signal/_signaltools.py) and the
+// firwin/kaiser filter it designs, so that the numbers agree with SciPy to rounding.
+#include "rtw/dsp/resample.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <numeric>
+#include <thread>
+
+#include "rtw/error.hpp"
+#include "rtw/stream.hpp"
+
+namespace rtw::dsp {
+
+namespace {
+
+// Modified Bessel function I0 by its power series (converges fast for Kaiser betas).
+double bessel_i0(double x) {
+  const double q = x * x / 4;
+  double term = 1, sum = 1;
+  for (int k = 1; k < 500; ++k) {
+    term *= q / (static_cast<double>(k) * k);
+    sum += term;
+    if (term < sum * 1e-18) break;
+  }
+  return sum;
+}
+
+Eigen::Index floor_div(Eigen::Index a, Eigen::Index b) {
+  Eigen::Index q = a / b;
+  if ((a % b != 0) && ((a < 0) != (b < 0))) --q;
+  return q;
+}
+
+}  // namespace
+
+Ratio rational_factor(double from_rate, double to_rate) {
+  if (!(from_rate > 0) || !(to_rate > 0) || !std::isfinite(from_rate) || !std::isfinite(to_rate))
+    throw UsageError("rates must be positive");
+  const double x = to_rate / from_rate;
+  // Continued fraction of x: the first convergent within 1e-12 relative is the reduced factor.
+  long h0 = 0, h1 = 1, k0 = 1, k1 = 0;
+  double r = x;
+  for (int i = 0; i < 64; ++i) {
+    const double a = std::floor(r);
+    if (a > 1e12) break;
+    const long ai = static_cast<long>(a);
+    const long h2 = ai * h1 + h0, k2 = ai * k1 + k0;
+    if (h2 > 1000000000L || k2 > 1000000000L) break;
+    h0 = h1, h1 = h2, k0 = k1, k1 = k2;
+    if (std::abs(static_cast<double>(h1) / static_cast<double>(k1) - x) <= 1e-12 * x) {
+      if (h1 > kMaxResampleFactor || k1 > kMaxResampleFactor) break;
+      return {h1, k1};
+    }
+    const double frac = r - a;
+    if (frac <= 0) break;
+    r = 1 / frac;
+  }
+  throw UsageError("the rate change " + format_number(from_rate) + " -> " + format_number(to_rate) +
+                   " needs an up or down factor above " + std::to_string(kMaxResampleFactor) +
+                   " (the filter would be too long); choose rates with a simpler ratio");
+}
+
+Eigen::VectorXd firwin_kaiser(Eigen::Index numtaps, double cutoff, double beta) {
+  const double alpha = 0.5 * static_cast<double>(numtaps - 1);
+  const double i0b = bessel_i0(beta);
+  Eigen::VectorXd h(numtaps);
+  for (Eigen::Index i = 0; i < numtaps; ++i) {
+    const double m = static_cast<double>(i) - alpha;
+    const double y = std::numbers::pi * (m == 0 ? 1e-20 : cutoff * m);
+    const double sinc = std::sin(y) / y;
+    const double r = (static_cast<double>(i) - alpha) / alpha;
+    const double w = numtaps == 1 ? 1.0 : bessel_i0(beta * std::sqrt(1 - r * r)) / i0b;
+    h(i) = cutoff * sinc * w;
+  }
+  return h / h.sum();
+}
+
+Eigen::VectorXd resample_filter(long up, long down, const ResampleOptions& o) {
+  const long max_rate = std::max(up, down);
+  const long half = o.half_length >= 0 ? o.half_length : 10 * max_rate;
+  return firwin_kaiser(2 * half + 1, 1.0 / static_cast<double>(max_rate), o.beta) *
+         static_cast<double>(up);
+}
+
+Eigen::Index resample_length(Eigen::Index n, long up, long down) {
+  const Eigen::Index t = n * up;
+  return t / down + (t % down ? 1 : 0);
+}
+
+Eigen::VectorXd resample_poly(Eigen::Ref<const Eigen::VectorXd> x, long up, long down,
+                              const ResampleOptions& o) {
+  PolyphaseResampler r(up, down, 1, o, 1);
+  r.push(x);
+  r.finish();
+  return r.take().col(0);
+}
+
+PolyphaseResampler::PolyphaseResampler(long up, long down, int channels, const ResampleOptions& o,
+                                       int threads)
+    : channels_(channels) {
+  if (up < 1 || down < 1) throw UsageError("up and down must be >= 1");
+  if (up > kMaxResampleFactor || down > kMaxResampleFactor)
+    throw UsageError("up and down must be at most " + std::to_string(kMaxResampleFactor));
+  if (o.half_length > 20 * kMaxResampleFactor)
+    throw UsageError("--half-length must be at most " + std::to_string(20 * kMaxResampleFactor));
+  if (!(o.beta >= 0) || !std::isfinite(o.beta)) throw UsageError("--window-beta must be >= 0");
+  const long g = std::gcd(up, down);
+  up_ = up / g, down_ = down / g;
+  threads_ = threads > 0 ? threads : std::max(1u, std::thread::hardware_concurrency());
+  const Eigen::VectorXd h = resample_filter(up_, down_, o);
+  half_ = (h.size() - 1) / 2;
+  phase_.resize(up_);
+  for (long ph = 0; ph < up_; ++ph) {
+    const long taps = ph <= 2 * half_ ? (2 * half_ - ph) / up_ + 1 : 0;
+    auto& g_ph = phase_[ph];
+    g_ph.resize(taps);
+    for (long j = 0; j < taps; ++j) g_ph[taps - 1 - j] = h(ph + j * up_);
+  }
+  base_ = -(half_ / up_ + 2);
+  in_.assign(channels_, std::vector<double>(-base_, 0.0));
+  out_.assign(channels_, {});
+}
+
+void PolyphaseResampler::push(const Eigen::Ref<const Eigen::MatrixXd>& x) {
+  if (finished_) throw DataError("PolyphaseResampler: push after finish");
+  if (x.cols() != channels_) throw DataError("PolyphaseResampler: wrong number of channels");
+  for (int c = 0; c < channels_; ++c)
+    in_[c].insert(in_[c].end(), x.col(c).data(), x.col(c).data() + x.rows());
+  n_in_ += x.rows();
+  if (up_ == 1 && down_ == 1) return;
+  compute(n_in_);
+}
+
+void PolyphaseResampler::finish() {
+  if (finished_) return;
+  finished_ = true;
+  n_out_total_ = up_ == 1 && down_ == 1 ? n_in_ : resample_length(n_in_, up_, down_);
+  if (up_ == 1 && down_ == 1) return;
+  if (n_out_total_ > 0) {
+    const Eigen::Index kmax = ((n_out_total_ - 1) * down_ + half_) / up_;
+    const Eigen::Index zeros = std::max<Eigen::Index>(0, kmax + 1 - n_in_);
+    for (auto& b : in_) b.insert(b.end(), zeros, 0.0);
+    compute(n_in_ + zeros);
+  }
+}
+
+void PolyphaseResampler::compute(Eigen::Index avail_end) {
+  // Output n needs input up to kmax(n) = floor((n down + half) / up).
+  Eigen::Index n_end = floor_div(avail_end * up_ - half_ + down_ - 1, down_);
+  if (n_out_total_ >= 0) n_end = std::min(n_end, n_out_total_);
+  if (n_end <= next_out_) return;
+  const Eigen::Index n0 = next_out_, count = n_end - n0;
+  for (auto& o : out_) o.reserve(o.size() + count);
+  std::vector<std::size_t> off(channels_);
+  for (int c = 0; c < channels_; ++c) off[c] = out_[c].size(), out_[c].resize(off[c] + count);
+  auto work = [&](Eigen::Index from, Eigen::Index to) {
+    for (int c = 0; c < channels_; ++c) {
+      const double* x = in_[c].data();
+      double* dst = out_[c].data() + off[c];
+      for (Eigen::Index n = from; n < to; ++n) {
+        const Eigen::Index t = n * down_ + half_;
+        const Eigen::Index kmax = t / up_;
+        const auto& g = phase_[t - kmax * up_];
+        const Eigen::Index taps = static_cast<Eigen::Index>(g.size());
+        const double* xs = x + (kmax - taps + 1 - base_);
+        dst[n - n0] = taps ? Eigen::Map<const Eigen::VectorXd>(g.data(), taps)
+                                 .dot(Eigen::Map<const Eigen::VectorXd>(xs, taps))
+                           : 0.0;
+      }
+    }
+  };
+  const int nt = count > 16384 ? threads_ : 1;
+  if (nt <= 1) {
+    work(n0, n_end);
+  } else {
+    std::vector<std::thread> pool;
+    for (int i = 1; i < nt; ++i)
+      pool.emplace_back(work, n0 + count * i / nt, n0 + count * (i + 1) / nt);
+    work(n0, n0 + count / nt);
+    for (auto& t : pool) t.join();
+  }
+  next_out_ = n_end;
+  // Drop input no later output needs.
+  const Eigen::Index jmax = 2 * half_ / up_ + 1;
+  const Eigen::Index keep_from = std::max(base_, (next_out_ * down_ + half_) / up_ - jmax - 1);
+  if (keep_from > base_) {
+    for (auto& b : in_) b.erase(b.begin(), b.begin() + (keep_from - base_));
+    base_ = keep_from;
+  }
+}
+
+Eigen::MatrixXd PolyphaseResampler::take() {
+  if (up_ == 1 && down_ == 1) {
+    // Identity: SciPy returns a copy of the input.
+    const Eigen::Index n = static_cast<Eigen::Index>(in_.empty() ? 0 : in_[0].size()) + base_;
+    Eigen::MatrixXd y(n, channels_);
+    for (int c = 0; c < channels_; ++c) {
+      std::copy(in_[c].begin() - base_, in_[c].end(), y.col(c).data());
+      in_[c].resize(-base_);
+    }
+    return y;
+  }
+  const Eigen::Index n = channels_ ? static_cast<Eigen::Index>(out_[0].size()) : 0;
+  Eigen::MatrixXd y(n, channels_);
+  for (int c = 0; c < channels_; ++c) {
+    std::copy(out_[c].begin(), out_[c].end(), y.col(c).data());
+    out_[c].clear();
+  }
+  return y;
+}
+
+}  // namespace rtw::dsp

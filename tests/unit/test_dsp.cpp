@@ -1,0 +1,355 @@
+// dsp against SciPy: golden vectors from tools/make_golden_dsp.py (tests/data/dsp/cases.txt).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "rtw/dsp/domain.hpp"
+#include "rtw/dsp/filter.hpp"
+#include "rtw/dsp/integrate.hpp"
+#include "rtw/dsp/resample.hpp"
+#include "rtw/error.hpp"
+
+using namespace rtw::dsp;
+using Eigen::Index;
+using Eigen::VectorXd;
+
+namespace {
+
+const std::string kDir = std::string(RTW_TEST_DATA) + "/dsp/";
+
+VectorXd read_f64(const std::string& name) {
+  std::ifstream in(kDir + name, std::ios::binary);
+  EXPECT_TRUE(in.good()) << name;
+  std::vector<char> bytes((std::istreambuf_iterator<char>(in)), {});
+  VectorXd v(bytes.size() / 8);
+  std::memcpy(v.data(), bytes.data(), v.size() * 8);
+  return v;
+}
+
+std::vector<std::vector<std::string>> cases(const std::string& kind) {
+  std::ifstream in(kDir + "cases.txt");
+  std::vector<std::vector<std::string>> out;
+  for (std::string line; std::getline(in, line);) {
+    std::istringstream ss(line);
+    std::vector<std::string> w;
+    for (std::string t; ss >> t;) w.push_back(t);
+    if (!w.empty() && w[0] == kind) out.push_back(w);
+  }
+  return out;
+}
+
+// The same generators as tools/make_golden_dsp.py.
+VectorXd splitmix(uint64_t seed, Index n) {
+  VectorXd v(n);
+  uint64_t s = seed;
+  for (Index i = 0; i < n; ++i) {
+    s += 0x9E3779B97F4A7C15ull;
+    uint64_t z = s;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    z = z ^ (z >> 31);
+    v(i) = static_cast<double>(z >> 11) * 0x1.0p-53 * 2.0 - 1.0;
+  }
+  return v;
+}
+
+VectorXd signal(const std::string& kind, Index n, double rate, uint64_t seed) {
+  if (kind == "random") return splitmix(seed, n);
+  VectorXd v(n);
+  if (kind == "chirp") {
+    const double f0 = 0.5, f1 = 0.45 * rate, T = static_cast<double>(n) / rate;
+    for (Index i = 0; i < n; ++i) {
+      const double t = static_cast<double>(i) / rate;
+      v(i) = std::sin(2 * M_PI * (f0 * t + (f1 - f0) * t * t / (2 * T)));
+    }
+    return v;
+  }
+  v = splitmix(seed, n);
+  for (Index i = 0; i < n; ++i)
+    v(i) = v(i) + 3.0 + 2.0 * static_cast<double>(i) / static_cast<double>(n);
+  return v;
+}
+
+double peak(const VectorXd& v) {
+  return v.size() ? v.cwiseAbs().maxCoeff() : 0.0;
+}
+double max_err(const VectorXd& a, const VectorXd& b) {
+  EXPECT_EQ(a.size(), b.size());
+  if (a.size() != b.size()) return INFINITY;
+  return a.size() ? (a - b).cwiseAbs().maxCoeff() : 0.0;
+}
+
+std::vector<double> split_doubles(const std::string& s) {
+  std::vector<double> v;
+  std::stringstream ss(s);
+  for (std::string t; std::getline(ss, t, ',');) v.push_back(std::stod(t));
+  return v;
+}
+
+// Feeds x to a ZeroPhaseFilter in uneven chunks, collecting the output as it comes.
+VectorXd stream_filtfilt(const Sos& sos, const VectorXd& x, ZeroPhaseFilter::Options o,
+                         Index chunk) {
+  ZeroPhaseFilter f(sos, 1, o);
+  VectorXd y(0);
+  auto append = [&](const Eigen::MatrixXd& m) {
+    VectorXd r(y.size() + m.rows());
+    r << y, m.col(0);
+    y = r;
+  };
+  for (Index i = 0; i < x.size();) {
+    const Index n = std::min(chunk + (i % 7), x.size() - i);
+    f.push(x.segment(i, n));
+    append(f.take());
+    i += n;
+  }
+  f.finish();
+  append(f.take());
+  return y;
+}
+
+}  // namespace
+
+TEST(DspFilter, MatchesScipyButterAndSosfiltfilt) {
+  auto cs = cases("filter");
+  ASSERT_GE(cs.size(), 30u);
+  for (const auto& w : cs) {
+    SCOPED_TRACE(w[1] + " " + w[2] + " " + w[3] + " rate " + w[4] + " n " + w[6] + " pad " + w[8]);
+    const int order = std::stoi(w[1]);
+    const double rate = std::stod(w[4]);
+    const Index n = std::stol(w[6]);
+    const Sos sos = design_butterworth(order, parse_band_type(w[2]), split_doubles(w[3]), rate);
+    const VectorXd want_sos = read_f64(w[11]);
+    ASSERT_EQ(sos.size(), want_sos.size());
+    const VectorXd got_sos = Eigen::Map<const VectorXd>(sos.data(), sos.size());
+    EXPECT_LE(max_err(got_sos, want_sos), 1e-12 * peak(want_sos));
+    const VectorXd x = signal(w[5], n, rate, std::stoull(w[7]));
+    const VectorXd want = read_f64(w[12]);
+    const double tol = 1e-9 * peak(want);
+    if (w[10] == "1") {
+      EXPECT_LE(max_err(sosfilt(sos, x), want), tol);
+      CausalFilter cf(sos, 1);
+      Eigen::MatrixXd a = x.head(n / 3), b = x.tail(n - n / 3);
+      cf.process(a);
+      cf.process(b);
+      VectorXd y(n);
+      y << a.col(0), b.col(0);
+      EXPECT_LE(max_err(y, want), tol);
+      continue;
+    }
+    PadOptions pad{parse_pad_type(w[8]), std::stoi(w[9])};
+    EXPECT_LE(max_err(filtfilt(sos, x, pad), want), tol);
+    // Streaming in small blocks (many blocks even for these short signals).
+    ZeroPhaseFilter::Options o;
+    o.pad = pad;
+    o.block = 37;
+    o.threads = 2;
+    EXPECT_LE(max_err(stream_filtfilt(sos, x, o, 50), want), tol);
+  }
+}
+
+TEST(DspFilter, DefaultPadlenIsScipys) {
+  // Two sections: 3 * (2 * 2 + 1) = 15; order 3 low-pass has one first-order section: 3 * (5 - 1).
+  EXPECT_EQ(default_padlen(design_butterworth(2, BandType::bandpass, {1, 1000}, 20625)), 15);
+  EXPECT_EQ(default_padlen(design_butterworth(3, BandType::lowpass, {100}, 2667)), 12);
+  EXPECT_EQ(default_padlen(design_butterworth(1, BandType::highpass, {1}, 500)), 6);
+}
+
+TEST(DspFilter, RefusesBadDesigns) {
+  EXPECT_THROW(design_butterworth(0, BandType::lowpass, {10}, 100), rtw::UsageError);
+  EXPECT_THROW(design_butterworth(21, BandType::lowpass, {10}, 100), rtw::UsageError);
+  EXPECT_THROW(design_butterworth(2, BandType::lowpass, {50}, 100), rtw::UsageError);
+  EXPECT_THROW(design_butterworth(2, BandType::lowpass, {0}, 100), rtw::UsageError);
+  EXPECT_THROW(design_butterworth(2, BandType::bandpass, {20, 10}, 100), rtw::UsageError);
+  EXPECT_THROW(design_butterworth(2, BandType::bandpass, {10, 10}, 100), rtw::UsageError);
+  EXPECT_THROW(design_butterworth(2, BandType::bandpass, {10}, 100), rtw::UsageError);
+}
+
+TEST(DspFilter, RefusesSignalsNotLongerThanPadlen) {
+  const Sos sos = design_butterworth(2, BandType::bandpass, {1, 1000}, 20625);
+  EXPECT_THROW(filtfilt(sos, VectorXd::Ones(15)), rtw::DataError);
+  EXPECT_NO_THROW(filtfilt(sos, VectorXd::Ones(16)));
+  ZeroPhaseFilter f(sos, 1);
+  f.push(VectorXd::Ones(15));
+  EXPECT_THROW(f.finish(), rtw::DataError);
+}
+
+// The memory requirement: long blocks with overlaps give the whole-signal result to 1e-12.
+TEST(DspFilter, BlocksEqualWholeSignalOverManyBlocks) {
+  const Sos sos = design_butterworth(2, BandType::bandpass, {1, 1000}, 20625);
+  const Index n = 1500000;
+  VectorXd x = splitmix(7, n);
+  double walk = 0;  // a random walk with offset: slow content the 1 Hz high-pass edge sees
+  for (Index i = 0; i < n; ++i) walk += 0.01 * x(i), x(i) += 5 + walk;
+  const VectorXd whole = filtfilt(sos, x);
+  ZeroPhaseFilter::Options o;
+  o.block = 65536;  // 23 blocks of the default overlap
+  o.threads = 2;
+  ZeroPhaseFilter probe(sos, 1, o);
+  EXPECT_GT(probe.overlap(), 100000);
+  const VectorXd y = stream_filtfilt(sos, x, o, 100000);
+  EXPECT_LE(max_err(y, whole), 1e-12 * peak(whole));
+  // The default block, 2 channels at once, 8 blocks and more.
+  const Sos hp = design_butterworth(4, BandType::highpass, {30}, 2667);
+  const Index m = 600000;
+  Eigen::MatrixXd xx(m, 2);
+  xx.col(0) = splitmix(8, m);
+  xx.col(1) = signal("drift", m, 2667, 9);
+  ZeroPhaseFilter f(hp, 2);
+  ASSERT_LT(8 * f.block(), m);
+  Eigen::MatrixXd yy(0, 2);
+  for (Index i = 0; i < m; i += 65536) {
+    f.push(xx.middleRows(i, std::min<Index>(65536, m - i)));
+    Eigen::MatrixXd t = f.take(), r(yy.rows() + t.rows(), 2);
+    r << yy, t;
+    yy = r;
+  }
+  f.finish();
+  Eigen::MatrixXd t = f.take(), r(yy.rows() + t.rows(), 2);
+  r << yy, t;
+  for (int c = 0; c < 2; ++c) {
+    const VectorXd w = filtfilt(hp, xx.col(c));
+    EXPECT_LE(max_err(r.col(c), w), 1e-12 * peak(w));
+  }
+}
+
+TEST(DspResample, MatchesScipyResamplePoly) {
+  auto cs = cases("resample");
+  ASSERT_GE(cs.size(), 8u);
+  for (const auto& w : cs) {
+    SCOPED_TRACE(w[2] + "/" + w[3] + " n " + w[5] + " beta " + w[7] + " half " + w[8]);
+    const long up = std::stol(w[2]), down = std::stol(w[3]);
+    const Index n = std::stol(w[5]);
+    const VectorXd x = signal(w[4], n, std::stod(w[1]), std::stoull(w[6]));
+    ResampleOptions o{std::stod(w[7]), std::stol(w[8])};
+    const VectorXd want = read_f64(w[9]);
+    const double tol = 1e-9 * peak(want);
+    EXPECT_LE(max_err(resample_poly(x, up, down, o), want), tol);
+    PolyphaseResampler r(up, down, 1, o, 2);
+    VectorXd y(0);
+    for (Index i = 0; i < n; i += 333) {
+      r.push(x.segment(i, std::min<Index>(333, n - i)));
+      Eigen::MatrixXd t = r.take();
+      VectorXd c(y.size() + t.rows());
+      c << y, t.col(0);
+      y = c;
+    }
+    r.finish();
+    Eigen::MatrixXd t = r.take();
+    VectorXd c(y.size() + t.rows());
+    c << y, t.col(0);
+    EXPECT_LE(max_err(c, want), tol);
+  }
+}
+
+TEST(DspResample, Factors) {
+  auto r = rational_factor(20625, 2667);
+  EXPECT_EQ(r.up, 889);
+  EXPECT_EQ(r.down, 6875);
+  r = rational_factor(500, 250);
+  EXPECT_EQ(r.up, 1);
+  EXPECT_EQ(r.down, 2);
+  EXPECT_THROW(rational_factor(20625, 2667.123), rtw::UsageError);
+  EXPECT_NO_THROW(rational_factor(100000, 1));
+  EXPECT_THROW(rational_factor(100001, 1), rtw::UsageError);
+  EXPECT_EQ(resample_length(5000, 889, 6875), 647);
+}
+
+TEST(DspIntegrate, MatchesScipyTrapezoidAndHighpass) {
+  auto cs = cases("integrate");
+  ASSERT_GE(cs.size(), 4u);
+  for (const auto& w : cs) {
+    SCOPED_TRACE(w[1] + " times " + w[3]);
+    const double rate = std::stod(w[1]);
+    const rtw::Domain d = w[2] == "time" ? rtw::Domain::time : rtw::Domain::space;
+    const Index n = std::stol(w[6]);
+    const VectorXd x = signal(w[5], n, rate, std::stoull(w[7]));
+    IntegrateOptions o;
+    o.times = std::stoi(w[3]);
+    o.cutoff = std::stod(w[4]);
+    const VectorXd want = read_f64(w[8]);
+    const double tol = 1e-9 * peak(want);
+    EXPECT_LE(max_err(integrate(x, rate, d, o), want), tol);
+    Integrator in(rate, d, 1, o, 2);
+    for (Index i = 0; i < n; i += 500) in.push(x.segment(i, std::min<Index>(500, n - i)));
+    in.finish();
+    EXPECT_LE(max_err(in.take().col(0), want), tol);
+  }
+}
+
+TEST(DspIntegrate, TrapezoidOfARampIsExact) {
+  // a = t: v = t^2 / 2 exactly under the trapezoidal rule for a linear function.
+  VectorXd a(101);
+  for (int i = 0; i <= 100; ++i) a(i) = i / 10.0;
+  VectorXd v = cumulative_trapezoid(a, 10.0);
+  EXPECT_NEAR(v(100), 50.0, 1e-12);
+  EXPECT_EQ(v(0), 0.0);
+}
+
+TEST(DspIntegrate, Units) {
+  EXPECT_EQ(integrated_unit("m/s^2", "s"), "m/s");
+  EXPECT_EQ(integrated_unit("m/s", "s"), "m");
+  EXPECT_EQ(integrated_unit("m/s2", "s"), "m/s");
+  EXPECT_EQ(integrated_unit("-", "s"), "s");
+  EXPECT_EQ(integrated_unit("g", "s"), "g*s");
+  EXPECT_EQ(integrated_unit("1/m", "m"), "1");
+}
+
+TEST(DspDomain, ToSpaceMatchesNumpyInterpAndCubicSpline) {
+  auto cs = cases("space");
+  ASSERT_GE(cs.size(), 4u);
+  for (const auto& w : cs) {
+    SCOPED_TRACE(w[1] + " decreasing " + w[6]);
+    const Index n = std::stol(w[2]);
+    const double rate = std::stod(w[3]), v = std::stod(w[4]);
+    const bool decreasing = w[6] == "1";
+    VectorXd p(n);
+    for (Index i = 0; i < n; ++i) {
+      const double t = static_cast<double>(i) / rate;
+      p(i) = decreasing ? 200.0 - (v * t + 0.3 * std::sin(0.7 * t))
+                        : 100.0 + v * t + 0.3 * std::sin(0.7 * t);
+    }
+    const VectorXd x = splitmix(std::stoull(w[7]), n);
+    ToSpaceOptions o;
+    o.spacing = std::stod(w[5]);
+    o.interp = parse_interp(w[1]);
+    SpaceSignal s = to_space(p, x, o);
+    EXPECT_NEAR(s.start, std::stod(w[8]), 1e-9);
+    EXPECT_LE(max_err(s.values.col(0), read_f64(w[9])), 1e-9 * peak(read_f64(w[9])));
+  }
+}
+
+TEST(DspDomain, MonotoneRule) {
+  VectorXd p(6);
+  p << 0.0, 0.001, 0.001, 0.003, 0.005, 0.010;  // a standstill at sample 2 is dropped
+  Eigen::MatrixXd x(6, 1);
+  x << 0, 1, 99, 3, 5, 10;  // x = 1000 p where kept
+  ToSpaceOptions o;
+  o.spacing = 0.002;
+  SpaceSignal s = to_space(p, x, o);
+  EXPECT_EQ(s.kept, 5);
+  ASSERT_EQ(s.values.rows(), 6);  // 0, 2, ..., 10 mm
+  for (Index i = 0; i < 6; ++i) EXPECT_NEAR(s.values(i, 0), 2.0 * i, 1e-9);
+  p(3) = 0.0005;  // moves back
+  EXPECT_THROW(to_space(p, x, o), rtw::DataError);
+  o.drop_reversals = true;
+  EXPECT_EQ(to_space(p, x, o).kept, 4);
+}
+
+TEST(DspDomain, ToTimeSamplesAtPositions) {
+  Eigen::MatrixXd prof(11, 1);
+  for (int i = 0; i <= 10; ++i) prof(i, 0) = 3.0 * (5.0 + i * 0.5);  // 3 * position
+  VectorXd pos(4);
+  pos << 5.0, 7.25, 6.1, 10.0;
+  Eigen::MatrixXd y = to_time(5.0, 2.0, prof, pos, Interp::linear);
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(y(i, 0), 3.0 * pos(i), 1e-12);
+  y = to_time(5.0, 2.0, prof, pos, Interp::cubic);
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(y(i, 0), 3.0 * pos(i), 1e-12);  // exact for a line
+  pos(1) = 11;
+  EXPECT_THROW(to_time(5.0, 2.0, prof, pos, Interp::linear), rtw::DataError);
+  EXPECT_EQ(to_time(5.0, 2.0, prof, pos, Interp::linear, 0.0)(1, 0), 0.0);
+}
