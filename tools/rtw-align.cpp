@@ -1,0 +1,84 @@
+// rtw-align: the trolley-measured reference profile onto the ABA time axis by cross-correlation.
+#include <iostream>
+
+#include "rtw/align.hpp"
+#include "rtw/cli.hpp"
+#include "rtw/error.hpp"
+
+namespace {
+
+const char* kUsage =
+    "Usage: rtw-align --reference REF [--channel ABA]... [--ref-channel NAME]... [options]\n"
+    "                 < aba.rtw > aligned.rtw\n"
+    "Estimates the shift between the vehicle's position and the reference profile's positions\n"
+    "by cross-correlating the double-integrated ABA with the reference on the reference's\n"
+    "distance grid, then adds the shifted reference, sampled at every ABA frame and band-passed\n"
+    "like the ABA, as new channels, trimmed to the span where both exist.\n";
+
+struct Options {
+  std::string input = "-", output = "-", reference, report;
+  rtw::align::AlignOptions align;
+  void register_on(rtw::cli::Parser& p) {
+    p.option("reference", &reference, "REF", "the reference profile (space domain), required");
+    p.option("channel", &align.channels, "ABA",
+             "ABA channel to align (repeatable; default aba_left and aba_right, or the first)");
+    p.option("ref-channel", &align.ref_channels, "NAME",
+             "reference channel for each --channel (default profile_SIDE, or the first)");
+    p.option("out-name", &align.out_names, "NAME",
+             "name of each added channel (default the reference channel's name)");
+    p.option("position", &align.position, "NAME", "position channel in m (default position)");
+    p.option("max-shift", &align.max_shift, "M", "largest shift searched, in m (default 5)");
+    p.option("wavelengths", 2, "MIN MAX",
+             "wavelength band (m) both are limited to for the correlation (default 0.1 3)",
+             [this](auto v) {
+               align.wavelength_min = rtw::cli::to_double("--wavelengths", v[0]);
+               align.wavelength_max = rtw::cli::to_double("--wavelengths", v[1]);
+             });
+    p.option("bandpass", 2, "LO HI",
+             "band-pass (Hz) of the aligned reference in the time domain (default 1 1000)",
+             [this](auto v) {
+               align.band_lo = rtw::cli::to_double("--bandpass", v[0]);
+               align.band_hi = rtw::cli::to_double("--bandpass", v[1]);
+             });
+    p.flag("per-channel", &align.per_channel, "estimate one shift per channel pair");
+    p.option("report", &report, "FILE", "write the shift, correlation and confidence as JSON");
+    p.input(&input);
+    p.output(&output);
+  }
+  void validate() const {
+    if (reference.empty()) throw rtw::UsageError("--reference REF is required");
+    if (!(align.max_shift > 0)) throw rtw::UsageError("--max-shift must be positive");
+    if (!(align.band_hi > align.band_lo) || !(align.band_lo > 0))
+      throw rtw::UsageError("--bandpass LO HI needs 0 < LO < HI");
+  }
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  rtw::cli::Tool tool("rtw-align", kUsage, argc, argv);
+  Options o;
+  o.register_on(tool.parser());
+  return tool.run([&] {
+    o.validate();
+    rtw::Input in(o.input), ref_in(o.reference);
+    rtw::StreamReader aba_reader(in), ref_reader(ref_in);
+    rtw::Signal aba{aba_reader.header(), aba_reader.read_all()};
+    rtw::Signal ref{ref_reader.header(), ref_reader.read_all()};
+    rtw::align::AlignReport report;
+    rtw::Signal out = rtw::align::align(aba, in.name(), ref, ref_in.name(), o.align, report);
+    if (report.low_confidence)
+      std::cerr << "rtw-align: warning: " << in.name() << ": low confidence in the shift ("
+                << report.pairs[0].shift.confidence << " < " << rtw::align::kLowConfidence
+                << ")\n";
+    out.header.add_history(tool.command_line());
+    rtw::Output result(o.output);
+    std::optional<rtw::Output> report_file;
+    if (!o.report.empty()) report_file.emplace(o.report);
+    rtw::StreamWriter writer(result, out.header);
+    writer.write(out.frames);
+    if (report_file) report_file->write(report.json());
+    result.commit();
+    if (report_file) report_file->commit();
+  });
+}
