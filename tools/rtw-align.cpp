@@ -69,8 +69,7 @@ int main(int argc, char** argv) {
     rtw::Signal out = rtw::align::align(aba, in.name(), ref, ref_in.name(), o.align, report);
     if (report.low_confidence)
       std::cerr << "rtw-align: warning: " << in.name() << ": low confidence in the shift ("
-                << report.pairs[0].shift.confidence << " < " << rtw::align::kLowConfidence
-                << ")\n";
+                << report.pairs[0].shift.confidence << " < " << rtw::align::kLowConfidence << ")\n";
     out.header.add_history(tool.command_line());
     rtw::Output result(o.output);
     std::optional<rtw::Output> report_file;

@@ -44,11 +44,11 @@ struct AlignOptions {
   std::vector<std::string> ref_channels;  // reference channel of each; default by matching side
   std::vector<std::string> out_names;     // names of the added channels; default ref_channels
   std::string position = "position";
-  double max_shift = 5;                         // m
+  double max_shift = 5;                             // m
   double wavelength_min = 0.1, wavelength_max = 3;  // correlation band (m)
-  double band_lo = 1, band_hi = 1000;           // time-domain band-pass of the result (Hz)
-  int order = 2;                                // Butterworth order of both filters
-  bool per_channel = false;                     // one shift per channel pair
+  double band_lo = 1, band_hi = 1000;               // time-domain band-pass of the result (Hz)
+  int order = 2;                                    // Butterworth order of both filters
+  bool per_channel = false;                         // one shift per channel pair
 };
 
 struct PairReport {
@@ -70,7 +70,6 @@ struct AlignReport {
 // paper's section 3.2 (see rtw-align(1)) and returns the ABA stream, trimmed to where both
 // exist, with the aligned, band-passed reference channels added. Throws DataError.
 Signal align(const Signal& aba, const std::string& aba_source, const Signal& reference,
-             const std::string& reference_source, const AlignOptions& options,
-             AlignReport& report);
+             const std::string& reference_source, const AlignOptions& options, AlignReport& report);
 
 }  // namespace rtw::align

@@ -51,17 +51,17 @@ std::vector<Pair> choose_pairs(const Header& aba, const std::string& aba_src, co
                                                                   : ref.names()[0]);
     }
   }
-  if (refs.size() != chans.size())
-    throw UsageError("give one --ref-channel per --channel");
+  if (refs.size() != chans.size()) throw UsageError("give one --ref-channel per --channel");
   if (!o.out_names.empty() && o.out_names.size() != chans.size())
     throw UsageError("give one --out-name per --channel");
   std::vector<Pair> pairs;
   for (std::size_t i = 0; i < chans.size(); ++i) {
-    std::string out = o.out_names.empty() ? ref.names()[find_channel(ref, refs[i], ref_src)]
-                                          : o.out_names[i];
+    std::string out =
+        o.out_names.empty() ? ref.names()[find_channel(ref, refs[i], ref_src)] : o.out_names[i];
     if (has(aba, out))
       throw DataError(aba_src, "already has a channel '" + out + "' (choose --out-name)");
-    pairs.push_back({find_channel(aba, chans[i], aba_src), find_channel(ref, refs[i], ref_src), out});
+    pairs.push_back(
+        {find_channel(aba, chans[i], aba_src), find_channel(ref, refs[i], ref_src), out});
   }
   return pairs;
 }
@@ -74,6 +74,18 @@ void check_inputs(const Signal& aba, const std::string& aba_src, const Signal& r
     throw DataError(ref_src, "the reference must be in the space domain (a trolley profile)");
   if (aba.frames.rows() < 16) throw DataError(aba_src, "too few samples to align");
   if (ref.frames.rows() < 16) throw DataError(ref_src, "too few samples to align");
+}
+
+// The double integration's drift high-pass leaves transients at both ends of the journey; a
+// cosine taper over the outer 15 % on each side keeps them out of the correlation.
+Eigen::VectorXd taper(Eigen::VectorXd x) {
+  const auto n = x.size(), edge = std::max<Eigen::Index>(1, n * 15 / 100);
+  for (Eigen::Index i = 0; i < edge; ++i) {
+    const double w = 0.5 - 0.5 * std::cos(M_PI * (i + 0.5) / edge);
+    x[i] *= w;
+    x[n - 1 - i] *= w;
+  }
+  return x;
 }
 
 Eigen::VectorXd bandlimit(const dsp::Sos& sos, const Eigen::VectorXd& x, const std::string& what) {
@@ -127,21 +139,25 @@ Signal align(const Signal& aba, const std::string& aba_src, const Signal& ref,
   std::vector<Eigen::VectorXd> signals, windows;
   Eigen::Index i0 = 0;
   for (std::size_t p = 0; p < pairs.size(); ++p) {
-    Eigen::VectorXd d = bandlimit(band, space.values.col(static_cast<Eigen::Index>(p)), aba_src + ": the journey");
+    Eigen::VectorXd d =
+        bandlimit(band, space.values.col(static_cast<Eigen::Index>(p)), aba_src + ": the journey");
     Eigen::VectorXd r = bandlimit(band, ref.frames.col(pairs[p].ref), ref_src + ": the reference");
     Eigen::VectorXd padded = Eigen::VectorXd::Zero(n + m);
-    padded.tail(n) = d.array() - d.mean();
+    padded.tail(n) = taper(d.array() - d.mean());
     signals.push_back(padded);
-    windows.push_back(reference_window(r, ref.header.start(), h, space.start, n, m, i0));
-    if (windows.back().cwiseAbs().maxCoeff() == 0)
+    const Eigen::Index nominal =
+        static_cast<Eigen::Index>(std::llround((space.start - ref.header.start()) / h));
+    if (nominal + n + m < 0 || nominal - m >= ref.frames.rows())
       throw DataError(ref_src + ": does not overlap the journey's positions (" +
-                      format_number(space.start) + " to " + format_number(space.start + (n - 1) * h) + " m)");
-    const Eigen::Index lo = std::clamp<Eigen::Index>(i0 - m, 0, ref.frames.rows() - 1),
-                       hi = std::clamp<Eigen::Index>(i0 + n + m, 0, ref.frames.rows() - 1);
+                      format_number(space.start) + " to " +
+                      format_number(space.start + (n - 1) * h) + " m)");
+    const Eigen::Index lo = std::clamp<Eigen::Index>(nominal - m, 0, ref.frames.rows() - 1),
+                       hi = std::clamp<Eigen::Index>(nominal + n + m, 0, ref.frames.rows() - 1);
     const auto raw = ref.frames.col(pairs[p].ref).segment(lo, hi - lo + 1);
     if (raw.maxCoeff() == raw.minCoeff())
       throw DataError(ref_src + ": channel " + ref.header.names()[pairs[p].ref] +
                       " is flat over the journey's span; nothing to correlate");
+    windows.push_back(reference_window(r, ref.header.start(), h, space.start, n, m, i0));
   }
   // Step 4: one shift from all pairs together, or one per pair.
   const double delta = ref.header.start() + static_cast<double>(i0) * h - space.start;
@@ -164,9 +180,9 @@ Signal align(const Signal& aba, const std::string& aba_src, const Signal& ref,
                                 pairs[p].out_name, shift_m, s});
   }
   report.shift_m = report.pairs[0].shift_m;
-  report.low_confidence = std::any_of(report.pairs.begin(), report.pairs.end(), [](const PairReport& p) {
-    return p.shift.confidence < kLowConfidence;
-  });
+  report.low_confidence =
+      std::any_of(report.pairs.begin(), report.pairs.end(),
+                  [](const PairReport& p) { return p.shift.confidence < kLowConfidence; });
 
   // Steps 5 and 6: the shifted reference at every frame's position, trimmed, band-passed.
   const double ref_lo = ref.header.start(), ref_hi = ref.header.axis(ref.frames.rows() - 1);
@@ -186,7 +202,8 @@ Signal align(const Signal& aba, const std::string& aba_src, const Signal& ref,
   const Eigen::Index kept = last - first + 1;
   const dsp::Sos time_band =
       dsp::design_butterworth(o.order, dsp::BandType::bandpass, {o.band_lo, o.band_hi}, rate);
-  if (kept <= dsp::default_padlen(time_band)) throw DataError(aba_src + ": the overlap is too short");
+  if (kept <= dsp::default_padlen(time_band))
+    throw DataError(aba_src + ": the overlap is too short");
   Signal out{aba.header, Frames(kept, aba.frames.cols() + static_cast<Eigen::Index>(pairs.size()))};
   out.frames.leftCols(aba.frames.cols()) = aba.frames.middleRows(first, kept);
   for (std::size_t p = 0; p < pairs.size(); ++p) {
@@ -194,7 +211,8 @@ Signal align(const Signal& aba, const std::string& aba_src, const Signal& ref,
     Eigen::VectorXd at = position.segment(first, kept).array() - pr.shift_m;
     Eigen::VectorXd sampled =
         dsp::to_time(ref_lo, ref_rate, ref.frames.col(pairs[p].ref), at, dsp::Interp::linear);
-    out.frames.col(aba.frames.cols() + static_cast<Eigen::Index>(p)) = dsp::filtfilt(time_band, sampled);
+    out.frames.col(aba.frames.cols() + static_cast<Eigen::Index>(p)) =
+        dsp::filtfilt(time_band, sampled);
     out.header.add_channel(pr.out_name, "m");
   }
   out.header.set_start(aba.header.axis(first));
@@ -221,7 +239,8 @@ std::string AlignReport::json() const {
     const auto& p = pairs[i];
     out << (i ? ", " : "") << "{\"channel\": " << json::quote(p.channel)
         << ", \"ref_channel\": " << json::quote(p.ref_channel)
-        << ", \"out_name\": " << json::quote(p.out_name) << ", \"shift_m\": " << json::number(p.shift_m)
+        << ", \"out_name\": " << json::quote(p.out_name)
+        << ", \"shift_m\": " << json::number(p.shift_m)
         << ", \"peak\": " << json::number(p.shift.peak)
         << ", \"confidence\": " << json::number(p.shift.confidence) << "}";
   }

@@ -27,7 +27,7 @@ struct Rail {
     double v = 0;
     for (std::size_t i = 0; i < a.size(); ++i) {
       double arg = k[i] * x + phi[i];
-      v += derivative == 0 ? a[i] * std::sin(arg)
+      v += derivative == 0   ? a[i] * std::sin(arg)
            : derivative == 1 ? a[i] * k[i] * std::cos(arg)
                              : -a[i] * k[i] * k[i] * std::sin(arg);
     }
@@ -57,7 +57,8 @@ Journey make_journey(double shift, bool decreasing, double noise, unsigned seed)
   for (Eigen::Index i = 0; i < n; ++i) {
     const double t = i / rate, w = 2 * M_PI / period;
     const double x = x0 + dir * (speed * t + wobble / w * std::sin(w * t));
-    const double v = dir * (speed + wobble * std::cos(w * t)), acc = -dir * wobble * w * std::sin(w * t);
+    const double v = dir * (speed + wobble * std::cos(w * t)),
+                 acc = -dir * wobble * w * std::sin(w * t);
     j.true_position.push_back(x);
     int c = 0;
     for (const Rail* r : {&left, &right})
@@ -112,10 +113,12 @@ TEST(Align, AlignedProfileFollowsTheTrueProfileAtEachFrame) {
   EXPECT_NEAR(report.pairs[1].shift_m, 1.5, 1e-3);
   // Reference sampled at true positions (before the band-pass) vs the output: frames in the
   // middle, where the band-pass edge effects are gone, agree closely in shape.
-  const Eigen::Index first = static_cast<Eigen::Index>(std::llround((out.header.start() - j.aba.header.start()) * 2667));
+  const Eigen::Index first =
+      static_cast<Eigen::Index>(std::llround((out.header.start() - j.aba.header.start()) * 2667));
   Rail left(3);
   Eigen::VectorXd truth(out.frames.rows()), got = out.frames.col(3);
-  for (Eigen::Index i = 0; i < truth.size(); ++i) truth[i] = left.height(j.true_position[first + i]);
+  for (Eigen::Index i = 0; i < truth.size(); ++i)
+    truth[i] = left.height(j.true_position[first + i]);
   Eigen::VectorXd tc = truth.array() - truth.mean(), gc = got.array() - got.mean();
   EXPECT_GT(tc.dot(gc) / (tc.norm() * gc.norm()), 0.99);
 }
@@ -131,7 +134,8 @@ TEST(Align, ErrorsNameTheProblem) {
     }
     return std::string();
   };
-  EXPECT_NE(message(j.aba, j.reference, {.max_shift = 0.5}).find("--max-shift limit"), std::string::npos);
+  EXPECT_NE(message(j.aba, j.reference, {.max_shift = 0.5}).find("--max-shift limit"),
+            std::string::npos);
   Signal flat = j.reference;
   flat.frames.setConstant(1e-3);
   EXPECT_NE(message(j.aba, flat, {}).find("flat"), std::string::npos);
