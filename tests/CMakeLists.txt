@@ -28,3 +28,6 @@ target_link_libraries(test_dependencies PRIVATE ${RTW_SUNDIALS_TARGETS} ${RTW_NL
 
 
 rtw_add_unit_test(test_dsp unit/test_dsp.cpp)
+rtw_add_program_test(filter)
+rtw_add_program_test(resample)
+rtw_add_program_test(integrate)

@@ -117,10 +117,46 @@ def space_case(interp, n, rate, v, spacing, decreasing, seed):
                                                        seed, k0 * spacing, save(y)))
 
 
+def program_vectors():
+    """Inputs and SciPy outputs for tests/programs/{filter,resample,integrate}.sh: a CSV stream
+    (aba, position) at 2 667 Hz and raw f64 outputs; prog_peaks.txt holds each output's peak."""
+    rate, n = 2667.0, 1000
+    t = np.arange(n) / rate
+    aba = splitmix(100, n) + 0.5 * chirp(n, rate, 1.0, 900.0)
+    pos = 100.0 + 2.0 * t + 0.01 * np.sin(5 * t)
+    with open(os.path.join(OUT, "prog_in.csv"), "w") as f:
+        f.write("aba,position\n")
+        for a, p in zip(aba, pos):
+            f.write("%r,%r\n" % (a, p))
+    peaks = []
+
+    def out(name, y):
+        np.asarray(y, dtype="<f8").tofile(os.path.join(OUT, name + ".f64"))
+        peaks.append("%s %r %d" % (name, float(np.abs(y).max()), len(y)))
+
+    bp = sig.butter(2, [1.0, 1000.0], "bandpass", fs=rate, output="sos")
+    out("prog_filter", sig.sosfiltfilt(bp, aba))
+    out("prog_filter_even", sig.sosfiltfilt(bp, aba, padtype="even", padlen=40))
+    out("prog_filter_causal", sig.sosfilt(sig.butter(4, 300.0, "lowpass", fs=rate, output="sos"),
+                                          aba))
+    out("prog_resample", sig.resample_poly(aba, 500, 2667))
+    hp = sig.butter(2, 1.0, "highpass", fs=rate, output="sos")
+    v = sig.sosfiltfilt(hp, si.cumulative_trapezoid(aba, dx=1 / rate, initial=0))
+    out("prog_integrate1", v)
+    out("prog_integrate2", sig.sosfiltfilt(hp, si.cumulative_trapezoid(v, dx=1 / rate, initial=0)))
+    k0 = np.ceil(pos[0] / 0.002 - 1e-9)
+    k1 = np.floor(pos[-1] / 0.002 + 1e-9)
+    grid = (k0 + np.arange(int(k1 - k0) + 1)) * 0.002
+    out("prog_space", np.interp(grid, pos, aba))
+    peaks.append("prog_space_start %r 0" % (k0 * 0.002))
+    with open(os.path.join(OUT, "prog_peaks.txt"), "w") as f:
+        f.write("\n".join(peaks) + "\n")
+
+
 def main():
     os.makedirs(OUT, exist_ok=True)
     for f in os.listdir(OUT):
-        if f.endswith(".f64"):
+        if f.endswith(".f64") and f.startswith("v"):
             os.remove(os.path.join(OUT, f))
     # The paper's filter and rates: 20 625 Hz, 2 667 Hz, and 500 samples per metre.
     filt_case(2, "bandpass", [1.0, 1000.0], 20625.0, "random", 1500, 1)
@@ -173,6 +209,7 @@ def main():
     space_case("cubic", 2000, 1000.0, 2.0, 0.002, False, 94)
     space_case("linear", 1500, 1000.0, 1.5, 0.002, True, 95)
     space_case("cubic", 1500, 1000.0, 1.5, 0.004, True, 96)
+    program_vectors()
     with open(os.path.join(OUT, "cases.txt"), "w") as f:
         f.write("# made by tools/make_golden_dsp.py with SciPy %s, NumPy %s\n" %
                 (scipy.__version__, np.__version__))

@@ -511,17 +511,21 @@ void ZeroPhaseFilter::run(bool final) {
   const Eigen::Index avail = base_ + static_cast<Eigen::Index>(buf_.empty() ? 0 : buf_[0].size());
   std::vector<Job> jobs;
   Eigen::Index k = next_block_;
+  // Every job filters the same span length (block + 2 overlap, or the whole signal if shorter)
+  // so that jobs fill the lanes together: the first starts at 0 (exactly SciPy's start), the
+  // last ends at the end (SciPy's end), the others have an overlap on both sides.
+  const Eigen::Index span = block_ + 2 * overlap_;
   for (;; ++k) {
     const Eigen::Index a = k * block_;
     if (final) {
       if (a >= total_) break;
-      const Eigen::Index b = std::min(a + block_, total_);
-      jobs.push_back(
-          {0, std::max<Eigen::Index>(0, a - overlap_), std::min(b + overlap_, total_), a, b});
+      const Eigen::Index len = std::min(span, total_);
+      const Eigen::Index s = std::clamp<Eigen::Index>(a - overlap_, 0, total_ - len);
+      jobs.push_back({0, s, s + len, a, std::min(a + block_, total_)});
     } else {
-      const Eigen::Index b = a + block_;
-      if (b + overlap_ > avail) break;
-      jobs.push_back({0, std::max<Eigen::Index>(0, a - overlap_), b + overlap_, a, b});
+      const Eigen::Index s = std::max<Eigen::Index>(0, a - overlap_);
+      if (s + span > avail) break;
+      jobs.push_back({0, s, s + span, a, a + block_});
     }
   }
   // Wait for a full batch (every lane of every thread busy) unless this is the end.
@@ -564,26 +568,25 @@ void ZeroPhaseFilter::run_jobs(const std::vector<Job>& jobs) {
     while (m < kLanes && j + m < jobs.size() && jobs[j + m].channel == jobs[j].channel &&
            jobs[j + m].e - jobs[j + m].s == jobs[j].e - jobs[j].s)
       ++m;
-    if (m == kLanes)
-      tasks.push_back({j, m}), j += m;
-    else
-      tasks.push_back({j, 1}), j += 1;
+    tasks.push_back({j, m});  // lanes beyond m repeat the first job, their output unused
+    j += m;
   }
   auto do_task = [&](const Task& t, std::vector<double>& work) {
     const Job& j0 = jobs[t.first];
     const Eigen::Index len = j0.e - j0.s;
-    const int w = static_cast<int>(t.count);
-    work.resize(static_cast<std::size_t>(len * w));
-    for (int l = 0; l < w; ++l) {
-      const Job& j = jobs[t.first + l];
+    const int lanes = t.count == 1 ? 1 : kLanes;  // a lone job: no lanes to fill
+    work.resize(static_cast<std::size_t>(len * lanes));
+    for (int l = 0; l < lanes; ++l) {
+      const Job& j = jobs[t.first + (l < static_cast<int>(t.count) ? l : 0)];
       const double* src = buf_[j.channel].data() + (j.s - base_);
-      for (Eigen::Index i = 0; i < len; ++i) work[i * w + l] = src[i];
+      for (Eigen::Index i = 0; i < len; ++i) work[i * lanes + l] = src[i];
     }
-    if (w == kLanes)
+    if (lanes == kLanes)
       filtfilt_lanes<kLanes>(sos_, zi_, work.data(), len);
     else
       filtfilt_lanes<1>(sos_, zi_, work.data(), len);
-    for (int l = 0; l < w; ++l) {
+    const int w = lanes;
+    for (int l = 0; l < static_cast<int>(t.count); ++l) {
       const Job& j = jobs[t.first + l];
       const Eigen::Index from = std::max(j.a, lo), to = std::min(j.b, hi);
       double* dst = out_[j.channel].data() + dest[t.first + l];
@@ -591,19 +594,18 @@ void ZeroPhaseFilter::run_jobs(const std::vector<Job>& jobs) {
     }
   };
   const int nthreads = std::min<int>(threads_, static_cast<int>(tasks.size()));
+  work_.resize(std::max(1, nthreads));  // kept between batches: no fresh pages each time
   if (nthreads <= 1) {
-    std::vector<double> work;
-    for (const auto& t : tasks) do_task(t, work);
+    for (const auto& t : tasks) do_task(t, work_[0]);
     return;
   }
   std::atomic<std::size_t> next{0};
-  auto worker = [&] {
-    std::vector<double> work;
-    for (std::size_t i; (i = next++) < tasks.size();) do_task(tasks[i], work);
+  auto worker = [&](int id) {
+    for (std::size_t i; (i = next++) < tasks.size();) do_task(tasks[i], work_[id]);
   };
   std::vector<std::thread> pool;
-  for (int i = 1; i < nthreads; ++i) pool.emplace_back(worker);
-  worker();
+  for (int i = 1; i < nthreads; ++i) pool.emplace_back(worker, i);
+  worker(0);
   for (auto& th : pool) th.join();
 }
 

@@ -112,8 +112,9 @@ class ZeroPhaseFilter {
   Eigen::Index next_block_ = 0;  // first output block not yet computed
   Eigen::Index total_ = -1;      // extended length, known after finish()
   bool left_done_ = false, finished_ = false;
-  std::vector<std::vector<double>> buf_;  // extended input per channel, from base_
-  std::vector<std::vector<double>> out_;  // finished output per channel
+  std::vector<std::vector<double>> buf_;   // extended input per channel, from base_
+  std::vector<std::vector<double>> out_;   // finished output per channel
+  std::vector<std::vector<double>> work_;  // lane buffers, one per thread
 };
 
 // Causal streaming filter (sosfilt with zero initial state, state carried across blocks).

@@ -1,0 +1,21 @@
+# rtw-integrate against SciPy (cumulative_trapezoid + sosfiltfilt high-pass), units, bad input.
+source "$RTW_SOURCE/tests/programs/dsp_lib.sh"
+
+check rtw-integrate -i in.rtw -o v.rtw
+close prog_integrate1 v.rtw aba 1e-9 2667
+rtw-info v.rtw | grep -q 'units: m/s m$' || die "units after one integration"
+rtw-compare v.rtw in.rtw --channel position --json | grep -q '"max_abs_error": 0,' ||
+  die "the position channel was changed"
+check rtw-integrate --times 2 --channel aba -i in.rtw -o d.rtw
+close prog_integrate2 d.rtw aba 1e-9 2667
+rtw-info d.rtw | grep -q 'units: m m$' || die "units after two integrations"
+
+fails 2 '--times must be 1 or 2' rtw-integrate --times 3 -i in.rtw -o out.rtw
+no_file out.rtw
+fails 2 'Nyquist' rtw-integrate --highpass 5000 -i in.rtw -o out.rtw
+no_file out.rtw
+printf 'aba\n1\nnan\n' >nan.csv
+check rtw-convert --from csv --rate 100 -i nan.csv -o nan.rtw
+fails 1 'nan.rtw' rtw-integrate -i nan.rtw -o out.rtw
+no_file out.rtw
+exit 0
