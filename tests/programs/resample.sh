@@ -46,6 +46,7 @@ fails 1 'goback.rtw: position is not monotone: sample 3 ' \
 no_file out.rtw
 check rtw-resample --to-space --position position --drop-reversals -i goback.rtw -o out.rtw
 [ "$(frames out.rtw)" = 5 ] || die "drop-reversals frames"  # 0, 2, 4, 6, 8 mm
+rm out.rtw
 printf 'aba,position\n1,0\nnan,0.004\n' >nan.csv
 check rtw-convert --from csv --rate 100 -i nan.csv -o nan.rtw
 fails 1 'nan.rtw' rtw-resample --rate 50 -i nan.rtw -o out.rtw
