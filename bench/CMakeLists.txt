@@ -1,1 +1,4 @@
 
+find_package(benchmark REQUIRED)
+add_executable(bench_dsp bench_dsp.cpp)
+target_link_libraries(bench_dsp PRIVATE rtw::rtw benchmark::benchmark)

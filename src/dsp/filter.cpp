@@ -245,40 +245,90 @@ Eigen::Index count_zero(const Sos& sos, int col) {
   return (sos.col(col).array() == 0).count();
 }
 
+}  // namespace
+
+// The recursion of one pass, prepared from the sections. A section whose poles lie in the
+// right half of the z-plane (-a1 > 0: every low and moderate cut-off) runs in delta form: with
+// z = 1 + delta, the states are accumulators s += (beta1 x - alpha1 y + s2) with
+// alpha1 = 2 + a1, alpha2 = 1 + a1 + a2 (exact in floating point for such a1, a2, so the
+// transfer function is SciPy's to the last bit of its coefficients). The transposed direct
+// form II that SciPy uses amplifies rounding by ~1 / ((1 - r) theta^2) for poles near z = 1
+// (1 Hz at 20 625 Hz): ~1e-11 of the peak in double, enough to make a block and the whole
+// signal differ by that much. The delta form keeps rounding at ~1e-14 and block and whole
+// signal agree to ~1e-15. Other sections (poles near z = -1) keep direct form II transposed.
+struct Kernel {
+  int ns = 0;
+  double c[kMaxSections][5];  // b0 b1 b2 a1 a2, or beta0 beta1 beta2 alpha1 alpha2
+  double u[kMaxSections][2];  // states in the steady state of a unit step (sosfilt_zi)
+  bool delta[kMaxSections];
+};
+
+namespace {
+
+Kernel make_kernel(const Sos& sos) {
+  Kernel k;
+  k.ns = static_cast<int>(sos.rows());
+  const Zi zi = sosfilt_zi(sos);
+  double scale = 1;  // DC gain of the sections before this one
+  for (int s = 0; s < k.ns; ++s) {
+    const double a0 = sos(s, 3);
+    const double b0 = sos(s, 0) / a0, b1 = sos(s, 1) / a0, b2 = sos(s, 2) / a0;
+    const double a1 = sos(s, 4) / a0, a2 = sos(s, 5) / a0;
+    const double alpha1 = 2 + a1, alpha2 = (1 + a1) + a2;
+    k.delta[s] = -a1 > 0 && alpha2 != 0;
+    if (k.delta[s]) {
+      const double beta0 = b0, beta1 = 2 * b0 + b1, beta2 = (b0 + b1) + b2;
+      k.c[s][0] = beta0, k.c[s][1] = beta1, k.c[s][2] = beta2, k.c[s][3] = alpha1,
+      k.c[s][4] = alpha2;
+      // Steady state for a constant input `scale`: s' = s.
+      const double g = beta2 / alpha2, y = g * scale;
+      k.u[s][0] = y - beta0 * scale;
+      k.u[s][1] = alpha1 * y - beta1 * scale;
+    } else {
+      k.c[s][0] = b0, k.c[s][1] = b1, k.c[s][2] = b2, k.c[s][3] = a1, k.c[s][4] = a2;
+      k.u[s][0] = zi(s, 0), k.u[s][1] = zi(s, 1);
+    }
+    scale *= (sos(s, 0) + sos(s, 1) + sos(s, 2)) / (sos(s, 3) + sos(s, 4) + sos(s, 5));
+  }
+  return k;
+}
+
 // Lane kernel: W independent signals interleaved (d[i * W + w]), each filtered forwards from
-// zi * its first sample and backwards from zi * its last forward output, exactly as
-// sosfiltfilt does on the extended signal. The W independent recursions hide the latency of
-// the serial dependency of each. The recursion runs in long double (64-bit mantissa): a
-// section with poles near z = 1 (a low cut-off, 1 Hz at 20 625 Hz) amplifies rounding in
-// double to ~1e-11 of the peak, which would make two computations of the same output (whole
-// signal, or a block after its overlap) differ by that much; in extended precision they agree
-// to ~1e-15 and both stay within rounding of SciPy's double result.
+// the steady state of its first sample and backwards from that of its last forward output, as
+// sosfiltfilt does on the extended signal. The W independent recursions fill the SIMD lanes
+// and hide the latency of the serial dependency of each.
 template <int W>
-void filtfilt_lanes(const Sos& sos, const Zi& zi, double* d, Eigen::Index n) {
-  using Real = long double;
-  const int ns = static_cast<int>(sos.rows());
-  Real z0[kMaxSections][W], z1[kMaxSections][W], c[kMaxSections][5];
-  for (int s = 0; s < ns; ++s)
-    for (int k = 0; k < 5; ++k) c[s][k] = sos(s, k < 3 ? k : k + 1);
+void filtfilt_lanes(const Kernel& k, double* d, Eigen::Index n) {
+  const int ns = k.ns;
+  alignas(64) double z0[kMaxSections][W], z1[kMaxSections][W];
   auto pass = [&](Eigen::Index first, Eigen::Index step) {
     const double* init = d + first * W;
     for (int s = 0; s < ns; ++s)
-      for (int w = 0; w < W; ++w)
-        z0[s][w] = Real(zi(s, 0)) * init[w], z1[s][w] = Real(zi(s, 1)) * init[w];
+      for (int w = 0; w < W; ++w) z0[s][w] = k.u[s][0] * init[w], z1[s][w] = k.u[s][1] * init[w];
     double* row = d + first * W;
     for (Eigen::Index i = 0; i < n; ++i, row += step * W) {
-      Real x[W];
+      alignas(64) double x[W];
       for (int w = 0; w < W; ++w) x[w] = row[w];
       for (int s = 0; s < ns; ++s) {
-        const Real b0 = c[s][0], b1 = c[s][1], b2 = c[s][2], a1 = c[s][3], a2 = c[s][4];
-        for (int w = 0; w < W; ++w) {
-          const Real xn = b0 * x[w] + z0[s][w];
-          z0[s][w] = b1 * x[w] - a1 * xn + z1[s][w];
-          z1[s][w] = b2 * x[w] - a2 * xn;
-          x[w] = xn;
+        const double b0 = k.c[s][0], b1 = k.c[s][1], b2 = k.c[s][2], a1 = k.c[s][3],
+                     a2 = k.c[s][4];
+        if (k.delta[s]) {
+          for (int w = 0; w < W; ++w) {
+            const double y = b0 * x[w] + z0[s][w];
+            z0[s][w] += b1 * x[w] - a1 * y + z1[s][w];
+            z1[s][w] += b2 * x[w] - a2 * y;
+            x[w] = y;
+          }
+        } else {
+          for (int w = 0; w < W; ++w) {
+            const double y = b0 * x[w] + z0[s][w];
+            z0[s][w] = b1 * x[w] - a1 * y + z1[s][w];
+            z1[s][w] = b2 * x[w] - a2 * y;
+            x[w] = y;
+          }
         }
       }
-      for (int w = 0; w < W; ++w) row[w] = static_cast<double>(x[w]);
+      for (int w = 0; w < W; ++w) row[w] = x[w];
     }
   };
   pass(0, 1);
@@ -425,7 +475,8 @@ Eigen::VectorXd filtfilt(const Sos& sos, Eigen::Ref<const Eigen::VectorXd> x, Pa
     ext(edge + n - 1 + k) = pad_value(pad.type, x(n - 1), x(n - 1 - k));
   }
   ext.segment(edge, n) = x;
-  filtfilt_lanes<1>(sos, sosfilt_zi(sos), ext.data(), ext.size());
+  const Kernel k = make_kernel(sos);
+  filtfilt_lanes<1>(k, ext.data(), ext.size());
   return ext.segment(edge, n);
 }
 
@@ -448,8 +499,9 @@ Eigen::Index settle_length(const Sos& sos, double tolerance) {
 // ---- ZeroPhaseFilter ----
 
 ZeroPhaseFilter::ZeroPhaseFilter(Sos sos, int channels, Options o)
-    : sos_(std::move(sos)), zi_(sosfilt_zi(sos_)), channels_(channels), pad_type_(o.pad.type) {
+    : sos_(std::move(sos)), channels_(channels), pad_type_(o.pad.type) {
   if (sos_.rows() > kMaxSections) throw UsageError("too many filter sections");
+  kernel_ = std::make_shared<Kernel>(make_kernel(sos_));
   padlen_ = effective_padlen(sos_, o.pad);
   overlap_ = o.overlap > 0 ? o.overlap : settle_length(sos_);
   block_ = o.block > 0 ? o.block : std::max<Eigen::Index>(4 * overlap_, 65536);
@@ -520,8 +572,10 @@ void ZeroPhaseFilter::run(bool final) {
     if (final) {
       if (a >= total_) break;
       const Eigen::Index len = std::min(span, total_);
-      const Eigen::Index s = std::clamp<Eigen::Index>(a - overlap_, 0, total_ - len);
-      jobs.push_back({0, s, s + len, a, std::min(a + block_, total_)});
+      // (Not before the samples still held: then this job's span is shorter, ending at the end.)
+      const Eigen::Index s =
+          std::max(std::clamp<Eigen::Index>(a - overlap_, 0, total_ - len), base_);
+      jobs.push_back({0, s, std::min(s + len, total_), a, std::min(a + block_, total_)});
     } else {
       const Eigen::Index s = std::max<Eigen::Index>(0, a - overlap_);
       if (s + span > avail) break;
@@ -582,9 +636,9 @@ void ZeroPhaseFilter::run_jobs(const std::vector<Job>& jobs) {
       for (Eigen::Index i = 0; i < len; ++i) work[i * lanes + l] = src[i];
     }
     if (lanes == kLanes)
-      filtfilt_lanes<kLanes>(sos_, zi_, work.data(), len);
+      filtfilt_lanes<kLanes>(*kernel_, work.data(), len);
     else
-      filtfilt_lanes<1>(sos_, zi_, work.data(), len);
+      filtfilt_lanes<1>(*kernel_, work.data(), len);
     const int w = lanes;
     for (int l = 0; l < static_cast<int>(t.count); ++l) {
       const Job& j = jobs[t.first + l];

@@ -193,6 +193,9 @@ TEST(DspFilter, BlocksEqualWholeSignalOverManyBlocks) {
   EXPECT_GT(probe.overlap(), 100000);
   const VectorXd y = stream_filtfilt(sos, x, o, 100000);
   EXPECT_LE(max_err(y, whole), 1e-12 * peak(whole));
+  // All at once with a longer overlap: the last block starts before the samples kept.
+  o.overlap = 2 * probe.overlap();
+  EXPECT_LE(max_err(stream_filtfilt(sos, x, o, n), whole), 1e-12 * peak(whole));
   // The default block, 2 channels at once, 8 blocks and more.
   const Sos hp = design_butterworth(4, BandType::highpass, {30}, 2667);
   const Index m = 600000;

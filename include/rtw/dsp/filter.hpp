@@ -7,10 +7,13 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <memory>
 #include <string>
 #include <vector>
 
 namespace rtw::dsp {
+
+struct Kernel;  // the prepared recursion (filter.cpp)
 
 // Second-order sections, one row per section: b0 b1 b2 a0 a1 a2 (a0 = 1), as SciPy's `sos`.
 using Sos = Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor>;
@@ -103,7 +106,7 @@ class ZeroPhaseFilter {
   void run_jobs(const std::vector<Job>& jobs);
 
   Sos sos_;
-  Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor> zi_;
+  std::shared_ptr<const Kernel> kernel_;
   int channels_, threads_;
   PadType pad_type_;
   Eigen::Index padlen_, overlap_, block_;
