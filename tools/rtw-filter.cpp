@@ -97,17 +97,24 @@ int main(int argc, char** argv) {
       zo.threads = o.threads;
       dsp::ZeroPhaseFilter f(sos, nch, zo);
       dsp::FrameQueue pending;  // frames whose filtered channels are not ready yet
+      // Frames wait in `pending` only when some channel passes through untouched.
+      const bool passthrough = static_cast<int>(cols.size()) < h.channels();
       auto emit = [&] {
-        Eigen::MatrixXd y = f.take();
-        if (!y.rows()) return;
-        rtw::Frames frames = pending.pop(y.rows(), h.channels());
-        dsp::scatter(y, cols, frames);
-        writer.write(frames);
+        const Eigen::Index ready = f.ready();
+        for (Eigen::Index i = 0; i < ready; i += rtw::kBlockFrames) {
+          const Eigen::Index n = std::min(rtw::kBlockFrames, ready - i);
+          rtw::Frames frames = passthrough ? pending.pop(n, h.channels())
+                                           : rtw::Frames(n, h.channels());
+          for (int k = 0; k < nch; ++k)
+            frames.col(cols[k]) = Eigen::Map<const Eigen::VectorXd>(f.output(k) + i, n);
+          writer.write(frames);
+        }
+        f.drop_output();
       };
       try {
         while (reader.read(block)) {
           f.push(dsp::gather(block, cols));
-          pending.push(block);
+          if (passthrough) pending.push(block);
           emit();
         }
         f.finish();

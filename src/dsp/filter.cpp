@@ -3,6 +3,10 @@
 // so that the numbers agree with a user's SciPy script to rounding.
 #include "rtw/dsp/filter.hpp"
 
+#include <sys/mman.h>
+
+#include <cstdlib>
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -498,6 +502,27 @@ Eigen::Index settle_length(const Sos& sos, double tolerance) {
 
 // ---- ZeroPhaseFilter ----
 
+namespace detail {
+
+void* big_alloc(std::size_t bytes) {
+  constexpr std::size_t kHuge = std::size_t{2} << 20;
+  void* p;
+  if (bytes >= 2 * kHuge) {
+    p = std::aligned_alloc(kHuge, (bytes + kHuge - 1) / kHuge * kHuge);
+#ifdef MADV_HUGEPAGE
+    if (p) madvise(p, bytes, MADV_HUGEPAGE);  // advice only: failure is harmless
+#endif
+  } else {
+    p = std::malloc(bytes ? bytes : 1);
+  }
+  if (!p) throw std::bad_alloc();
+  return p;
+}
+
+void big_free(void* p) noexcept { std::free(p); }
+
+}  // namespace detail
+
 ZeroPhaseFilter::ZeroPhaseFilter(Sos sos, int channels, Options o)
     : sos_(std::move(sos)), channels_(channels), pad_type_(o.pad.type) {
   if (sos_.rows() > kMaxSections) throw UsageError("too many filter sections");
@@ -506,7 +531,7 @@ ZeroPhaseFilter::ZeroPhaseFilter(Sos sos, int channels, Options o)
   overlap_ = o.overlap > 0 ? o.overlap : settle_length(sos_);
   block_ = o.block > 0 ? o.block : std::max<Eigen::Index>(4 * overlap_, 65536);
   threads_ = o.threads > 0 ? o.threads : std::max(1u, std::thread::hardware_concurrency());
-  buf_.assign(channels_, std::vector<double>(padlen_, 0.0));
+  buf_.assign(channels_, detail::BigVector(padlen_, 0.0));
   out_.assign(channels_, {});
 }
 
@@ -625,7 +650,7 @@ void ZeroPhaseFilter::run_jobs(const std::vector<Job>& jobs) {
     tasks.push_back({j, m});  // lanes beyond m repeat the first job, their output unused
     j += m;
   }
-  auto do_task = [&](const Task& t, std::vector<double>& work) {
+  auto do_task = [&](const Task& t, detail::BigVector& work) {
     const Job& j0 = jobs[t.first];
     const Eigen::Index len = j0.e - j0.s;
     const int lanes = t.count == 1 ? 1 : kLanes;  // a lone job: no lanes to fill

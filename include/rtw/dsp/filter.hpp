@@ -15,6 +15,24 @@ namespace rtw::dsp {
 
 struct Kernel;  // the prepared recursion (filter.cpp)
 
+namespace detail {
+// Allocator for the block buffers (tens of MB): large ones on 2 MB boundaries and advised as
+// transparent huge pages, so that first touching them costs ~1/500 of the page faults.
+void* big_alloc(std::size_t bytes);
+void big_free(void* p) noexcept;
+template <class T>
+struct BigAllocator {
+  using value_type = T;
+  BigAllocator() = default;
+  template <class U>
+  BigAllocator(const BigAllocator<U>&) {}
+  T* allocate(std::size_t n) { return static_cast<T*>(big_alloc(n * sizeof(T))); }
+  void deallocate(T* p, std::size_t) noexcept { big_free(p); }
+  bool operator==(const BigAllocator&) const { return true; }
+};
+using BigVector = std::vector<double, BigAllocator<double>>;
+}  // namespace detail
+
 // Second-order sections, one row per section: b0 b1 b2 a0 a1 a2 (a0 = 1), as SciPy's `sos`.
 using Sos = Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor>;
 
@@ -91,6 +109,12 @@ class ZeroPhaseFilter {
   void finish();
   // Returns and removes the output frames ready so far (in order; all of them after finish()).
   Eigen::MatrixXd take();
+  // The same without a copy: ready() frames of channel c at output(c); then drop_output().
+  Eigen::Index ready() const { return channels_ ? static_cast<Eigen::Index>(out_[0].size()) : 0; }
+  const double* output(int c) const { return out_[c].data(); }
+  void drop_output() {
+    for (auto& o : out_) o.clear();
+  }
   Eigen::Index overlap() const { return overlap_; }
   Eigen::Index block() const { return block_; }
   Eigen::Index padlen() const { return padlen_; }
@@ -115,9 +139,9 @@ class ZeroPhaseFilter {
   Eigen::Index next_block_ = 0;  // first output block not yet computed
   Eigen::Index total_ = -1;      // extended length, known after finish()
   bool left_done_ = false, finished_ = false;
-  std::vector<std::vector<double>> buf_;   // extended input per channel, from base_
-  std::vector<std::vector<double>> out_;   // finished output per channel
-  std::vector<std::vector<double>> work_;  // lane buffers, one per thread
+  std::vector<detail::BigVector> buf_;   // extended input per channel, from base_
+  std::vector<detail::BigVector> out_;   // finished output per channel
+  std::vector<detail::BigVector> work_;  // lane buffers, one per thread
 };
 
 // Causal streaming filter (sosfilt with zero initial state, state carried across blocks).
