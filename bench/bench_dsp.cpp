@@ -2,6 +2,7 @@
 // ratios against SciPy and cat: bench/dsp_vs_scipy.sh.
 #include <benchmark/benchmark.h>
 
+#include "rtw/dsp/channels.hpp"
 #include "rtw/dsp/filter.hpp"
 #include "rtw/dsp/resample.hpp"
 
@@ -21,20 +22,25 @@ void BM_ZeroPhaseBandpass(benchmark::State& state) {
   for (auto _ : state) {
     rtw::dsp::ZeroPhaseFilter f(sos, 1, o);
     for (Eigen::Index i = 0; i < kSamples; i += 65536)
-      f.push(signal().segment(i, std::min<Eigen::Index>(65536, kSamples - i))), f.take();
+      f.push(signal().segment(i, std::min<Eigen::Index>(65536, kSamples - i))), f.drop_output();
     f.finish();
-    benchmark::DoNotOptimize(f.take());
+    benchmark::DoNotOptimize(f.ready());
   }
   state.SetItemsProcessed(state.iterations() * kSamples);
 }
-BENCHMARK(BM_ZeroPhaseBandpass)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(2);
+BENCHMARK(BM_ZeroPhaseBandpass)
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(2)
+    ->UseRealTime();
 
 void BM_WholeSignalFiltfilt(benchmark::State& state) {
   const auto sos = rtw::dsp::design_butterworth(2, rtw::dsp::BandType::bandpass, {1, 1000}, 20625);
   for (auto _ : state) benchmark::DoNotOptimize(rtw::dsp::filtfilt(sos, signal()));
   state.SetItemsProcessed(state.iterations() * kSamples);
 }
-BENCHMARK(BM_WholeSignalFiltfilt)->Unit(benchmark::kMillisecond)->Iterations(2);
+BENCHMARK(BM_WholeSignalFiltfilt)->Unit(benchmark::kMillisecond)->Iterations(2)->UseRealTime();
 
 void BM_Causal(benchmark::State& state) {
   const auto sos = rtw::dsp::design_butterworth(2, rtw::dsp::BandType::bandpass, {1, 1000}, 20625);
@@ -46,7 +52,7 @@ void BM_Causal(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations() * kSamples);
 }
-BENCHMARK(BM_Causal)->Unit(benchmark::kMillisecond)->Iterations(2);
+BENCHMARK(BM_Causal)->Unit(benchmark::kMillisecond)->Iterations(2)->UseRealTime();
 
 void BM_Resample20625To2667(benchmark::State& state) {
   for (auto _ : state) {
@@ -58,8 +64,18 @@ void BM_Resample20625To2667(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations() * kSamples);
 }
-BENCHMARK(BM_Resample20625To2667)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(2);
+BENCHMARK(BM_Resample20625To2667)
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(2)
+    ->UseRealTime();
 
 }  // namespace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  rtw::dsp::keep_freed_memory();  // as the programs do
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+}

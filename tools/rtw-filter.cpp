@@ -103,8 +103,8 @@ int main(int argc, char** argv) {
         const Eigen::Index ready = f.ready();
         for (Eigen::Index i = 0; i < ready; i += rtw::kBlockFrames) {
           const Eigen::Index n = std::min(rtw::kBlockFrames, ready - i);
-          rtw::Frames frames = passthrough ? pending.pop(n, h.channels())
-                                           : rtw::Frames(n, h.channels());
+          rtw::Frames frames =
+              passthrough ? pending.pop(n, h.channels()) : rtw::Frames(n, h.channels());
           for (int k = 0; k < nch; ++k)
             frames.col(cols[k]) = Eigen::Map<const Eigen::VectorXd>(f.output(k) + i, n);
           writer.write(frames);

@@ -314,8 +314,7 @@ void filtfilt_lanes(const Kernel& k, double* d, Eigen::Index n) {
       alignas(64) double x[W];
       for (int w = 0; w < W; ++w) x[w] = row[w];
       for (int s = 0; s < ns; ++s) {
-        const double b0 = k.c[s][0], b1 = k.c[s][1], b2 = k.c[s][2], a1 = k.c[s][3],
-                     a2 = k.c[s][4];
+        const double b0 = k.c[s][0], b1 = k.c[s][1], b2 = k.c[s][2], a1 = k.c[s][3], a2 = k.c[s][4];
         if (k.delta[s]) {
           for (int w = 0; w < W; ++w) {
             const double y = b0 * x[w] + z0[s][w];
@@ -519,7 +518,9 @@ void* big_alloc(std::size_t bytes) {
   return p;
 }
 
-void big_free(void* p) noexcept { std::free(p); }
+void big_free(void* p) noexcept {
+  std::free(p);
+}
 
 }  // namespace detail
 
@@ -608,7 +609,8 @@ void ZeroPhaseFilter::run(bool final) {
     }
   }
   // Wait for a full batch (every lane of every thread busy) unless this is the end.
-  if (jobs.empty() || (!final && static_cast<int>(jobs.size()) < kLanes * threads_)) return;
+  if (jobs.empty() || (!final && static_cast<int>(jobs.size()) * channels_ < kLanes * threads_))
+    return;
   std::vector<Job> all;
   for (int c = 0; c < channels_; ++c)
     for (Job j : jobs) j.channel = c, all.push_back(j);

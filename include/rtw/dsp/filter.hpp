@@ -70,10 +70,12 @@ int default_padlen(const Sos& sos);
 // The pad length used for `pad` (0 for PadType::none).
 int effective_padlen(const Sos& sos, const PadOptions& pad);
 
-// Zero-phase forward-backward filtering of a whole signal, exactly scipy.signal.sosfiltfilt:
-// the signal is extended by padlen samples at each end (odd/even/constant), filtered forwards
-// from sosfilt_zi * first sample, backwards from sosfilt_zi * last forward output, and the pads
-// removed. Throws DataError if x.size() <= padlen (as SciPy refuses it).
+// Zero-phase forward-backward filtering of a whole signal, as scipy.signal.sosfiltfilt: the
+// signal is extended by padlen samples at each end (odd/even/constant), filtered forwards
+// from the steady state (sosfilt_zi) of the first sample, backwards from that of the last
+// forward output, and the pads removed. The recursion runs in delta form for sections with
+// poles near z = 1 (see filter.cpp), so it is more accurate than SciPy's; the two agree to
+// ~1e-11 of the peak (tested at 1e-9). Throws DataError if x.size() <= padlen (as SciPy).
 Eigen::VectorXd filtfilt(const Sos& sos, Eigen::Ref<const Eigen::VectorXd> x, PadOptions pad = {});
 
 // Samples after which the effect of a wrong initial state on the output has decayed below
