@@ -1,0 +1,62 @@
+// rtw-synth: a synthetic data set of journeys with a known truth (rtw-synth(1)).
+#include "rtw/cli.hpp"
+#include "rtw/error.hpp"
+#include "rtw/synth.hpp"
+
+namespace {
+
+const char* kUsage =
+    "Usage: rtw-synth --out DIR [--seed S] [--length M] [--journeys N] [--track low|high]\n"
+    "                 [--rate HZ] [--roughness DB] [--format f32|f64] [--threads N]\n"
+    "Simulates journeys of a shunter locomotive over a track segment with a known rail profile\n"
+    "and writes DIR/manifest.csv, DIR/journey_NN.rtw, DIR/reference.rtw and DIR/truth/.\n"
+    "The same seed and options give byte-identical files.\n";
+
+struct Options {
+  std::string out, seed = "1", track = "low", format = "f32";
+  rtw::synth::SynthOptions synth;
+  void register_on(rtw::cli::Parser& p) {
+    p.option("out", &out, "DIR", "the data set folder (required)");
+    p.option("seed", &seed, "S", "random seed, a non-negative integer (default 1)");
+    p.option("length", &synth.length, "M", "segment length in metres (default 100)");
+    p.option("journeys", &synth.journeys, "N", "number of journeys (default 18)");
+    p.option("track", &track, "CLASS", "track irregularity class: low (default) or high");
+    p.option("rate", &synth.rate, "HZ", "ABA sample rate (default 20625)");
+    p.option("roughness", &synth.roughness_db, "DB",
+             "roughness level re the ISO 3095 limit spectrum (default 0)");
+    p.option("format", &format, "F", "journey sample format: f32 (default) or f64");
+    p.option("threads", &synth.threads, "N", "worker threads (default: all cores)");
+  }
+  void finish() {
+    if (out.empty()) throw rtw::UsageError("--out DIR is required");
+    if (track == "low")
+      synth.track = rtw::synth::TrackClass::low;
+    else if (track == "high")
+      synth.track = rtw::synth::TrackClass::high;
+    else
+      throw rtw::UsageError("--track must be low or high, not '" + track + "'");
+    if (format == "f32")
+      synth.f64 = false;
+    else if (format == "f64")
+      synth.f64 = true;
+    else
+      throw rtw::UsageError("--format must be f32 or f64, not '" + format + "'");
+    if (seed.empty() || seed.size() > 19 ||
+        seed.find_first_not_of("0123456789") != std::string::npos)
+      throw rtw::UsageError("--seed must be a non-negative integer, not '" + seed + "'");
+    synth.seed = std::stoull(seed);
+    rtw::synth::validate(synth);
+  }
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  rtw::cli::Tool tool("rtw-synth", kUsage, argc, argv);
+  Options o;
+  o.register_on(tool.parser());
+  return tool.run([&] {
+    o.finish();
+    rtw::synth::write_dataset(o.synth, o.out, tool.command_line());
+  });
+}
