@@ -27,3 +27,5 @@ target_link_libraries(test_dependencies PRIVATE ${RTW_SUNDIALS_TARGETS} ${RTW_NL
 
 
 
+rtw_add_unit_test(test_synth unit/test_synth.cpp)
+rtw_add_program_test(synth)

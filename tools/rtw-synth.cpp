@@ -57,6 +57,7 @@ int main(int argc, char** argv) {
   o.register_on(tool.parser());
   return tool.run([&] {
     o.finish();
-    rtw::synth::write_dataset(o.synth, o.out, tool.command_line());
+    // The history records the canonical command (without --out): see rtw-synth(1).
+    rtw::synth::write_dataset(o.synth, o.out, rtw::synth::canonical_command(o.synth));
   });
 }

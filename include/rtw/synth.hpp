@@ -188,6 +188,9 @@ struct SynthOptions {
 // Throws UsageError for options out of range.
 void validate(const SynthOptions& o);
 std::string options_text(const SynthOptions& o);
+// The command that reproduces a data set, without --out and --threads: the `history` line of
+// its files, so the same seed and options give the same bytes wherever the set is written.
+std::string canonical_command(const SynthOptions& o);
 
 struct ManifestRow {
   int journey = 0;

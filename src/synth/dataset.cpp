@@ -398,6 +398,13 @@ std::string options_text(const SynthOptions& o) {
          " format=" + (o.f64 ? "f64" : "f32");
 }
 
+std::string canonical_command(const SynthOptions& o) {
+  return "rtw-synth --seed " + std::to_string(o.seed) + " --length " + format_number(o.length) +
+         " --journeys " + std::to_string(o.journeys) + " --track " +
+         (o.track == TrackClass::high ? "high" : "low") + " --rate " + format_number(o.rate) +
+         " --roughness " + format_number(o.roughness_db) + " --format " + (o.f64 ? "f64" : "f32");
+}
+
 std::vector<std::string> split_journeys(int journeys, std::uint64_t seed) {
   // Groups of (direction, speed class): journey j is in group j % 6. The order in which the
   // groups and their members are visited is drawn from the seed; test takes the first of every
