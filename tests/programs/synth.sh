@@ -56,7 +56,7 @@ echo "$ref" | grep -q "frames 5001," || die "reference covers 0..10 m every 2 mm
 # number of threads; another seed gives other data.
 check rtw-synth --out b $small --seed 5 --threads 1
 diff -r a b >/dev/null || die "same seed, different files: $(diff -rq a b)"
-check rtw-synth --out c $small --seed 6
+check rtw-synth --out c --length 10 --journeys 1 --rate 2000 --seed 6
 cmp -s a/journey_01.rtw c/journey_01.rtw && die "another seed gave the same journey"
 cmp -s a/truth/profile.rtw c/truth/profile.rtw && die "another seed gave the same profile"
 
