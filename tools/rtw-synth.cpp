@@ -8,6 +8,7 @@ namespace {
 const char* kUsage =
     "Usage: rtw-synth --out DIR [--seed S] [--length M] [--journeys N] [--track low|high]\n"
     "                 [--rate HZ] [--roughness DB] [--format f32|f64] [--threads N]\n"
+    "                 [--ideal]\n"
     "Simulates journeys of a shunter locomotive over a track segment with a known rail profile\n"
     "and writes DIR/manifest.csv, DIR/journey_NN.rtw, DIR/reference.rtw and DIR/truth/.\n"
     "The same seed and options give byte-identical files.\n";
@@ -26,6 +27,8 @@ struct Options {
              "roughness level re the ISO 3095 limit spectrum (default 0)");
     p.option("format", &format, "F", "journey sample format: f32 (default) or f64");
     p.option("threads", &synth.threads, "N", "worker threads (default: all cores)");
+    p.flag("ideal", &synth.ideal,
+           "the paper's linear quarter car, rigid track, no noise: the same track truth");
   }
   void finish() {
     if (out.empty()) throw rtw::UsageError("--out DIR is required");

@@ -184,6 +184,10 @@ struct SynthOptions {
   double roughness_db = 0;
   bool f64 = false;  // journey sample format (f32 by default: finer than any ABA sensor)
   int threads = 0;   // 0: hardware concurrency
+  // The paper's linear quarter car (eq. 1-6) on a rigid track with no contact filter, no wheel
+  // out-of-roundness, no sensor effects, exact georeferencing and an exact trolley: the world in
+  // which the quarter-car inversion must recover the profile. Same track truth as without it.
+  bool ideal = false;
 };
 // Throws UsageError for options out of range.
 void validate(const SynthOptions& o);

@@ -111,7 +111,7 @@ World make_world(const SynthOptions& o) {
     w.defects[r] = defect_profile(w.grid, list);
     w.defect_list.insert(w.defect_list.end(), list.begin(), list.end());
     w.profile[r] = w.irr[r] + w.rough[r] + w.defects[r];
-    w.effective[r] = running_mean(w.profile[r], window);
+    w.effective[r] = o.ideal ? w.profile[r] : running_mean(w.profile[r], window);
   }
   return w;
 }
@@ -129,6 +129,13 @@ Vehicle make_vehicle(const SynthOptions& o) {
     }
     v.bias[r] = v.sensor.bias_sigma * rng.normal();
     v.tone_gain[r] = rng.uniform(0.6, 1.2);
+  }
+  if (o.ideal) {  // the same draws as the full world, then switched off
+    v.track.hertzian = false;
+    v.track.flexible_track = false;
+    v.track.support_variation = 0;
+    v.sensor.enabled = false;
+    for (int r = 0; r < 2; ++r) v.oor[r].setZero(), v.bias[r] = 0, v.tone_gain[r] = 0;
   }
   return v;
 }
@@ -245,7 +252,7 @@ JourneyTruth run_journey(const SynthOptions& o, const World& w, const Vehicle& v
   for (int r = 0; r < 2; ++r) {
     Eigen::VectorXd a = lowpass(aba[r] + veh.tone_gain[r] * tone, cutoff, o.rate);
     for (Eigen::Index i = 0; i < n; ++i) a[i] += veh.bias[r] + sp.noise * rng.normal();
-    aba[r] = std::move(a);
+    if (sp.enabled) aba[r] = std::move(a);
   }
 
   // Georeferencing: offset, slow drift, a speed scale error.
@@ -254,6 +261,7 @@ JourneyTruth run_journey(const SynthOptions& o, const World& w, const Vehicle& v
   jt.drift_period = rng.uniform(40, 120);
   jt.drift_phase = 2 * kPi * rng.uniform();
   jt.scale_error = 0.005 * rng.normal();
+  if (o.ideal) jt.gnss_offset = jt.drift_amplitude = jt.scale_error = 0;
   Eigen::VectorXd gnss_pos(n), gnss_speed(n);
   const double om = 2 * kPi / jt.drift_period;
   for (Eigen::Index i = 0; i < n; ++i) {
@@ -305,6 +313,7 @@ void write_reference(const SynthOptions& o, const World& w, const std::string& t
                      const std::string& command_line, double& offset) {
   Rng rng(o.seed, kTrolley);
   offset = kTrolleyOffsetSigma * rng.normal();
+  if (o.ideal) offset = 0;
   const Eigen::Index n =
       static_cast<Eigen::Index>(std::floor(o.length / kTrolleySpacing + 1e-9)) + 1;
   Eigen::VectorXd ref[2];
@@ -316,7 +325,8 @@ void write_reference(const SynthOptions& o, const World& w, const std::string& t
       double s = 0;
       for (double f : {-0.375, -0.125, 0.125, 0.375})
         s += interpolate(w.grid, w.profile[r], x + f * kTrolleySpacing);
-      ref[r][k] = 0.25 * s + kTrolleyNoise * rng.normal();
+      const double noise = kTrolleyNoise * rng.normal();
+      ref[r][k] = o.ideal ? interpolate(w.grid, w.profile[r], x) : 0.25 * s + noise;
     }
     // Dirt on the rail head: short sharp upward spikes the locomotive pushes away.
     const int spikes = rng.poisson_like(kSpikesPerMetre * o.length);
@@ -324,7 +334,7 @@ void write_reference(const SynthOptions& o, const World& w, const std::string& t
       const auto k0 = static_cast<Eigen::Index>(rng.uniform(0, static_cast<double>(n)));
       const int width = 1 + static_cast<int>(rng.uniform(0, 3));
       const double height = rng.uniform(0.05e-3, 0.3e-3);
-      for (int q = 0; q < width && k0 + q < n; ++q) ref[r][k0 + q] += height;
+      for (int q = 0; q < width && k0 + q < n && !o.ideal; ++q) ref[r][k0 + q] += height;
     }
   }
   Header h = Header::make(2, Domain::space, 1 / kTrolleySpacing, SampleFormat::f64);
@@ -395,14 +405,15 @@ std::string options_text(const SynthOptions& o) {
   return "length=" + format_number(o.length) + " journeys=" + std::to_string(o.journeys) +
          " track=" + (o.track == TrackClass::high ? "high" : "low") +
          " rate=" + format_number(o.rate) + " roughness=" + format_number(o.roughness_db) +
-         " format=" + (o.f64 ? "f64" : "f32");
+         " format=" + (o.f64 ? "f64" : "f32") + (o.ideal ? " ideal" : "");
 }
 
 std::string canonical_command(const SynthOptions& o) {
   return "rtw-synth --seed " + std::to_string(o.seed) + " --length " + format_number(o.length) +
          " --journeys " + std::to_string(o.journeys) + " --track " +
          (o.track == TrackClass::high ? "high" : "low") + " --rate " + format_number(o.rate) +
-         " --roughness " + format_number(o.roughness_db) + " --format " + (o.f64 ? "f64" : "f32");
+         " --roughness " + format_number(o.roughness_db) + " --format " + (o.f64 ? "f64" : "f32") +
+         (o.ideal ? " --ideal" : "");
 }
 
 std::vector<std::string> split_journeys(int journeys, std::uint64_t seed) {

@@ -1,15 +1,22 @@
 // Tests of rtw-synth's world: spectra against their formulas, defects, the vehicle-track model
 // against an exact solution of the paper's quarter car (eq. 3-6), journeys and the split.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <Eigen/Dense>
 #include <cmath>
 #include <complex>
+#include <map>
 #include <numbers>
 #include <set>
 #include <unsupported/Eigen/FFT>
 #include <unsupported/Eigen/MatrixFunctions>
 
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "rtw/stream.hpp"
 #include "rtw/synth.hpp"
 
 namespace rtw::synth {
@@ -184,7 +191,7 @@ TEST(Defects, RangesNoOverlapAndShapeAtTheListedPositions) {
 // The exact response of the paper's quarter car (eq. 2-6) to a piecewise-linear input, by the
 // matrix exponential of the augmented system [x; u; du/dt].
 Eigen::VectorXd exact_quarter_car(const VehicleTrackParams& p, const Eigen::VectorXd& u,
-                                  double rate) {
+                                  double rate, bool start_static = false) {
   const double ms = p.m_s, mus = p.m_w, ks = p.k_p, c = p.c_p, kus = p.k_lin();
   Eigen::Matrix4d a;
   a << -c / ms, c / ms, -ks / ms, ks / ms, c / mus, -c / mus, ks / mus, -(ks + kus) / mus, 1, 0, 0,
@@ -199,6 +206,7 @@ Eigen::VectorXd exact_quarter_car(const VehicleTrackParams& p, const Eigen::Vect
   const Eigen::Matrix<double, 6, 6> phi = (m * h).exp();
   Eigen::VectorXd y(u.size());
   Eigen::Vector4d x = Eigen::Vector4d::Zero();
+  if (start_static) x << 0, 0, u[0], u[0];  // at rest on the profile
   for (Eigen::Index i = 0; i < u.size(); ++i) {
     y[i] = cc * x + d * u[i];
     if (i + 1 == u.size()) break;
@@ -323,6 +331,132 @@ TEST(Rng, DeterministicAndIndependentStreams) {
   EXPECT_NE(Rng(5, 1, 2).next(), c.next());
   EXPECT_NEAR(sum / 1e5, 0, 0.02);
   EXPECT_NEAR(sq / 1e5, 1, 0.02);
+}
+
+// A CSV file with a header row, as text fields (defects.csv has text columns).
+std::vector<std::map<std::string, std::string>> read_csv(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::vector<std::string> names;
+  std::vector<std::map<std::string, std::string>> rows;
+  auto split = [](const std::string& l) {
+    std::vector<std::string> f;
+    std::stringstream ss(l);
+    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+    return f;
+  };
+  if (std::getline(in, line)) names = split(line);
+  while (std::getline(in, line)) {
+    auto f = split(line);
+    std::map<std::string, std::string> row;
+    for (std::size_t i = 0; i < names.size() && i < f.size(); ++i) row[names[i]] = f[i];
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+class Dataset : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = (std::filesystem::temp_directory_path() /
+            ("rtw_synth_test_" + std::to_string(::getpid()) + "_" +
+             ::testing::UnitTest::GetInstance()->current_test_info()->name()))
+               .string();
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+  Eigen::VectorXd column(const Signal& s, const std::string& name) {
+    return s.frames.col(s.header.channel_index(name));
+  }
+  std::string dir_;
+};
+
+TEST_F(Dataset, AgreesWithItsOwnTruth) {
+  SynthOptions o;
+  o.seed = 3, o.length = 30, o.journeys = 2, o.rate = 5000, o.threads = 2;
+  write_dataset(o, dir_, "rtw-synth test");
+  const Signal truth = read_signal(dir_ + "/truth/profile.rtw");
+  const Grid g{truth.header.start(), 1 / truth.header.rate(), truth.frames.rows()};
+  EXPECT_LT(g.x0, -20.0);  // covers the run-in outside the segment
+  EXPECT_GT(g.x(g.n - 1), 50.0);
+
+  // Defects appear at the listed positions, with the listed depth.
+  const auto defects = read_csv(dir_ + "/truth/defects.csv");
+  ASSERT_GE(defects.size(), 6u);
+  for (const auto& d : defects) {
+    if (d.at("kind") == "corrugation") continue;
+    const Eigen::VectorXd z = column(truth, "defects_" + d.at("rail"));
+    const double x = std::stod(d.at("position")), depth = std::stod(d.at("depth"));
+    EXPECT_GE(x, 0);
+    EXPECT_LE(x, 30);
+    EXPECT_NEAR(z[static_cast<Eigen::Index>(std::lround((x - g.x0) / g.dx))], -depth,
+                0.05 * std::abs(depth))
+        << d.at("kind") << " at " << x;
+  }
+  // The profile is the sum of its components.
+  for (std::string r : {"left", "right"}) {
+    const Eigen::VectorXd sum = column(truth, "irregularity_" + r) +
+                                column(truth, "roughness_" + r) + column(truth, "defects_" + r);
+    EXPECT_LT((column(truth, "profile_" + r) - sum).cwiseAbs().maxCoeff(), 1e-15);
+  }
+
+  // Georeferencing: the GNSS position is the true one plus the listed offset (and a drift that
+  // starts at zero); the journeys go in opposite directions over the whole segment.
+  const auto journeys = read_csv(dir_ + "/truth/journeys.csv");
+  ASSERT_EQ(journeys.size(), 2u);
+  for (int j = 0; j < 2; ++j) {
+    const std::string name = "journey_0" + std::to_string(j + 1) + ".rtw";
+    const Signal meas = read_signal(dir_ + "/" + name), tr = read_signal(dir_ + "/truth/" + name);
+    ASSERT_EQ(meas.frames.rows(), tr.frames.rows());
+    EXPECT_EQ(meas.header.rate(), 5000);
+    const Eigen::VectorXd pos = column(tr, "position"), gnss = column(meas, "position");
+    const double offset = std::stod(journeys[j].at("gnss_offset"));
+    EXPECT_NEAR(gnss[0] - pos[0], offset, 1e-4);
+    EXPECT_GT(std::abs(offset), 1e-3);
+    const double amp = std::stod(journeys[j].at("drift_amplitude"));
+    EXPECT_LE((gnss - pos).array().abs().maxCoeff(), std::abs(offset) + 2 * amp + 1e-3);
+    const double first = pos[0], last = pos[pos.size() - 1];
+    EXPECT_TRUE(j == 0 ? first < 0 && last > 30 : first > 30 && last < 0) << first << " " << last;
+    EXPECT_GT(column(meas, "aba_left").cwiseAbs().maxCoeff(), 1.0);
+  }
+
+  // The trolley reads the truth shifted by its offset, with small noise and upward spikes.
+  const Signal ref = read_signal(dir_ + "/reference.rtw");
+  EXPECT_EQ(ref.header.rate(), 500);
+  EXPECT_EQ(ref.header.domain(), Domain::space);
+  const auto params = read_csv(dir_ + "/truth/parameters.csv");
+  double trolley = 0;
+  for (const auto& p : params)
+    if (p.at("name") == "trolley_offset") trolley = std::stod(p.at("value"));
+  EXPECT_NE(trolley, 0.0);
+  const Eigen::VectorXd rl = column(ref, "profile_left"), tl = column(truth, "profile_left");
+  int close = 0, spikes = 0;
+  for (Eigen::Index k = 0; k < rl.size(); ++k) {
+    const double diff = rl[k] - interpolate(g, tl, k * 0.002 + trolley);
+    close += std::abs(diff) < 25e-6;
+    spikes += diff > 40e-6;
+  }
+  EXPECT_GT(close, 0.97 * rl.size());
+  EXPECT_GE(spikes, 3);
+}
+
+// With --ideal the journey ABA is the exact response of the paper's quarter car (eq. 2-6) to
+// the true profile along the true positions.
+TEST_F(Dataset, IdealIsTheExactQuarterCar) {
+  SynthOptions o;
+  o.seed = 9, o.length = 8, o.journeys = 1, o.ideal = true, o.f64 = true;
+  write_dataset(o, dir_, "rtw-synth test");
+  const Signal truth = read_signal(dir_ + "/truth/profile.rtw");
+  const Grid g{truth.header.start(), 1 / truth.header.rate(), truth.frames.rows()};
+  const Signal meas = read_signal(dir_ + "/journey_01.rtw"),
+               tr = read_signal(dir_ + "/truth/journey_01.rtw");
+  const Eigen::VectorXd pos = column(tr, "position"), prof = column(truth, "profile_right");
+  EXPECT_EQ(column(meas, "position"), pos);  // exact georeferencing
+  Eigen::VectorXd u(pos.size());
+  for (Eigen::Index i = 0; i < u.size(); ++i) u[i] = interpolate(g, prof, pos[i]);
+  const Eigen::VectorXd exact = exact_quarter_car(VehicleTrackParams{}, u, o.rate, true);
+  const Eigen::VectorXd aba = column(meas, "aba_right");
+  EXPECT_GT(rms(exact), 1.0);
+  EXPECT_LT(rms(aba - exact) / rms(exact), 0.01);
 }
 
 }  // namespace
