@@ -104,7 +104,7 @@ struct VehicleTrackParams {
   double k_p = 2.0e6;               // N/m, primary suspension
   double c_p = 33e3;                // N s/m
   double c_h = 8.5e10;              // N/m^1.5, Hertz constant: F = c_h d^1.5
-  double m_r = 60;                  // kg, rail mass participating under the wheel
+  double m_r = 120;  // kg, rail mass participating under the wheel (about 2 m of rail)
   double k_pad = 200e6;             // N/m
   double c_pad = 28e3;              // N s/m
   double m_sl = 140;                // kg, half sleeper
