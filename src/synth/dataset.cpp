@@ -390,12 +390,12 @@ void validate(const SynthOptions& o) {
     throw UsageError("--length must be a positive number of metres, not " +
                      format_number(o.length));
   if (o.length < 5) throw UsageError("--length must be at least 5 m");
-  if (o.length > 20000) throw UsageError("--length must be at most 20000 m");
+  if (o.length > 2000) throw UsageError("--length must be at most 2000 m");
   if (o.journeys < 1)
     throw UsageError("--journeys must be at least 1, not " + std::to_string(o.journeys));
   if (o.journeys > 999) throw UsageError("--journeys must be at most 999");
-  if (!(o.rate >= 1000) || !(o.rate <= 1e6))
-    throw UsageError("--rate must be between 1000 and 1000000 Hz, not " + format_number(o.rate));
+  if (!(o.rate >= 1000) || !(o.rate <= 100000))
+    throw UsageError("--rate must be between 1000 and 100000 Hz, not " + format_number(o.rate));
   if (!std::isfinite(o.roughness_db) || std::abs(o.roughness_db) > 60)
     throw UsageError("--roughness must be a level offset between -60 and 60 dB");
   if (o.threads < 0) throw UsageError("--threads must not be negative");

@@ -10,6 +10,9 @@ fails 2 "length" rtw-synth --out ds --length 0
 fails 2 "journeys" rtw-synth --out ds --journeys 0
 fails 2 "track must be low or high" rtw-synth --out ds --track medium
 fails 2 "rate" rtw-synth --out ds --rate 0
+fails 2 "length must be at most" rtw-synth --out ds --length 1e6
+fails 2 "threads" rtw-synth --out ds --threads -1
+fails 2 "roughness" rtw-synth --out ds --roughness 100
 fails 2 "seed" rtw-synth --out ds --seed -3
 fails 2 "format" rtw-synth --out ds --format f16
 fails 2 "--out" rtw-synth --length 12
