@@ -1,0 +1,63 @@
+// Running a trained model over a stream block by block. Each chunk of output is computed from
+// the input around it with the receptive field as overlap, and the 'same' zero padding applied
+// only at the true ends of the stream, so the output equals running the whole signal at once
+// while memory stays independent of the length.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "rtw/nn/model.hpp"
+#include "rtw/stream.hpp"
+
+namespace rtw::nn {
+
+enum class Mode {
+  encode,  // ABA in, profile out
+  decode,  // profile in, aba_decoder out
+  both     // ABA in: profile, aba_decoder, aba_physics, trust_decoder, trust_physics out
+};
+
+struct RunOptions {
+  Mode mode = Mode::encode;
+  std::string channel;   // input channel (name or index); empty: the model's training channel
+  std::string name;      // name of the output channel (encode/decode); empty: the default
+  bool replace = false;  // the output replaces the input channel (encode/decode)
+  int threads = 1;
+  Eigen::Index chunk = 16384;  // output frames computed per step (per thread)
+  double trust_window = 0.5;   // seconds of the trailing RMS window of the trust channels
+};
+
+class Runner {
+ public:
+  // Throws DataError(source, ...) for a rate differing from the model's, the space domain, a
+  // missing input channel or an output name that exists already.
+  Runner(const Model& model, const Header& input, const std::string& source, RunOptions options);
+  // The output header (input header with the new channels; no history added).
+  const Header& header() const { return out_header_; }
+  // Feeds frames; returns the output frames that are ready (maybe none).
+  Frames push(const Frames& block);
+  // The remaining output frames, at the end of the input.
+  Frames finish();
+  // Input samples each side an output depends on.
+  int margin() const { return margin_; }
+
+ private:
+  Frames emit(Eigen::Index out_end, bool at_end);
+  // Model outputs for global frames [begin, end) from input segment [seg_begin, seg_end).
+  Mat<double> compute(Eigen::Index begin, Eigen::Index end, Eigen::Index seg_begin,
+                      Eigen::Index seg_end, bool at_end) const;
+
+  const Model& model_;
+  RunOptions o_;
+  Header out_header_;
+  int in_channel_ = 0, margin_ = 0, in_columns_ = 0;
+  Frames pending_;  // input frames from buf_start_ on
+  Eigen::Index buf_start_ = 0, emitted_ = 0;
+  // Trailing RMS state of the trust channels.
+  Eigen::Index trust_n_ = 1, trust_count_ = 0;
+  std::vector<double> ring_dec_, ring_ph_;
+  double sum_dec_ = 0, sum_ph_ = 0;
+};
+
+}  // namespace rtw::nn

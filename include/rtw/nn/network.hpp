@@ -1,0 +1,102 @@
+// A stack of 1-D convolutions with 'same' zero padding (paper section 3.3): the building block
+// of the encoder (ABA -> profile) and the decoder (profile -> ABA). Forward and backward passes
+// are written over Eigen as im2col + one matrix product per layer.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+namespace rtw::nn {
+
+enum class Activation { linear, tanh, relu, elu, gelu };
+
+// Throws std::invalid_argument for an unknown name.
+Activation parse_activation(const std::string& name);
+std::string to_string(Activation a);
+
+// One convolution: output channels, kernel size (odd), dilation.
+struct LayerSpec {
+  int channels = 1, kernel = 1, dilation = 1;
+  bool operator==(const LayerSpec&) const = default;
+};
+
+// "16:9:1,16:9:2,1:9:1" (channels:kernel:dilation per layer; the last layer must have one
+// channel, it is the linear output layer). Throws std::invalid_argument with the reason.
+std::vector<LayerSpec> parse_arch(const std::string& text);
+std::string format_arch(const std::vector<LayerSpec>& specs);
+
+// Signals are time x channels, column-major: each channel is contiguous in time, so im2col is a
+// set of shifted copies.
+template <typename S>
+using Mat = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>;
+template <typename S>
+using Vec = Eigen::Matrix<S, Eigen::Dynamic, 1>;
+
+template <typename S>
+struct Conv1d {
+  int in = 1, out = 1, kernel = 1, dilation = 1;
+  Activation act = Activation::linear;
+  // out x (in * kernel); column c * kernel + j is tap j of input channel c, so the row-major
+  // flattening is PyTorch's Conv1d weight layout (out, in, kernel).
+  Mat<S> w;
+  Vec<S> b;
+  // Samples of context each side ('same' padding): (kernel - 1) / 2 * dilation.
+  int half() const { return (kernel - 1) / 2 * dilation; }
+  Eigen::Index parameter_count() const { return w.size() + b.size(); }
+};
+
+// What the backward pass needs from the forward pass.
+template <typename S>
+struct Tape {
+  std::vector<Mat<S>> inputs;  // input of each layer
+  std::vector<Mat<S>> pre;     // pre-activation of each layer
+  Mat<S> output;
+};
+
+template <typename S>
+class Network {
+ public:
+  Network() = default;
+  // Hidden layers use `act`, the last layer is linear. Weights are zero until set.
+  Network(int in_channels, const std::vector<LayerSpec>& specs, Activation act);
+
+  const std::vector<Conv1d<S>>& layers() const { return layers_; }
+  std::vector<Conv1d<S>>& layers() { return layers_; }
+  const std::vector<LayerSpec>& specs() const { return specs_; }
+  Activation activation() const { return act_; }
+  int in_channels() const { return in_channels_; }
+  Eigen::Index parameter_count() const;
+  // Samples of input each side that an output sample depends on.
+  int receptive_half() const;
+
+  // Parameters flattened layer by layer, each as weight (out, in, kernel) then bias.
+  void get_parameters(S* dst) const;
+  void set_parameters(const S* src);
+
+  // x: T x in_channels -> T x out_channels.
+  Mat<S> forward(const Mat<S>& x) const;
+  void forward(const Mat<S>& x, Tape<S>& tape) const;
+  // Adds dL/dparameters to grad (parameter order) and returns dL/dx, given dL/doutput.
+  Mat<S> backward(const Tape<S>& tape, const Mat<S>& dout, S* grad) const;
+
+ private:
+  int in_channels_ = 1;
+  Activation act_ = Activation::tanh;
+  std::vector<LayerSpec> specs_;
+  std::vector<Conv1d<S>> layers_;
+};
+
+// The layer operations, exposed for the gradient checks.
+template <typename S>
+void im2col(const Mat<S>& x, int kernel, int dilation, Mat<S>& col);
+template <typename S>
+Mat<S> conv_forward(const Conv1d<S>& layer, const Mat<S>& x, Mat<S>* pre = nullptr);
+// dout is dL/d(output of layer); adds to dw (out x in*kernel) and db, returns dL/dx.
+template <typename S>
+Mat<S> conv_backward(const Conv1d<S>& layer, const Mat<S>& x, const Mat<S>& pre, const Mat<S>& dout,
+                     Mat<S>& dw, Vec<S>& db);
+template <typename S>
+void activate(Activation a, const Mat<S>& pre, Mat<S>& out);
+
+}  // namespace rtw::nn

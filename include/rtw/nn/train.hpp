@@ -1,0 +1,83 @@
+// Training of the physics-informed encoder-decoder (paper section 3.3, equation (9)):
+// backpropagation over Eigen, Adam, random windows per batch, validation each epoch, early
+// stopping keeping the best model. Deterministic: the gradient of a batch is the sum of the
+// per-window gradients in window order, whatever the thread count.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "rtw/nn/model.hpp"
+
+namespace rtw::nn {
+
+// Equation (9): L = |u_hat - u|^2 + lambda*beta*|a_d - a|^2 + lambda*(1-beta)*|a_ph - a|^2,
+// means over samples, everything in normalised units. The physics model (the axle follows the
+// rail): a_ph = d^2 u_hat / dt^2 by the central second difference of the de-normalised u_hat,
+// normalised with the ABA statistics: a_ph_n = k * (u[t+1] - 2u[t] + u[t-1]) + offset.
+struct LossConfig {
+  double decoder_weight = 0.5;  // lambda * beta
+  double physics_weight = 0.5;  // lambda * (1 - beta), 0 with --no-physics
+  double k = 1, offset = 0;
+};
+LossConfig loss_config(const Model& m);
+
+struct LossTerms {
+  double profile = 0, decoder = 0, physics = 0;  // unweighted means
+  double total = 0;                              // equation (9)
+};
+
+// The loss of one window (a, u normalised) and, when grad_enc/grad_dec are given, its gradient
+// added to them (parameter order of each network). The physics term is a mean over the
+// interior samples, where the central difference exists.
+template <typename S>
+LossTerms window_loss(const Network<S>& enc, const Network<S>& dec, const LossConfig& cfg,
+                      const Vec<S>& a, const Vec<S>& u, S* grad_enc, S* grad_dec);
+
+// One recording: the ABA and the aligned profile, raw units.
+struct Recording {
+  std::string source;
+  std::vector<double> aba, profile;
+};
+
+struct TrainingSet {
+  double rate = 0;
+  std::string input_unit, target_unit;
+  std::vector<Recording> recordings;
+  Eigen::Index frames() const;
+};
+
+// Reads the channels from each file. Throws DataError naming the file for a missing channel,
+// a rate differing from the first file's, a time-domain mismatch or non-finite samples.
+TrainingSet read_training_set(const std::vector<std::string>& files, const std::string& input,
+                              const std::string& target);
+
+struct TrainOptions {
+  Eigen::Index window = 2048;
+  int batch = 32, epochs = 40, patience = 8, threads = 1;
+  double lr = 1e-3;
+  std::uint64_t seed = 1;
+};
+
+struct EpochReport {
+  int epoch = 0;
+  LossTerms train, val;
+  double seconds = 0;
+  bool best = false;
+};
+
+// Trains `model` (architecture, lambda, beta and physics set; statistics are computed here from
+// the training set) and leaves the best weights by validation loss in it. Throws DataError when
+// a recording is shorter than one window or the loss stops being finite.
+void train(Model& model, const TrainingSet& train_set, const TrainingSet& val_set,
+           const TrainOptions& options, const std::function<void(const EpochReport&)>& on_epoch);
+
+// The validation loss of a model on a set (windows tiling each recording).
+LossTerms evaluate(const Model& model, const TrainingSet& set, Eigen::Index window, int threads);
+
+// Weights drawn like PyTorch's Conv1d default: U(-1/sqrt(fan_in), 1/sqrt(fan_in)).
+void initialise(Network<float>& net, std::uint64_t& rng_state);
+
+}  // namespace rtw::nn

@@ -1,0 +1,183 @@
+#include "rtw/nn/infer.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "rtw/error.hpp"
+#include "rtw/nn/parallel.hpp"
+
+namespace rtw::nn {
+
+Runner::Runner(const Model& model, const Header& in, const std::string& source, RunOptions o)
+    : model_(model), o_(std::move(o)), out_header_(in) {
+  if (in.domain() != Domain::time)
+    throw DataError(source, "the stream is in the space domain; the model works in time");
+  if (std::abs(in.rate() - model.rate) > 1e-6 * model.rate)
+    throw DataError(source, "rate " + format_number(in.rate()) +
+                                " differs from the model's training rate " +
+                                format_number(model.rate) + " (resample first)");
+  const bool aba_in = o_.mode != Mode::decode;
+  std::string channel = o_.channel;
+  if (channel.empty()) channel = aba_in ? model.input_name : model.target_name;
+  try {
+    in_channel_ = in.channel_index(channel);
+  } catch (DataError& e) {
+    e.set_source(source);
+    throw;
+  }
+  in_columns_ = in.channels();
+  const int re = model.encoder.receptive_half(), rd = model.decoder.receptive_half();
+  // The physics output needs u_hat one sample beyond each side.
+  margin_ = o_.mode == Mode::encode ? re : o_.mode == Mode::decode ? rd : re + std::max(rd, 1);
+
+  std::vector<std::pair<std::string, std::string>> outs;
+  if (o_.mode == Mode::encode)
+    outs = {{o_.name.empty() ? "profile" : o_.name, model.target_unit}};
+  else if (o_.mode == Mode::decode)
+    outs = {{o_.name.empty() ? "aba_decoder" : o_.name, model.input_unit}};
+  else
+    outs = {{"profile", model.target_unit},
+            {"aba_decoder", model.input_unit},
+            {"aba_physics", model.input_unit},
+            {"trust_decoder", model.input_unit},
+            {"trust_physics", model.input_unit}};
+  const auto names = in.names();
+  for (int c = 0; c < in.channels(); ++c) {
+    if (o_.replace && c == in_channel_) continue;
+    for (const auto& [n, u] : outs)
+      if (names[c] == n)
+        throw DataError(
+            source, "the stream has a channel '" + n + "' already (use " +
+                        (o_.mode == Mode::both ? "rtw-select to drop it" : "--name or --replace") +
+                        ")");
+  }
+  if (o_.replace) {
+    auto n = out_header_.names();
+    auto u = out_header_.units();
+    n[in_channel_] = outs[0].first;
+    u[in_channel_] = outs[0].second;
+    out_header_.set_channels(n, u);
+  } else {
+    for (const auto& [n, u] : outs) out_header_.add_channel(n, u);
+  }
+  trust_n_ = std::max<Eigen::Index>(1, std::llround(o_.trust_window * model.rate));
+  ring_dec_.assign(trust_n_, 0.0);
+  ring_ph_.assign(trust_n_, 0.0);
+  pending_.resize(0, in_columns_);
+}
+
+Mat<double> Runner::compute(Eigen::Index begin, Eigen::Index end, Eigen::Index seg_begin,
+                            Eigen::Index seg_end, bool seg_at_end) const {
+  const Model& m = model_;
+  const Eigen::Index L = seg_end - seg_begin;
+  const bool aba_in = o_.mode != Mode::decode;
+  const Normalisation& ns = aba_in ? m.input : m.target;
+  Mat<float> x(L, 1);
+  for (Eigen::Index t = 0; t < L; ++t)
+    x(t, 0) =
+        static_cast<float>((pending_(seg_begin - buf_start_ + t, in_channel_) - ns.mean) / ns.std);
+  const Eigen::Index off = begin - seg_begin, n = end - begin;
+  Mat<double> out;
+  if (o_.mode == Mode::decode) {
+    Mat<float> a = m.decoder.forward(x);
+    out = (a.col(0).segment(off, n).cast<double>().array() * m.input.std + m.input.mean).matrix();
+    return out;
+  }
+  Mat<float> u = m.encoder.forward(x);
+  out.resize(n, o_.mode == Mode::encode ? 1 : 3);
+  out.col(0) =
+      (u.col(0).segment(off, n).cast<double>().array() * m.target.std + m.target.mean).matrix();
+  if (o_.mode == Mode::encode) return out;
+  Mat<float> a = m.decoder.forward(u);
+  out.col(1) =
+      (a.col(0).segment(off, n).cast<double>().array() * m.input.std + m.input.mean).matrix();
+  // a_ph = d^2 u / dt^2 by the central second difference (the physics model of equation (9)),
+  // in the ABA's unit; at the first and last sample of the stream the neighbour's value.
+  const double k = m.physics_scale() * m.rate * m.rate * m.target.std;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    Eigen::Index t = off + i;
+    if (t == 0) t = 1;
+    if (seg_at_end && t == L - 1) t = L - 2;
+    if (t < 1 || t + 1 >= L) {
+      out(i, 2) = 0;  // fewer than three samples in the whole stream
+      continue;
+    }
+    out(i, 2) = k * (static_cast<double>(u(t + 1, 0)) - 2.0 * u(t, 0) + u(t - 1, 0));
+  }
+  return out;
+}
+
+Frames Runner::emit(Eigen::Index out_end, bool at_end) {
+  const Eigen::Index total = buf_start_ + pending_.rows();
+  const Eigen::Index begin = emitted_, n = out_end - begin;
+  // Split the chunk into one part per thread, each with its own overlap.
+  const Eigen::Index parts = std::clamp<Eigen::Index>(n / 1024, 1, std::max(1, o_.threads));
+  std::vector<Mat<double>> results(parts);
+  parallel_for(parts, o_.threads, [&](std::size_t p) {
+    const Eigen::Index pb = begin + n * static_cast<Eigen::Index>(p) / parts;
+    const Eigen::Index pe = begin + n * static_cast<Eigen::Index>(p + 1) / parts;
+    const Eigen::Index sb = std::max<Eigen::Index>(0, pb - margin_);
+    const Eigen::Index se = std::min(total, pe + margin_);
+    results[p] = compute(pb, pe, sb, se, at_end && se == total);
+  });
+
+  const int extra = o_.mode == Mode::both ? 5 : o_.replace ? 0 : 1;
+  Frames out(n, in_columns_ + extra);
+  Eigen::Index row = 0;
+  for (const auto& r : results)
+    for (Eigen::Index i = 0; i < r.rows(); ++i, ++row) {
+      const auto src = pending_.row(begin + row - buf_start_);
+      out.row(row).head(in_columns_) = src;
+      if (o_.mode != Mode::both) {
+        out(row, o_.replace ? in_channel_ : in_columns_) = r(i, 0);
+        continue;
+      }
+      const double a = src(in_channel_);
+      out.row(row).segment(in_columns_, 3) = r.row(i);
+      // Trailing RMS over trust_n_ samples of decoder and physics reconstruction errors: the
+      // paper's measure of trustworthiness without reference data.
+      const double ed = (r(i, 1) - a) * (r(i, 1) - a), ep = (r(i, 2) - a) * (r(i, 2) - a);
+      const std::size_t slot = static_cast<std::size_t>(trust_count_ % trust_n_);
+      sum_dec_ += ed - ring_dec_[slot];
+      sum_ph_ += ep - ring_ph_[slot];
+      ring_dec_[slot] = ed;
+      ring_ph_[slot] = ep;
+      ++trust_count_;
+      const double w = static_cast<double>(std::min(trust_count_, trust_n_));
+      out(row, in_columns_ + 3) = std::sqrt(std::max(0.0, sum_dec_) / w);
+      out(row, in_columns_ + 4) = std::sqrt(std::max(0.0, sum_ph_) / w);
+    }
+  emitted_ = out_end;
+  // Keep the context the next chunk needs.
+  const Eigen::Index keep_from = std::max(buf_start_, emitted_ - margin_);
+  const Eigen::Index drop = keep_from - buf_start_;
+  if (drop > 0) {
+    Frames rest = pending_.bottomRows(pending_.rows() - drop);
+    pending_.swap(rest);
+    buf_start_ = keep_from;
+  }
+  return out;
+}
+
+Frames Runner::push(const Frames& block) {
+  const Eigen::Index old = pending_.rows();
+  pending_.conservativeResize(old + block.rows(), in_columns_);
+  pending_.bottomRows(block.rows()) = block;
+  const Eigen::Index step = o_.chunk * std::max(1, o_.threads);
+  Frames out(0, out_header_.channels());
+  while (buf_start_ + pending_.rows() - emitted_ >= step + margin_) {
+    Frames part = emit(emitted_ + step, false);
+    Frames joined(out.rows() + part.rows(), out.cols());
+    joined << out, part;
+    out.swap(joined);
+  }
+  return out;
+}
+
+Frames Runner::finish() {
+  const Eigen::Index total = buf_start_ + pending_.rows();
+  if (total == emitted_) return Frames(0, out_header_.channels());
+  return emit(total, true);
+}
+
+}  // namespace rtw::nn

@@ -1,0 +1,232 @@
+#include "rtw/nn/model.hpp"
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <map>
+#include <stdexcept>
+
+#include "rtw/error.hpp"
+#include "rtw/io.hpp"
+#include "rtw/stream.hpp"
+
+namespace rtw::nn {
+
+namespace {
+
+constexpr std::size_t kMaxModelHeader = 64 * 1024;
+constexpr std::size_t kMaxModelBytes = std::size_t(1) << 31;
+
+// FNV-1a, 64 bit: detects damaged weights.
+std::uint64_t fnv1a(const char* p, std::size_t n, std::uint64_t h = 1469598103934665603ull) {
+  for (std::size_t i = 0; i < n; ++i) {
+    h ^= static_cast<unsigned char>(p[i]);
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
+std::string hex(std::uint64_t v) {
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
+  return buf;
+}
+
+void put_f32(std::string& out, float v) {
+  std::uint32_t u = std::bit_cast<std::uint32_t>(v);
+  for (int i = 0; i < 4; ++i) out.push_back(static_cast<char>((u >> (8 * i)) & 0xff));
+}
+
+float get_f32(const char* p) {
+  std::uint32_t u = 0;
+  for (int i = 0; i < 4; ++i) u |= std::uint32_t(static_cast<unsigned char>(p[i])) << (8 * i);
+  return std::bit_cast<float>(u);
+}
+
+}  // namespace
+
+Model Model::make(const std::vector<LayerSpec>& encoder_arch,
+                  const std::vector<LayerSpec>& decoder_arch, Activation act) {
+  Model m;
+  m.activation = act;
+  m.encoder = Network<float>(1, encoder_arch, act);
+  m.decoder = Network<float>(1, decoder_arch, act);
+  return m;
+}
+
+double length_to_metres(const std::string& unit) {
+  if (unit == "mm") return 1e-3;
+  if (unit == "um" || unit == "µm") return 1e-6;
+  if (unit == "cm") return 1e-2;
+  return 1;
+}
+
+double acceleration_to_si(const std::string& unit) {
+  if (unit == "g") return 9.80665;
+  if (unit == "mm/s^2") return 1e-3;
+  return 1;
+}
+
+double Model::physics_scale() const {
+  return length_to_metres(target_unit) / acceleration_to_si(input_unit);
+}
+
+std::string serialize_model(const Model& m) {
+  std::string weights;
+  const Eigen::Index n = m.parameter_count();
+  std::vector<float> p(static_cast<std::size_t>(n));
+  m.encoder.get_parameters(p.data());
+  m.decoder.get_parameters(p.data() + m.encoder.parameter_count());
+  weights.reserve(p.size() * 4);
+  for (float v : p) put_f32(weights, v);
+
+  std::string h = "RTWM" + std::to_string(kModelVersion) + "\n";
+  auto line = [&](const std::string& k, std::string v) {
+    std::replace(v.begin(), v.end(), '\n', ' ');  // one line per key
+    h += k + ": " + v + "\n";
+  };
+  line("format", "f32le");
+  line("rate", format_number(m.rate));
+  line("activation", to_string(m.activation));
+  line("encoder", format_arch(m.encoder.specs()));
+  line("decoder", format_arch(m.decoder.specs()));
+  line("input", m.input_name);
+  line("input_unit", m.input_unit);
+  line("target", m.target_name);
+  line("target_unit", m.target_unit);
+  line("input_mean", format_number(m.input.mean));
+  line("input_std", format_number(m.input.std));
+  line("target_mean", format_number(m.target.mean));
+  line("target_std", format_number(m.target.std));
+  line("lambda", format_number(m.lambda));
+  line("beta", format_number(m.beta));
+  line("physics", m.physics ? "on" : "off");
+  for (const auto& [k, v] : m.info) line(k, v);
+  line("parameters", std::to_string(n));
+  // The checksum covers the header above it and the weights: damage anywhere is detected.
+  line("checksum",
+       "fnv1a64:" + hex(fnv1a(weights.data(), weights.size(), fnv1a(h.data(), h.size()))));
+  h += "\n";
+  return h + weights;
+}
+
+Model parse_model(const std::string& bytes, const std::string& source) {
+  auto fail = [&](const std::string& what) -> DataError { return DataError(source, what); };
+  if (bytes.size() < 5 || bytes.compare(0, 4, "RTWM") != 0)
+    throw fail("not an rtw model file (.rtwm): it does not start with RTWM");
+  auto eol = bytes.find('\n');
+  if (eol == std::string::npos || eol > 16)
+    throw fail("not an rtw model file (.rtwm): bad first line");
+  const std::string version = bytes.substr(4, eol - 4);
+  if (version != std::to_string(kModelVersion))
+    throw fail("unsupported model file version '" + version + "' (this rtw reads version " +
+               std::to_string(kModelVersion) + ")");
+  auto end = bytes.find("\n\n", eol);
+  if (end == std::string::npos || end > kMaxModelHeader)
+    throw fail(end == std::string::npos && bytes.size() < kMaxModelHeader
+                   ? "truncated model file: the header does not end"
+                   : "model header longer than 64 KiB");
+  std::map<std::string, std::string> kv;
+  std::vector<std::pair<std::string, std::string>> info;
+  static const char* kKnown[] = {
+      "format",     "rate",   "activation",  "encoder",    "decoder",    "input",
+      "input_unit", "target", "target_unit", "input_mean", "input_std",  "target_mean",
+      "target_std", "lambda", "beta",        "physics",    "parameters", "checksum"};
+  std::size_t pos = eol + 1, checksum_line = 0;
+  while (pos <= end) {
+    auto nl = bytes.find('\n', pos);
+    if (bytes.compare(pos, 10, "checksum: ") == 0) checksum_line = pos;
+    std::string l = bytes.substr(pos, nl - pos);
+    pos = nl + 1;
+    auto colon = l.find(": ");
+    if (colon == std::string::npos || colon == 0)
+      throw fail("damaged model header line '" + l + "'");
+    std::string k = l.substr(0, colon), v = l.substr(colon + 2);
+    bool known = false;
+    for (const char* s : kKnown) known = known || k == s;
+    if (known) {
+      if (kv.count(k)) throw fail("damaged model header: key '" + k + "' twice");
+      kv[k] = v;
+    } else {
+      info.emplace_back(k, v);
+    }
+  }
+  auto get = [&](const char* k) {
+    auto it = kv.find(k);
+    if (it == kv.end()) throw fail(std::string("damaged model header: no '") + k + "' key");
+    return it->second;
+  };
+  auto num = [&](const char* k) {
+    auto v = parse_number(get(k));
+    if (!v || !std::isfinite(*v)) throw fail(std::string("damaged model header: bad '") + k + "'");
+    return *v;
+  };
+  if (get("format") != "f32le") throw fail("unsupported weight format '" + get("format") + "'");
+  Model m;
+  try {
+    auto act = parse_activation(get("activation"));
+    m = Model::make(parse_arch(get("encoder")), parse_arch(get("decoder")), act);
+  } catch (const std::invalid_argument& e) {
+    throw fail(std::string("damaged model header: ") + e.what());
+  }
+  m.rate = num("rate");
+  m.input_name = get("input");
+  m.input_unit = get("input_unit");
+  m.target_name = get("target");
+  m.target_unit = get("target_unit");
+  m.input = {num("input_mean"), num("input_std")};
+  m.target = {num("target_mean"), num("target_std")};
+  m.lambda = num("lambda");
+  m.beta = num("beta");
+  if (!(m.rate > 0) || !(m.input.std > 0) || !(m.target.std > 0))
+    throw fail("damaged model header: rate and standard deviations must be positive");
+  const std::string physics = get("physics");
+  if (physics != "on" && physics != "off") throw fail("damaged model header: bad 'physics'");
+  m.physics = physics == "on";
+  m.info = std::move(info);
+  const auto n = static_cast<std::size_t>(m.parameter_count());
+  if (get("parameters") != std::to_string(n))
+    throw fail("damaged model header: parameters: " + get("parameters") +
+               " but the architecture has " + std::to_string(n));
+  const std::size_t begin = end + 2, have = bytes.size() - begin;
+  if (have < 4 * n)
+    throw fail("truncated model file: " + std::to_string(have) + " weight bytes of " +
+               std::to_string(4 * n));
+  if (have > 4 * n)
+    throw fail("damaged model file: " + std::to_string(have - 4 * n) + " bytes after the weights");
+  if (checksum_line + get("checksum").size() + 11 != begin - 1)
+    throw fail("damaged model header: 'checksum' is not the last line");
+  const std::uint64_t sum = fnv1a(bytes.data() + begin, 4 * n, fnv1a(bytes.data(), checksum_line));
+  if (get("checksum") != "fnv1a64:" + hex(sum))
+    throw fail("damaged model file: the header or the weights do not match their checksum");
+  std::vector<float> p(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    p[i] = get_f32(bytes.data() + begin + 4 * i);
+    if (!std::isfinite(p[i]))
+      throw fail("damaged model file: non-finite weight " + std::to_string(i));
+  }
+  m.encoder.set_parameters(p.data());
+  m.decoder.set_parameters(p.data() + m.encoder.parameter_count());
+  return m;
+}
+
+Model load_model(const std::string& path) {
+  Input in(path);
+  std::string bytes;
+  char buf[65536];
+  while (std::size_t got = in.read(buf, sizeof buf)) {
+    bytes.append(buf, got);
+    if (bytes.size() > kMaxModelBytes) throw DataError(in.name(), "model file larger than 2 GiB");
+  }
+  return parse_model(bytes, in.name());
+}
+
+void save_model(const Model& model, const std::string& path) {
+  Output out(path);
+  out.write(serialize_model(model));
+  out.commit();
+}
+
+}  // namespace rtw::nn

@@ -1,0 +1,292 @@
+#include "rtw/nn/network.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+
+namespace rtw::nn {
+
+Activation parse_activation(const std::string& name) {
+  if (name == "tanh") return Activation::tanh;
+  if (name == "relu") return Activation::relu;
+  if (name == "elu") return Activation::elu;
+  if (name == "gelu") return Activation::gelu;
+  if (name == "linear") return Activation::linear;
+  throw std::invalid_argument("unknown activation '" + name + "' (tanh, relu, elu, gelu)");
+}
+
+std::string to_string(Activation a) {
+  switch (a) {
+    case Activation::tanh:
+      return "tanh";
+    case Activation::relu:
+      return "relu";
+    case Activation::elu:
+      return "elu";
+    case Activation::gelu:
+      return "gelu";
+    case Activation::linear:
+      break;
+  }
+  return "linear";
+}
+
+std::vector<LayerSpec> parse_arch(const std::string& text) {
+  std::vector<LayerSpec> specs;
+  std::stringstream ss(text);
+  std::string item;
+  auto number = [&](const std::string& s) {
+    std::size_t used = 0;
+    int v = 0;
+    try {
+      v = std::stoi(s, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != s.size() || v < 1 || v > 4096)
+      throw std::invalid_argument("'" + item + "' is not CHANNELS:KERNEL:DILATION");
+    return v;
+  };
+  while (std::getline(ss, item, ',')) {
+    auto a = item.find(':'), b = item.rfind(':');
+    if (a == std::string::npos || a == b)
+      throw std::invalid_argument("'" + item + "' is not CHANNELS:KERNEL:DILATION");
+    LayerSpec s{number(item.substr(0, a)), number(item.substr(a + 1, b - a - 1)),
+                number(item.substr(b + 1))};
+    if (s.kernel % 2 == 0)
+      throw std::invalid_argument("kernel sizes must be odd ('same' padding is symmetric), not " +
+                                  std::to_string(s.kernel));
+    specs.push_back(s);
+  }
+  if (specs.empty()) throw std::invalid_argument("an architecture needs at least one layer");
+  if (specs.size() > 64) throw std::invalid_argument("more than 64 layers");
+  if (specs.back().channels != 1)
+    throw std::invalid_argument("the last layer must have 1 channel (the output)");
+  return specs;
+}
+
+std::string format_arch(const std::vector<LayerSpec>& specs) {
+  std::string s;
+  for (const auto& l : specs) {
+    if (!s.empty()) s += ',';
+    s += std::to_string(l.channels) + ":" + std::to_string(l.kernel) + ":" +
+         std::to_string(l.dilation);
+  }
+  return s;
+}
+
+template <typename S>
+void im2col(const Mat<S>& x, int kernel, int dilation, Mat<S>& col) {
+  const Eigen::Index T = x.rows(), C = x.cols();
+  col.resize(T, C * kernel);
+  const int mid = (kernel - 1) / 2;
+  for (Eigen::Index c = 0; c < C; ++c)
+    for (int j = 0; j < kernel; ++j) {
+      // col(t, c*k + j) = x(t + s, c), zero outside [0, T) ('same' zero padding).
+      const Eigen::Index s = static_cast<Eigen::Index>(j - mid) * dilation;
+      auto dst = col.col(c * kernel + j);
+      const Eigen::Index lo = std::clamp<Eigen::Index>(-s, 0, T);
+      const Eigen::Index hi = std::clamp<Eigen::Index>(T - s, 0, T);
+      dst.head(lo).setZero();
+      if (hi > lo) dst.segment(lo, hi - lo) = x.col(c).segment(lo + s, hi - lo);
+      dst.segment(std::max(hi, lo), T - std::max(hi, lo)).setZero();
+    }
+}
+
+namespace {
+
+template <typename S>
+S gelu(S z) {
+  return S(0.5) * z * (S(1) + std::erf(z * S(std::numbers::sqrt2 / 2)));
+}
+
+// act'(z)
+template <typename S>
+S derivative(Activation a, S z) {
+  switch (a) {
+    case Activation::tanh: {
+      S y = std::tanh(z);
+      return S(1) - y * y;
+    }
+    case Activation::relu:
+      return z > S(0) ? S(1) : S(0);
+    case Activation::elu:
+      return z > S(0) ? S(1) : std::exp(z);
+    case Activation::gelu: {
+      const S cdf = S(0.5) * (S(1) + std::erf(z * S(std::numbers::sqrt2 / 2)));
+      const S pdf =
+          std::exp(S(-0.5) * z * z) * S(0.5 * std::numbers::inv_sqrtpi * std::numbers::sqrt2);
+      return cdf + z * pdf;
+    }
+    case Activation::linear:
+      break;
+  }
+  return S(1);
+}
+
+}  // namespace
+
+template <typename S>
+void activate(Activation a, const Mat<S>& pre, Mat<S>& out) {
+  switch (a) {
+    case Activation::tanh:
+      out = pre.array().tanh().matrix();
+      return;
+    case Activation::relu:
+      out = pre.cwiseMax(S(0));
+      return;
+    case Activation::elu:
+      out = pre.unaryExpr([](S z) { return z > S(0) ? z : std::expm1(z); });
+      return;
+    case Activation::gelu:
+      out = pre.unaryExpr([](S z) { return gelu(z); });
+      return;
+    case Activation::linear:
+      out = pre;
+      return;
+  }
+}
+
+template <typename S>
+Mat<S> conv_forward(const Conv1d<S>& layer, const Mat<S>& x, Mat<S>* pre) {
+  Mat<S> col;
+  im2col(x, layer.kernel, layer.dilation, col);
+  Mat<S> z(x.rows(), layer.out);
+  z.noalias() = col * layer.w.transpose();
+  z.rowwise() += layer.b.transpose();
+  Mat<S> y;
+  activate(layer.act, z, y);
+  if (pre) *pre = std::move(z);
+  return y;
+}
+
+template <typename S>
+Mat<S> conv_backward(const Conv1d<S>& layer, const Mat<S>& x, const Mat<S>& pre, const Mat<S>& dout,
+                     Mat<S>& dw, Vec<S>& db) {
+  Mat<S> dz = dout;
+  if (layer.act != Activation::linear)
+    dz.array() *= pre.unaryExpr([&](S z) { return derivative(layer.act, z); }).array();
+  Mat<S> col;
+  im2col(x, layer.kernel, layer.dilation, col);
+  dw.noalias() += dz.transpose() * col;
+  db.noalias() += dz.colwise().sum().transpose();
+  Mat<S> dcol(x.rows(), col.cols());
+  dcol.noalias() = dz * layer.w;
+  // col2im: the adjoint of the shifted copies.
+  const Eigen::Index T = x.rows();
+  const int mid = (layer.kernel - 1) / 2;
+  Mat<S> dx = Mat<S>::Zero(T, x.cols());
+  for (Eigen::Index c = 0; c < x.cols(); ++c)
+    for (int j = 0; j < layer.kernel; ++j) {
+      const Eigen::Index s = static_cast<Eigen::Index>(j - mid) * layer.dilation;
+      const Eigen::Index lo = std::clamp<Eigen::Index>(-s, 0, T);
+      const Eigen::Index hi = std::clamp<Eigen::Index>(T - s, 0, T);
+      if (hi > lo)
+        dx.col(c).segment(lo + s, hi - lo) += dcol.col(c * layer.kernel + j).segment(lo, hi - lo);
+    }
+  return dx;
+}
+
+template <typename S>
+Network<S>::Network(int in_channels, const std::vector<LayerSpec>& specs, Activation act)
+    : in_channels_(in_channels), act_(act), specs_(specs) {
+  int in = in_channels;
+  for (std::size_t i = 0; i < specs.size(); ++i) {
+    Conv1d<S> l;
+    l.in = in;
+    l.out = specs[i].channels;
+    l.kernel = specs[i].kernel;
+    l.dilation = specs[i].dilation;
+    l.act = i + 1 == specs.size() ? Activation::linear : act;
+    l.w = Mat<S>::Zero(l.out, static_cast<Eigen::Index>(l.in) * l.kernel);
+    l.b = Vec<S>::Zero(l.out);
+    layers_.push_back(std::move(l));
+    in = specs[i].channels;
+  }
+}
+
+template <typename S>
+Eigen::Index Network<S>::parameter_count() const {
+  Eigen::Index n = 0;
+  for (const auto& l : layers_) n += l.parameter_count();
+  return n;
+}
+
+template <typename S>
+int Network<S>::receptive_half() const {
+  int r = 0;
+  for (const auto& l : layers_) r += l.half();
+  return r;
+}
+
+template <typename S>
+void Network<S>::get_parameters(S* dst) const {
+  for (const auto& l : layers_) {
+    // Row-major (out, in*kernel) = PyTorch's (out, in, kernel).
+    for (Eigen::Index o = 0; o < l.w.rows(); ++o)
+      for (Eigen::Index c = 0; c < l.w.cols(); ++c) *dst++ = l.w(o, c);
+    for (Eigen::Index o = 0; o < l.b.size(); ++o) *dst++ = l.b(o);
+  }
+}
+
+template <typename S>
+void Network<S>::set_parameters(const S* src) {
+  for (auto& l : layers_) {
+    for (Eigen::Index o = 0; o < l.w.rows(); ++o)
+      for (Eigen::Index c = 0; c < l.w.cols(); ++c) l.w(o, c) = *src++;
+    for (Eigen::Index o = 0; o < l.b.size(); ++o) l.b(o) = *src++;
+  }
+}
+
+template <typename S>
+Mat<S> Network<S>::forward(const Mat<S>& x) const {
+  Mat<S> h = x;
+  for (const auto& l : layers_) h = conv_forward(l, h);
+  return h;
+}
+
+template <typename S>
+void Network<S>::forward(const Mat<S>& x, Tape<S>& tape) const {
+  tape.inputs.resize(layers_.size());
+  tape.pre.resize(layers_.size());
+  Mat<S> h = x;
+  for (std::size_t i = 0; i < layers_.size(); ++i) {
+    tape.inputs[i] = h;
+    h = conv_forward(layers_[i], tape.inputs[i], &tape.pre[i]);
+  }
+  tape.output = std::move(h);
+}
+
+template <typename S>
+Mat<S> Network<S>::backward(const Tape<S>& tape, const Mat<S>& dout, S* grad) const {
+  // Offsets of each layer's parameters in the flat vector.
+  std::vector<Eigen::Index> offset(layers_.size() + 1, 0);
+  for (std::size_t i = 0; i < layers_.size(); ++i)
+    offset[i + 1] = offset[i] + layers_[i].parameter_count();
+  Mat<S> d = dout;
+  for (std::size_t k = layers_.size(); k-- > 0;) {
+    const auto& l = layers_[k];
+    Mat<S> dw = Mat<S>::Zero(l.w.rows(), l.w.cols());
+    Vec<S> db = Vec<S>::Zero(l.b.size());
+    d = conv_backward(l, tape.inputs[k], tape.pre[k], d, dw, db);
+    S* g = grad + offset[k];
+    for (Eigen::Index o = 0; o < dw.rows(); ++o)
+      for (Eigen::Index c = 0; c < dw.cols(); ++c) *g++ += dw(o, c);
+    for (Eigen::Index o = 0; o < db.size(); ++o) *g++ += db(o);
+  }
+  return d;
+}
+
+#define RTW_NN_INSTANTIATE(S)                                                                     \
+  template void im2col<S>(const Mat<S>&, int, int, Mat<S>&);                                      \
+  template Mat<S> conv_forward<S>(const Conv1d<S>&, const Mat<S>&, Mat<S>*);                      \
+  template Mat<S> conv_backward<S>(const Conv1d<S>&, const Mat<S>&, const Mat<S>&, const Mat<S>&, \
+                                   Mat<S>&, Vec<S>&);                                             \
+  template void activate<S>(Activation, const Mat<S>&, Mat<S>&);                                  \
+  template class Network<S>;
+RTW_NN_INSTANTIATE(float)
+RTW_NN_INSTANTIATE(double)
+
+}  // namespace rtw::nn

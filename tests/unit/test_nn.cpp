@@ -1,0 +1,431 @@
+// The nn concern: gradients against finite differences, the .rtwm file, streaming inference
+// against whole-signal inference, and training that reaches a stated loss.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <random>
+
+#include "rtw/error.hpp"
+#include "rtw/nn/infer.hpp"
+#include "rtw/nn/model.hpp"
+#include "rtw/nn/parallel.hpp"
+#include "rtw/nn/train.hpp"
+#include "test_util.hpp"
+
+namespace rtw::nn {
+namespace {
+
+using test::TempFile;
+
+Mat<double> random_mat(Eigen::Index r, Eigen::Index c, std::mt19937_64& rng, double scale = 1) {
+  std::normal_distribution<double> n(0, scale);
+  Mat<double> m(r, c);
+  for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = n(rng);
+  return m;
+}
+
+void randomise(Network<double>& net, std::mt19937_64& rng, double scale) {
+  for (auto& l : net.layers()) {
+    l.w = random_mat(l.w.rows(), l.w.cols(), rng, scale);
+    l.b = random_mat(l.b.size(), 1, rng, scale);
+  }
+}
+
+// Central finite difference of f at x along coordinate i.
+template <typename F>
+double fd(F&& f, double* x, double h = 1e-6) {
+  const double x0 = *x;
+  *x = x0 + h;
+  const double fp = f();
+  *x = x0 - h;
+  const double fm = f();
+  *x = x0;
+  return (fp - fm) / (2 * h);
+}
+
+void expect_close(double analytic, double numeric, double tol, const std::string& what) {
+  EXPECT_NEAR(analytic, numeric, tol * std::max(1.0, std::abs(numeric))) << what;
+}
+
+class LayerGradient : public ::testing::TestWithParam<Activation> {};
+
+TEST_P(LayerGradient, MatchesFiniteDifferences) {
+  std::mt19937_64 rng(7);
+  Conv1d<double> l;
+  l.in = 3, l.out = 4, l.kernel = 5, l.dilation = 2, l.act = GetParam();
+  l.w = random_mat(4, 15, rng, 0.4);
+  l.b = random_mat(4, 1, rng, 0.4);
+  Mat<double> x = random_mat(23, 3, rng);
+  const Mat<double> R = random_mat(23, 4, rng);  // L = sum(R .* y)
+  auto loss = [&] { return (conv_forward(l, x).array() * R.array()).sum(); };
+  Mat<double> pre;
+  conv_forward(l, x, &pre);
+  Mat<double> dw = Mat<double>::Zero(4, 15);
+  Vec<double> db = Vec<double>::Zero(4);
+  Mat<double> dx = conv_backward(l, x, pre, R, dw, db);
+  for (Eigen::Index i = 0; i < l.w.size(); ++i)
+    expect_close(dw.data()[i], fd(loss, &l.w.data()[i]), 1e-6, "w " + std::to_string(i));
+  for (Eigen::Index i = 0; i < l.b.size(); ++i)
+    expect_close(db(i), fd(loss, &l.b(i)), 1e-6, "b " + std::to_string(i));
+  for (Eigen::Index i = 0; i < x.size(); ++i)
+    expect_close(dx.data()[i], fd(loss, &x.data()[i]), 1e-6, "x " + std::to_string(i));
+}
+
+INSTANTIATE_TEST_SUITE_P(AllActivations, LayerGradient,
+                         ::testing::Values(Activation::linear, Activation::tanh, Activation::relu,
+                                           Activation::elu, Activation::gelu),
+                         [](const auto& info) { return to_string(info.param); });
+
+TEST(Conv1d, SamePaddingMatchesADirectSum) {
+  // y[t, o] = b[o] + sum_c sum_j w[o, c, j] x[t + (j - (k-1)/2) d, c], zero outside.
+  std::mt19937_64 rng(3);
+  Conv1d<double> l;
+  l.in = 2, l.out = 3, l.kernel = 3, l.dilation = 3;
+  l.w = random_mat(3, 6, rng);
+  l.b = random_mat(3, 1, rng);
+  Mat<double> x = random_mat(10, 2, rng);
+  Mat<double> y = conv_forward(l, x);
+  for (int t = 0; t < 10; ++t)
+    for (int o = 0; o < 3; ++o) {
+      double s = l.b(o);
+      for (int c = 0; c < 2; ++c)
+        for (int j = 0; j < 3; ++j) {
+          int u = t + (j - 1) * 3;
+          if (u >= 0 && u < 10) s += l.w(o, c * 3 + j) * x(u, c);
+        }
+      EXPECT_NEAR(y(t, o), s, 1e-12);
+    }
+}
+
+TEST(Loss, WholeLossGradientWithAllThreeTerms) {
+  std::mt19937_64 rng(11);
+  const auto arch = parse_arch("4:5:1,3:3:2,1:3:1");
+  Network<double> enc(1, arch, Activation::tanh),
+      dec(1, parse_arch("3:3:1,1:5:2"), Activation::gelu);
+  randomise(enc, rng, 0.5);
+  randomise(dec, rng, 0.5);
+  LossConfig cfg{.decoder_weight = 0.7, .physics_weight = 0.3, .k = 2.5, .offset = 0.1};
+  Vec<double> a = random_mat(40, 1, rng), u = random_mat(40, 1, rng);
+  auto loss = [&] { return window_loss<double>(enc, dec, cfg, a, u, nullptr, nullptr).total; };
+  std::vector<double> ge(enc.parameter_count(), 0.0), gd(dec.parameter_count(), 0.0);
+  LossTerms t = window_loss<double>(enc, dec, cfg, a, u, ge.data(), gd.data());
+  EXPECT_GT(t.profile, 0);
+  EXPECT_GT(t.decoder, 0);
+  EXPECT_GT(t.physics, 0);
+  EXPECT_NEAR(t.total, t.profile + 0.7 * t.decoder + 0.3 * t.physics, 1e-12);
+  auto check = [&](Network<double>& net, const std::vector<double>& g, const std::string& name) {
+    std::vector<double> p(net.parameter_count());
+    net.get_parameters(p.data());
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      auto f = [&] {
+        net.set_parameters(p.data());
+        return loss();
+      };
+      expect_close(g[i], fd(f, &p[i]), 1e-6, name + " parameter " + std::to_string(i));
+    }
+    net.set_parameters(p.data());
+  };
+  check(enc, ge, "encoder");
+  check(dec, gd, "decoder");
+}
+
+TEST(Loss, PhysicsTermIsTheSecondDerivative) {
+  // An encoder that is the identity (one linear 1x1 layer with weight 1) returns u_hat = a, so
+  // with a = sin(w t) the physics residual is k*D2(a) + offset - a: zero when k*D2 = identity,
+  // i.e. k = -1 / (2 - 2 cos w).
+  Network<double> enc(1, parse_arch("1:1:1"), Activation::tanh), dec = enc;
+  enc.layers()[0].w(0, 0) = 1;
+  dec.layers()[0].w(0, 0) = 1;
+  const double w = 0.3;
+  Vec<double> a(50), u(50);
+  for (int t = 0; t < 50; ++t) a(t) = u(t) = std::sin(w * t);
+  LossConfig cfg{
+      .decoder_weight = 1, .physics_weight = 1, .k = -1 / (2 - 2 * std::cos(w)), .offset = 0};
+  LossTerms L = window_loss<double>(enc, dec, cfg, a, u, nullptr, nullptr);
+  EXPECT_NEAR(L.profile, 0, 1e-15);
+  EXPECT_NEAR(L.decoder, 0, 1e-15);
+  EXPECT_NEAR(L.physics, 0, 1e-20);
+  cfg.k *= 2;  // residual = a, mean square over the 48 interior samples
+  double ms = 0;
+  for (int t = 1; t < 49; ++t) ms += a(t) * a(t) / 48;
+  EXPECT_NEAR(window_loss<double>(enc, dec, cfg, a, u, nullptr, nullptr).physics, ms, 1e-12);
+}
+
+TEST(Arch, ParsesAndRejects) {
+  auto a = parse_arch("16:9:1,8:3:4,1:1:1");
+  ASSERT_EQ(a.size(), 3u);
+  EXPECT_EQ(a[1], (LayerSpec{8, 3, 4}));
+  EXPECT_EQ(format_arch(a), "16:9:1,8:3:4,1:1:1");
+  for (const char* bad : {"", "16:9:1", "16:8:1,1:3:1", "16:9,1:3:1", "0:3:1,1:3:1", "a:3:1,1:3:1",
+                          "1:3:1,,1:3:1", "1:3:1x"})
+    EXPECT_THROW(parse_arch(bad), std::invalid_argument) << bad;
+  EXPECT_THROW(parse_activation("sigmoid"), std::invalid_argument);
+}
+
+Model random_model(std::uint64_t seed = 5) {
+  Model m =
+      Model::make(parse_arch("6:5:1,6:5:3,1:3:1"), parse_arch("5:3:1,1:5:2"), Activation::tanh);
+  m.rate = 2667;
+  m.input_name = "aba_right";
+  m.target_name = "profile_right";
+  m.input = {0.1, 2.0};
+  m.target = {-1e-5, 3e-4};
+  m.info.emplace_back("command", "rtw-train --train 'a b.rtw'");
+  initialise(m.encoder, seed);
+  initialise(m.decoder, seed);
+  return m;
+}
+
+void expect_model_error(const std::string& bytes, const std::string& what) {
+  TempFile f(bytes);
+  try {
+    load_model(f.path());
+    FAIL() << "no error, expected '" << what << "'";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    EXPECT_EQ(e.source(), f.path());
+  }
+}
+
+TEST(ModelFile, RoundTripIsExact) {
+  Model m = random_model();
+  TempFile f;
+  save_model(m, f.path());
+  Model back = load_model(f.path());
+  EXPECT_EQ(serialize_model(back), serialize_model(m));
+  EXPECT_EQ(back.rate, 2667);
+  EXPECT_EQ(back.target.std, 3e-4);
+  EXPECT_EQ(back.encoder.layers()[1].w, m.encoder.layers()[1].w);
+  EXPECT_EQ(back.decoder.layers()[1].b, m.decoder.layers()[1].b);
+  ASSERT_EQ(back.info.size(), 1u);
+  EXPECT_EQ(back.info[0].second, "rtw-train --train 'a b.rtw'");
+  EXPECT_TRUE(f.contents().starts_with("RTWM1\nformat: f32le\n"));
+  EXPECT_EQ(f.contents().size(), f.contents().find("\n\n") + 2 + 4 * m.parameter_count());
+}
+
+TEST(ModelFile, RejectsForeignDamagedAndTruncatedFiles) {
+  const std::string good = serialize_model(random_model());
+  const std::size_t body = good.find("\n\n") + 2;
+  expect_model_error("", "not an rtw model file");
+  expect_model_error("RTW1\nchannels: 1\n\n", "not an rtw model file");
+  expect_model_error(
+      "\x7f"
+      "ELF\x02\x01\x01",
+      "not an rtw model file");
+  expect_model_error("RTWM2" + good.substr(5), "unsupported model file version '2'");
+  expect_model_error(good.substr(0, body - 30), "truncated model file: the header does not end");
+  expect_model_error(good.substr(0, good.size() - 1), "truncated model file");
+  expect_model_error(good.substr(0, body), "truncated model file: 0 weight bytes");
+  expect_model_error(good + "x", "1 bytes after the weights");
+  std::string flipped = good;
+  flipped[body + 17] ^= 0x10;
+  expect_model_error(flipped, "do not match their checksum");
+  std::string bad_arch = good;
+  bad_arch.replace(bad_arch.find("encoder: 6:5:1"), 14, "encoder: 6:5:2");
+  expect_model_error(bad_arch, "do not match their checksum");  // same size, other meaning
+  std::string more = good;
+  more.replace(more.find("encoder: 6:5:1"), 14, "encoder: 7:5:1");
+  expect_model_error(more, "parameters: ");
+  std::string no_rate = good;
+  no_rate.erase(no_rate.find("rate: "),
+                no_rate.find('\n', no_rate.find("rate: ")) + 1 - no_rate.find("rate: "));
+  expect_model_error(no_rate, "no 'rate' key");
+  std::string bad_std = good;
+  bad_std.replace(bad_std.find("input_std: 2"), 12, "input_std: 0");
+  expect_model_error(bad_std, "must be positive");
+}
+
+// --- streaming inference ---
+
+std::vector<double> signal(Eigen::Index n, double scale, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> f(2, 300), ph(0, 2 * std::numbers::pi);
+  std::vector<double> s(n, 0.0);
+  for (int k = 0; k < 8; ++k) {
+    const double fk = f(rng), pk = ph(rng);
+    for (Eigen::Index t = 0; t < n; ++t)
+      s[t] += scale * std::sin(2 * std::numbers::pi * fk * t / 2667 + pk);
+  }
+  return s;
+}
+
+Frames run_stream(const Model& m, const Frames& in, RunOptions o, Eigen::Index block) {
+  Header h = Header::make(static_cast<int>(in.cols()), Domain::time, 2667);
+  h.set_channels({"x", "aba_right", "profile_right"}, {"-", "m/s^2", "m"});
+  Runner r(m, h, "test", o);
+  Frames out(0, r.header().channels());
+  auto append = [&](const Frames& f) {
+    Frames j(out.rows() + f.rows(), out.cols());
+    j << out, f;
+    out.swap(j);
+  };
+  for (Eigen::Index s = 0; s < in.rows(); s += block)
+    append(r.push(in.middleRows(s, std::min(block, in.rows() - s))));
+  append(r.finish());
+  return out;
+}
+
+TEST(Runner, BlockwiseEqualsWholeSignal) {
+  const Model m = random_model();
+  const Eigen::Index n = 5000;
+  auto a = signal(n, 2.0, 1), u = signal(n, 3e-4, 2);
+  Frames in(n, 3);
+  for (Eigen::Index t = 0; t < n; ++t) in.row(t) << double(t), a[t], u[t];
+  // Reference: each network over the whole signal at once, in the model's precision.
+  Mat<float> xa(n, 1), xu(n, 1);
+  for (Eigen::Index t = 0; t < n; ++t) {
+    xa(t, 0) = static_cast<float>((a[t] - m.input.mean) / m.input.std);
+    xu(t, 0) = static_cast<float>((u[t] - m.target.mean) / m.target.std);
+  }
+  const Mat<float> uh = m.encoder.forward(xa), ad = m.decoder.forward(uh),
+                   adu = m.decoder.forward(xu);
+  for (Mode mode : {Mode::encode, Mode::decode, Mode::both})
+    for (auto [chunk, block, threads] :
+         {std::tuple{100, 77, 1}, {333, 1000, 2}, {100000, 5000, 1}}) {
+      RunOptions o;
+      o.mode = mode;
+      o.chunk = chunk;
+      o.threads = threads;
+      o.trust_window = 0.01;  // 27 samples
+      Frames out = run_stream(m, in, o, block);
+      ASSERT_EQ(out.rows(), n);
+      ASSERT_EQ(out.cols(), mode == Mode::both ? 8 : 4);
+      EXPECT_EQ(out.leftCols(3), in);
+      const double su = m.target.std, sa = m.input.std;
+      double ssd = 0, ssp = 0;
+      for (Eigen::Index t = 0; t < n; ++t) {
+        if (mode == Mode::decode) {
+          ASSERT_NEAR(out(t, 3), adu(t, 0) * sa + m.input.mean, 1e-6 * sa) << t;
+          continue;
+        }
+        ASSERT_NEAR(out(t, 3), uh(t, 0) * su + m.target.mean, 1e-6 * su) << t;
+        if (mode == Mode::encode) continue;
+        ASSERT_NEAR(out(t, 4), ad(t, 0) * sa + m.input.mean, 1e-6 * sa) << t;
+        const Eigen::Index c = std::clamp<Eigen::Index>(t, 1, n - 2);
+        const double d2 = (double(uh(c + 1, 0)) - 2.0 * uh(c, 0) + uh(c - 1, 0)) * su * 2667 * 2667;
+        ASSERT_NEAR(out(t, 5), d2, 1e-6 * std::max(1.0, std::abs(d2))) << t;
+        // Trust: trailing RMS over 27 samples (fewer at the start).
+        const double ed = out(t, 4) - a[t], ep = out(t, 5) - a[t];
+        ssd += ed * ed, ssp += ep * ep;
+        if (t >= 27) {
+          const double od = out(t - 27, 4) - a[t - 27], op = out(t - 27, 5) - a[t - 27];
+          ssd -= od * od, ssp -= op * op;
+        }
+        const double w = double(std::min<Eigen::Index>(t + 1, 27));
+        ASSERT_NEAR(out(t, 6), std::sqrt(std::max(0.0, ssd) / w), 1e-9 * (1 + out(t, 6))) << t;
+        ASSERT_NEAR(out(t, 7), std::sqrt(std::max(0.0, ssp) / w), 1e-9 * (1 + out(t, 7))) << t;
+      }
+    }
+}
+
+TEST(Runner, ReplaceNamesAndRefusals) {
+  const Model m = random_model();
+  Header h = Header::make(2, Domain::time, 2667);
+  h.set_channels({"aba_right", "profile"}, {"g", "m"});
+  RunOptions o;
+  EXPECT_THROW(Runner(m, h, "s", o), DataError);  // 'profile' exists
+  o.name = "u_hat";
+  EXPECT_EQ(Runner(m, h, "s", o).header().names(),
+            (std::vector<std::string>{"aba_right", "profile", "u_hat"}));
+  o.name = "";
+  o.replace = true;
+  EXPECT_THROW(Runner(m, h, "s", o), DataError);  // replacing aba_right by a second 'profile'
+  h.set_channels({"aba_right", "x"}, {"g", "m"});
+  Runner replaced(m, h, "s", o);
+  EXPECT_EQ(replaced.header().names(), (std::vector<std::string>{"profile", "x"}));
+  EXPECT_EQ(replaced.header().units(), (std::vector<std::string>{"m", "m"}));
+  Header other = Header::make(1, Domain::time, 2000);
+  try {
+    Runner(m, other, "in.rtw", RunOptions{.channel = "0"});
+    FAIL();
+  } catch (const DataError& e) {
+    EXPECT_EQ(e.source(), "in.rtw");
+    EXPECT_NE(std::string(e.what()).find("differs from the model's training rate 2667"),
+              std::string::npos);
+  }
+  EXPECT_THROW(Runner(m, Header::make(1, Domain::time, 2667), "s", RunOptions{}),
+               DataError);  // no aba_right
+}
+
+// --- training ---
+
+// u: a band-limited random profile (40 sines of 30-250 Hz, amplitude ~ 1/f), a: its exact second
+// derivative in time; both at 2667 Hz.
+TrainingSet simulated(int recordings, double seconds, unsigned seed) {
+  TrainingSet s;
+  s.rate = 2667;
+  s.input_unit = "m/s^2";
+  s.target_unit = "m";
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> f(30, 250), ph(0, 2 * std::numbers::pi);
+  for (int r = 0; r < recordings; ++r) {
+    Recording rec;
+    rec.source = "sim" + std::to_string(r);
+    const auto n = static_cast<std::size_t>(seconds * 2667);
+    rec.aba.assign(n, 0.0);
+    rec.profile.assign(n, 0.0);
+    for (int k = 0; k < 40; ++k) {
+      const double fk = f(rng), pk = ph(rng), w = 2 * std::numbers::pi * fk, A = 1e-4 * 10 / fk;
+      for (std::size_t t = 0; t < n; ++t) {
+        const double x = w * t / 2667 + pk;
+        rec.profile[t] += A * std::sin(x);
+        rec.aba[t] += -A * w * w * std::sin(x);
+      }
+    }
+    s.recordings.push_back(std::move(rec));
+  }
+  return s;
+}
+
+TEST(Train, ReachesALowValidationLossAndIsDeterministic) {
+  const TrainingSet tr = simulated(2, 4, 1), va = simulated(1, 2, 2);
+  auto make = [] {
+    Model m = Model::make(parse_arch("8:9:1,8:9:2,8:9:4,8:9:8,1:9:1"),
+                          parse_arch("8:9:1,8:9:2,1:9:1"), Activation::tanh);
+    m.lambda = 1, m.beta = 0.5;
+    return m;
+  };
+  TrainOptions o;
+  o.window = 512;
+  o.batch = 8;
+  o.epochs = 30;
+  o.patience = 0;
+  o.lr = 3e-3;
+  std::vector<EpochReport> reports;
+  Model m = make();
+  train(m, tr, va, o, [&](const EpochReport& r) { reports.push_back(r); });
+  ASSERT_EQ(reports.size(), 30u);
+  // Predicting the mean gives about 1 + 0.5 + 0.5 = 2 (normalised units).
+  EXPECT_GT(reports.front().val.total, 0.5);
+  double best = 1e9;
+  for (const auto& r : reports) best = std::min(best, r.val.total);
+  EXPECT_LT(best, 0.1);
+  EXPECT_EQ(evaluate(m, va, 512, 1).total, best);  // the best model is the one kept
+  // Same seed: the same model bit for bit, on 1 or 2 threads.
+  Model m2 = make();
+  o.threads = 2;
+  train(m2, tr, va, o, nullptr);
+  EXPECT_EQ(serialize_model(m2), serialize_model(m));
+  Model m3 = make();
+  o.seed = 2;
+  train(m3, tr, va, o, nullptr);
+  EXPECT_NE(serialize_model(m3), serialize_model(m));
+}
+
+TEST(Train, RefusesTooLittleData) {
+  const TrainingSet tr = simulated(1, 0.1, 1);  // 266 frames
+  Model m = Model::make(parse_arch("1:3:1"), parse_arch("1:3:1"), Activation::tanh);
+  TrainOptions o;
+  o.window = 512;
+  try {
+    train(m, tr, tr, o, nullptr);
+    FAIL();
+  } catch (const DataError& e) {
+    EXPECT_EQ(e.source(), "sim0");
+    EXPECT_NE(std::string(e.what()).find("less than one window of 512"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace rtw::nn
