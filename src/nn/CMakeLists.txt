@@ -1,1 +1,1 @@
-target_sources(rtw PRIVATE network.cpp model.cpp train.cpp infer.cpp)
+target_sources(rtw PRIVATE network.cpp model.cpp train.cpp infer.cpp parallel.cpp)

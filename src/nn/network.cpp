@@ -149,43 +149,69 @@ void activate(Activation a, const Mat<S>& pre, Mat<S>& out) {
   }
 }
 
+// Scratch matrices reused by each thread (the pool's threads persist), so that a training
+// step does not allocate and fault in fresh pages for every window.
+template <typename S>
+struct Scratch {
+  Mat<S> col, dcol, dz;
+};
+template <typename S>
+Scratch<S>& scratch() {
+  thread_local Scratch<S> s;
+  return s;
+}
+
+template <typename S>
+void conv_forward_into(const Conv1d<S>& layer, const Mat<S>& x, Mat<S>& pre, Mat<S>& out) {
+  Mat<S>& col = scratch<S>().col;
+  im2col(x, layer.kernel, layer.dilation, col);
+  pre.resize(x.rows(), layer.out);
+  pre.noalias() = col * layer.w.transpose();
+  pre.rowwise() += layer.b.transpose();
+  activate(layer.act, pre, out);
+}
+
 template <typename S>
 Mat<S> conv_forward(const Conv1d<S>& layer, const Mat<S>& x, Mat<S>* pre) {
-  Mat<S> col;
-  im2col(x, layer.kernel, layer.dilation, col);
-  Mat<S> z(x.rows(), layer.out);
-  z.noalias() = col * layer.w.transpose();
-  z.rowwise() += layer.b.transpose();
-  Mat<S> y;
-  activate(layer.act, z, y);
+  Mat<S> z, y;
+  conv_forward_into(layer, x, z, y);
   if (pre) *pre = std::move(z);
   return y;
 }
 
 template <typename S>
-Mat<S> conv_backward(const Conv1d<S>& layer, const Mat<S>& x, const Mat<S>& pre, const Mat<S>& dout,
-                     Mat<S>& dw, Vec<S>& db) {
-  Mat<S> dz = dout;
+void conv_backward_into(const Conv1d<S>& layer, const Mat<S>& x, const Mat<S>& pre,
+                        const Mat<S>& dout, Mat<S>& dw, Vec<S>& db, Mat<S>& dx) {
+  Scratch<S>& sc = scratch<S>();
+  Mat<S>& dz = sc.dz;
+  dz = dout;
   if (layer.act != Activation::linear)
     dz.array() *= pre.unaryExpr([&](S z) { return derivative(layer.act, z); }).array();
-  Mat<S> col;
-  im2col(x, layer.kernel, layer.dilation, col);
-  dw.noalias() += dz.transpose() * col;
+  im2col(x, layer.kernel, layer.dilation, sc.col);
+  dw.noalias() += dz.transpose() * sc.col;
   db.noalias() += dz.colwise().sum().transpose();
-  Mat<S> dcol(x.rows(), col.cols());
-  dcol.noalias() = dz * layer.w;
+  sc.dcol.resize(x.rows(), sc.col.cols());
+  sc.dcol.noalias() = dz * layer.w;
   // col2im: the adjoint of the shifted copies.
   const Eigen::Index T = x.rows();
   const int mid = (layer.kernel - 1) / 2;
-  Mat<S> dx = Mat<S>::Zero(T, x.cols());
+  dx.setZero(T, x.cols());
   for (Eigen::Index c = 0; c < x.cols(); ++c)
     for (int j = 0; j < layer.kernel; ++j) {
       const Eigen::Index s = static_cast<Eigen::Index>(j - mid) * layer.dilation;
       const Eigen::Index lo = std::clamp<Eigen::Index>(-s, 0, T);
       const Eigen::Index hi = std::clamp<Eigen::Index>(T - s, 0, T);
       if (hi > lo)
-        dx.col(c).segment(lo + s, hi - lo) += dcol.col(c * layer.kernel + j).segment(lo, hi - lo);
+        dx.col(c).segment(lo + s, hi - lo) +=
+            sc.dcol.col(c * layer.kernel + j).segment(lo, hi - lo);
     }
+}
+
+template <typename S>
+Mat<S> conv_backward(const Conv1d<S>& layer, const Mat<S>& x, const Mat<S>& pre, const Mat<S>& dout,
+                     Mat<S>& dw, Vec<S>& db) {
+  Mat<S> dx;
+  conv_backward_into(layer, x, pre, dout, dw, db, dx);
   return dx;
 }
 
@@ -242,21 +268,23 @@ void Network<S>::set_parameters(const S* src) {
 
 template <typename S>
 Mat<S> Network<S>::forward(const Mat<S>& x) const {
-  Mat<S> h = x;
-  for (const auto& l : layers_) h = conv_forward(l, h);
+  Mat<S> h = x, next, pre;
+  for (const auto& l : layers_) {
+    conv_forward_into(l, h, pre, next);
+    h.swap(next);
+  }
   return h;
 }
 
 template <typename S>
 void Network<S>::forward(const Mat<S>& x, Tape<S>& tape) const {
-  tape.inputs.resize(layers_.size());
-  tape.pre.resize(layers_.size());
-  Mat<S> h = x;
-  for (std::size_t i = 0; i < layers_.size(); ++i) {
-    tape.inputs[i] = h;
-    h = conv_forward(layers_[i], tape.inputs[i], &tape.pre[i]);
-  }
-  tape.output = std::move(h);
+  const std::size_t n = layers_.size();
+  tape.inputs.resize(n);
+  tape.pre.resize(n);
+  tape.inputs[0] = x;
+  for (std::size_t i = 0; i < n; ++i)
+    conv_forward_into(layers_[i], tape.inputs[i], tape.pre[i],
+                      i + 1 < n ? tape.inputs[i + 1] : tape.output);
 }
 
 template <typename S>
@@ -265,12 +293,13 @@ Mat<S> Network<S>::backward(const Tape<S>& tape, const Mat<S>& dout, S* grad) co
   std::vector<Eigen::Index> offset(layers_.size() + 1, 0);
   for (std::size_t i = 0; i < layers_.size(); ++i)
     offset[i + 1] = offset[i] + layers_[i].parameter_count();
-  Mat<S> d = dout;
+  Mat<S> d = dout, dx;
   for (std::size_t k = layers_.size(); k-- > 0;) {
     const auto& l = layers_[k];
     Mat<S> dw = Mat<S>::Zero(l.w.rows(), l.w.cols());
     Vec<S> db = Vec<S>::Zero(l.b.size());
-    d = conv_backward(l, tape.inputs[k], tape.pre[k], d, dw, db);
+    conv_backward_into(l, tape.inputs[k], tape.pre[k], d, dw, db, dx);
+    d.swap(dx);
     S* g = grad + offset[k];
     for (Eigen::Index o = 0; o < dw.rows(); ++o)
       for (Eigen::Index c = 0; c < dw.cols(); ++c) *g++ += dw(o, c);

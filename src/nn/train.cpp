@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <thread>
 
 #include "rtw/error.hpp"
 #include "rtw/nn/parallel.hpp"
@@ -26,7 +25,8 @@ LossTerms window_loss(const Network<S>& enc, const Network<S>& dec, const LossCo
                       const Vec<S>& a, const Vec<S>& u, S* grad_enc, S* grad_dec) {
   const Eigen::Index T = a.size();
   const bool grad = grad_enc != nullptr;
-  Tape<S> te, td;
+  // Per-thread tapes, reused from window to window.
+  thread_local Tape<S> te, td;
   enc.forward(Mat<S>(a), te);
   const auto uh = te.output.col(0);
   dec.forward(te.output, td);

@@ -1,39 +1,18 @@
-// Small deterministic helpers of the nn concern: a static-partition parallel loop over
-// std::thread and a seeded random generator whose sequence is fixed by the code, not by the
-// standard library.
+// Small deterministic helpers of the nn concern: a static-partition parallel loop over a
+// persistent pool of std::threads (persistent, so per-thread scratch buffers survive between
+// batches) and a seeded random generator whose sequence is fixed by the code, not the library.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
-#include <exception>
-#include <thread>
-#include <vector>
+#include <functional>
 
 namespace rtw::nn {
 
-// Runs fn(i) for i in [0, n): thread t takes i = t, t + threads, ... Results must go to slot i,
-// so the outcome does not depend on scheduling. The first exception is rethrown.
-template <typename Fn>
-void parallel_for(std::size_t n, int threads, Fn&& fn) {
-  const std::size_t T = std::min<std::size_t>(threads < 1 ? 1 : threads, n);
-  if (T <= 1) {
-    for (std::size_t i = 0; i < n; ++i) fn(i);
-    return;
-  }
-  std::vector<std::exception_ptr> errors(T);
-  std::vector<std::thread> pool;
-  for (std::size_t t = 0; t < T; ++t)
-    pool.emplace_back([&, t] {
-      try {
-        for (std::size_t i = t; i < n; i += T) fn(i);
-      } catch (...) {
-        errors[t] = std::current_exception();
-      }
-    });
-  for (auto& th : pool) th.join();
-  for (auto& e : errors)
-    if (e) std::rethrow_exception(e);
-}
+// Runs fn(i) for i in [0, n) on up to `threads` threads: thread t takes i = t, t + threads, ...
+// Results must go to slot i, so the outcome does not depend on scheduling. The first exception
+// is rethrown. Not reentrant: fn must not call parallel_for.
+void parallel_for(std::size_t n, int threads, const std::function<void(std::size_t)>& fn);
 
 // splitmix64.
 inline std::uint64_t next_random(std::uint64_t& state) {
