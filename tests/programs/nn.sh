@@ -1,0 +1,118 @@
+# rtw-train and rtw-cnn: a tiny model trained end to end, determinism, the stream channels
+# written, and every refusal of the issue (rates, channels, too little data, non-finite samples,
+# damaged / truncated / foreign model files, bad options).
+source "$RTW_SOURCE/tests/programs/lib.sh"
+
+# sim SECONDS RATE SEED: CSV of aba_right,profile_right with profile = 6 sines of 30-200 Hz and
+# aba = its exact second derivative.
+sim() {
+  awk -v n="$(awk -v s="$1" -v r="$2" 'BEGIN { printf "%d", s * r }')" -v rate="$2" -v seed="$3" 'BEGIN {
+    srand(seed); pi = atan2(0, -1)
+    for (k = 0; k < 6; k++) { f[k] = 30 + 170 * rand(); p[k] = 2 * pi * rand(); A[k] = 1e-3 / f[k] }
+    print "aba_right,profile_right"
+    for (t = 0; t < n; t++) {
+      u = 0; a = 0
+      for (k = 0; k < 6; k++) { w = 2 * pi * f[k]; x = w * t / rate + p[k]; u += A[k] * sin(x); a -= A[k] * w * w * sin(x) }
+      printf "%.17g,%.17g\n", a, u
+    }
+  }'
+}
+stream_of() { rtw-convert --from csv --rate "$2" --units 'm/s^2 m' -o "$1"; }
+
+sim 1.5 2667 1 | stream_of train.rtw 2667
+sim 0.5 2667 2 | stream_of val.rtw 2667
+sim 0.5 2000 3 | stream_of rate2000.rtw 2000
+sim 0.05 2667 4 | stream_of short.rtw 2667
+printf 'aba_right,profile_right\n1,2\nnan,3\n' >nan.csv
+for i in $(seq 300); do echo "$i,$((i % 7))"; done >>nan.csv
+stream_of nan.rtw 2667 <nan.csv
+rtw-convert --from csv --rate 2667 --domain space -o space.rtw < <(sim 0.5 2667 5)
+rtw-convert --from csv --rate 2667 --rename aba_right=aba -o renamed.rtw < <(sim 0.5 2667 6)
+
+ARCH=(--encoder 4:5:1,4:5:2,1:5:1 --decoder 4:5:1,1:5:1 --window 256 --batch 4 --epochs 3)
+check rtw-train --train train.rtw --val val.rtw "${ARCH[@]}" --log log.csv -o m.rtwm
+head -1 m.rtwm | grep -qx RTWM1 || die "model does not start with RTWM1"
+grep -aq '^encoder: 4:5:1,4:5:2,1:5:1$' m.rtwm || die "encoder architecture not recorded"
+grep -aq '^command: rtw-train --train train.rtw' m.rtwm || die "command line not recorded"
+grep -aq '^rate: 2667$' m.rtwm || die "rate not recorded"
+[ "$(wc -l <log.csv)" = 4 ] || die "log has $(wc -l <log.csv) lines, expected header + 3 epochs"
+head -1 log.csv | grep -q '^epoch,train_loss,train_profile,train_decoder,train_physics,val_loss' ||
+  die "log header: $(head -1 log.csv)"
+
+# Same seed and threads: the same model bit for bit (the command line is the same on stdout).
+rtw-train --train train.rtw --val val.rtw "${ARCH[@]}" --threads 2 >a.rtwm 2>/dev/null || die "train a"
+rtw-train --train train.rtw --val val.rtw "${ARCH[@]}" --threads 2 >b.rtwm 2>/dev/null || die "train b"
+same a.rtwm b.rtwm
+rtw-train --train train.rtw --val val.rtw "${ARCH[@]}" --threads 2 --seed 9 >c.rtwm 2>/dev/null
+cmp -s a.rtwm c.rtwm && die "another seed gave the same model"
+# Quiet when stderr is not a terminal.
+rtw-train --train train.rtw --val val.rtw "${ARCH[@]}" -o q.rtwm 2>err.txt
+[ ! -s err.txt ] || die "progress printed to a non-terminal: $(cat err.txt)"
+
+# rtw-train refusals: data (exit 1), options (exit 2); no model file left behind.
+fails 1 "rate 2000 differs from 2667" rtw-train --train train.rtw --train rate2000.rtw --val val.rtw "${ARCH[@]}" -o x.rtwm
+fails 1 "rate 2000 differs from 2667" rtw-train --train train.rtw --val rate2000.rtw "${ARCH[@]}" -o x.rtwm
+fails 1 "renamed.rtw: no channel 'aba_right'" rtw-train --train train.rtw --val renamed.rtw "${ARCH[@]}" -o x.rtwm
+fails 1 "no channel 'prof'" rtw-train --train train.rtw --val val.rtw --target prof "${ARCH[@]}" -o x.rtwm
+fails 1 "short.rtw: too little data: 133 frames, less than one window of 256" rtw-train --train short.rtw --val val.rtw "${ARCH[@]}" -o x.rtwm
+fails 1 "nan.rtw: channel aba_right sample 1 is NaN" rtw-train --train nan.rtw --val val.rtw "${ARCH[@]}" -o x.rtwm
+fails 1 "space.rtw: .*space domain" rtw-train --train space.rtw --val val.rtw "${ARCH[@]}" -o x.rtwm
+fails 1 "missing.rtw" rtw-train --train missing.rtw --val val.rtw "${ARCH[@]}" -o x.rtwm
+fails 2 "at least one --train" rtw-train --val val.rtw -o x.rtwm
+fails 2 "at least one --val" rtw-train --train train.rtw -o x.rtwm
+fails 2 "--beta must be from 0 to 1" rtw-train --train train.rtw --val val.rtw --beta 1.5 -o x.rtwm
+fails 2 "--lambda must be >= 0" rtw-train --train train.rtw --val val.rtw --lambda -1 -o x.rtwm
+fails 2 "--lr must be positive" rtw-train --train train.rtw --val val.rtw --lr 0 -o x.rtwm
+fails 2 "--window must be at least 16" rtw-train --train train.rtw --val val.rtw --window 4 -o x.rtwm
+fails 2 "--threads must be from 1 to 256" rtw-train --train train.rtw --val val.rtw --threads 0 -o x.rtwm
+fails 2 "--encoder: kernel sizes must be odd" rtw-train --train train.rtw --val val.rtw --encoder 4:4:1,1:3:1 -o x.rtwm
+fails 2 "--decoder: the last layer must have 1 channel" rtw-train --train train.rtw --val val.rtw --decoder 4:3:1 -o x.rtwm
+fails 2 "--activation: unknown activation 'sigmoid'" rtw-train --train train.rtw --val val.rtw --activation sigmoid -o x.rtwm
+no_file x.rtwm
+
+# rtw-cnn: the channels each mode writes, the header passed through, the history added.
+check rtw-cnn --model m.rtwm --encode -i val.rtw -o enc.rtw
+rtw-info enc.rtw | grep -q 'names: aba_right profile_right profile$' || die "encode names: $(rtw-info enc.rtw)"
+rtw-info enc.rtw | grep -q 'units: m/s^2 m m$' || die "encode units"
+rtw-info enc.rtw | grep -q 'history: rtw-cnn --model m.rtwm --encode' || die "no history"
+check rtw-cnn --model m.rtwm --encode --replace -i val.rtw -o rep.rtw
+rtw-info rep.rtw | grep -q 'names: profile profile_right$' || die "replace names: $(rtw-info rep.rtw)"
+check rtw-cnn --model m.rtwm --decode -i val.rtw -o dec.rtw
+rtw-info dec.rtw | grep -q 'names: aba_right profile_right aba_decoder$' || die "decode names"
+check rtw-cnn --model m.rtwm --both -i val.rtw -o both.rtw
+rtw-info both.rtw | grep -q 'names: aba_right profile_right profile aba_decoder aba_physics trust_decoder trust_physics$' ||
+  die "both names: $(rtw-info both.rtw)"
+rtw-info both.rtw | grep -q 'frames 1333,' || die "both: frames $(rtw-info both.rtw)"
+# The same input on stdin, with 2 threads: the same output.
+rtw-cnn --model m.rtwm --both --threads 2 <val.rtw >both2.rtw || die "both on stdin"
+for c in profile aba_decoder aba_physics trust_decoder trust_physics; do
+  rtw-compare both.rtw both2.rtw --channel $c >cmp.txt || die "compare $c"
+  awk 'NR == 2 && $6 <= 1e-6 * $8 { ok = 1 } END { exit !ok }' cmp.txt || die "threads changed $c: $(cat cmp.txt)"
+done
+# The encoder of the model, applied to another channel name with --channel.
+check rtw-cnn --model m.rtwm --encode --channel aba -i renamed.rtw -o ren_enc.rtw
+
+# rtw-cnn refusals.
+head -c 200 m.rtwm >truncated_header.rtwm
+head -c $(($(wc -c <m.rtwm) - 3)) m.rtwm >truncated.rtwm
+cp m.rtwm damaged.rtwm
+printf '\x55' | dd of=damaged.rtwm bs=1 seek=$(($(wc -c <m.rtwm) - 10)) conv=notrunc 2>/dev/null
+sed 's/^RTWM1$/RTWM7/' m.rtwm >future.rtwm
+fails 1 "rate2000.rtw: rate 2000 differs from the model's training rate 2667" rtw-cnn --model m.rtwm --encode -i rate2000.rtw -o y.rtw
+fails 1 "truncated.rtwm: truncated model file" rtw-cnn --model truncated.rtwm --encode -i val.rtw -o y.rtw
+fails 1 "truncated_header.rtwm: truncated model file: the header does not end" rtw-cnn --model truncated_header.rtwm --encode -i val.rtw -o y.rtw
+fails 1 "damaged.rtwm: damaged model file: .*checksum" rtw-cnn --model damaged.rtwm --encode -i val.rtw -o y.rtw
+fails 1 "val.rtw: not an rtw model file" rtw-cnn --model val.rtw --encode -i val.rtw -o y.rtw
+fails 1 "future.rtwm: unsupported model file version '7'" rtw-cnn --model future.rtwm --encode -i val.rtw -o y.rtw
+fails 1 "nothere.rtwm" rtw-cnn --model nothere.rtwm --encode -i val.rtw -o y.rtw
+fails 1 "renamed.rtw: no channel 'aba_right'" rtw-cnn --model m.rtwm --encode -i renamed.rtw -o y.rtw
+fails 1 "enc.rtw: the stream has a channel 'profile' already" rtw-cnn --model m.rtwm --encode -i enc.rtw -o y.rtw
+fails 1 "nan.rtw: channel aba_right sample 1 is NaN" rtw-cnn --model m.rtwm --encode -i nan.rtw -o y.rtw
+fails 1 "space.rtw: .*space domain" rtw-cnn --model m.rtwm --encode -i space.rtw -o y.rtw
+fails 2 "give --model" rtw-cnn --encode -i val.rtw -o y.rtw
+fails 2 "give one of --encode, --decode or --both" rtw-cnn --model m.rtwm -i val.rtw -o y.rtw
+fails 2 "give one of --encode, --decode or --both" rtw-cnn --model m.rtwm --encode --decode -i val.rtw -o y.rtw
+fails 2 "--replace and --name go with --encode or --decode" rtw-cnn --model m.rtwm --both --replace -i val.rtw -o y.rtw
+fails 2 "--trust-window must be positive" rtw-cnn --model m.rtwm --both --trust-window 0 -i val.rtw -o y.rtw
+no_file y.rtw
+exit 0
