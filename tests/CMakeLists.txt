@@ -29,3 +29,6 @@ target_link_libraries(test_dependencies PRIVATE ${RTW_SUNDIALS_TARGETS} ${RTW_NL
 
 rtw_add_unit_test(test_nn unit/test_nn.cpp)
 rtw_add_program_test(nn)
+rtw_add_program_test(nn_torch)
+set_tests_properties(program.nn_torch PROPERTIES SKIP_RETURN_CODE 77)
+set_tests_properties(program.nn_torch PROPERTIES LABELS slow)

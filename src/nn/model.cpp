@@ -20,10 +20,10 @@ constexpr std::size_t kMaxModelHeader = 64 * 1024;
 constexpr std::size_t kMaxModelBytes = std::size_t(1) << 31;
 
 // FNV-1a, 64 bit: detects damaged weights.
-std::uint64_t fnv1a(const char* p, std::size_t n, std::uint64_t h = 1469598103934665603ull) {
+std::uint64_t fnv1a(const char* p, std::size_t n, std::uint64_t h = 0xcbf29ce484222325ull) {
   for (std::size_t i = 0; i < n; ++i) {
     h ^= static_cast<unsigned char>(p[i]);
-    h *= 1099511628211ull;
+    h *= 0x100000001b3ull;
   }
   return h;
 }

@@ -2,7 +2,10 @@
 // against whole-signal inference, and training that reaches a stated loss.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <cstdio>
+#include <fstream>
 #include <numbers>
 #include <random>
 
@@ -347,6 +350,42 @@ TEST(Runner, ReplaceNamesAndRefusals) {
   EXPECT_THROW(Runner(m, Header::make(1, Domain::time, 2667), "s", RunOptions{}),
                DataError);  // no aba_right
 }
+
+// Golden vectors from NumPy (tools/make_golden_nn.py): direct sums of the rtwm(5) definition.
+class Golden : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(Golden, ForwardMatchesNumpy) {
+  const std::string base = std::string(RTW_TEST_DATA) + "/nn_golden_" + GetParam();
+  const Model m = load_model(base + ".rtwm");
+  std::ifstream csv(base + ".csv");
+  std::string line;
+  std::getline(csv, line);
+  ASSERT_EQ(line, "aba_right,profile,aba_decoder");
+  std::vector<std::array<double, 3>> rows;
+  while (std::getline(csv, line)) {
+    std::array<double, 3> r{};
+    ASSERT_EQ(std::sscanf(line.c_str(), "%lf,%lf,%lf", &r[0], &r[1], &r[2]), 3);
+    rows.push_back(r);
+  }
+  ASSERT_EQ(rows.size(), 600u);
+  Frames in(600, 1);
+  for (int t = 0; t < 600; ++t) in(t, 0) = rows[t][0];
+  Header h = Header::make(1, Domain::time, 2667);
+  h.set_channels({"aba_right"}, {"m/s^2"});
+  RunOptions o;
+  o.mode = Mode::both;
+  o.chunk = 128;  // several chunks, so the overlap is exercised too
+  Runner r(m, h, "golden", o);
+  Frames a = r.push(in), b = r.finish(), out(600, 6);
+  out << a, b;
+  for (int t = 0; t < 600; ++t) {
+    // Normalised units, where float32 is good to about 1e-6.
+    EXPECT_NEAR((out(t, 1) - rows[t][1]) / 0.003, 0, 1e-5) << t;
+    EXPECT_NEAR((out(t, 2) - rows[t][2]) / 2, 0, 1e-5) << t;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Activations, Golden, ::testing::Values("tanh", "relu", "elu", "gelu"));
 
 // --- training ---
 

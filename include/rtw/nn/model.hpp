@@ -11,7 +11,7 @@
 namespace rtw::nn {
 
 inline constexpr int kModelVersion = 1;
-inline constexpr const char* kDefaultArch = "16:9:1,16:9:2,16:9:4,16:9:8,1:9:1";
+inline constexpr const char* kDefaultArch = "16:9:1,16:9:2,16:9:4,16:9:8,16:9:16,1:9:1";
 
 struct Normalisation {
   double mean = 0, std = 1;
