@@ -10,6 +10,4 @@ function(rtw_add_benchmark name)
 endfunction()
 
 rtw_add_benchmark(bench_align bench_align.cpp)
-find_package(benchmark REQUIRED)
-add_executable(bench_dsp bench_dsp.cpp)
-target_link_libraries(bench_dsp PRIVATE rtw::rtw benchmark::benchmark)
+rtw_add_benchmark(bench_dsp bench_dsp.cpp)
