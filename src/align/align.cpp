@@ -186,16 +186,19 @@ Signal align(const Signal& aba, const std::string& aba_src, const Signal& ref,
 
   // Steps 5 and 6: the shifted reference at every frame's position, trimmed, band-passed.
   const double ref_lo = ref.header.start(), ref_hi = ref.header.axis(ref.frames.rows() - 1);
-  Eigen::Index first = -1, last = -1;
-  for (Eigen::Index i = 0; i < position.size(); ++i) {
-    bool inside = true;
+  // The longest run of frames whose shifted positions all lie on the reference.
+  Eigen::Index first = -1, last = -1, run_start = -1;
+  for (Eigen::Index i = 0; i <= position.size(); ++i) {
+    bool inside = i < position.size();
     for (const auto& p : report.pairs) {
+      if (!inside) break;
       const double x = position[i] - p.shift_m;
-      inside = inside && x >= ref_lo && x <= ref_hi;
+      inside = x >= ref_lo && x <= ref_hi;
     }
-    if (inside) {
-      if (first < 0) first = i;
-      last = i;
+    if (inside && run_start < 0) run_start = i;
+    if (!inside && run_start >= 0) {
+      if (first < 0 || i - 1 - run_start > last - first) first = run_start, last = i - 1;
+      run_start = -1;
     }
   }
   if (first < 0) throw DataError(ref_src + ": the shifted reference does not overlap the journey");
