@@ -1,0 +1,158 @@
+// The inverse quarter car (eqs. 7-8): acceleration in, profile out.
+#include <Eigen/LU>
+#include <Eigen/QR>
+#include <cmath>
+#include <complex>
+#include <unsupported/Eigen/FFT>
+
+#include "cvode.hpp"
+#include "rtw/error.hpp"
+#include "rtw/qcar.hpp"
+
+namespace rtw::qcar {
+
+// --- drift suppression: swap for the dsp library's zero-phase Butterworth at merge time. ---
+Eigen::VectorXd highpass_zero_phase(const Eigen::VectorXd& x, double rate, double cutoff) {
+  const Eigen::Index n = x.size();
+  if (cutoff <= 0 || n < 2) return x;
+  // 2nd-order Butterworth high-pass by the bilinear transform (= scipy.signal.butter(2, fc,
+  // 'high', fs=rate)), run forward and backward (scipy.signal.filtfilt with padtype 'odd').
+  const double K = std::tan(M_PI * cutoff / rate), r2 = std::sqrt(2.0);
+  const double norm = 1.0 / (1.0 + r2 * K + K * K);
+  const double b0 = norm, b1 = -2.0 * norm, b2 = norm;
+  const double a1 = 2.0 * (K * K - 1.0) * norm, a2 = (1.0 - r2 * K + K * K) * norm;
+  // Steady-state filter state for a constant input (scipy.signal.lfilter_zi).
+  const double g = (b0 + b1 + b2) / (1.0 + a1 + a2);
+  const double zi1 = b2 - a2 * g, zi0 = b1 - a1 * g + zi1;
+  // Odd extension of 3 periods of the cut-off (at most n - 1 samples) keeps the ends free of
+  // the transient of a step.
+  const Eigen::Index pad = std::min<Eigen::Index>(n - 1, std::ceil(3.0 * rate / cutoff));
+  Eigen::VectorXd e(n + 2 * pad);
+  for (Eigen::Index i = 0; i < pad; ++i) {
+    e[i] = 2 * x[0] - x[pad - i];
+    e[n + pad + i] = 2 * x[n - 1] - x[n - 2 - i];
+  }
+  e.segment(pad, n) = x;
+  auto pass = [&](Eigen::VectorXd& s) {
+    double z0 = zi0 * s[0], z1 = zi1 * s[0];
+    for (Eigen::Index i = 0; i < s.size(); ++i) {
+      const double in = s[i], out = b0 * in + z0;
+      z0 = b1 * in - a1 * out + z1;
+      z1 = b2 * in - a2 * out;
+      s[i] = out;
+    }
+  };
+  pass(e);
+  e.reverseInPlace();
+  pass(e);
+  e.reverseInPlace();
+  return e.segment(pad, n);
+}
+
+Eigen::VectorXd suppress_drift(const Eigen::VectorXd& x, double rate, double cutoff) {
+  const Eigen::Index n = x.size();
+  if (cutoff <= 0 || n < 4) return x;
+  // The double integration's unknowns (initial position and velocity of the wheel) and a
+  // constant offset of the acceleration add a + b t + c t^2 to the profile: remove the
+  // least-squares quadratic (in centred, scaled time for conditioning), then high-pass.
+  Eigen::MatrixXd V(n, 3);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double s = 2.0 * i / (n - 1) - 1.0;
+    V.row(i) << 1.0, s, 1.5 * s * s - 0.5;
+  }
+  Eigen::VectorXd coef = V.colPivHouseholderQr().solve(x);
+  return highpass_zero_phase(x - V * coef, rate, cutoff);
+}
+// --- end of drift suppression ---
+
+Eigen::VectorXd deconvolve(const QuarterCarParams& p, const Eigen::VectorXd& y, double rate,
+                           double lambda, double reference_hz) {
+  const Eigen::Index n = y.size();
+  if (n == 0) return y;
+  // Zero-padding to a power of two >= 2n keeps the circular convolution from wrapping around.
+  std::size_t nfft = 1;
+  while (nfft < static_cast<std::size_t>(2 * n)) nfft *= 2;
+  std::vector<double> in(nfft, 0.0);
+  for (Eigen::Index i = 0; i < n; ++i) in[i] = y[i];
+  Eigen::FFT<double> fft;
+  std::vector<std::complex<double>> Y;
+  fft.fwd(Y, in);
+  // Frequency response of the exact (first-order hold) discretisation, the operator simulate
+  // --method exact applies: H(z) = C (zI - Phi)^-1 (G0 + G1 z) + D.
+  const Discrete d = discretise(state_space(p), 1.0 / rate, Hold::linear);
+  using CM = Eigen::Matrix<std::complex<double>, 4, 4>;
+  using CV = Eigen::Matrix<std::complex<double>, 4, 1>;
+  auto response = [&](double omega_T) {
+    const std::complex<double> z = std::polar(1.0, omega_T);
+    CM m = z * CM::Identity() - d.Phi.cast<std::complex<double>>();
+    CV g = d.G0.cast<std::complex<double>>() + z * d.G1.cast<std::complex<double>>();
+    return (d.C.cast<std::complex<double>>() * m.partialPivLu().solve(g))(0) + d.D;
+  };
+  std::vector<std::complex<double>> H(nfft);
+  for (std::size_t k = 0; k <= nfft / 2; ++k) {
+    H[k] = response(2.0 * M_PI * k / nfft);
+    if (k > 0) H[nfft - k] = std::conj(H[k]);
+  }
+  // The gain falls as omega^2 towards DC (the double integration): a weight relative to the
+  // gain at the reference frequency (the drift suppression's cut-off) damps only below it.
+  const double reg = lambda * std::norm(response(2.0 * M_PI * reference_hz / rate));
+  for (std::size_t k = 0; k < nfft; ++k) Y[k] = std::conj(H[k]) * Y[k] / (std::norm(H[k]) + reg);
+  std::vector<double> out;
+  fft.inv(out, Y);
+  return Eigen::Map<const Eigen::VectorXd>(out.data(), n);
+}
+
+Eigen::VectorXd invert(const QuarterCarParams& p, const Eigen::VectorXd& aba, double rate,
+                       const InvertOptions& opt) {
+  if (!p.linear()) throw DataError("invert needs the LTI model: c_h, f_c and k_3 must be 0");
+  const Eigen::Index n = aba.size();
+  InverseCheck check = check_inverse(p, opt.zero_tol);
+  if (!check.stable && !opt.regularize) {
+    std::string list;
+    for (const auto& l : check.unstable)
+      list += (list.empty() ? "" : ", ") + std::to_string(l.real()) + (l.imag() >= 0 ? "+" : "-") +
+              std::to_string(std::abs(l.imag())) + "i";
+    throw DataError(
+        "the inverse model is unstable (non-minimum-phase, usually nonphysical "
+        "parameters): eigenvalues of A* with positive real part: " +
+        list + "; --regularize solves a regularised deconvolution instead");
+  }
+  // The acceleration is inverted as it is: high-passing it first would be worse, since the
+  // filter's edge transients would be integrated twice into a drift over the whole record. The
+  // drift suppression acts on the result.
+  const Eigen::VectorXd& y = aba;
+  if (opt.regularize)
+    return suppress_drift(deconvolve(p, y, rate, opt.lambda, opt.highpass > 0 ? opt.highpass : 1.0),
+                          rate, opt.highpass);
+  const StateSpace inv = inverse(state_space(p));
+  Eigen::VectorXd u(n);
+  if (n == 0) return u;
+  // At rest at zero: the unknown initial position and velocity of the wheel appear as a constant
+  // and a ramp in the result, which the drift suppression removes.
+  const Eigen::Vector4d x0 = Eigen::Vector4d::Zero();
+  if (opt.integrator.method == Method::exact) {
+    // Invert the exact discretisation of the forward model: with u[k] = (y[k] - C x[k]) / D,
+    // x[k+1] = Phi x[k] + G0 u[k] + G1 u[k+1] becomes an implicit recursion in x[k+1].
+    const Discrete d = discretise(state_space(p), 1.0 / rate, Hold::linear);
+    const Eigen::Matrix4d M = (Eigen::Matrix4d::Identity() + d.G1 * d.C / d.D).inverse();
+    const Eigen::Matrix4d P = M * (d.Phi - d.G0 * d.C / d.D);
+    const Eigen::Vector4d Q0 = M * d.G0 / d.D, Q1 = M * d.G1 / d.D;
+    Eigen::Vector4d x = x0;
+    for (Eigen::Index k = 0; k < n; ++k) {
+      u[k] = (y[k] - d.C * x) / d.D;
+      if (k + 1 < n) x = P * x + Q0 * y[k] + Q1 * y[k + 1];
+    }
+  } else {
+    detail::OdeProblem problem;
+    problem.rhs = [&inv](double w, const Eigen::Vector4d& x, Eigen::Vector4d& dx) {
+      dx.noalias() = inv.A * x + inv.B * w;  // eq. 8
+    };
+    problem.jacobian = inv.A;
+    detail::integrate(
+        problem, x0, y, rate, opt.integrator,
+        [&](Eigen::Index k, const Eigen::Vector4d& x) { u[k] = inv.C * x + inv.D * y[k]; });
+  }
+  return suppress_drift(u, rate, opt.highpass);
+}
+
+}  // namespace rtw::qcar

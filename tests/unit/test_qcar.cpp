@@ -1,0 +1,245 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <random>
+
+#include "rtw/error.hpp"
+#include "rtw/qcar.hpp"
+
+namespace rtw::qcar {
+namespace {
+
+double rel_rms(const Eigen::VectorXd& a, const Eigen::VectorXd& ref) {
+  return std::sqrt((a - ref).squaredNorm() / ref.squaredNorm());
+}
+
+// Sines across the band of the model (suspension mode 3 Hz, wheel mode 217 Hz), metres.
+Eigen::VectorXd sines(Eigen::Index n, double rate) {
+  Eigen::VectorXd u(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    double t = i / rate;
+    u[i] = 1e-3 * std::sin(2 * M_PI * 2.5 * t) + 2e-4 * std::sin(2 * M_PI * 40 * t + 0.3) +
+           5e-5 * std::sin(2 * M_PI * 210 * t + 1.1) + 1e-5 * std::sin(2 * M_PI * 700 * t);
+  }
+  return u;
+}
+
+// A random profile: white noise, amplitude 0.1 mm, plus a random walk (rail profiles are red).
+Eigen::VectorXd random_profile(Eigen::Index n, unsigned seed) {
+  std::mt19937 gen(seed);
+  std::normal_distribution<double> g(0.0, 1.0);
+  Eigen::VectorXd u(n);
+  double walk = 0;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    walk = 0.999 * walk + 2e-5 * g(gen);
+    u[i] = walk + 1e-4 * g(gen);
+  }
+  return u;
+}
+
+TEST(Params, ExampleParsesAndRoundTrips) {
+  QuarterCarParams p = example();
+  EXPECT_EQ(p.m_us, 750);
+  EXPECT_EQ(p.k_us, 1.4e9);
+  EXPECT_TRUE(p.linear());
+  QuarterCarParams q = parse_params(format_params(p), "x");
+  for (const auto& k : param_keys()) EXPECT_EQ(param(q, k), param(p, k)) << k;
+}
+
+void expect_bad_params(const std::string& text, const std::string& what) {
+  try {
+    parse_params(text, "p.txt");
+    FAIL() << "no error for " << text;
+  } catch (const DataError& e) {
+    EXPECT_EQ(e.source(), "p.txt");
+    EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+  }
+}
+
+TEST(Params, BadFilesAreClearErrors) {
+  const std::string base = "m_s: 4000\nm_us: 750\nk_s: 1.5e6\nc: 2e4\n";
+  expect_bad_params(base, "parameter 'k_us' missing");
+  expect_bad_params(base + "k_us: -1e9\n", "line 5: parameter 'k_us' is negative");
+  expect_bad_params(base + "k_us: 1e9\nmass: 3\n", "line 6: unknown parameter 'mass'");
+  expect_bad_params(base + "k_us: 1e9\nc: 3\n", "parameter 'c' repeated (first on line 4)");
+  expect_bad_params(base + "k_us: lots\n", "'lots' is not a number");
+  expect_bad_params(base + "k_us 1e9\n", "expected 'key: value'");
+  EXPECT_EQ(parse_params(base + "k_us: 1e9 # comment\n", "p").k_us, 1e9);
+  EXPECT_EQ(parse_params("m_s: 1\nm_us: 1\nk_s: 1\nc: -3\nk_us: 1\n", "p", true).c, -3);
+}
+
+TEST(StateSpace, MatchesEquations3To7) {
+  QuarterCarParams p = example();
+  StateSpace s = state_space(p);
+  EXPECT_DOUBLE_EQ(s.A(0, 0), -p.c / p.m_s);
+  EXPECT_DOUBLE_EQ(s.A(1, 3), -(p.k_s + p.k_us) / p.m_us);
+  EXPECT_DOUBLE_EQ(s.D, p.k_us / p.m_us);
+  StateSpace i = inverse(s);
+  // A* = A - B C / D: the wheel row vanishes (x_us'' = y), the inverse integrates twice.
+  EXPECT_NEAR(i.A.row(1).norm(), 0.0, 1e-9);
+  EXPECT_DOUBLE_EQ(i.D, p.m_us / p.k_us);
+  // u = x_us + (m_us y - k_s (x_s - x_us) - c (x_s' - x_us')) / k_us
+  EXPECT_NEAR(i.C(3), 1.0 + p.k_s / p.k_us, 1e-12);
+}
+
+TEST(InverseCheck, PhysicalParamsGiveZeroPairAndSuspensionRoots) {
+  QuarterCarParams p = example();
+  InverseCheck c = check_inverse(p);
+  EXPECT_TRUE(c.stable);
+  EXPECT_EQ(c.zeros, 2);
+  // Suspension roots of m_s s^2 + c s + k_s = 0: -c/(2 m_s) +- i sqrt(k_s/m_s - (c/2m_s)^2).
+  double re = -p.c / (2 * p.m_s), im = std::sqrt(p.k_s / p.m_s - re * re);
+  int found = 0;
+  for (auto l : c.eigenvalues)
+    if (std::abs(l.real() - re) < 1e-9 && std::abs(std::abs(l.imag()) - im) < 1e-9) ++found;
+  EXPECT_EQ(found, 2) << c.describe();
+  p.c = -2e4;
+  c = check_inverse(p);
+  EXPECT_FALSE(c.stable);
+  ASSERT_EQ(c.unstable.size(), 2u);
+  EXPECT_NEAR(c.unstable[0].real(), 2.5, 1e-9);
+}
+
+TEST(Discretise, ZeroOrderHoldMatchesClosedFormForScalarDecay) {
+  // A 1x1 check through the 4x4 path: with k_s = c = 0 the sprung mass is free (Phi block is
+  // [[1, 0], [T, 1]]) and the wheel is an undamped oscillator of w^2 = k_us/m_us.
+  QuarterCarParams p{1, 2, 0, 0, 8};
+  double T = 0.1, w = 2;
+  Discrete d = discretise(state_space(p), T, Hold::zero_order);
+  EXPECT_NEAR(d.Phi(0, 0), 1, 1e-14);
+  EXPECT_NEAR(d.Phi(2, 0), T, 1e-14);
+  EXPECT_NEAR(d.Phi(1, 1), std::cos(w * T), 1e-14);
+  EXPECT_NEAR(d.Phi(1, 3), -w * std::sin(w * T), 1e-14);
+  EXPECT_NEAR(d.G0(3), 1 - std::cos(w * T), 1e-14);  // x_us step response
+}
+
+struct RateCase {
+  double rate;
+};
+
+TEST(Simulate, CvodeMatchesExactDiscretisationOnSines) {
+  QuarterCarParams p = example();
+  for (double rate : {2667.0, 20625.0}) {
+    Eigen::VectorXd u = sines(static_cast<Eigen::Index>(rate * 1.0), rate);
+    IntegratorOptions ex;
+    ex.method = Method::exact;
+    Eigen::VectorXd ref = simulate(p, u, rate, ex).aba;
+    Eigen::VectorXd got = simulate(p, u, rate).aba;
+    EXPECT_LT(rel_rms(got, ref), 1e-6) << rate;
+  }
+}
+
+TEST(Simulate, CvodeMatchesExactDiscretisationOnRandomProfiles) {
+  QuarterCarParams p = example();
+  for (double rate : {2667.0, 20625.0}) {
+    Eigen::VectorXd u = random_profile(static_cast<Eigen::Index>(rate * 0.5), 7);
+    IntegratorOptions ex;
+    ex.method = Method::exact;
+    Eigen::VectorXd ref = simulate(p, u, rate, ex).aba;
+    for (auto lmm : {Multistep::bdf, Multistep::adams})
+      for (auto ls : {LinearSolver::dense, LinearSolver::band}) {
+        IntegratorOptions o;
+        o.multistep = lmm;
+        o.solver = ls;
+        EXPECT_LT(rel_rms(simulate(p, u, rate, o).aba, ref), 1e-6) << rate;
+      }
+  }
+}
+
+// Relative RMS difference over the middle of the signals, after the transients of the initial
+// state and of the drift suppression at both ends (`skip` seconds each).
+double rel_rms_middle(const Eigen::VectorXd& a, const Eigen::VectorXd& ref, double rate,
+                      double skip) {
+  const Eigen::Index s = static_cast<Eigen::Index>(skip * rate), n = a.size() - 2 * s;
+  return rel_rms(a.segment(s, n), ref.segment(s, n));
+}
+
+// invert(simulate(u)) against u passed through the same drift suppression.
+double round_trip(double rate, Method sim_method, Method inv_method) {
+  QuarterCarParams p = example();
+  const Eigen::Index n = static_cast<Eigen::Index>(3 * rate);
+  Eigen::VectorXd u = random_profile(n, 11) + sines(n, rate);
+  IntegratorOptions so;
+  so.method = sim_method;
+  Eigen::VectorXd y = simulate(p, u, rate, so).aba;
+  InvertOptions io;
+  io.integrator.method = inv_method;
+  Eigen::VectorXd got = invert(p, y, rate, io);
+  Eigen::VectorXd ref = suppress_drift(u, rate, io.highpass);
+  return rel_rms_middle(got, ref, rate, 0.8);
+}
+
+TEST(SuppressDrift, RemovesQuadraticExactly) {
+  Eigen::VectorXd u = random_profile(8000, 3), q(8000);
+  for (int i = 0; i < 8000; ++i) q[i] = 0.2 - 3e-3 * i / 1000.0 + 4e-3 * std::pow(i / 1000.0, 2);
+  Eigen::VectorXd a = suppress_drift(u, 1000, 1), b = suppress_drift(u + q, 1000, 1);
+  EXPECT_LT((a - b).norm(), 1e-12 * q.norm());
+  EXPECT_GT((a - u).norm(), 1e-3 * u.norm());  // it does change the signal
+}
+
+TEST(Invert, ExactRoundTripAtAnyRate) {
+  for (double rate : {500.0, 2667.0, 20625.0})
+    EXPECT_LT(round_trip(rate, Method::exact, Method::exact), 1e-4) << rate;
+}
+
+TEST(Invert, CvodeRoundTripAt20625Hz) {
+  // The residual is the error of interpolating the acceleration linearly between samples,
+  // about (w T)^2 / 12 = 3.7e-4 for w^2 = k_us / m_us.
+  double e = round_trip(20625.0, Method::cvode, Method::cvode);
+  RecordProperty("rel_rms", std::to_string(e));
+  EXPECT_LT(e, 2e-3);
+  EXPECT_GT(e, 1e-6);  // it is the interpolation error, not zero: the test can tell
+}
+
+TEST(Invert, UnstableInverseIsAClearErrorAndRegularizeIsBounded) {
+  QuarterCarParams p = example();
+  p.c = -2e4;  // negative damping: A* has eigenvalues 2.5 +- 19.2i
+  const double rate = 2667;
+  Eigen::VectorXd u = random_profile(4 * 2667, 5);
+  IntegratorOptions so;
+  so.method = Method::exact;
+  Eigen::VectorXd y = simulate(example(), u, rate, so).aba;
+  try {
+    invert(p, y, rate);
+    FAIL() << "no error";
+  } catch (const DataError& e) {
+    std::string m = e.what();
+    EXPECT_NE(m.find("unstable"), std::string::npos) << m;
+    EXPECT_NE(m.find("2.5"), std::string::npos) << m;
+    EXPECT_NE(m.find("--regularize"), std::string::npos) << m;
+  }
+  InvertOptions io;
+  io.regularize = true;
+  Eigen::VectorXd r = invert(p, y, rate, io);
+  ASSERT_TRUE(r.allFinite());
+  Eigen::VectorXd ref = suppress_drift(u, rate, 1.0);
+  const double bounded = r.norm() / ref.norm();
+  RecordProperty("unstable_regularized_norm_ratio", std::to_string(bounded));
+  EXPECT_LT(bounded, 10);  // bounded: of the order of the true profile
+  // With the right (stable) parameters the regularised deconvolution recovers the profile.
+  Eigen::VectorXd good = invert(example(), y, rate, io);
+  EXPECT_LT(rel_rms_middle(good, ref, rate, 1.0), 1e-3);
+}
+
+TEST(HighpassZeroPhase, MatchesScipyFiltfilt) {
+  // tests/data/qcar_highpass.csv from tools/make_golden_qcar.py: x, then
+  // scipy.signal.filtfilt(*butter(2, 1.0, 'high', fs=100), x, padtype='odd', padlen=300).
+  std::ifstream f(std::string(RTW_TEST_DATA) + "/qcar_highpass.csv");
+  ASSERT_TRUE(f) << "missing golden file";
+  std::string line;
+  std::getline(f, line);
+  std::vector<double> x, want;
+  while (std::getline(f, line)) {
+    auto comma = line.find(',');
+    x.push_back(std::stod(line.substr(0, comma)));
+    want.push_back(std::stod(line.substr(comma + 1)));
+  }
+  ASSERT_EQ(x.size(), 1000u);
+  Eigen::VectorXd got =
+      highpass_zero_phase(Eigen::Map<Eigen::VectorXd>(x.data(), x.size()), 100, 1.0);
+  for (std::size_t i = 0; i < x.size(); ++i) EXPECT_NEAR(got[i], want[i], 1e-10) << i;
+}
+
+}  // namespace
+}  // namespace rtw::qcar
