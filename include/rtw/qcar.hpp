@@ -148,9 +148,10 @@ struct FitOptions {
   std::vector<std::string> fixed = {"m_us"};
   bool free_scale = false;  // fit the four identifiable ratios (nothing fixed)
   std::vector<std::pair<std::string, Bounds>> bounds;  // overrides of default_bounds()
-  int global_evals = 1500;                             // NLopt stage
+  int global_evals = 3000;                             // NLopt stage
   Eigen::Index global_samples = 20000;  // samples the global stage uses (the first ones)
-  int max_iterations = 100;             // Ceres stage
+  int max_iterations = 200;             // Ceres stage
+  unsigned long seed = 1;               // of the global search: the same data give the same fit
   std::function<void(const std::string&)> progress;  // null = quiet
 };
 std::vector<std::pair<std::string, Bounds>> default_bounds();

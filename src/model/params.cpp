@@ -126,7 +126,7 @@ m_s: 4000       # kg, sprung mass: the axle-frame share carried by one wheel's p
 m_us: 750       # kg, unsprung mass: half a wheelset with axle box
 k_s: 1.5e6      # N/m, primary suspension stiffness (sprung mode about 3 Hz)
 c: 2e4          # N s/m, primary suspension damping (damping ratio about 0.13)
-k_us: 1.4e9     # N/m, linearised wheel-rail contact and track stiffness (wheel mode about 217 Hz)
+k_us: 1e8       # N/m, contact in series with the track support (wheel-on-track mode about 58 Hz)
 # Nonlinear options, off when zero (see rtw-qcar(1)):
 c_h: 0          # N/m^1.5, Hertzian contact F = c_h max(0, d0 + u - x_us)^1.5 instead of k_us
 static_load: 0  # N, static wheel load for the Hertzian contact; 0 = (m_s + m_us) 9.81
