@@ -28,3 +28,4 @@ target_link_libraries(test_dependencies PRIVATE ${RTW_SUNDIALS_TARGETS} ${RTW_NL
 
 
 rtw_add_unit_test(test_qcar unit/test_qcar.cpp)
+rtw_add_program_test(qcar)
