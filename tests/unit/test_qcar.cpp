@@ -178,6 +178,55 @@ TEST(SuppressDrift, RemovesQuadraticExactly) {
   EXPECT_GT((a - u).norm(), 1e-3 * u.norm());  // it does change the signal
 }
 
+TEST(Nonlinear, HertzContactLinearisesToItsTangentStiffness) {
+  // Small inputs about the static load: the Hertzian force c_h d^1.5 acts like the tangent
+  // stiffness 1.5 c_h d0^0.5; the linear model with that k_us is the reference.
+  QuarterCarParams h = example();
+  h.c_h = 1e11;
+  const double d0 = h.hertz_compression();
+  EXPECT_NEAR(h.c_h * std::pow(d0, 1.5), (h.m_s + h.m_us) * kGravity, 1e-6);
+  QuarterCarParams l = example();
+  l.k_us = 1.5 * h.c_h * std::sqrt(d0);
+  const double rate = 2667;
+  Eigen::VectorXd u = 1e-4 * sines(2667, rate);  // 0.1 um against d0 = 60 um: nearly linear
+  Eigen::VectorXd yh = simulate(h, u, rate).aba, yl = simulate(l, u, rate).aba;
+  EXPECT_LT(rel_rms(yh, yl), 3e-4);
+  Eigen::VectorXd big = 1e2 * sines(2667, rate);  // 0.1 m: far from linear
+  EXPECT_GT(rel_rms(simulate(h, big, rate).aba, simulate(l, big, rate).aba), 1e-2);
+}
+
+TEST(Nonlinear, WheelMayLeaveTheRail) {
+  // A 5 mm, 150 Hz profile lifts the wheel: the contact force never pulls (>= -static load),
+  // reaches it, and the linear contact would have pulled.
+  QuarterCarParams h = example();
+  h.c_h = 1e11;
+  const double rate = 20625;
+  Eigen::VectorXd u(2000);
+  for (int i = 0; i < 2000; ++i) u[i] = 5e-3 * std::sin(2 * M_PI * 150 * i / rate);
+  Simulation s = simulate(h, u, rate, {}, true);
+  const double load = (h.m_s + h.m_us) * kGravity;
+  EXPECT_GE(s.states.col(4).minCoeff(), -load - 1e-6);
+  EXPECT_NEAR(s.states.col(4).minCoeff(), -load, 1e-6);
+  Simulation lin = simulate(example(), u, rate, {}, true);
+  EXPECT_LT(lin.states.col(4).minCoeff(), -2 * load);
+}
+
+TEST(Nonlinear, CubicSpringAndFrictionChangeTheResponse) {
+  QuarterCarParams p = example();
+  const double rate = 2667;
+  Eigen::VectorXd u = sines(2667, rate);
+  Eigen::VectorXd y0 = simulate(p, u, rate).aba;
+  QuarterCarParams f = p;
+  f.f_c = 500;  // N: of the order of the damping force c v
+  EXPECT_GT(rel_rms(simulate(f, u, rate).aba, y0), 1e-4);
+  QuarterCarParams k = p;
+  k.k_3 = 1e12;  // N/m^3: k_3 d^2 ~ k_s at d = 1.2 mm
+  EXPECT_GT(rel_rms(simulate(k, u, rate).aba, y0), 1e-4);
+  IntegratorOptions ex;
+  ex.method = Method::exact;
+  EXPECT_THROW(simulate(k, u, rate, ex), DataError);
+}
+
 TEST(Invert, ExactRoundTripAtAnyRate) {
   for (double rate : {500.0, 2667.0, 20625.0})
     EXPECT_LT(round_trip(rate, Method::exact, Method::exact), 1e-4) << rate;
