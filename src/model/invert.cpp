@@ -1,6 +1,6 @@
 // The inverse quarter car (eqs. 7-8): acceleration in, profile out.
+#include <Eigen/Cholesky>
 #include <Eigen/LU>
-#include <Eigen/QR>
 #include <cmath>
 #include <complex>
 #include <unsupported/Eigen/FFT>
@@ -55,13 +55,22 @@ Eigen::VectorXd suppress_drift(const Eigen::VectorXd& x, double rate, double cut
   // The double integration's unknowns (initial position and velocity of the wheel) and a
   // constant offset of the acceleration add a + b t + c t^2 to the profile: remove the
   // least-squares quadratic (in centred, scaled time for conditioning), then high-pass.
-  Eigen::MatrixXd V(n, 3);
+  // Normal equations over 1, s, (3 s^2 - 1)/2 with s in [-1, 1]: nearly orthogonal columns.
+  Eigen::Matrix3d G = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d r = Eigen::Vector3d::Zero();
+  auto basis = [n](Eigen::Index i) {
+    const double s = 2.0 * static_cast<double>(i) / static_cast<double>(n - 1) - 1.0;
+    return Eigen::Vector3d(1.0, s, 1.5 * s * s - 0.5);
+  };
   for (Eigen::Index i = 0; i < n; ++i) {
-    const double s = 2.0 * i / (n - 1) - 1.0;
-    V.row(i) << 1.0, s, 1.5 * s * s - 0.5;
+    const Eigen::Vector3d v = basis(i);
+    G.noalias() += v * v.transpose();
+    r += v * x[i];
   }
-  Eigen::VectorXd coef = V.colPivHouseholderQr().solve(x);
-  return highpass_zero_phase(x - V * coef, rate, cutoff);
+  const Eigen::Vector3d coef = G.ldlt().solve(r);
+  Eigen::VectorXd d(n);
+  for (Eigen::Index i = 0; i < n; ++i) d[i] = x[i] - basis(i).dot(coef);
+  return highpass_zero_phase(d, rate, cutoff);
 }
 // --- end of drift suppression ---
 
