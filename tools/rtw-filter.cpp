@@ -119,8 +119,11 @@ int main(int argc, char** argv) {
         }
         f.finish();
       } catch (rtw::DataError& e) {
-        if (e.source().empty()) e.set_source(reader.source());
-        throw;
+        if (!e.source().empty()) throw;
+        std::string what = e.what();
+        if (what.find("pad length") != std::string::npos)
+          what += " (for a shorter signal, shorten it with --padlen N or --pad none)";
+        throw rtw::DataError(reader.source(), what);
       }
       emit();
     }

@@ -84,8 +84,11 @@ int main(int argc, char** argv) {
       }
       f.finish();
     } catch (rtw::DataError& e) {
-      if (e.source().empty()) e.set_source(reader.source());
-      throw;
+      if (!e.source().empty()) throw;
+      std::string what = e.what();
+      if (what.find("pad length") != std::string::npos)
+        what += " of the drift high-pass (--highpass 0 turns it off)";
+      throw rtw::DataError(reader.source(), what);
     }
     emit();
     out.commit();

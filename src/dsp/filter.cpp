@@ -464,7 +464,7 @@ void check_length(Eigen::Index n, Eigen::Index padlen) {
   if (n <= padlen)
     throw DataError("the signal has " + std::to_string(n) +
                     " samples; zero-phase filtering needs more than the pad length " +
-                    std::to_string(padlen) + " (use --padlen or --pad none for shorter signals)");
+                    std::to_string(padlen));
 }
 
 }  // namespace

@@ -38,7 +38,7 @@ fails 1 'nan.rtw.*(NaN|nan|non-finite|finite)' rtw-filter --lowpass 10 -i nan.rt
 no_file out.rtw
 awk 'NR <= 16' "$D/prog_in.csv" >short.csv  # 15 frames: not longer than the pad length 15
 check rtw-convert --from csv --rate 2667 -i short.csv -o short.rtw
-fails 1 'short.rtw: .*15 samples.*pad length 15' rtw-filter --bandpass 1 1000 -i short.rtw -o out.rtw
+fails 1 'short.rtw: .*15 samples.*pad length 15 .*--padlen' rtw-filter --bandpass 1 1000 -i short.rtw -o out.rtw
 no_file out.rtw
 check rtw-filter --bandpass 1 1000 --padlen 5 -i short.rtw -o out.rtw  # shorter padding works
 [ "$(frames out.rtw)" = 15 ] || die "padlen 5: frames"

@@ -18,4 +18,10 @@ printf 'aba\n1\nnan\n' >nan.csv
 check rtw-convert --from csv --rate 100 -i nan.csv -o nan.rtw
 fails 1 'nan.rtw' rtw-integrate -i nan.rtw -o out.rtw
 no_file out.rtw
+printf 'aba\n1\n2\n3\n' >short.csv
+check rtw-convert --from csv --rate 100 -i short.csv -o short.rtw
+fails 1 'short.rtw: .*pad length 9 of the drift high-pass' rtw-integrate -i short.rtw -o out.rtw
+no_file out.rtw
+check rtw-integrate --highpass 0 -i short.rtw -o out.rtw  # plain trapezoid: 0, 1.5/100, 4/100
+rtw-convert --to csv -i out.rtw | awk 'NR == 4 { exit !($1 == 0.04) }' || die "trapezoid values"
 exit 0
