@@ -301,10 +301,12 @@ Kernel make_kernel(const Sos& sos) {
 // the steady state of its first sample and backwards from that of its last forward output, as
 // sosfiltfilt does on the extended signal. The W independent recursions fill the SIMD lanes
 // and hide the latency of the serial dependency of each.
-template <int W>
-void filtfilt_lanes(const Kernel& k, double* d, Eigen::Index n) {
-  const int ns = k.ns;
-  alignas(64) double z0[kMaxSections][W], z1[kMaxSections][W];
+// NS > 0: that many sections, known at compile time, so that the loops unroll and the states
+// stay in registers instead of going through memory on every sample.
+template <int W, int NS>
+void filtfilt_lanes_ns(const Kernel& k, double* d, Eigen::Index n) {
+  const int ns = NS > 0 ? NS : k.ns;
+  alignas(64) double z0[NS > 0 ? NS : kMaxSections][W], z1[NS > 0 ? NS : kMaxSections][W];
   auto pass = [&](Eigen::Index first, Eigen::Index step) {
     const double* init = d + first * W;
     for (int s = 0; s < ns; ++s)
@@ -336,6 +338,22 @@ void filtfilt_lanes(const Kernel& k, double* d, Eigen::Index n) {
   };
   pass(0, 1);
   pass(n - 1, -1);
+}
+
+template <int W>
+void filtfilt_lanes(const Kernel& k, double* d, Eigen::Index n) {
+  switch (k.ns) {
+    case 1:
+      return filtfilt_lanes_ns<W, 1>(k, d, n);
+    case 2:
+      return filtfilt_lanes_ns<W, 2>(k, d, n);
+    case 3:
+      return filtfilt_lanes_ns<W, 3>(k, d, n);
+    case 4:
+      return filtfilt_lanes_ns<W, 4>(k, d, n);
+    default:
+      return filtfilt_lanes_ns<W, 0>(k, d, n);
+  }
 }
 
 constexpr int kLanes = 4;

@@ -92,7 +92,9 @@ Eigen::Index settle_length(const Sos& sos, double tolerance = 1e-17);
 // input [a - L, b + L) alone, L = settle_length(sos), starting each pass from the sosfilt_zi
 // steady state of its first sample, and exactly like SciPy at the two ends of the signal.
 // Blocks are independent: they are filtered four at a time in SIMD lanes and on several
-// threads. Memory per channel is about (lanes * threads + 1) * (block + 2 L) samples.
+// threads. Memory is about 4 * threads blocks of input and output plus lane buffers of
+// 4 * (block + 2 L) samples per thread, whatever the stream length (docs/dsp.md: 351 MB for
+// the paper's filter on 2 channels at 20 625 Hz).
 class ZeroPhaseFilter {
  public:
   struct Options {
