@@ -552,6 +552,13 @@ ZeroPhaseFilter::ZeroPhaseFilter(Sos sos, int channels, Options o)
   threads_ = o.threads > 0 ? o.threads : std::max(1u, std::thread::hardware_concurrency());
   buf_.assign(channels_, detail::BigVector(padlen_, 0.0));
   out_.assign(channels_, {});
+  // Reserve what one batch needs, so that growing never copies or overshoots (every page
+  // touched is a page the kernel must clear).
+  const Eigen::Index batch =
+      std::max(1, (kLanes * threads_ + channels_ - 1) / std::max(1, channels_));
+  for (auto& b : buf_)
+    b.reserve(static_cast<std::size_t>((batch + 1) * block_ + 2 * overlap_ + 2 * kBlockFrames));
+  for (auto& o : out_) o.reserve(static_cast<std::size_t>(batch * block_));
 }
 
 void ZeroPhaseFilter::push(const Eigen::Ref<const Eigen::MatrixXd>& x) {
