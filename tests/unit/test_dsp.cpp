@@ -356,3 +356,30 @@ TEST(DspDomain, ToTimeSamplesAtPositions) {
   EXPECT_THROW(to_time(5.0, 2.0, prof, pos, Interp::linear), rtw::DataError);
   EXPECT_EQ(to_time(5.0, 2.0, prof, pos, Interp::linear, 0.0)(1, 0), 0.0);
 }
+
+TEST(DspIntegrate, StreamingEqualsWholeSignalOverManyBlocks) {
+  const double rate = 2667;
+  const Index n = 1200000;  // about 10 blocks of the 1 Hz high-pass's default block
+  Eigen::MatrixXd x(n, 2);
+  // Zero-mean accelerations, as ABA are. (With a large offset the high-passes remove a
+  // component far larger than the result, and both agree to the rounding of that component.)
+  x.col(0) = signal("random", n, rate, 11);
+  x.col(1) = signal("chirp", n, rate, 0);
+  IntegrateOptions o;
+  o.times = 2;
+  Integrator in(rate, rtw::Domain::time, 2, o, 2);
+  Eigen::MatrixXd y(0, 2);
+  for (Index i = 0; i < n; i += 50000) {
+    in.push(x.middleRows(i, std::min<Index>(50000, n - i)));
+    Eigen::MatrixXd t = in.take(), r(y.rows() + t.rows(), 2);
+    r << y, t;
+    y = r;
+  }
+  in.finish();
+  Eigen::MatrixXd t = in.take(), r(y.rows() + t.rows(), 2);
+  r << y, t;
+  for (int c = 0; c < 2; ++c) {
+    const VectorXd w = integrate(x.col(c), rate, rtw::Domain::time, o);
+    EXPECT_LE(max_err(r.col(c), w), 1e-12 * peak(w));
+  }
+}

@@ -1,5 +1,5 @@
 // Integration of acceleration to velocity and displacement with drift suppression: the paper's
-// first approach (section 1) and its alignment step (section 3.2) double integrate the ABA,
+// first approach (section 2.1) and its alignment step (section 3.2) double integrate the ABA,
 // "adequately filtered to avoid drift effects".
 #pragma once
 
