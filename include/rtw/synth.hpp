@@ -99,18 +99,18 @@ Eigen::VectorXd defect_profile(const Grid& grid, const std::vector<Defect>& defe
 // the wheel (unsprung) m_w, Hertzian contact to a rail mass m_r on a pad over a sleeper mass
 // m_sl on ballast. Displacements are deviations from the static state, upward positive.
 struct VehicleTrackParams {
-  double m_s = 8000;                // kg, axle frame + body share per wheel
-  double m_w = 2250;                // kg, unsprung mass per wheel
-  double k_p = 2.0e6;               // N/m, primary suspension
-  double c_p = 33e3;                // N s/m
-  double c_h = 8.5e10;              // N/m^1.5, Hertz constant: F = c_h d^1.5
-  double m_r = 120;  // kg, rail mass participating under the wheel (about 2 m of rail)
-  double k_pad = 200e6;             // N/m
-  double c_pad = 28e3;              // N s/m
-  double m_sl = 140;                // kg, half sleeper
-  double k_b = 40e6;                // N/m, ballast
-  double c_b = 47e3;                // N s/m
-  double sleeper_spacing = 0.6;     // m
+  double m_s = 8000;             // kg, axle frame + body share per wheel
+  double m_w = 2250;             // kg, unsprung mass per wheel
+  double k_p = 2.0e6;            // N/m, primary suspension
+  double c_p = 33e3;             // N s/m
+  double c_h = 8.5e10;           // N/m^1.5, Hertz constant: F = c_h d^1.5
+  double m_r = 120;              // kg, rail mass participating under the wheel (about 2 m of rail)
+  double k_pad = 200e6;          // N/m
+  double c_pad = 28e3;           // N s/m
+  double m_sl = 140;             // kg, half sleeper
+  double k_b = 40e6;             // N/m, ballast
+  double c_b = 47e3;             // N s/m
+  double sleeper_spacing = 0.6;  // m
   double support_variation = 0.15;  // relative pad stiffness variation over a sleeper bay
   double g = 9.81;
   bool hertzian = true;  // false: linear spring k_lin() about the static load, no loss of contact
@@ -173,6 +173,10 @@ struct SensorParams {
   int oor_harmonics = 12;
   bool enabled = true;  // false: the clean model acceleration
 };
+
+// The sensor's second-order Butterworth low-pass (bilinear transform, prewarped), causal, started
+// settled at the first sample.
+Eigen::VectorXd sensor_lowpass(const Eigen::VectorXd& x, double cutoff, double rate);
 
 // ---- The data set --------------------------------------------------------------------------
 struct SynthOptions {

@@ -148,23 +148,6 @@ double oor_at(const Eigen::VectorXd& table, double angle) {
   return table[i] + f * (table[(i + 1) % kOorTable] - table[i]);
 }
 
-// Second-order Butterworth low-pass (bilinear transform, prewarped), run forwards only: a sensor
-// is causal.
-Eigen::VectorXd lowpass(const Eigen::VectorXd& x, double cutoff, double rate) {
-  const double k = std::tan(kPi * cutoff / rate), q = std::sqrt(0.5);
-  const double norm = 1 / (1 + k / q + k * k);
-  const double b0 = k * k * norm, b1 = 2 * b0, b2 = b0;
-  const double a1 = 2 * (k * k - 1) * norm, a2 = (1 - k / q + k * k) * norm;
-  Eigen::VectorXd y(x.size());
-  double x1 = x.size() ? x[0] : 0, x2 = x1, y1 = x1, y2 = x1;  // start settled
-  for (Eigen::Index i = 0; i < x.size(); ++i) {
-    const double v = b0 * x[i] + b1 * x1 + b2 * x2 - a1 * y1 - a2 * y2;
-    x2 = x1, x1 = x[i], y2 = y1, y1 = v;
-    y[i] = v;
-  }
-  return y;
-}
-
 struct JourneyTruth {
   ManifestRow row;
   double start = 0, end = 0, cruise = 0, gnss_offset = 0, drift_amplitude = 0, drift_period = 0,
@@ -250,7 +233,7 @@ JourneyTruth run_journey(const SynthOptions& o, const World& w, const Vehicle& v
   }
   const double cutoff = std::min(sp.lowpass, 0.4 * o.rate);
   for (int r = 0; r < 2; ++r) {
-    Eigen::VectorXd a = lowpass(aba[r] + veh.tone_gain[r] * tone, cutoff, o.rate);
+    Eigen::VectorXd a = sensor_lowpass(aba[r] + veh.tone_gain[r] * tone, cutoff, o.rate);
     for (Eigen::Index i = 0; i < n; ++i) a[i] += veh.bias[r] + sp.noise * rng.normal();
     if (sp.enabled) aba[r] = std::move(a);
   }
@@ -384,6 +367,23 @@ void csv_row(Output& out, const std::vector<std::string>& fields) {
 }
 
 }  // namespace
+
+// Second-order Butterworth low-pass (bilinear transform, prewarped), run forwards only: a sensor
+// is causal.
+Eigen::VectorXd sensor_lowpass(const Eigen::VectorXd& x, double cutoff, double rate) {
+  const double k = std::tan(kPi * cutoff / rate), q = std::sqrt(0.5);
+  const double norm = 1 / (1 + k / q + k * k);
+  const double b0 = k * k * norm, b1 = 2 * b0, b2 = b0;
+  const double a1 = 2 * (k * k - 1) * norm, a2 = (1 - k / q + k * k) * norm;
+  Eigen::VectorXd y(x.size());
+  double x1 = x.size() ? x[0] : 0, x2 = x1, y1 = x1, y2 = x1;  // start settled
+  for (Eigen::Index i = 0; i < x.size(); ++i) {
+    const double v = b0 * x[i] + b1 * x1 + b2 * x2 - a1 * y1 - a2 * y2;
+    x2 = x1, x1 = x[i], y2 = y1, y1 = v;
+    y[i] = v;
+  }
+  return y;
+}
 
 void validate(const SynthOptions& o) {
   if (!(o.length > 0) || !std::isfinite(o.length))

@@ -56,9 +56,19 @@ TEST(Spectrum, GermanFormulaAndClasses) {
   EXPECT_NEAR(s(w), 4.032e-7 * 0.8246 * 0.8246 / ((1 + 0.0206 * 0.0206) * (1 + 0.8246 * 0.8246)),
               1e-20);
   EXPECT_DOUBLE_EQ(GermanSpectrum::of(TrackClass::high).a_v, 1.080e-6);
-  EXPECT_EQ(iso3095_levels().size(), iso3095_wavelengths().size());
-  EXPECT_DOUBLE_EQ(iso3095_levels().front(), 17.1);
-  EXPECT_DOUBLE_EQ(iso3095_levels().back(), -11.0);
+  // ISO 3095:2013 rail roughness limit, third-octave bands 40 cm .. 3.15 mm, dB re 1 um.
+  const std::vector<double> lambda_cm = {40,  31.5, 25,   20,   16,  12.5, 10,  8,
+                                         6.3, 5,    4,    3.15, 2.5, 2,    1.6, 1.25,
+                                         1,   0.8,  0.63, 0.5,  0.4, 0.315};
+  const std::vector<double> level = {17.1, 15.0, 13.0, 11.0, 9.0,   7.0,  4.9,  2.9,
+                                     0.9,  -1.1, -3.2, -5.0, -5.6,  -6.2, -6.8, -7.4,
+                                     -8.0, -8.6, -9.2, -9.8, -10.4, -11.0};
+  ASSERT_EQ(iso3095_levels().size(), level.size());
+  ASSERT_EQ(iso3095_wavelengths().size(), lambda_cm.size());
+  for (std::size_t b = 0; b < level.size(); ++b) {
+    EXPECT_DOUBLE_EQ(iso3095_levels()[b], level[b]);
+    EXPECT_NEAR(iso3095_wavelengths()[b], lambda_cm[b] / 100, 1e-12);
+  }
 }
 
 // The generated irregularity's Welch PSD, averaged over octave bands, is within 2 dB of the
@@ -279,6 +289,24 @@ TEST(VehicleTrack, RespondsAtADefectAndLosesContactOverADeepDrop) {
     return x < 6 ? 0.0 : (x > 6.002 ? -3e-3 : -3e-3 * (x - 6) / 0.002);
   });
   EXPECT_GT(drop.lost_contact_samples, 0);
+}
+
+// The sensor low-pass is a Butterworth: unit gain at DC, -3 dB at the cutoff, -40 dB/decade.
+TEST(Sensor, ButterworthLowPass) {
+  const double rate = 20625, fc = 2000;
+  auto gain = [&](double f) {
+    const Eigen::Index n = 40000;
+    Eigen::VectorXd x(n);
+    for (Eigen::Index i = 0; i < n; ++i) x[i] = std::sin(2 * kPi * f * i / rate);
+    const Eigen::VectorXd y = sensor_lowpass(x, fc, rate);
+    return rms(y.tail(n / 2)) / rms(x.tail(n / 2));
+  };
+  EXPECT_NEAR(gain(20), 1.0, 1e-3);
+  EXPECT_NEAR(20 * std::log10(gain(fc)), -3.01, 0.05);
+  EXPECT_NEAR(20 * std::log10(gain(200)), 0.0, 0.01);
+  EXPECT_LT(20 * std::log10(gain(8000)), -20.0);
+  const Eigen::VectorXd c = Eigen::VectorXd::Constant(100, 2.5);
+  EXPECT_LT((sensor_lowpass(c, fc, rate) - c).cwiseAbs().maxCoeff(), 1e-12);  // starts settled
 }
 
 TEST(Journey, StartUpFluctuationBraking) {
