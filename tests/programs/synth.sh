@@ -63,6 +63,17 @@ check rtw-synth --out c --length 10 --journeys 1 --rate 2000 --seed 6
 cmp -s a/journey_01.rtw c/journey_01.rtw && die "another seed gave the same journey"
 cmp -s a/truth/profile.rtw c/truth/profile.rtw && die "another seed gave the same profile"
 
+# --ideal: exact georeferencing, recorded in the header, the same track truth.
+check rtw-synth --out i --length 10 --journeys 1 --rate 2000 --seed 6 --ideal
+rtw-info i/journey_01.rtw | grep -q "synth_options: .* ideal" || die "ideal not in the header"
+for ch in profile_left profile_right; do
+  rtw-compare i/truth/profile.rtw c/truth/profile.rtw --channel $ch --json >cmp.json
+  grep -q '"max_abs_error": 0,' cmp.json || die "--ideal changed the track truth: $(cat cmp.json)"
+done
+rtw-compare i/journey_01.rtw c/journey_01.rtw --channel aba_left --json >cmp.json
+grep -q '"max_abs_error": 0,' cmp.json && die "--ideal gave the same ABA as the full world"
+rtw-synth --help | grep -q -- "--ideal" || die "--ideal not in --help"
+
 # Regenerating over an existing data set replaces it completely.
 check rtw-synth --out a --length 8 --journeys 1 --rate 2000 --seed 5
 [ ! -e a/journey_02.rtw ] || die "old journey left in a replaced data set"
