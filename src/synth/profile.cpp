@@ -153,12 +153,13 @@ IrregularityPair irregularity(const Grid& grid, const GermanSpectrum& s, double 
 Eigen::VectorXd roughness(const Grid& grid, double offset_db, Rng& rng) {
   const std::size_t nfft = fft_size(grid.n);
   const double period = static_cast<double>(nfft) * grid.dx;
-  const auto& lambdas = iso3095_wavelengths();
   const auto& levels = iso3095_levels();
-  const double edge = std::pow(2.0, 1.0 / 6.0);
   std::vector<std::complex<double>> c(nfft / 2 + 1);
-  for (std::size_t b = 0; b < lambdas.size(); ++b) {
-    const double f_lo = 1.0 / (lambdas[b] * edge), f_hi = edge / lambdas[b];
+  for (std::size_t b = 0; b < levels.size(); ++b) {
+    // Exact base-10 third-octave bands (IEC 61260): centre wavelength 10^(-(4 + b)/10) m (the
+    // nominal 40 cm .. 3.15 mm), edges at 10^(+-1/20) of it, so adjacent bands share their edges.
+    const double centre = std::pow(10.0, -(4.0 + static_cast<double>(b)) / 10.0);
+    const double f_lo = std::pow(10.0, -0.05) / centre, f_hi = std::pow(10.0, 0.05) / centre;
     const auto k_lo = static_cast<std::size_t>(std::ceil(f_lo * period));
     const auto k_hi = std::min(static_cast<std::size_t>(std::ceil(f_hi * period)), nfft / 2);
     if (k_hi <= k_lo) continue;

@@ -115,6 +115,40 @@ TEST(Irregularity, WelchPsdWithin2dBAndCoherence) {
   }
 }
 
+// Independent of any PSD estimate: over one full period the mean square of the synthesis equals
+// the integral of S(W) over the band, in closed form
+// A W_c^2 / (W_c^2 - W_r^2) [atan(W / W_r) / W_r - atan(W / W_c) / W_c].
+TEST(Irregularity, VarianceIsTheIntegralOfS) {
+  const GermanSpectrum s = GermanSpectrum::of(TrackClass::high);
+  auto primitive = [&](double w) {
+    return s.a_v * s.w_c * s.w_c / (s.w_c * s.w_c - s.w_r * s.w_r) *
+           (std::atan(w / s.w_r) / s.w_r - std::atan(w / s.w_c) / s.w_c);
+  };
+  const double lambda_min = 0.5, lambda_max = 100;
+  Grid g{0, 0.01, 1 << 17};  // exactly one FFT period P = 1310.72 m
+  // Harmonic k (W_k = k dW, dW = 2 pi / P) carries S over [W_k - dW/2, W_k + dW/2].
+  const double period = g.dx * g.n, dw = 2 * kPi / period;
+  const double k_lo = std::ceil(period / lambda_max), k_hi = std::floor(period / lambda_min);
+  const double want = primitive((k_hi + 0.5) * dw) - primitive((k_lo - 0.5) * dw);
+  Rng rng(2, 1);
+  auto z = irregularity(g, s, lambda_min, lambda_max, 3.0, rng);
+  EXPECT_NEAR(z.left.squaredNorm() / g.n / want, 1.0, 0.005);
+  EXPECT_NEAR(z.right.squaredNorm() / g.n / want, 1.0, 0.005);
+  EXPECT_NEAR(z.left.mean(), 0.0, 1e-12);
+}
+
+TEST(Roughness, VarianceIsTheSumOfTheBandPowers) {
+  Grid g{0, 5e-4, 1 << 18};
+  Rng rng(4, 2);
+  const double offset = -3;
+  Eigen::VectorXd z = roughness(g, offset, rng);
+  double want = 0;
+  for (double l : {17.1, 15.0, 13.0, 11.0, 9.0,  7.0,  4.9,  2.9,  0.9,  -1.1,  -3.2,
+                   -5.0, -5.6, -6.2, -6.8, -7.4, -8.0, -8.6, -9.2, -9.8, -10.4, -11.0})
+    want += 1e-12 * std::pow(10.0, (l + offset) / 10);
+  EXPECT_NEAR(z.squaredNorm() / g.n / want, 1.0, 1e-6);
+}
+
 // Third-octave levels of the roughness from a Welch PSD integrated over each band are within
 // 2 dB of ISO 3095 plus the requested offset.
 TEST(Roughness, ThirdOctaveLevelsWithin2dB) {
