@@ -130,9 +130,11 @@ struct IntegratorSettings {
 };
 
 // Simulates the axle-box (wheel) vertical acceleration at the output samples t_i = i / rate,
-// for a wheel whose contact point is at position[i] (m along the track) and whose effective
-// input profile (rail height plus wheel out-of-roundness, m, upward) is input(x, i_fraction).
-// `input` is called with the contact position and the time (s). Throws DataError if CVODE fails.
+// for a wheel whose contact point is at position[i] (m along the track; linear in between) and
+// whose effective input profile (rail height plus wheel out-of-roundness, m, upward) is
+// input(x, t), x the contact position and t the time (s). Starts in the static equilibrium at
+// position[0]. lost_contact_samples counts samples with a contact force <= 0 (in the linear
+// contact: where the wheel would have lifted). Throws DataError if CVODE fails.
 struct SimulationResult {
   Eigen::VectorXd aba;            // m/s^2
   Eigen::VectorXd contact_force;  // N
