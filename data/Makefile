@@ -1,0 +1,145 @@
+# The paper's study on rtw-synth data, in one Make run.
+#
+#   make -C data -j2 demo     the pipeline with the shipped models (no training): summary + figures
+#   make -C data -j2 study    the whole study, training both CNNs from scratch
+#   make -C data model        retrain the shipped default model (data/models/) from scratch
+#
+# Every recipe is one line of rtw programs that can be copied into a pipeline of one's own.
+# Outputs go below $(OUT); nothing is rebuilt unless an input changed. Variables:
+BIN      ?= $(abspath ../build/tools)
+OUT      ?= work
+SEED     ?= 1
+SYNTH    ?=
+EPOCHS   ?= 40
+TRAIN    ?= --threads 2
+BAND     ?= 1 1000
+RATE     ?= 2667
+export PATH := $(BIN):$(PATH)
+SHELL    := /bin/bash
+.SHELLFLAGS := -o pipefail -c
+.DELETE_ON_ERROR:
+.SECONDARY:
+
+S      := $(OUT)/synth
+MODELS ?= $(OUT)/models
+# The split, read from the data set's manifest (journey,file,direction,speed_class,...,split).
+$(OUT)/split.mk: $(S)/manifest.csv
+	awk -F, 'NR > 1 { s[$$6] = s[$$6] " " $$1 } END { print "TRAIN_J :=" s["train"]; print "VAL_J :=" s["val"]; print "TEST_J :=" s["test"] }' $< > $@
+-include $(OUT)/split.mk
+
+METHODS := dint qcar cnn_nophys cnn
+FIRST_TEST  = $(firstword $(TEST_J))
+FIRST_TRAIN = $(firstword $(TRAIN_J))
+
+.PHONY: demo study model data clean
+demo:  ; $(MAKE) MODELS=models summary
+study: ; $(MAKE) MODELS=$(OUT)/models summary
+model: ; rm -f models/default.rtwm models/nophys.rtwm && $(MAKE) MODELS=models FORCE_TRAIN=1 models/default.rtwm models/nophys.rtwm
+data: $(S)/manifest.csv
+
+# 1. The data set: journeys, the trolley reference and the truth.
+$(S)/manifest.csv:
+	@mkdir -p $(OUT)
+	rtw-synth --out $(S) --seed $(SEED) $(SYNTH)
+$(S)/journey_%.rtw $(S)/truth/journey_%.rtw: $(S)/manifest.csv ;
+$(S)/reference.rtw $(S)/truth/profile.rtw: $(S)/manifest.csv ;
+
+# 2. Per journey: band-pass 1-1000 Hz (2nd-order Butterworth, zero-phase), resample to 2667 Hz,
+#    align the trolley reference; the truth taken through the same chain for scoring.
+$(OUT)/pre/%.rtw: $(S)/journey_%.rtw
+	@mkdir -p $(@D)
+	rtw-filter --bandpass $(BAND) --channel aba_left --channel aba_right -i $< | rtw-resample --rate $(RATE) -o $@
+$(OUT)/aligned/%.rtw: $(OUT)/pre/%.rtw $(S)/reference.rtw
+	@mkdir -p $(@D)
+	rtw-align --reference $(S)/reference.rtw --bandpass $(BAND) --report $(@:.rtw=.json) -i $< -o $@
+$(OUT)/truth/%.rtw: $(S)/truth/journey_%.rtw $(S)/truth/profile.rtw
+	@mkdir -p $(@D)
+	rtw-resample --to-time --position position --reference $< -i $(S)/truth/profile.rtw | rtw-filter --bandpass $(BAND) | rtw-resample --rate $(RATE) -o $@
+
+# 3. Models: trained on the right rail of the training journeys, validated on the validation ones.
+TRAIN_FILES = $(patsubst %,--train $(OUT)/aligned/%.rtw,$(TRAIN_J))
+VAL_FILES   = $(patsubst %,--val $(OUT)/aligned/%.rtw,$(VAL_J))
+ALIGNED_TV  = $(patsubst %,$(OUT)/aligned/%.rtw,$(TRAIN_J) $(VAL_J))
+ifeq ($(MODELS),models)
+ifndef FORCE_TRAIN
+TRAIN_DEPS := # the shipped models are used as they are
+else
+TRAIN_DEPS = $(ALIGNED_TV)
+endif
+else
+TRAIN_DEPS = $(ALIGNED_TV)
+endif
+$(MODELS)/default.rtwm: $(TRAIN_DEPS)
+	@mkdir -p $(@D)
+	rtw-train $(TRAIN_FILES) $(VAL_FILES) --input aba_right --target profile_right --epochs $(EPOCHS) --seed $(SEED) $(TRAIN) --log $(OUT)/$(@F).log -o $@
+$(MODELS)/nophys.rtwm: $(TRAIN_DEPS)
+	@mkdir -p $(@D)
+	rtw-train $(TRAIN_FILES) $(VAL_FILES) --input aba_right --target profile_right --no-physics --epochs $(EPOCHS) --seed $(SEED) $(TRAIN) --log $(OUT)/$(@F).log -o $@
+# The quarter car fitted on the right rail of the first training journey (m_us held).
+$(OUT)/qcar.params: $(OUT)/aligned/$(FIRST_TRAIN).rtw
+	rtw-qcar fit -i $< -u profile_right -a aba_right --quiet > $@
+
+# 4. The four methods on the left rail of the test journeys, each band-passed like the reference.
+$(OUT)/est/dint/%.rtw: $(OUT)/aligned/%.rtw
+	@mkdir -p $(@D)
+	rtw-integrate --times 2 --channel aba_left -i $< | rtw-filter --bandpass $(BAND) --channel aba_left -o $@
+$(OUT)/est/qcar/%.rtw: $(OUT)/aligned/%.rtw $(OUT)/qcar.params
+	@mkdir -p $(@D)
+	rtw-qcar invert --params $(OUT)/qcar.params --method exact --channel aba_left -i $< | rtw-filter --bandpass $(BAND) -o $@
+$(OUT)/est/cnn/%.rtw: $(OUT)/aligned/%.rtw $(MODELS)/default.rtwm
+	@mkdir -p $(@D)
+	rtw-cnn --model $(MODELS)/default.rtwm --both --channel aba_left -i $< | rtw-filter --bandpass $(BAND) --channel profile -o $@
+$(OUT)/est/cnn_nophys/%.rtw: $(OUT)/aligned/%.rtw $(MODELS)/nophys.rtwm
+	@mkdir -p $(@D)
+	rtw-cnn --model $(MODELS)/nophys.rtwm --both --channel aba_left -i $< | rtw-filter --bandpass $(BAND) --channel profile -o $@
+$(OUT)/est/train/%.rtw: $(OUT)/aligned/%.rtw $(MODELS)/default.rtwm
+	@mkdir -p $(@D)
+	rtw-cnn --model $(MODELS)/default.rtwm --both --channel aba_right -i $< | rtw-filter --bandpass $(BAND) --channel profile -o $@
+
+# 5. Scores: profile RMSE against the aligned trolley reference and against the truth; for the
+#    CNNs the RMSE of the decoder's and the physics model's ABA against the measured ABA.
+EST_CH = $(if $(filter dint,$(1)),aba_left,profile)
+define SCORE_RULES
+$(OUT)/cmp/$(1)/%.ref.json: $(OUT)/est/$(1)/%.rtw $(OUT)/aligned/%.rtw
+	@mkdir -p $$(@D)
+	rtw-compare $$< $(OUT)/aligned/$$*.rtw --channels $(2) profile_left --json > $$@
+$(OUT)/cmp/$(1)/%.truth.json: $(OUT)/est/$(1)/%.rtw $(OUT)/truth/%.rtw
+	@mkdir -p $$(@D)
+	rtw-compare $$< $(OUT)/truth/$$*.rtw --channels $(2) profile_left --json > $$@
+$(OUT)/cmp/$(1)/%.decoder.json: $(OUT)/est/$(1)/%.rtw
+	@mkdir -p $$(@D)
+	rtw-compare $$< $$< --channels aba_decoder aba_left --json > $$@
+$(OUT)/cmp/$(1)/%.physics.json: $(OUT)/est/$(1)/%.rtw
+	@mkdir -p $$(@D)
+	rtw-compare $$< $$< --channels aba_physics aba_left --json > $$@
+endef
+$(foreach m,$(METHODS),$(eval $(call SCORE_RULES,$(m),$(call EST_CH,$(m)))))
+
+SCORES := $(foreach m,$(METHODS),$(foreach j,$(TEST_J),$(OUT)/cmp/$(m)/$(j).ref.json $(OUT)/cmp/$(m)/$(j).truth.json)) \
+          $(foreach m,cnn cnn_nophys,$(foreach j,$(TEST_J),$(OUT)/cmp/$(m)/$(j).decoder.json $(OUT)/cmp/$(m)/$(j).physics.json))
+
+# 6. The table and the figures like the paper's 5 (training), 6 (test) and 7 (test, no physics).
+R := $(OUT)/results
+FIGURES := $(R)/fig5_train.png $(R)/fig6_test.png $(R)/fig7_test_nophys.png
+FIG = rtw-plot -o $@ --title "$(2)" $(1):profile:predicted $(1):$(3):true --panel $(1):aba_decoder:predicted $(1):$(4):measured --panel $(1):aba_physics:predicted $(1):$(4):measured
+$(R)/fig5_train.png: $(OUT)/est/train/$(FIRST_TRAIN).rtw
+	@mkdir -p $(@D)
+	$(call FIG,$<,Training journey $(FIRST_TRAIN)$(,) right rail$(,) physics-informed CNN,profile_right,aba_right)
+$(R)/fig6_test.png: $(OUT)/est/cnn/$(FIRST_TEST).rtw
+	@mkdir -p $(@D)
+	$(call FIG,$<,Test journey $(FIRST_TEST)$(,) left rail$(,) physics-informed CNN,profile_left,aba_left)
+$(R)/fig7_test_nophys.png: $(OUT)/est/cnn_nophys/$(FIRST_TEST).rtw
+	@mkdir -p $(@D)
+	$(call FIG,$<,Test journey $(FIRST_TEST)$(,) left rail$(,) CNN without the physics term,profile_left,aba_left)
+, := ,
+
+$(R)/summary.md: $(SCORES) $(S)/manifest.csv $(FIGURES) ../tools/rtw_study_summary.py
+	../tools/rtw_study_summary.py --manifest $(S)/manifest.csv --scores $(OUT)/cmp --methods "$(METHODS)" --csv $(R)/summary.csv -o $@
+
+.PHONY: summary
+summary: $(R)/summary.md
+	@cat $<
+	@echo "figures: $(abspath $(FIGURES))"
+
+clean:
+	rm -rf $(OUT)
