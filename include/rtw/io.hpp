@@ -41,7 +41,8 @@ class Input {
 
 // A buffered writer to a file or standard output ("-" or ""). A file is created under a
 // temporary name beside the target and renamed to it by commit(); destroyed uncommitted, the
-// temporary file is removed, so a failed run never leaves a half-written output file.
+// temporary file is removed, so a failed run never leaves a half-written output file. An
+// existing device or FIFO (/dev/null) is written directly.
 class Output {
  public:
   explicit Output(const std::string& path);
@@ -58,7 +59,7 @@ class Output {
  private:
   void flush();
   int fd_ = -1;
-  bool is_file_ = false, committed_ = false;
+  bool is_file_ = false, owns_fd_ = false, committed_ = false;
   std::string name_, temp_path_;
   std::vector<char> buffer_;
   std::size_t used_ = 0;

@@ -128,6 +128,16 @@ Output::Output(const std::string& path) : buffer_(kBufferBytes) {
     return;
   }
   name_ = path;
+  // A device or a FIFO (/dev/null, a named pipe) is written as it is: renaming a temporary
+  // file onto it would replace the device node.
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode)) {
+    if (S_ISDIR(st.st_mode)) throw DataError(name_, "is a directory");
+    fd_ = ::open(path.c_str(), O_WRONLY | O_CLOEXEC);
+    if (fd_ < 0) throw DataError(name_, "cannot open: " + errno_text());
+    owns_fd_ = true;
+    return;
+  }
   is_file_ = true;
   temp_path_ = path + ".tmp.XXXXXX";
   fd_ = ::mkostemp(temp_path_.data(), O_CLOEXEC);
@@ -138,6 +148,8 @@ Output::~Output() {
   if (is_file_ && !committed_) {
     ::close(fd_);
     ::unlink(temp_path_.c_str());
+  } else if (owns_fd_ && !committed_) {
+    ::close(fd_);
   }
 }
 
@@ -171,7 +183,7 @@ void Output::commit() {
   if (committed_) return;
   flush();
   if (!is_file_) {
-    // Some file systems report a failed write only at close.
+    // Some file systems report a failed write only at close; stdout is closed too.
     committed_ = true;
     if (::close(fd_) != 0 && errno != EINTR)
       throw DataError(name_, "write failed: " + errno_text());

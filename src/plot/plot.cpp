@@ -110,7 +110,7 @@ void draw_panel(cv::Mat& img, const std::vector<Trace>& traces, cv::Rect box, do
   label_img.copyTo(img(cv::Rect(8, box.y, 30, box.height)));
 
   cv::Mat plot = img(box);
-  for (std::size_t s = 0; s < envs.size(); ++s) {
+  for (std::size_t s = envs.size(); s-- > 0;) {  // the first series (the prediction) on top
     const cv::Scalar colour = kColours[s % std::size(kColours)];
     const auto& e = envs[s];
     cv::Point prev(-1, -1);

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -226,6 +228,18 @@ TEST(Output, CommitRenamesIntoPlace) {
   in >> s;
   EXPECT_EQ(s, "complete");
   std::filesystem::remove(target);
+}
+
+TEST(Output, ADeviceIsWrittenInPlaceNotReplaced) {
+  {
+    Output out("/dev/null");
+    out.write("discarded");
+    out.commit();
+  }
+  struct stat st {};
+  ASSERT_EQ(::stat("/dev/null", &st), 0);
+  EXPECT_TRUE(S_ISCHR(st.st_mode)) << "/dev/null was replaced by a regular file";
+  EXPECT_THROW(Output("/tmp"), DataError);  // a directory
 }
 
 TEST(Output, UnwritableDirectoryIsADataError) {
