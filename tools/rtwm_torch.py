@@ -282,14 +282,16 @@ def cmd_bench(args):
     torch.set_num_threads(args.threads)
     _, net = torch_from_rtwm(torch, args.model)
     x = torch.randn(1, 1, args.samples)
-    best = float("inf")
+    best, best_cpu = float("inf"), float("inf")
     with torch.no_grad():
         net.decoder(net.encoder(x))
         for _ in range(args.repeat):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             net.decoder(net.encoder(x))
             best = min(best, time.perf_counter() - t0)
-    print(f"{args.samples / best:.6g}")
+            best_cpu = min(best_cpu, time.process_time() - c0)
+    # Samples per second of wall time and of CPU time (encoder + decoder, best of --repeat).
+    print(f"{args.samples / best:.6g} {args.samples / best_cpu:.6g}")
     return 0
 
 

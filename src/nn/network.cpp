@@ -5,6 +5,11 @@
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
+#include <type_traits>
+
+#include "conv_avx2.hpp"
+
+#include <atomic>
 
 namespace rtw::nn {
 
@@ -77,22 +82,45 @@ std::string format_arch(const std::vector<LayerSpec>& specs) {
   return s;
 }
 
+namespace {
+
+// Rows [t0, t0 + n) of the im2col matrix into the first n rows of col (which has >= n rows):
+// col(i, c*k + j) = x(t0 + i + s, c) with s = (j - (k-1)/2) * dilation, zero outside [0, T)
+// ('same' zero padding).
 template <typename S>
-void im2col(const Mat<S>& x, int kernel, int dilation, Mat<S>& col) {
+void im2col_rows(const Mat<S>& x, int kernel, int dilation, Eigen::Index t0, Eigen::Index n,
+                 Mat<S>& col) {
   const Eigen::Index T = x.rows(), C = x.cols();
-  col.resize(T, C * kernel);
   const int mid = (kernel - 1) / 2;
   for (Eigen::Index c = 0; c < C; ++c)
     for (int j = 0; j < kernel; ++j) {
-      // col(t, c*k + j) = x(t + s, c), zero outside [0, T) ('same' zero padding).
       const Eigen::Index s = static_cast<Eigen::Index>(j - mid) * dilation;
-      auto dst = col.col(c * kernel + j);
-      const Eigen::Index lo = std::clamp<Eigen::Index>(-s, 0, T);
-      const Eigen::Index hi = std::clamp<Eigen::Index>(T - s, 0, T);
+      auto dst = col.col(c * kernel + j).head(n);
+      const Eigen::Index lo = std::clamp<Eigen::Index>(-s - t0, 0, n);
+      const Eigen::Index hi = std::max(lo, std::clamp<Eigen::Index>(T - s - t0, 0, n));
       dst.head(lo).setZero();
-      if (hi > lo) dst.segment(lo, hi - lo) = x.col(c).segment(lo + s, hi - lo);
-      dst.segment(std::max(hi, lo), T - std::max(hi, lo)).setZero();
+      if (hi > lo) dst.segment(lo, hi - lo) = x.col(c).segment(t0 + lo + s, hi - lo);
+      dst.tail(n - hi).setZero();
     }
+}
+
+}  // namespace
+
+namespace {
+std::atomic<bool> g_simd{true};
+}  // namespace
+
+bool simd_forward() {
+  return g_simd && detail::avx2_available();
+}
+void set_simd_forward(bool on) {
+  g_simd = on;
+}
+
+template <typename S>
+void im2col(const Mat<S>& x, int kernel, int dilation, Mat<S>& col) {
+  col.resize(x.rows(), x.cols() * kernel);
+  im2col_rows(x, kernel, dilation, 0, x.rows(), col);
 }
 
 namespace {
@@ -130,6 +158,13 @@ S derivative(Activation a, S z) {
 
 template <typename S>
 void activate(Activation a, const Mat<S>& pre, Mat<S>& out) {
+  if constexpr (std::is_same_v<S, float>) {
+    if (a == Activation::tanh && simd_forward()) {
+      out.resize(pre.rows(), pre.cols());
+      detail::tanh_avx2(pre.data(), out.data(), pre.size());
+      return;
+    }
+  }
   switch (a) {
     case Activation::tanh:
       out = pre.array().tanh().matrix();
@@ -154,7 +189,9 @@ void activate(Activation a, const Mat<S>& pre, Mat<S>& out) {
 template <typename S>
 struct Scratch {
   Mat<S> col, dcol, dz;
+  std::vector<S> padded_buf, wide_buf;
 };
+
 template <typename S>
 Scratch<S>& scratch() {
   thread_local Scratch<S> s;
@@ -163,10 +200,39 @@ Scratch<S>& scratch() {
 
 template <typename S>
 void conv_forward_into(const Conv1d<S>& layer, const Mat<S>& x, Mat<S>& pre, Mat<S>& out) {
+  if constexpr (std::is_same_v<S, float>) {
+    if (simd_forward()) {
+      // Direct convolution over a zero-padded copy; rows rounded up to the kernel's 16. The
+      // buffers only grow (std::vector keeps its capacity), so layers of different widths do
+      // not reallocate.
+      Scratch<S>& sc = scratch<S>();
+      const Eigen::Index T = x.rows(), pad = layer.half(), rows = (T + 15) / 16 * 16;
+      const Eigen::Index ld = rows + 2 * pad;
+      sc.padded_buf.resize(static_cast<std::size_t>(ld * x.cols()));
+      sc.wide_buf.resize(static_cast<std::size_t>(rows * layer.out));
+      Eigen::Map<Mat<S>> padded(sc.padded_buf.data(), ld, x.cols());
+      Eigen::Map<Mat<S>> wide(sc.wide_buf.data(), rows, layer.out);
+      padded.topRows(pad).setZero();
+      padded.middleRows(pad, T) = x;
+      padded.bottomRows(rows + pad - T).setZero();
+      detail::conv_forward_avx2(padded.data(), ld, rows, layer.in, layer.kernel, layer.dilation,
+                                layer.w.data(), layer.out, layer.b.data(), wide.data(), rows);
+      pre = wide.topRows(T);
+      activate(layer.act, pre, out);
+      return;
+    }
+  }
+  // Tiles of rows keep the im2col matrix in cache; each tile is one matrix product.
+  constexpr Eigen::Index kTile = 512;
   Mat<S>& col = scratch<S>().col;
-  im2col(x, layer.kernel, layer.dilation, col);
-  pre.resize(x.rows(), layer.out);
-  pre.noalias() = col * layer.w.transpose();
+  const Eigen::Index T = x.rows(), width = x.cols() * layer.kernel;
+  if (col.rows() < std::min(T, kTile) || col.cols() != width) col.resize(std::min(T, kTile), width);
+  pre.resize(T, layer.out);
+  for (Eigen::Index t0 = 0; t0 < T; t0 += kTile) {
+    const Eigen::Index n = std::min(kTile, T - t0);
+    im2col_rows(x, layer.kernel, layer.dilation, t0, n, col);
+    pre.middleRows(t0, n).noalias() = col.topRows(n) * layer.w.transpose();
+  }
   pre.rowwise() += layer.b.transpose();
   activate(layer.act, pre, out);
 }
@@ -268,12 +334,11 @@ void Network<S>::set_parameters(const S* src) {
 
 template <typename S>
 Mat<S> Network<S>::forward(const Mat<S>& x) const {
-  Mat<S> h = x, next, pre;
-  for (const auto& l : layers_) {
-    conv_forward_into(l, h, pre, next);
-    h.swap(next);
-  }
-  return h;
+  // A per-thread tape: each layer's buffers keep their shape from call to call, so nothing is
+  // reallocated (and no fresh pages are faulted in) per call.
+  thread_local Tape<S> tape;
+  forward(x, tape);
+  return tape.output;
 }
 
 template <typename S>

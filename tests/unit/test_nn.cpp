@@ -101,6 +101,34 @@ TEST(Conv1d, SamePaddingMatchesADirectSum) {
     }
 }
 
+TEST(Conv1d, Avx2KernelMatchesTheGenericPath) {
+  // Where the CPU has AVX2 + FMA the float forward pass uses a direct kernel; it must agree with
+  // im2col + Eigen (float rounding only) for every shape: outputs not a multiple of the 6-wide
+  // block, lengths not a multiple of 16 and shorter than the padding.
+  std::mt19937_64 rng(21);
+  for (auto [in, out, k, d] : {std::tuple{1, 16, 9, 1},
+                               {16, 16, 9, 8},
+                               {16, 1, 9, 1},
+                               {3, 7, 5, 3},
+                               {5, 13, 3, 2},
+                               {2, 6, 1, 1}})
+    for (Eigen::Index T : {1, 5, 16, 17, 100, 1000})
+      for (Activation act : {Activation::tanh, Activation::gelu, Activation::linear}) {
+        Conv1d<float> l;
+        l.in = in, l.out = out, l.kernel = k, l.dilation = d, l.act = act;
+        l.w = random_mat(out, in * k, rng, 0.3).cast<float>();
+        l.b = random_mat(out, 1, rng, 0.3).cast<float>();
+        const Mat<float> x = random_mat(T, in, rng).cast<float>();
+        set_simd_forward(false);
+        const Mat<float> ref = conv_forward(l, x);
+        set_simd_forward(true);
+        const Mat<float> got = conv_forward(l, x);
+        ASSERT_EQ(got.rows(), T);
+        ASSERT_EQ(got.cols(), out);
+        EXPECT_LT((got - ref).cwiseAbs().maxCoeff(), 1e-5f) << in << " " << out << " " << T;
+      }
+}
+
 TEST(Loss, WholeLossGradientWithAllThreeTerms) {
   std::mt19937_64 rng(11);
   const auto arch = parse_arch("4:5:1,3:3:2,1:3:1");

@@ -87,6 +87,12 @@ class Network {
   std::vector<Conv1d<S>> layers_;
 };
 
+// Whether the float forward pass uses the AVX2 + FMA direct convolution (chosen at run time
+// where the CPU has it; RTW_NO_AVX2=1 in the environment turns it off). Otherwise, and for
+// double, im2col + Eigen's matrix product. Tests switch it to compare the two paths.
+bool simd_forward();
+void set_simd_forward(bool on);
+
 // The layer operations, exposed for the gradient checks.
 template <typename S>
 void im2col(const Mat<S>& x, int kernel, int dilation, Mat<S>& col);
