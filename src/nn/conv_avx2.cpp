@@ -28,7 +28,8 @@ __attribute__((target("avx2,fma"))) void block(const float* xp, const long* offs
 #define RTW_ACC(o) \
   __m256 a##o##0 = _mm256_set1_ps(NO > o ? bias[NO > o ? o : 0] : 0), a##o##1 = a##o##0;
   RTW_ACC(0)
-  RTW_ACC(1) RTW_ACC(2) RTW_ACC(3) RTW_ACC(4) RTW_ACC(5)
+  RTW_ACC(1)
+  RTW_ACC(2) RTW_ACC(3) RTW_ACC(4) RTW_ACC(5)
 #undef RTW_ACC
       const float* x = xp + t0;
   for (int k = 0; k < taps; ++k, wt += cout) {
@@ -78,7 +79,57 @@ __attribute__((target("avx2,fma"))) __m256 tanh8(__m256 a) {
   return _mm256_blendv_ps(_mm256_div_ps(p, q), x, tiny);
 }
 
+__attribute__((target("avx2,fma"))) float hsum(__m256 v) {
+  __m128 s = _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
+  s = _mm_add_ps(s, _mm_movehl_ps(s, s));
+  s = _mm_add_ss(s, _mm_shuffle_ps(s, s, 1));
+  return _mm_cvtss_f32(s);
+}
+
+// dw(o, k) += sum_t dz(t, o) * xp(t + offsets[k]) for NO outputs and 2 taps at a time.
+template <int NO>
+__attribute__((target("avx2,fma"))) void wgrad_block(const float* xp, const long* offsets, int k0,
+                                                     int nk, const float* dz, long ldz, long rows,
+                                                     float* dw, long lddw) {
+  __m256 acc[NO][2];
+  for (int o = 0; o < NO; ++o) acc[o][0] = acc[o][1] = _mm256_setzero_ps();
+  const float* x0 = xp + offsets[k0];
+  const float* x1 = xp + offsets[k0 + (nk > 1 ? 1 : 0)];
+  for (long t = 0; t < rows; t += 8) {
+    const __m256 a = _mm256_loadu_ps(x0 + t), b = _mm256_loadu_ps(x1 + t);
+    for (int o = 0; o < NO; ++o) {
+      const __m256 d = _mm256_loadu_ps(dz + o * ldz + t);
+      acc[o][0] = _mm256_fmadd_ps(d, a, acc[o][0]);
+      acc[o][1] = _mm256_fmadd_ps(d, b, acc[o][1]);
+    }
+  }
+  for (int o = 0; o < NO; ++o) {
+    dw[o + static_cast<long>(k0) * lddw] += hsum(acc[o][0]);
+    if (nk > 1) dw[o + static_cast<long>(k0 + 1) * lddw] += hsum(acc[o][1]);
+  }
+}
+
+using WgradFn = void (*)(const float*, const long*, int, int, const float*, long, long, float*,
+                         long);
+constexpr WgradFn kWgrad[] = {nullptr,        wgrad_block<1>, wgrad_block<2>, wgrad_block<3>,
+                              wgrad_block<4>, wgrad_block<5>, wgrad_block<6>};
+
 }  // namespace
+
+void conv_wgrad_avx2(const float* xp, long ldx, long rows, int cin, int kernel, int dilation,
+                     const float* dz, long ldz, int cout, float* dw) {
+  std::vector<long> offsets(static_cast<std::size_t>(cin) * kernel);
+  for (int c = 0; c < cin; ++c)
+    for (int j = 0; j < kernel; ++j)
+      offsets[c * kernel + j] = c * ldx + static_cast<long>(j) * dilation;
+  const int taps = cin * kernel;
+  for (int o0 = 0; o0 < cout; o0 += 6) {
+    const int no = cout - o0 < 6 ? cout - o0 : 6;
+    for (int k0 = 0; k0 < taps; k0 += 2)
+      kWgrad[no](xp, offsets.data(), k0, taps - k0 < 2 ? 1 : 2, dz + o0 * ldz, ldz, rows, dw + o0,
+                 cout);
+  }
+}
 
 __attribute__((target("avx2,fma"))) void tanh_avx2(const float* in, float* out, long n) {
   long i = 0;
@@ -125,6 +176,7 @@ bool avx2_available() {
 void conv_forward_avx2(const float*, long, long, int, int, int, const float*, int, const float*,
                        float*, long) {}
 void tanh_avx2(const float*, float*, long) {}
+void conv_wgrad_avx2(const float*, long, long, int, int, int, const float*, long, int, float*) {}
 
 #endif
 

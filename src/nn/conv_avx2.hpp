@@ -12,6 +12,12 @@ bool avx2_available();
 void conv_forward_avx2(const float* xp, long ldx, long rows, int cin, int kernel, int dilation,
                        const float* wt, int cout, const float* bias, float* out, long ldo);
 
+// dw(o, c*kernel + j) += sum over t in [0, rows) of dz(t, o) * xp(t + j*dilation, c): the weight
+// gradient. rows a multiple of 8; dz column-major (ldz), zero in rows past the signal; dw is
+// column-major cout x (cin*kernel), i.e. the layer's weight matrix.
+void conv_wgrad_avx2(const float* xp, long ldx, long rows, int cin, int kernel, int dilation,
+                     const float* dz, long ldz, int cout, float* dw);
+
 // out[i] = tanh(in[i]) by Eigen's rational approximation, 8 lanes at a time.
 void tanh_avx2(const float* in, float* out, long n);
 

@@ -188,7 +188,7 @@ void activate(Activation a, const Mat<S>& pre, Mat<S>& out) {
 // step does not allocate and fault in fresh pages for every window.
 template <typename S>
 struct Scratch {
-  Mat<S> col, dcol, dz;
+  Mat<S> col, dcol, dz, tpre;
   std::vector<S> padded_buf, wide_buf;
 };
 
@@ -251,15 +251,59 @@ void conv_backward_into(const Conv1d<S>& layer, const Mat<S>& x, const Mat<S>& p
   Scratch<S>& sc = scratch<S>();
   Mat<S>& dz = sc.dz;
   dz = dout;
-  if (layer.act != Activation::linear)
+  bool simd = false;
+  if constexpr (std::is_same_v<S, float>) simd = simd_forward();
+  if (layer.act == Activation::tanh && simd) {
+    activate(layer.act, pre, sc.dcol);  // tanh(z) by the vector kernel; tanh' = 1 - tanh^2
+    dz.array() *= S(1) - sc.dcol.array().square();
+  } else if (layer.act != Activation::linear) {
     dz.array() *= pre.unaryExpr([&](S z) { return derivative(layer.act, z); }).array();
-  im2col(x, layer.kernel, layer.dilation, sc.col);
-  dw.noalias() += dz.transpose() * sc.col;
+  }
   db.noalias() += dz.colwise().sum().transpose();
-  sc.dcol.resize(x.rows(), sc.col.cols());
+  const Eigen::Index T = x.rows(), width = x.cols() * layer.kernel;
+  if (simd) {
+    // dL/dw by the vector kernel over a zero-padded x and a dz padded with zero rows.
+    const Eigen::Index pad = layer.half(), rows = (T + 15) / 16 * 16, ld = rows + 2 * pad;
+    sc.padded_buf.resize(static_cast<std::size_t>(ld * x.cols()));
+    Eigen::Map<Mat<S>> padded(sc.padded_buf.data(), ld, x.cols());
+    padded.topRows(pad).setZero();
+    padded.middleRows(pad, T) = x;
+    padded.bottomRows(rows + pad - T).setZero();
+    sc.wide_buf.resize(static_cast<std::size_t>(rows * layer.out));
+    Eigen::Map<Mat<S>> dzp(sc.wide_buf.data(), rows, layer.out);
+    dzp.topRows(T) = dz;
+    dzp.bottomRows(rows - T).setZero();
+    if constexpr (std::is_same_v<S, float>)
+      detail::conv_wgrad_avx2(padded.data(), ld, rows, layer.in, layer.kernel, layer.dilation,
+                              dzp.data(), rows, layer.out, dw.data());
+  } else {
+    // dL/dw = dz^T * im2col(x), accumulated over tiles of rows that stay in cache.
+    constexpr Eigen::Index kTile = 512;
+    if (sc.col.rows() < std::min(T, kTile) || sc.col.cols() != width)
+      sc.col.resize(std::min(T, kTile), width);
+    for (Eigen::Index t0 = 0; t0 < T; t0 += kTile) {
+      const Eigen::Index n = std::min(kTile, T - t0);
+      im2col_rows(x, layer.kernel, layer.dilation, t0, n, sc.col);
+      dw.noalias() += dz.middleRows(t0, n).transpose() * sc.col.topRows(n);
+    }
+  }
+  if (simd) {
+    // dL/dx is the transposed convolution of dz: a 'same' convolution with the kernel flipped
+    // and in/out swapped, w'(c, o, k-1-j) = w(o, c, j), done by the forward kernel.
+    Conv1d<S> t;
+    t.in = layer.out, t.out = layer.in, t.kernel = layer.kernel, t.dilation = layer.dilation;
+    t.w.resize(layer.in, static_cast<Eigen::Index>(layer.out) * layer.kernel);
+    for (int o = 0; o < layer.out; ++o)
+      for (int c = 0; c < layer.in; ++c)
+        for (int j = 0; j < layer.kernel; ++j)
+          t.w(c, o * layer.kernel + (layer.kernel - 1 - j)) = layer.w(o, c * layer.kernel + j);
+    t.b = Vec<S>::Zero(layer.in);
+    conv_forward_into(t, dz, sc.tpre, dx);
+    return;
+  }
+  sc.dcol.resize(T, width);
   sc.dcol.noalias() = dz * layer.w;
   // col2im: the adjoint of the shifted copies.
-  const Eigen::Index T = x.rows();
   const int mid = (layer.kernel - 1) / 2;
   dx.setZero(T, x.cols());
   for (Eigen::Index c = 0; c < x.cols(); ++c)

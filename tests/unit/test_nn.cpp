@@ -126,6 +126,22 @@ TEST(Conv1d, Avx2KernelMatchesTheGenericPath) {
         ASSERT_EQ(got.rows(), T);
         ASSERT_EQ(got.cols(), out);
         EXPECT_LT((got - ref).cwiseAbs().maxCoeff(), 1e-5f) << in << " " << out << " " << T;
+        // The backward pass (dx by the transposed convolution on the vector path).
+        Mat<float> pre;
+        conv_forward(l, x, &pre);
+        const Mat<float> dy = random_mat(T, out, rng).cast<float>();
+        Mat<float> dw[2] = {Mat<float>::Zero(out, in * k), Mat<float>::Zero(out, in * k)};
+        Vec<float> db[2] = {Vec<float>::Zero(out), Vec<float>::Zero(out)};
+        Mat<float> dx[2];
+        for (int simd : {0, 1}) {
+          set_simd_forward(simd == 1);
+          dx[simd] = conv_backward(l, x, pre, dy, dw[simd], db[simd]);
+        }
+        set_simd_forward(true);
+        const float scale = 1e-5f * static_cast<float>(T);
+        EXPECT_LT((dx[1] - dx[0]).cwiseAbs().maxCoeff(), 1e-5f * in * k) << in << " " << out;
+        EXPECT_LT((dw[1] - dw[0]).cwiseAbs().maxCoeff(), scale) << in << " " << out << " " << T;
+        EXPECT_LT((db[1] - db[0]).cwiseAbs().maxCoeff(), scale) << in << " " << out << " " << T;
       }
 }
 
