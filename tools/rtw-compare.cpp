@@ -46,9 +46,12 @@ int main(int argc, char** argv) {
         throw;
       }
     };
-    if (!o.channel.empty()) pairs.push_back({index(a, o.channel), index(b, o.channel)});
-    else if (!o.channel_a.empty()) pairs.push_back({index(a, o.channel_a), index(b, o.channel_b)});
-    else pairs = rtw::default_pairs(a.header(), b.header());
+    if (!o.channel.empty())
+      pairs.push_back({index(a, o.channel), index(b, o.channel)});
+    else if (!o.channel_a.empty())
+      pairs.push_back({index(a, o.channel_a), index(b, o.channel_b)});
+    else
+      pairs = rtw::default_pairs(a.header(), b.header());
     auto result = rtw::compare_streams(a, b, pairs);
     rtw::Output out("-");
     out.write(o.json ? rtw::comparison_json(result) : rtw::comparison_text(result));

@@ -86,7 +86,8 @@ rtw::Header raw_layout(const Options& o, const std::string& history) {
   if (o.channels < 1 || o.channels > rtw::kMaxChannels)
     throw rtw::UsageError("--from raw needs --channels from 1 to 4096");
   if (!(o.rate > 0)) throw rtw::UsageError("--from raw needs a positive --rate");
-  rtw::Header h = rtw::Header::make(o.channels, parse_domain(o.domain), o.rate, parse_format(o.format));
+  rtw::Header h =
+      rtw::Header::make(o.channels, parse_domain(o.domain), o.rate, parse_format(o.format));
   if (!o.start.empty()) h.set_start(rtw::cli::to_double("--start", o.start));
   if (!o.units.empty()) {
     auto units = rtw::split_list(o.units);

@@ -22,7 +22,7 @@ struct Options {
   std::string encoder = rtw::nn::kDefaultArch, decoder = rtw::nn::kDefaultArch;
   std::string activation = "tanh";
   double lambda = 1, beta = 0.5, lr = 1e-3;
-  int window = 2048, batch = 32, epochs = 40, patience = 8, seed = 1, threads = 1;
+  int window = 2048, batch = 32, epochs = 100, patience = 10, seed = 1, threads = 1;
   bool no_physics = false, quiet = false;
 
   void register_on(rtw::cli::Parser& p) {
@@ -37,10 +37,10 @@ struct Options {
     p.flag("no-physics", &no_physics, "remove the physics term from the loss");
     p.option("window", &window, "N", "samples per training window (default 2048)");
     p.option("batch", &batch, "N", "windows per batch (default 32)");
-    p.option("epochs", &epochs, "N", "maximum number of epochs (default 40)");
+    p.option("epochs", &epochs, "N", "maximum number of epochs (default 100)");
     p.option("lr", &lr, "R", "Adam learning rate (default 1e-3)");
     p.option("patience", &patience, "P",
-             "stop after P epochs without a better validation loss; 0 never (default 8)");
+             "stop after P epochs without a better validation loss; 0 never (default 10)");
     p.option("seed", &seed, "S", "random seed of weights and windows (default 1)");
     p.option("threads", &threads, "T", "threads (default 1)");
     p.option("encoder", &encoder, "ARCH",

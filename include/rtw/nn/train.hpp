@@ -56,7 +56,7 @@ TrainingSet read_training_set(const std::vector<std::string>& files, const std::
 
 struct TrainOptions {
   Eigen::Index window = 2048;
-  int batch = 32, epochs = 40, patience = 8, threads = 1;
+  int batch = 32, epochs = 100, patience = 10, threads = 1;
   double lr = 1e-3;
   std::uint64_t seed = 1;
 };
