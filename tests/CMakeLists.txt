@@ -29,3 +29,6 @@ target_link_libraries(test_dependencies PRIVATE ${RTW_SUNDIALS_TARGETS} ${RTW_NL
 
 rtw_add_unit_test(test_qcar unit/test_qcar.cpp)
 rtw_add_program_test(qcar)
+add_executable(test_qcar_fit unit/test_qcar_fit.cpp)
+target_link_libraries(test_qcar_fit PRIVATE rtw::rtw GTest::gtest GTest::gtest_main)
+gtest_discover_tests(test_qcar_fit DISCOVERY_TIMEOUT 60 PROPERTIES LABELS slow)
