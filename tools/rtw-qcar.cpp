@@ -221,6 +221,10 @@ void fit(const Options& o) {
   const std::string src_u = o.input == "-" ? "stdin" : o.input;
   rtw::Signal sa = two ? read(o.output) : su;
   const std::string src_a = two ? o.output : src_u;
+  if (!two && su.header.channels() < 2)
+    throw rtw::DataError(src_u,
+                         "one channel only: give the measured acceleration with --output "
+                         "FILE, or one stream holding both (--u NAME --a NAME)");
   Eigen::VectorXd u = channel_of(su, src_u, o.u, "profile", "m");
   Eigen::VectorXd a = channel_of(sa, src_a, o.a, "aba", "m/s^2");
   if (su.header.rate() != sa.header.rate())

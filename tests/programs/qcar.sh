@@ -72,6 +72,7 @@ fails 1 "samples, but" rtw-qcar fit --input ushort.rtw --output ae.rtw
 check rtw-convert --from csv --rate 2000 --units m -i u.csv -o u2000.rtw
 fails 1 "rate 2667 differs from 2000" rtw-qcar fit --input u2000.rtw --output ae.rtw
 fails 2 "unknown parameter 'mass'" rtw-qcar fit --input u.rtw --output ae.rtw --fix mass
+fails 1 "u.rtw: one channel only: give the measured acceleration with --output" rtw-qcar fit -i u.rtw
 fails 2 "--free-scale or --fix" rtw-qcar fit --input u.rtw --output ae.rtw --fix m_s --free-scale
 
 # fit from a start 3x off recovers the parameters (noiseless, exact simulation).
@@ -88,6 +89,14 @@ for kv in m_s:4000 k_s:1500000 c:20000 k_us:100000000; do
   awk -v g="$got" -v w="$want" 'BEGIN { d = g / w - 1; exit !(d < 0.01 && d > -0.01) }' ||
     die "fit $k = $got, want $want"
 done
+# One stream holding both channels gives the same fit.
+rtw-convert --to csv -i u.rtw > uc.csv && rtw-convert --to csv -i ae.rtw > ac.csv ||
+  die "to csv failed"
+paste -d, uc.csv ac.csv > both.csv
+check rtw-convert --from csv --rate 2667 --units 'm m/s^2' -i both.csv -o both.rtw
+rtw-qcar fit -i both.rtw --u profile --a aba --params start.txt --quiet > fitted2.txt ||
+  die "one-stream fit failed"
+same fitted.txt fitted2.txt
 # The fitted file is a params file.
 check rtw-qcar simulate --params fitted.txt --method exact -i u.rtw -o af.rtw
 # --quiet: nothing on stderr.
