@@ -18,3 +18,22 @@ with open(os.path.join(out, "qcar_highpass.csv"), "w") as f:
     f.write("x,highpass\n")
     for xi, yi in zip(x, y):
         f.write(f"{xi!r},{yi!r}\n")
+
+# qcar_lsim.csv: the LTI quarter car (eqs. 2-6, example parameters) simulated by
+# scipy.signal.lsim with the input linear between samples (interp=True, exact via expm), from
+# rest in the equilibrium on u[0]: the reference for simulate --method exact.
+ms, mus, ks, c, kus = 4000.0, 750.0, 1.5e6, 2e4, 1e8
+A = np.array([[-c / ms, c / ms, -ks / ms, ks / ms],
+              [c / mus, -c / mus, ks / mus, -(ks + kus) / mus],
+              [1, 0, 0, 0], [0, 1, 0, 0]])
+B = np.array([[0], [kus / mus], [0], [0]])
+C = A[1:2, :]
+D = np.array([[kus / mus]])
+fs, n = 2667.0, 2000
+t = np.arange(n) / fs
+u = 1e-3 * np.sin(2 * np.pi * 3 * t) + 1e-4 * np.sin(2 * np.pi * 55 * t + 0.4) + 2e-5 * rng.standard_normal(n)
+_, yout, _ = ss.lsim((A, B, C, D), u, t, X0=[0, 0, u[0], u[0]], interp=True)
+with open(os.path.join(out, "qcar_lsim.csv"), "w") as f:
+    f.write("profile,aba\n")
+    for ui, yi in zip(u, yout):
+        f.write(f"{ui!r},{yi!r}\n")

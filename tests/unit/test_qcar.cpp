@@ -74,7 +74,7 @@ TEST(InverseCheck, PhysicalParamsGiveZeroPairAndSuspensionRoots) {
   EXPECT_NEAR(c.unstable[0].real(), 2.5, 1e-9);
 }
 
-TEST(Discretise, ZeroOrderHoldMatchesClosedFormForScalarDecay) {
+TEST(Discretise, ZeroOrderHoldMatchesClosedFormOscillator) {
   // A 1x1 check through the 4x4 path: with k_s = c = 0 the sprung mass is free (Phi block is
   // [[1, 0], [T, 1]]) and the wheel is an undamped oscillator of w^2 = k_us/m_us.
   QuarterCarParams p{1, 2, 0, 0, 8};
@@ -90,6 +90,27 @@ TEST(Discretise, ZeroOrderHoldMatchesClosedFormForScalarDecay) {
 struct RateCase {
   double rate;
 };
+
+TEST(Simulate, ExactMatchesScipyLsim) {
+  // tests/data/qcar_lsim.csv from tools/make_golden_qcar.py: scipy.signal.lsim of eqs. 2-6 with
+  // the input linear between samples, from the equilibrium on u[0].
+  std::ifstream f(std::string(RTW_TEST_DATA) + "/qcar_lsim.csv");
+  ASSERT_TRUE(f) << "missing golden file";
+  std::string line;
+  std::getline(f, line);
+  std::vector<double> u, want;
+  while (std::getline(f, line)) {
+    auto comma = line.find(',');
+    u.push_back(std::stod(line.substr(0, comma)));
+    want.push_back(std::stod(line.substr(comma + 1)));
+  }
+  ASSERT_EQ(u.size(), 2000u);
+  IntegratorOptions ex;
+  ex.method = Method::exact;
+  Eigen::VectorXd got =
+      simulate(example(), Eigen::Map<Eigen::VectorXd>(u.data(), u.size()), 2667, ex).aba;
+  EXPECT_LT(rel_rms(got, Eigen::Map<Eigen::VectorXd>(want.data(), want.size())), 1e-9);
+}
 
 TEST(Simulate, CvodeMatchesExactDiscretisationOnSines) {
   QuarterCarParams p = example();
