@@ -176,8 +176,11 @@ void invert(const Options& o, const std::string& history) {
   io.highpass = o.highpass, io.lambda = o.lambda, io.zero_tol = o.zero_tol;
   io.regularize = o.regularize;
   const q::QuarterCarParams p = q::read_params(o.params, o.allow_negative);
-  if (!p.linear())
-    throw rtw::UsageError("invert needs the LTI model (c_h, f_c, k_3 zero in " + o.params + ")");
+  if (!p.linear() && (o.regularize || io.integrator.method == q::Method::exact))
+    throw rtw::UsageError(
+        "--regularize and --method exact need the LTI model (c_h, f_c, k_3 zero "
+        "in " +
+        o.params + ")");
   rtw::Signal s = read(o.input);
   const std::string source = o.input == "-" ? "stdin" : o.input;
   const double rate = s.header.rate();

@@ -23,4 +23,13 @@ void integrate(const OdeProblem& problem, const Eigen::Vector4d& x0, const Eigen
                double rate, const IntegratorOptions& opt,
                const std::function<void(Eigen::Index, const Eigen::Vector4d&)>& at);
 
+// Forces of eq. 1 about the static equilibrium, state x = [x_s', x_us', x_s, x_us], profile u.
+struct Forces {
+  double suspension;  // k_s (x_s - x_us) + c (x_s' - x_us') + F_c + F_k, on the wheel
+  double contact;     // dynamic contact force on the wheel
+};
+Forces forces(const QuarterCarParams& p, double d0, double u, const Eigen::Vector4d& x);
+// u - x_us that gives the dynamic contact force `contact` (the inverse contact law).
+double contact_inverse(const QuarterCarParams& p, double d0, double contact);
+
 }  // namespace rtw::qcar::detail

@@ -113,8 +113,13 @@ Eigen::VectorXd deconvolve(const QuarterCarParams& p, const Eigen::VectorXd& y, 
 
 Eigen::VectorXd invert(const QuarterCarParams& p, const Eigen::VectorXd& aba, double rate,
                        const InvertOptions& opt) {
-  if (!p.linear()) throw DataError("invert needs the LTI model: c_h, f_c and k_3 must be 0");
   const Eigen::Index n = aba.size();
+  if (!p.linear() && (opt.regularize || opt.integrator.method == Method::exact))
+    throw DataError(
+        "--regularize and --method exact need the LTI model: c_h, f_c and k_3 must "
+        "be 0");
+  // For the nonlinear options the check is on the LTI part: friction only adds damping and a
+  // hardening cubic spring stiffness, and the contact law does not enter A* (eq. 7).
   InverseCheck check = check_inverse(p, opt.zero_tol);
   if (!check.stable && !opt.regularize) {
     std::string list;
@@ -151,6 +156,21 @@ Eigen::VectorXd invert(const QuarterCarParams& p, const Eigen::VectorXd& aba, do
       u[k] = (y[k] - d.C * x) / d.D;
       if (k + 1 < n) x = P * x + Q0 * y[k] + Q1 * y[k + 1];
     }
+  } else if (!p.linear()) {
+    // The nonlinear inverse: the wheel's acceleration is the input (x_us'' = y), the sprung mass
+    // follows through the suspension, and the contact law inverted gives the profile:
+    // u = x_us + contact_inverse(m_us y - F_suspension).
+    const double d0 = p.hertz_compression();
+    detail::OdeProblem problem;
+    problem.rhs = [&p, d0](double w, const Eigen::Vector4d& x, Eigen::Vector4d& dx) {
+      const double fs = detail::forces(p, d0, 0.0, x).suspension;
+      dx << -fs / p.m_s, w, x[0], x[1];
+    };
+    detail::integrate(problem, x0, y, rate, opt.integrator,
+                      [&](Eigen::Index k, const Eigen::Vector4d& x) {
+                        const double fs = detail::forces(p, d0, 0.0, x).suspension;
+                        u[k] = x[3] + detail::contact_inverse(p, d0, p.m_us * y[k] - fs);
+                      });
   } else {
     detail::OdeProblem problem;
     problem.rhs = [&inv](double w, const Eigen::Vector4d& x, Eigen::Vector4d& dx) {

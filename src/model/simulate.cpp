@@ -116,16 +116,6 @@ void integrate(const OdeProblem& problem, const Eigen::Vector4d& x0, const Eigen
   }
 }
 
-}  // namespace detail
-
-namespace {
-
-// Forces of eq. 1 about the static equilibrium, state x = [x_s', x_us', x_s, x_us].
-struct Forces {
-  double suspension;  // k_s (x_s - x_us) + c (x_s' - x_us') + F_c + F_k, on the wheel
-  double contact;     // dynamic contact force on the wheel
-};
-
 Forces forces(const QuarterCarParams& p, double d0, double u, const Eigen::Vector4d& x) {
   const double rel = x[2] - x[3], vrel = x[0] - x[1];
   Forces f;
@@ -142,7 +132,15 @@ Forces forces(const QuarterCarParams& p, double d0, double u, const Eigen::Vecto
   return f;
 }
 
-}  // namespace
+double contact_inverse(const QuarterCarParams& p, double d0, double contact) {
+  if (p.c_h <= 0) return contact / p.k_us;
+  // Hertz: d = ((F + W) / c_h)^(2/3). Out of contact (F + W <= 0) the rail is only known to be
+  // at least d0 below the wheel: that bound is returned.
+  const double total = contact + p.load();
+  return (total > 0 ? std::pow(total / p.c_h, 2.0 / 3.0) : 0.0) - d0;
+}
+
+}  // namespace detail
 
 Simulation simulate(const QuarterCarParams& p, const Eigen::VectorXd& u, double rate,
                     const IntegratorOptions& opt, bool want_states, Hold hold) {
@@ -167,12 +165,12 @@ Simulation simulate(const QuarterCarParams& p, const Eigen::VectorXd& u, double 
   const double d0 = p.hertz_compression();
   detail::OdeProblem problem;
   problem.rhs = [&p, d0](double w, const Eigen::Vector4d& x, Eigen::Vector4d& dx) {
-    Forces f = forces(p, d0, w, x);
+    detail::Forces f = detail::forces(p, d0, w, x);
     dx << -f.suspension / p.m_s, (f.suspension + f.contact) / p.m_us, x[0], x[1];
   };
   if (p.linear()) problem.jacobian = state_space(p).A;
   detail::integrate(problem, x0, u, rate, opt, [&](Eigen::Index k, const Eigen::Vector4d& x) {
-    Forces f = forces(p, d0, u[k], x);
+    detail::Forces f = detail::forces(p, d0, u[k], x);
     sim.aba[k] = (f.suspension + f.contact) / p.m_us;
     if (want_states) sim.states.row(k) << x[2], x[3], x[0], x[1], f.contact;
   });

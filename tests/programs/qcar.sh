@@ -33,6 +33,16 @@ corr=$(sed -n 's/.*"correlation": *\([^,}]*\).*/\1/p' inv.json)
 awk -v c="$corr" 'BEGIN { exit !(c > 0.999) }' || die "round-trip correlation $corr"
 rtw-info ur.rtw | grep -q 'names: profile' || die "invert output channel"
 
+# Nonlinear (Hertzian contact) forward and inverse with CVODE; exact refuses it.
+sed 's/^c_h: .*/c_h: 1e11/' p.txt > hertz.txt
+check rtw-qcar simulate --params hertz.txt -i u.rtw -o ah.rtw
+check rtw-qcar invert --params hertz.txt -i ah.rtw -o uh.rtw
+rtw-compare uh.rtw u.rtw --channel profile --json > invh.json
+corr=$(sed -n 's/.*"correlation": *\([^,}]*\).*/\1/p' invh.json)
+awk -v c="$corr" 'BEGIN { exit !(c > 0.999) }' || die "Hertz round-trip correlation $corr"
+fails 2 "need the LTI model" rtw-qcar invert --params hertz.txt --method exact -i ah.rtw
+fails 2 "needs the LTI model" rtw-qcar simulate --params hertz.txt --method exact -i u.rtw
+
 # Unstable inverse: negative damping (allowed only with --allow-negative).
 sed 's/^c: .*/c: -2e4/' p.txt > neg.txt
 fails 1 "parameter 'c' is negative" rtw-qcar invert --params neg.txt -i ae.rtw -o x.rtw

@@ -198,6 +198,38 @@ TEST(Nonlinear, CubicSpringAndFrictionChangeTheResponse) {
   EXPECT_THROW(simulate(k, u, rate, ex), DataError);
 }
 
+TEST(Nonlinear, InvertRecoversTheProfileThroughTheHertzContact) {
+  // Hertz contact, friction and a cubic spring: invert(simulate(u)) with CVODE at 20 625 Hz.
+  QuarterCarParams p = example();
+  p.c_h = 1e11, p.f_c = 200, p.k_3 = 1e12;
+  const double rate = 20625;
+  // 2 mm at 2.5 Hz, 10 um at 40 Hz, 2 um at 150 Hz: dynamic compression about 10 um against the
+  // static 60 um, so the contact is nonlinear but never lost.
+  Eigen::VectorXd u(static_cast<Eigen::Index>(2 * rate));
+  for (Eigen::Index i = 0; i < u.size(); ++i) {
+    const double t = i / rate;
+    u[i] = 2e-3 * std::sin(2 * M_PI * 2.5 * t) + 1e-5 * std::sin(2 * M_PI * 40 * t) +
+           2e-6 * std::sin(2 * M_PI * 150 * t + 1);
+  }
+  Simulation s = simulate(p, u, rate, {}, true);
+  ASSERT_GT(s.states.col(4).minCoeff(), -p.load());  // in contact all the time
+  Eigen::VectorXd got = invert(p, s.aba, rate);
+  Eigen::VectorXd ref = suppress_drift(u, rate, 1.0);
+  const double e = rel_rms_middle(got, ref, rate, 0.6);
+  RecordProperty("nonlinear_round_trip", std::to_string(e));
+  EXPECT_LT(e, 2e-3);
+  // The LTI inverse with the tangent stiffness is worse: the contact is nonlinear here.
+  QuarterCarParams l = example();
+  l.k_us = 1.5 * p.c_h * std::sqrt(p.hertz_compression());
+  IntegratorOptions ex;
+  ex.method = Method::exact;
+  InvertOptions io;
+  io.integrator = ex;
+  const double e_lti = rel_rms_middle(invert(l, s.aba, rate, io), ref, rate, 0.6);
+  RecordProperty("tangent_lti_round_trip", std::to_string(e_lti));
+  EXPECT_GT(e_lti, 2 * e);
+}
+
 TEST(Invert, ExactRoundTripAtAnyRate) {
   for (double rate : {500.0, 2667.0, 20625.0})
     EXPECT_LT(round_trip(rate, Method::exact, Method::exact), 1e-4) << rate;
