@@ -176,8 +176,11 @@ void invert(const Options& o, const std::string& history) {
   io.highpass = o.highpass, io.lambda = o.lambda, io.zero_tol = o.zero_tol;
   io.regularize = o.regularize;
   const q::QuarterCarParams p = q::read_params(o.params, o.allow_negative);
-  if (!p.linear())
-    throw rtw::UsageError("invert needs the LTI model (c_h, f_c, k_3 zero in " + o.params + ")");
+  if (!p.linear() && (o.regularize || io.integrator.method == q::Method::exact))
+    throw rtw::UsageError(
+        "--regularize and --method exact need the LTI model (c_h, f_c, k_3 zero "
+        "in " +
+        o.params + ")");
   rtw::Signal s = read(o.input);
   const std::string source = o.input == "-" ? "stdin" : o.input;
   const double rate = s.header.rate();
@@ -221,6 +224,10 @@ void fit(const Options& o) {
   const std::string src_u = o.input == "-" ? "stdin" : o.input;
   rtw::Signal sa = two ? read(o.output) : su;
   const std::string src_a = two ? o.output : src_u;
+  if (!two && su.header.channels() < 2)
+    throw rtw::DataError(src_u,
+                         "one channel only: give the measured acceleration with --output "
+                         "FILE, or one stream holding both (--u NAME --a NAME)");
   Eigen::VectorXd u = channel_of(su, src_u, o.u, "profile", "m");
   Eigen::VectorXd a = channel_of(sa, src_a, o.a, "aba", "m/s^2");
   if (su.header.rate() != sa.header.rate())
