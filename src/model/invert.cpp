@@ -6,47 +6,23 @@
 #include <unsupported/Eigen/FFT>
 
 #include "cvode.hpp"
+#include "rtw/dsp/filter.hpp"
 #include "rtw/error.hpp"
 #include "rtw/qcar.hpp"
 
 namespace rtw::qcar {
 
-// --- drift suppression: swap for the dsp library's zero-phase Butterworth at merge time. ---
+// Drift suppression: the dsp library's zero-phase 2nd-order Butterworth high-pass
+// (= scipy.signal.filtfilt(*butter(2, fc, 'high', fs=rate), x, padtype='odd')), with an odd
+// extension of 3 periods of the cut-off (at most n - 1 samples) that keeps the ends free of the
+// transient of a step.
 Eigen::VectorXd highpass_zero_phase(const Eigen::VectorXd& x, double rate, double cutoff) {
   const Eigen::Index n = x.size();
   if (cutoff <= 0 || n < 2) return x;
-  // 2nd-order Butterworth high-pass by the bilinear transform (= scipy.signal.butter(2, fc,
-  // 'high', fs=rate)), run forward and backward (scipy.signal.filtfilt with padtype 'odd').
-  const double K = std::tan(M_PI * cutoff / rate), r2 = std::sqrt(2.0);
-  const double norm = 1.0 / (1.0 + r2 * K + K * K);
-  const double b0 = norm, b1 = -2.0 * norm, b2 = norm;
-  const double a1 = 2.0 * (K * K - 1.0) * norm, a2 = (1.0 - r2 * K + K * K) * norm;
-  // Steady-state filter state for a constant input (scipy.signal.lfilter_zi).
-  const double g = (b0 + b1 + b2) / (1.0 + a1 + a2);
-  const double zi1 = b2 - a2 * g, zi0 = b1 - a1 * g + zi1;
-  // Odd extension of 3 periods of the cut-off (at most n - 1 samples) keeps the ends free of
-  // the transient of a step.
-  const Eigen::Index pad = std::min<Eigen::Index>(n - 1, std::ceil(3.0 * rate / cutoff));
-  Eigen::VectorXd e(n + 2 * pad);
-  for (Eigen::Index i = 0; i < pad; ++i) {
-    e[i] = 2 * x[0] - x[pad - i];
-    e[n + pad + i] = 2 * x[n - 1] - x[n - 2 - i];
-  }
-  e.segment(pad, n) = x;
-  auto pass = [&](Eigen::VectorXd& s) {
-    double z0 = zi0 * s[0], z1 = zi1 * s[0];
-    for (Eigen::Index i = 0; i < s.size(); ++i) {
-      const double in = s[i], out = b0 * in + z0;
-      z0 = b1 * in - a1 * out + z1;
-      z1 = b2 * in - a2 * out;
-      s[i] = out;
-    }
-  };
-  pass(e);
-  e.reverseInPlace();
-  pass(e);
-  e.reverseInPlace();
-  return e.segment(pad, n);
+  const dsp::Sos sos = dsp::design_butterworth(2, dsp::BandType::highpass, {cutoff}, rate);
+  const auto pad =
+      std::min<Eigen::Index>(n - 1, static_cast<Eigen::Index>(std::ceil(3.0 * rate / cutoff)));
+  return dsp::filtfilt(sos, x, {dsp::PadType::odd, static_cast<int>(pad)});
 }
 
 Eigen::VectorXd suppress_drift(const Eigen::VectorXd& x, double rate, double cutoff) {
@@ -72,7 +48,6 @@ Eigen::VectorXd suppress_drift(const Eigen::VectorXd& x, double rate, double cut
   for (Eigen::Index i = 0; i < n; ++i) d[i] = x[i] - basis(i).dot(coef);
   return highpass_zero_phase(d, rate, cutoff);
 }
-// --- end of drift suppression ---
 
 Eigen::VectorXd deconvolve(const QuarterCarParams& p, const Eigen::VectorXd& y, double rate,
                            double lambda, double reference_hz) {
