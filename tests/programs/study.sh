@@ -1,0 +1,31 @@
+# The study end to end on a scaled-down data set (short segment, few journeys, few epochs):
+# every table cell a finite number, the physics-informed CNN's profile RMSE on the test journeys
+# below that of double integration, and a second run with the same seed bit-identical.
+source "$(dirname "$0")/lib.sh"
+small=(BIN="$RTW_BIN" OUT="$WORK/study" SEED=3 SYNTH="--length 60 --journeys 6" EPOCHS=${STUDY_EPOCHS:-30})
+make -s -C "$RTW_SOURCE/data" "${small[@]}" study > summary.txt 2> make.err || die "make study failed: $(tail -5 make.err)"
+csv="$WORK/study/results/summary.csv"
+[ -f "$csv" ] || die "no summary.csv"
+/usr/bin/python3 - "$csv" <<'PY' || die "summary: $(cat "$csv")"
+import csv, math, sys
+rows = {r["method"]: r for r in csv.DictReader(open(sys.argv[1]))}
+assert set(rows) == {"dint", "qcar", "cnn_nophys", "cnn"}, rows.keys()
+for m, r in rows.items():
+    for k, v in r.items():
+        if k == "method" or (v == "" and m in ("dint", "qcar") and k.split("_")[0] in ("decoder", "physics")):
+            continue
+        assert math.isfinite(float(v)), (m, k, v)
+cnn, dint = float(rows["cnn"]["ref_all"]), float(rows["dint"]["ref_all"])
+print(f"profile RMSE vs trolley: physics-informed CNN {cnn:.4f} mm, double integration {dint:.4f} mm")
+assert cnn < dint, "the physics-informed CNN is not better than double integration"
+# The physics term is what makes the physics ABA right (paper, section 4).
+assert float(rows["cnn"]["physics_all"]) < float(rows["cnn_nophys"]["physics_all"]), rows
+PY
+for f in fig5_train fig6_test fig7_test_nophys; do
+  [ "$(head -c 4 "$WORK/study/results/$f.png" | od -An -tx1 | tr -d ' ')" = 89504e47 ] || die "$f.png"
+done
+# Same seed, same options: the same bytes (the training logs, which hold times, aside).
+mv "$WORK/study" "$WORK/first"
+make -s -C "$RTW_SOURCE/data" "${small[@]}" study > /dev/null 2> make.err || die "second run failed"
+diff -r -q -x '*.log' "$WORK/first" "$WORK/study" > diff.txt || die "runs differ: $(head -5 diff.txt)"
+echo "study: ok"
