@@ -29,7 +29,8 @@ __attribute__((target("avx2,fma"))) void block(const float* xp, const long* offs
   __m256 a##o##0 = _mm256_set1_ps(NO > o ? bias[NO > o ? o : 0] : 0), a##o##1 = a##o##0;
   RTW_ACC(0)
   RTW_ACC(1)
-  RTW_ACC(2) RTW_ACC(3) RTW_ACC(4) RTW_ACC(5)
+  RTW_ACC(2)
+  RTW_ACC(3) RTW_ACC(4) RTW_ACC(5)
 #undef RTW_ACC
       const float* x = xp + t0;
   for (int k = 0; k < taps; ++k, wt += cout) {
