@@ -21,18 +21,16 @@ namespace {
 // 16 time samples x NO outputs per step. The accumulators are named variables (not an array),
 // so that GCC keeps all 12 in registers; taps are flattened into one loop over precomputed
 // offsets of the padded input.
+// clang-format off (the register-blocking macros read best one output per line)
 template <int NO>
 __attribute__((target("avx2,fma"))) void block(const float* xp, const long* offsets, int taps,
                                                const float* wt, int cout, const float* bias,
                                                long t0, float* out, long ldo) {
 #define RTW_ACC(o) \
   __m256 a##o##0 = _mm256_set1_ps(NO > o ? bias[NO > o ? o : 0] : 0), a##o##1 = a##o##0;
-  RTW_ACC(0)
-  RTW_ACC(1)
-  RTW_ACC(2)
-  RTW_ACC(3) RTW_ACC(4) RTW_ACC(5)
+  RTW_ACC(0) RTW_ACC(1) RTW_ACC(2) RTW_ACC(3) RTW_ACC(4) RTW_ACC(5)
 #undef RTW_ACC
-      const float* x = xp + t0;
+  const float* x = xp + t0;
   for (int k = 0; k < taps; ++k, wt += cout) {
     const __m256 x0 = _mm256_loadu_ps(x + offsets[k]);
     const __m256 x1 = _mm256_loadu_ps(x + offsets[k] + 8);
@@ -54,6 +52,7 @@ __attribute__((target("avx2,fma"))) void block(const float* xp, const long* offs
 #undef RTW_STORE
 }
 
+// clang-format on
 using BlockFn = void (*)(const float*, const long*, int, const float*, int, const float*, long,
                          float*, long);
 constexpr BlockFn kBlocks[] = {nullptr, block<1>, block<2>, block<3>, block<4>, block<5>, block<6>};
