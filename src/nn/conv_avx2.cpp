@@ -21,7 +21,8 @@ namespace {
 // 16 time samples x NO outputs per step. The accumulators are named variables (not an array),
 // so that GCC keeps all 12 in registers; taps are flattened into one loop over precomputed
 // offsets of the padded input.
-// clang-format off (the register-blocking macros read best one output per line)
+// The register-blocking macros read best one output per line.
+// clang-format off
 template <int NO>
 __attribute__((target("avx2,fma"))) void block(const float* xp, const long* offsets, int taps,
                                                const float* wt, int cout, const float* bias,
