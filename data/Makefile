@@ -10,12 +10,12 @@ BIN      ?= $(abspath ../build/tools)
 OUT      ?= work
 SEED     ?= 1
 SYNTH    ?=
-EPOCHS   ?= 100
+EPOCHS   ?= 200
 # The CNN: an encoder whose dilations reach 0.77 s each side (1 Hz at 2667 Hz: the long waves that
 # carry most of the profile's variance need that context), and lambda 0.05, chosen by experiment
 # on this data (rtw-train's defaults, lambda 1 and 48 ms of context, learn next to nothing here).
 ENCODER  ?= 16:9:1,16:9:2,16:9:4,16:9:8,16:9:16,16:9:32,16:9:64,16:9:128,1:9:1
-TRAIN    ?= --threads 2 --window 8192 --batch 8 --lambda 0.05 --encoder $(ENCODER)
+TRAIN    ?= --threads 1 --window 8192 --batch 8 --lambda 0.05 --patience 25 --encoder $(ENCODER)
 BAND     ?= 1 1000
 RATE     ?= 2667
 export PATH := $(BIN):$(PATH)

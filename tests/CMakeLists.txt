@@ -57,3 +57,4 @@ target_link_libraries(test_qcar_fit PRIVATE rtw::rtw GTest::gtest GTest::gtest_m
 gtest_discover_tests(test_qcar_fit DISCOVERY_TIMEOUT 60 PROPERTIES LABELS slow)
 rtw_add_program_test(study)
 set_tests_properties(program.study PROPERTIES LABELS slow TIMEOUT 1500)
+rtw_add_program_test(synth_qcar)
