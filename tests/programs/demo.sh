@@ -1,0 +1,24 @@
+# The README's main job: the pipeline on the default data set with the shipped models (no
+# training). Checks the claims the README makes from it: every cell finite, the physics-informed
+# CNN's profile RMSE below double integration's, the physics term making the physics ABA right,
+# and the README's table is this run's table.
+source "$(dirname "$0")/lib.sh"
+make -s -C "$RTW_SOURCE/data" -j2 BIN="$RTW_BIN" OUT="$WORK/demo" demo > out.txt 2> make.err \
+  || die "make demo failed: $(tail -5 make.err)"
+grep -q "^figures: .*fig6_test.png" out.txt || die "no figure paths printed"
+/usr/bin/python3 - "$WORK/demo/results/summary.csv" <<'PY' || die "summary: $(cat "$WORK/demo/results/summary.csv")"
+import csv, math, sys
+rows = {r["method"]: r for r in csv.DictReader(open(sys.argv[1]))}
+for m, r in rows.items():
+    for k, v in r.items():
+        if k != "method" and v != "":
+            assert math.isfinite(float(v)), (m, k, v)
+cnn, dint = float(rows["cnn"]["ref_all"]), float(rows["dint"]["ref_all"])
+assert cnn < dint, f"physics-informed CNN {cnn} mm is not below double integration {dint} mm"
+assert float(rows["cnn"]["physics_all"]) < 0.1 * float(rows["cnn_nophys"]["physics_all"]), rows
+PY
+# The README shows this table as measured.
+table=$(grep '^|' "$WORK/demo/results/summary.md")
+readme=$(sed -n '/^<!-- study table -->/,/^<!-- end -->/p' "$RTW_SOURCE/README.md" | grep '^|')
+[ "$table" = "$readme" ] || die "README's table is not this run's: $table"
+echo "demo: ok"
