@@ -77,7 +77,8 @@ Eigen::MatrixXd interpolate(Eigen::Ref<const Eigen::VectorXd> x,
   for (Eigen::Index q = 0; q < xq.size(); ++q) {
     const double t = std::clamp(xq(q), x(0), x(n - 1));
     // Interval [x_j, x_{j+1}] holding t (queries are usually increasing: search from j).
-    if (t < x(j)) j = std::max<Eigen::Index>(0, std::upper_bound(x.data(), x.data() + n, t) - x.data() - 1);
+    if (t < x(j))
+      j = std::max<Eigen::Index>(0, std::upper_bound(x.data(), x.data() + n, t) - x.data() - 1);
     while (j + 2 < n && x(j + 1) <= t) ++j;
     if (x(j + 1) < t) j = std::upper_bound(x.data(), x.data() + n, t) - x.data() - 1;
     j = std::clamp<Eigen::Index>(j, 0, n - 2);
