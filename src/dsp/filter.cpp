@@ -2,6 +2,7 @@
 // design.py: buttap, lp2*_zpk, bilinear_zpk, zpk2sos; _signaltools.py: sosfilt_zi, sosfiltfilt)
 // so that the numbers agree with a user's SciPy script to rounding.
 #include "rtw/dsp/filter.hpp"
+#include "rtw/dsp/channels.hpp"
 
 #include <sys/mman.h>
 
@@ -601,13 +602,7 @@ void ZeroPhaseFilter::finish() {
 }
 
 Eigen::MatrixXd ZeroPhaseFilter::take() {
-  const Eigen::Index n = channels_ ? static_cast<Eigen::Index>(out_[0].size()) : 0;
-  Eigen::MatrixXd y(n, channels_);
-  for (int c = 0; c < channels_; ++c) {
-    std::copy(out_[c].begin(), out_[c].end(), y.col(c).data());
-    out_[c].clear();
-  }
-  return y;
+  return drain_columns(out_);
 }
 
 void ZeroPhaseFilter::run(bool final) {

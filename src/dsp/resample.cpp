@@ -1,6 +1,7 @@
 // Polyphase resampling as scipy.signal.resample_poly (scipy/signal/_signaltools.py) and the
 // firwin/kaiser filter it designs, so that the numbers agree with SciPy to rounding.
 #include "rtw/dsp/resample.hpp"
+#include "rtw/dsp/channels.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -202,13 +203,7 @@ Eigen::MatrixXd PolyphaseResampler::take() {
     }
     return y;
   }
-  const Eigen::Index n = channels_ ? static_cast<Eigen::Index>(out_[0].size()) : 0;
-  Eigen::MatrixXd y(n, channels_);
-  for (int c = 0; c < channels_; ++c) {
-    std::copy(out_[c].begin(), out_[c].end(), y.col(c).data());
-    out_[c].clear();
-  }
-  return y;
+  return drain_columns(out_);
 }
 
 }  // namespace rtw::dsp

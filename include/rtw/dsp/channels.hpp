@@ -2,6 +2,7 @@
 // the (delayed) output of a block filter so that untouched channels stay aligned.
 #pragma once
 
+#include <algorithm>
 #include <deque>
 #include <string>
 #include <vector>
@@ -18,6 +19,17 @@ std::vector<int> select_channels(const Header& h, const std::vector<std::string>
 
 // Columns `cols` of `f` as a column-major matrix (one contiguous vector per channel).
 Eigen::MatrixXd gather(const Frames& f, const std::vector<int>& cols);
+// Moves per-channel output buffers (all of one length) into a matrix, leaving them empty.
+template <class Columns>
+Eigen::MatrixXd drain_columns(Columns& columns) {
+  const auto n = columns.empty() ? Eigen::Index{0} : static_cast<Eigen::Index>(columns[0].size());
+  Eigen::MatrixXd y(n, static_cast<Eigen::Index>(columns.size()));
+  for (std::size_t c = 0; c < columns.size(); ++c) {
+    std::copy(columns[c].begin(), columns[c].end(), y.col(static_cast<Eigen::Index>(c)).data());
+    columns[c].clear();
+  }
+  return y;
+}
 // Writes the columns of `m` into columns `cols` of `f`.
 void scatter(const Eigen::Ref<const Eigen::MatrixXd>& m, const std::vector<int>& cols, Frames& f);
 
