@@ -4,40 +4,14 @@
 #include <random>
 
 #include "rtw/align.hpp"
+#include "sine_rail.hpp"
 
 namespace rtw::align {
 namespace {
 
-// A rail-like profile with an exact formula: sines of wavelengths 0.1-3 m with random phases,
-// so a shifted copy can be evaluated exactly at any position.
-struct Profile {
-  std::vector<double> amplitude, wavenumber, phase;
-  explicit Profile(unsigned seed) {
-    std::mt19937 rng(seed);
-    std::uniform_real_distribution<double> u(0, 1);
-    for (int i = 0; i < 60; ++i) {
-      double wavelength = 0.1 * std::pow(30.0, u(rng));
-      wavenumber.push_back(2 * M_PI / wavelength);
-      amplitude.push_back(1e-4 * wavelength);
-      phase.push_back(2 * M_PI * u(rng));
-    }
-  }
-  double operator()(double x) const {
-    double v = 0;
-    for (std::size_t i = 0; i < amplitude.size(); ++i)
-      v += amplitude[i] * std::sin(wavenumber[i] * x + phase[i]);
-    return v;
-  }
-  // Samples every `spacing` m from x0, at positions x - shift (the signal reported at x saw the
-  // rail at x - shift), plus white noise of the given RMS.
-  Eigen::VectorXd sample(double x0, double spacing, int n, double shift, double noise,
-                         unsigned seed) const {
-    std::mt19937 rng(seed);
-    std::normal_distribution<double> g(0, 1);
-    Eigen::VectorXd out(n);
-    for (int i = 0; i < n; ++i) out[i] = (*this)(x0 + i * spacing - shift) + noise * g(rng);
-    return out;
-  }
+// The profiles of these tests: 60 sines, 1e-4 m of amplitude per metre of wavelength.
+struct Profile : test::SineRail {
+  explicit Profile(unsigned seed) : SineRail(seed, 60, 1e-4) {}
 };
 
 TEST(CrossCorrelation, MatchesTheDirectSumAtEveryLag) {

@@ -7,32 +7,14 @@
 
 #include "rtw/align.hpp"
 #include "rtw/error.hpp"
+#include "sine_rail.hpp"
 
 namespace rtw::align {
 namespace {
 
-struct Rail {
-  std::vector<double> a, k, phi;
-  explicit Rail(unsigned seed) {
-    std::mt19937 rng(seed);
-    std::uniform_real_distribution<double> u(0, 1);
-    for (int i = 0; i < 25; ++i) {
-      double wavelength = 0.1 * std::pow(30.0, u(rng));
-      k.push_back(2 * M_PI / wavelength);
-      a.push_back(2e-4 * wavelength);
-      phi.push_back(2 * M_PI * u(rng));
-    }
-  }
-  double height(double x, int derivative = 0) const {
-    double v = 0;
-    for (std::size_t i = 0; i < a.size(); ++i) {
-      double arg = k[i] * x + phi[i];
-      v += derivative == 0   ? a[i] * std::sin(arg)
-           : derivative == 1 ? a[i] * k[i] * std::cos(arg)
-                             : -a[i] * k[i] * k[i] * std::sin(arg);
-    }
-    return v;
-  }
+// The rails of these tests: 25 sines, 2e-4 m of amplitude per metre of wavelength.
+struct Rail : test::SineRail {
+  explicit Rail(unsigned seed) : SineRail(seed, 25, 2e-4) {}
 };
 
 struct Journey {
