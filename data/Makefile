@@ -26,6 +26,10 @@ SHELL    := /bin/bash
 
 S      := $(OUT)/synth
 MODELS ?= $(OUT)/models
+# Estimates, scores and results of one run (demo: shipped models; study: trained ones) live
+# apart, so that the two never mix; data, alignment, truth and the quarter car are shared.
+RUN    ?= demo
+V      := $(OUT)/$(RUN)
 # The split, read from the data set's manifest (journey,file,direction,speed_class,...,split).
 $(OUT)/split.mk: $(S)/manifest.csv
 	awk -F, 'NR > 1 { s[$$6] = s[$$6] " " $$1 } END { print "TRAIN_J :=" s["train"]; print "VAL_J :=" s["val"]; print "TEST_J :=" s["test"] }' $< > $@
@@ -36,8 +40,8 @@ FIRST_TEST  = $(firstword $(TEST_J))
 FIRST_TRAIN = $(firstword $(TRAIN_J))
 
 .PHONY: demo study model data clean
-demo:  ; $(MAKE) MODELS=models summary
-study: ; $(MAKE) MODELS=$(OUT)/models summary
+demo:  ; $(MAKE) RUN=demo MODELS=models summary
+study: ; $(MAKE) RUN=study MODELS=$(OUT)/models summary
 model: ; rm -f models/default.rtwm models/nophys.rtwm && $(MAKE) MODELS=models FORCE_TRAIN=1 models/default.rtwm models/nophys.rtwm
 data: $(S)/manifest.csv
 
@@ -84,19 +88,19 @@ $(OUT)/qcar.params: $(OUT)/aligned/$(FIRST_TRAIN).rtw
 	rtw-qcar fit -i $< -u profile_right -a aba_right --quiet > $@
 
 # 4. The four methods on the left rail of the test journeys, each band-passed like the reference.
-$(OUT)/est/dint/%.rtw: $(OUT)/aligned/%.rtw
+$(V)/est/dint/%.rtw: $(OUT)/aligned/%.rtw
 	@mkdir -p $(@D)
 	rtw-integrate --times 2 --channel aba_left -i $< | rtw-filter --bandpass $(BAND) --channel aba_left -o $@
-$(OUT)/est/qcar/%.rtw: $(OUT)/aligned/%.rtw $(OUT)/qcar.params
+$(V)/est/qcar/%.rtw: $(OUT)/aligned/%.rtw $(OUT)/qcar.params
 	@mkdir -p $(@D)
 	rtw-qcar invert --params $(OUT)/qcar.params --method exact --channel aba_left -i $< | rtw-filter --bandpass $(BAND) -o $@
-$(OUT)/est/cnn/%.rtw: $(OUT)/aligned/%.rtw $(MODELS)/default.rtwm
+$(V)/est/cnn/%.rtw: $(OUT)/aligned/%.rtw $(MODELS)/default.rtwm
 	@mkdir -p $(@D)
 	rtw-cnn --model $(MODELS)/default.rtwm --both --channel aba_left -i $< | rtw-filter --bandpass $(BAND) --channel profile -o $@
-$(OUT)/est/cnn_nophys/%.rtw: $(OUT)/aligned/%.rtw $(MODELS)/nophys.rtwm
+$(V)/est/cnn_nophys/%.rtw: $(OUT)/aligned/%.rtw $(MODELS)/nophys.rtwm
 	@mkdir -p $(@D)
 	rtw-cnn --model $(MODELS)/nophys.rtwm --both --channel aba_left -i $< | rtw-filter --bandpass $(BAND) --channel profile -o $@
-$(OUT)/est/train/%.rtw: $(OUT)/aligned/%.rtw $(MODELS)/default.rtwm
+$(V)/est/train/%.rtw: $(OUT)/aligned/%.rtw $(MODELS)/default.rtwm
 	@mkdir -p $(@D)
 	rtw-cnn --model $(MODELS)/default.rtwm --both --channel aba_right -i $< | rtw-filter --bandpass $(BAND) --channel profile -o $@
 
@@ -104,41 +108,41 @@ $(OUT)/est/train/%.rtw: $(OUT)/aligned/%.rtw $(MODELS)/default.rtwm
 #    CNNs the RMSE of the decoder's and the physics model's ABA against the measured ABA.
 EST_CH = $(if $(filter dint,$(1)),aba_left,profile)
 define SCORE_RULES
-$(OUT)/cmp/$(1)/%.ref.json: $(OUT)/est/$(1)/%.rtw $(OUT)/aligned/%.rtw
+$(V)/cmp/$(1)/%.ref.json: $(V)/est/$(1)/%.rtw $(OUT)/aligned/%.rtw
 	@mkdir -p $$(@D)
 	rtw-compare $$< $(OUT)/aligned/$$*.rtw --channels $(2) profile_left --json > $$@
-$(OUT)/cmp/$(1)/%.truth.json: $(OUT)/est/$(1)/%.rtw $(OUT)/truth/%.rtw
+$(V)/cmp/$(1)/%.truth.json: $(V)/est/$(1)/%.rtw $(OUT)/truth/%.rtw
 	@mkdir -p $$(@D)
 	rtw-compare $$< $(OUT)/truth/$$*.rtw --channels $(2) profile_left --json > $$@
-$(OUT)/cmp/$(1)/%.decoder.json: $(OUT)/est/$(1)/%.rtw
+$(V)/cmp/$(1)/%.decoder.json: $(V)/est/$(1)/%.rtw
 	@mkdir -p $$(@D)
 	rtw-compare $$< $$< --channels aba_decoder aba_left --json > $$@
-$(OUT)/cmp/$(1)/%.physics.json: $(OUT)/est/$(1)/%.rtw
+$(V)/cmp/$(1)/%.physics.json: $(V)/est/$(1)/%.rtw
 	@mkdir -p $$(@D)
 	rtw-compare $$< $$< --channels aba_physics aba_left --json > $$@
 endef
 $(foreach m,$(METHODS),$(eval $(call SCORE_RULES,$(m),$(call EST_CH,$(m)))))
 
-SCORES := $(foreach m,$(METHODS),$(foreach j,$(TEST_J),$(OUT)/cmp/$(m)/$(j).ref.json $(OUT)/cmp/$(m)/$(j).truth.json)) \
-          $(foreach m,cnn cnn_nophys,$(foreach j,$(TEST_J),$(OUT)/cmp/$(m)/$(j).decoder.json $(OUT)/cmp/$(m)/$(j).physics.json))
+SCORES := $(foreach m,$(METHODS),$(foreach j,$(TEST_J),$(V)/cmp/$(m)/$(j).ref.json $(V)/cmp/$(m)/$(j).truth.json)) \
+          $(foreach m,cnn cnn_nophys,$(foreach j,$(TEST_J),$(V)/cmp/$(m)/$(j).decoder.json $(V)/cmp/$(m)/$(j).physics.json))
 
 # 6. The table and the figures like the paper's 5 (training), 6 (test) and 7 (test, no physics).
-R := $(OUT)/results
+R := $(V)/results
 FIGURES := $(R)/fig5_train.png $(R)/fig6_test.png $(R)/fig7_test_nophys.png
 FIG = rtw-plot -o $@ --title "$(2)" $(1):profile:predicted $(1):$(3):true --panel $(1):aba_decoder:predicted $(1):$(4):measured --panel $(1):aba_physics:predicted $(1):$(4):measured
-$(R)/fig5_train.png: $(OUT)/est/train/$(FIRST_TRAIN).rtw
+$(R)/fig5_train.png: $(V)/est/train/$(FIRST_TRAIN).rtw
 	@mkdir -p $(@D)
 	$(call FIG,$<,Training journey $(FIRST_TRAIN)$(,) right rail$(,) physics-informed CNN,profile_right,aba_right)
-$(R)/fig6_test.png: $(OUT)/est/cnn/$(FIRST_TEST).rtw
+$(R)/fig6_test.png: $(V)/est/cnn/$(FIRST_TEST).rtw
 	@mkdir -p $(@D)
 	$(call FIG,$<,Test journey $(FIRST_TEST)$(,) left rail$(,) physics-informed CNN,profile_left,aba_left)
-$(R)/fig7_test_nophys.png: $(OUT)/est/cnn_nophys/$(FIRST_TEST).rtw
+$(R)/fig7_test_nophys.png: $(V)/est/cnn_nophys/$(FIRST_TEST).rtw
 	@mkdir -p $(@D)
 	$(call FIG,$<,Test journey $(FIRST_TEST)$(,) left rail$(,) CNN without the physics term,profile_left,aba_left)
 , := ,
 
 $(R)/summary.md: $(SCORES) $(S)/manifest.csv $(FIGURES) ../tools/rtw_study_summary.py
-	../tools/rtw_study_summary.py --manifest $(S)/manifest.csv --scores $(OUT)/cmp --methods "$(METHODS)" --csv $(R)/summary.csv -o $@
+	../tools/rtw_study_summary.py --manifest $(S)/manifest.csv --scores $(V)/cmp --methods "$(METHODS)" --csv $(R)/summary.csv -o $@
 
 .PHONY: summary
 summary: $(R)/summary.md

@@ -3,10 +3,10 @@
 # CNN's profile RMSE below double integration's, the physics term making the physics ABA right,
 # and the README's table is this run's table.
 source "$(dirname "$0")/lib.sh"
-make -s -C "$RTW_SOURCE/data" -j2 BIN="$RTW_BIN" OUT="$WORK/demo" demo > out.txt 2> make.err \
+make -s -C "$RTW_SOURCE/data" -j2 BIN="$RTW_BIN" OUT="$WORK/out" demo > out.txt 2> make.err \
   || die "make demo failed: $(tail -5 make.err)"
 grep -q "^figures: .*fig6_test.png" out.txt || die "no figure paths printed"
-/usr/bin/python3 - "$WORK/demo/results/summary.csv" <<'PY' || die "summary: $(cat "$WORK/demo/results/summary.csv")"
+/usr/bin/python3 - "$WORK/out/demo/results/summary.csv" <<'PY' || die "summary: $(cat "$WORK/out/demo/results/summary.csv")"
 import csv, math, sys
 rows = {r["method"]: r for r in csv.DictReader(open(sys.argv[1]))}
 for m, r in rows.items():
@@ -18,7 +18,7 @@ assert cnn < dint, f"physics-informed CNN {cnn} mm is not below double integrati
 assert float(rows["cnn"]["physics_all"]) < 0.1 * float(rows["cnn_nophys"]["physics_all"]), rows
 PY
 # The README shows this table as measured.
-table=$(grep '^|' "$WORK/demo/results/summary.md")
+table=$(grep '^|' "$WORK/out/demo/results/summary.md")
 readme=$(sed -n '/^<!-- study table -->/,/^<!-- end -->/p' "$RTW_SOURCE/README.md" | grep '^|')
 [ "$table" = "$readme" ] || die "README's table is not this run's: $table"
 echo "demo: ok"

@@ -4,9 +4,9 @@
 # beat double integration on the profile; tests/programs/demo.sh checks that claim on the full
 # data set with the shipped models, as the README reports it.)
 source "$(dirname "$0")/lib.sh"
-small=(BIN="$RTW_BIN" OUT="$WORK/study" SEED=3 SYNTH="--length 60 --journeys 6" EPOCHS=${STUDY_EPOCHS:-20})
+small=(BIN="$RTW_BIN" OUT="$WORK/out" SEED=3 SYNTH="--length 60 --journeys 6" EPOCHS=${STUDY_EPOCHS:-20})
 make -s -C "$RTW_SOURCE/data" "${small[@]}" study > summary.txt 2> make.err || die "make study failed: $(tail -5 make.err)"
-csv="$WORK/study/results/summary.csv"
+csv="$WORK/out/study/results/summary.csv"
 [ -f "$csv" ] || die "no summary.csv"
 /usr/bin/python3 - "$csv" <<'PY' || die "summary: $(cat "$csv")"
 import csv, math, sys
@@ -21,10 +21,10 @@ for m, r in rows.items():
 assert float(rows["cnn"]["physics_all"]) < float(rows["cnn_nophys"]["physics_all"]), rows
 PY
 for f in fig5_train fig6_test fig7_test_nophys; do
-  [ "$(head -c 4 "$WORK/study/results/$f.png" | od -An -tx1 | tr -d ' ')" = 89504e47 ] || die "$f.png"
+  [ "$(head -c 4 "$WORK/out/study/results/$f.png" | od -An -tx1 | tr -d ' ')" = 89504e47 ] || die "$f.png"
 done
 # Same seed, same options: the same bytes (the training logs, which hold times, aside).
-mv "$WORK/study" "$WORK/first"
+mv "$WORK/out" "$WORK/first"
 make -s -C "$RTW_SOURCE/data" "${small[@]}" study > /dev/null 2> make.err || die "second run failed"
-diff -r -q -x '*.log' "$WORK/first" "$WORK/study" > diff.txt || die "runs differ: $(head -5 diff.txt)"
+diff -r -q -x "*.log" "$WORK/first" "$WORK/out" > diff.txt || die "runs differ: $(head -5 diff.txt)"
 echo "study: ok"
