@@ -4,7 +4,7 @@
 #include <cmath>
 #include <random>
 
-#include "rtw/align.hpp"
+#include "rtw/align/align.hpp"
 
 namespace {
 

@@ -22,9 +22,9 @@ void BM_ZeroPhaseBandpass(benchmark::State& state) {
   for (auto _ : state) {
     rtw::dsp::ZeroPhaseFilter f(sos, 1, o);
     for (Eigen::Index i = 0; i < kSamples; i += 65536)
-      f.push(signal().segment(i, std::min<Eigen::Index>(65536, kSamples - i))), f.drop_output();
-    f.finish();
-    benchmark::DoNotOptimize(f.ready());
+      benchmark::DoNotOptimize(
+          f.push(signal().segment(i, std::min<Eigen::Index>(65536, kSamples - i))));
+    benchmark::DoNotOptimize(f.finish());
   }
   state.SetItemsProcessed(state.iterations() * kSamples);
 }
@@ -58,9 +58,9 @@ void BM_Resample20625To2667(benchmark::State& state) {
   for (auto _ : state) {
     rtw::dsp::PolyphaseResampler r(889, 6875, 1, {}, static_cast<int>(state.range(0)));
     for (Eigen::Index i = 0; i < kSamples; i += 65536)
-      r.push(signal().segment(i, std::min<Eigen::Index>(65536, kSamples - i))), r.take();
-    r.finish();
-    benchmark::DoNotOptimize(r.take());
+      benchmark::DoNotOptimize(
+          r.push(signal().segment(i, std::min<Eigen::Index>(65536, kSamples - i))));
+    benchmark::DoNotOptimize(r.finish());
   }
   state.SetItemsProcessed(state.iterations() * kSamples);
 }

@@ -42,7 +42,7 @@ void BM_Inference(benchmark::State& state) {
   o.threads = static_cast<int>(state.range(1));
   o.mode = state.range(2) == 0 ? rtw::nn::Mode::encode : rtw::nn::Mode::both;
   for (auto _ : state) {
-    rtw::nn::Runner r(m, h, "bench", o);
+    rtw::nn::Runner r(m, h, o);
     for (Eigen::Index s = 0; s < in.rows(); s += rtw::kBlockFrames)
       benchmark::DoNotOptimize(
           r.push(in.middleRows(s, std::min(rtw::kBlockFrames, in.rows() - s))));

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <random>
 
-#include "rtw/qcar.hpp"
+#include "rtw/qcar/qcar.hpp"
 
 namespace {
 

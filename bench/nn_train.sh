@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Training time of the default network on the demo data set: 4 x 60 s of simulated aligned
-# ABA + profile at 2667 Hz for training, 60 s for validation (tools/make_nn_demo.py).
+# ABA + profile at 2667 Hz for training, 60 s for validation (tools/dev/make_nn_demo.py).
 # Usage: bench/nn_train.sh [BUILD_DIR] [EPOCHS]   EPOCHS=full: the default training to the end.
 set -euo pipefail
 build=$(cd "${1:-build}" && pwd)
@@ -10,7 +10,7 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 cd "$tmp"
 for s in 1 2 3 4 5; do
-  "$src/tools/make_nn_demo.py" --seconds 60 --seed $s |
+  "$src/tools/dev/make_nn_demo.py" --seconds 60 --seed $s |
     "$build/tools/rtw-convert" --from csv --rate 2667 --units 'm/s^2 m' -o d$s.rtw
 done
 args=(--train d1.rtw --train d2.rtw --train d3.rtw --train d4.rtw --val d5.rtw --threads 2 --log log.csv)

@@ -1,6 +1,6 @@
 # The paper's study on rtw-synth data, in one Make run.
 #
-#   make -C data -j2 demo     the pipeline with the shipped models (no training): summary + figures
+#   make -C data -j2 [demo]   the pipeline with the shipped models (no training): summary + figures
 #   make -C data -j2 study    the whole study, training both CNNs from scratch
 #   make -C data model        retrain the shipped default model (data/models/) from scratch
 #
@@ -40,6 +40,7 @@ FIRST_TEST  = $(firstword $(TEST_J))
 FIRST_TRAIN = $(firstword $(TRAIN_J))
 
 .PHONY: demo study model data clean
+.DEFAULT_GOAL := demo
 demo:  ; $(MAKE) RUN=demo MODELS=models summary
 study: ; $(MAKE) RUN=study MODELS=$(OUT)/models summary
 model: ; rm -f models/default.rtwm models/nophys.rtwm && $(MAKE) MODELS=models FORCE_TRAIN=1 models/default.rtwm models/nophys.rtwm
@@ -85,15 +86,15 @@ $(MODELS)/nophys.rtwm: $(TRAIN_DEPS)
 	rtw-train $(TRAIN_FILES) $(VAL_FILES) --input aba_right --target profile_right --no-physics --epochs $(EPOCHS) --seed $(SEED) $(TRAIN) --log $(OUT)/$(@F).log -o $@
 # The quarter car fitted on the right rail of the first training journey (m_us held).
 $(OUT)/qcar.params: $(OUT)/aligned/$(FIRST_TRAIN).rtw
-	rtw-qcar fit -i $< -u profile_right -a aba_right --quiet > $@
+	rtw-qcar fit -i $< -u profile_right -a aba_right --quiet -o $@
 
 # 4. The four methods on the left rail of the test journeys, each band-passed like the reference.
 $(V)/est/dint/%.rtw: $(OUT)/aligned/%.rtw
 	@mkdir -p $(@D)
-	rtw-integrate --times 2 --channel aba_left -i $< | rtw-filter --bandpass $(BAND) --channel aba_left -o $@
+	rtw-integrate --times 2 --channel aba_left --name profile -i $< | rtw-filter --bandpass $(BAND) --channel profile -o $@
 $(V)/est/qcar/%.rtw: $(OUT)/aligned/%.rtw $(OUT)/qcar.params
 	@mkdir -p $(@D)
-	rtw-qcar invert --params $(OUT)/qcar.params --method exact --channel aba_left -i $< | rtw-filter --bandpass $(BAND) -o $@
+	rtw-qcar invert --params $(OUT)/qcar.params --method exact --channel aba_left -i $< | rtw-filter --bandpass $(BAND) --channel profile -o $@
 $(V)/est/cnn/%.rtw: $(OUT)/aligned/%.rtw $(MODELS)/default.rtwm
 	@mkdir -p $(@D)
 	rtw-cnn --model $(MODELS)/default.rtwm --both --channel aba_left -i $< | rtw-filter --bandpass $(BAND) --channel profile -o $@
@@ -105,15 +106,15 @@ $(V)/est/train/%.rtw: $(OUT)/aligned/%.rtw $(MODELS)/default.rtwm
 	rtw-cnn --model $(MODELS)/default.rtwm --both --channel aba_right -i $< | rtw-filter --bandpass $(BAND) --channel profile -o $@
 
 # 5. Scores: profile RMSE against the aligned trolley reference and against the truth; for the
-#    CNNs the RMSE of the decoder's and the physics model's ABA against the measured ABA.
-EST_CH = $(if $(filter dint,$(1)),aba_left,profile)
+#    CNNs the RMSE of the decoder's and the physics model's ABA against the measured ABA. Every
+#    method appends its estimate as the channel 'profile'.
 define SCORE_RULES
 $(V)/cmp/$(1)/%.ref.json: $(V)/est/$(1)/%.rtw $(OUT)/aligned/%.rtw
 	@mkdir -p $$(@D)
-	rtw-compare $$< $(OUT)/aligned/$$*.rtw --channels $(2) profile_left --json > $$@
+	rtw-compare $$< $(OUT)/aligned/$$*.rtw --channels profile profile_left --json > $$@
 $(V)/cmp/$(1)/%.truth.json: $(V)/est/$(1)/%.rtw $(OUT)/truth/%.rtw
 	@mkdir -p $$(@D)
-	rtw-compare $$< $(OUT)/truth/$$*.rtw --channels $(2) profile_left --json > $$@
+	rtw-compare $$< $(OUT)/truth/$$*.rtw --channels profile profile_left --json > $$@
 $(V)/cmp/$(1)/%.decoder.json: $(V)/est/$(1)/%.rtw
 	@mkdir -p $$(@D)
 	rtw-compare $$< $$< --channels aba_decoder aba_left --json > $$@
@@ -121,7 +122,7 @@ $(V)/cmp/$(1)/%.physics.json: $(V)/est/$(1)/%.rtw
 	@mkdir -p $$(@D)
 	rtw-compare $$< $$< --channels aba_physics aba_left --json > $$@
 endef
-$(foreach m,$(METHODS),$(eval $(call SCORE_RULES,$(m),$(call EST_CH,$(m)))))
+$(foreach m,$(METHODS),$(eval $(call SCORE_RULES,$(m))))
 
 SCORES := $(foreach m,$(METHODS),$(foreach j,$(TEST_J),$(V)/cmp/$(m)/$(j).ref.json $(V)/cmp/$(m)/$(j).truth.json)) \
           $(foreach m,cnn cnn_nophys,$(foreach j,$(TEST_J),$(V)/cmp/$(m)/$(j).decoder.json $(V)/cmp/$(m)/$(j).physics.json))
@@ -141,8 +142,8 @@ $(R)/fig7_test_nophys.png: $(V)/est/cnn_nophys/$(FIRST_TEST).rtw
 	$(call FIG,$<,Test journey $(FIRST_TEST)$(,) left rail$(,) CNN without the physics term,profile_left,aba_left)
 , := ,
 
-$(R)/summary.md: $(SCORES) $(S)/manifest.csv $(FIGURES) ../tools/rtw_study_summary.py
-	../tools/rtw_study_summary.py --manifest $(S)/manifest.csv --scores $(V)/cmp --methods "$(METHODS)" --csv $(R)/summary.csv -o $@
+$(R)/summary.md: $(SCORES) $(S)/manifest.csv $(FIGURES) study_summary.py
+	./study_summary.py --manifest $(S)/manifest.csv --scores $(V)/cmp --methods "$(METHODS)" --csv $(R)/summary.csv -o $@
 
 .PHONY: summary
 summary: $(R)/summary.md

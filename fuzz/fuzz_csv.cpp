@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "rtw/csv.hpp"
+#include "rtw/convert/csv.hpp"
 #include "rtw/error.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

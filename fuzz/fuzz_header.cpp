@@ -4,7 +4,7 @@
 #include <string>
 
 #include "rtw/error.hpp"
-#include "rtw/stream.hpp"
+#include "rtw/stream/stream.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   std::string_view text(reinterpret_cast<const char*>(data), size);

@@ -1,9 +1,15 @@
-# One folder per concern of librtw; each adds its sources and the libraries it uses.
+# One folder per concern of librtw (headers in include/rtw/<concern>/); each adds its sources
+# and the libraries it uses.
 add_subdirectory(io)
+add_subdirectory(stream)
+add_subdirectory(convert)
+add_subdirectory(stats)
 add_subdirectory(cli)
+add_subdirectory(stage)
 add_subdirectory(align)
 add_subdirectory(plot)
+add_subdirectory(ode)
 add_subdirectory(dsp)
 add_subdirectory(synth)
 add_subdirectory(nn)
-add_subdirectory(model)
+add_subdirectory(qcar)

@@ -1,8 +1,9 @@
 // rtw-align: the trolley-measured reference profile onto the ABA time axis by cross-correlation.
 #include <iostream>
+#include <optional>
 
-#include "rtw/align.hpp"
-#include "rtw/cli.hpp"
+#include "rtw/align/align.hpp"
+#include "rtw/cli/cli.hpp"
 #include "rtw/error.hpp"
 
 namespace {
@@ -16,7 +17,7 @@ const char* kUsage =
     "like the ABA, as new channels, trimmed to the span where both exist.\n";
 
 struct Options {
-  std::string input = "-", output = "-", reference, report;
+  std::string reference, report;
   rtw::align::AlignOptions align;
   void register_on(rtw::cli::Parser& p) {
     p.option("reference", &reference, "REF", "the reference profile (space domain), required");
@@ -42,8 +43,6 @@ struct Options {
              });
     p.flag("per-channel", &align.per_channel, "estimate one shift per channel pair");
     p.option("report", &report, "FILE", "write the shift, correlation and confidence as JSON");
-    p.input(&input);
-    p.output(&output);
   }
   void validate() const {
     if (reference.empty()) throw rtw::UsageError("--reference REF is required");
@@ -58,26 +57,24 @@ struct Options {
 int main(int argc, char** argv) {
   rtw::cli::Tool tool("rtw-align", kUsage, argc, argv);
   Options o;
+  rtw::stage::Pipe pipe;
   o.register_on(tool.parser());
+  tool.parser().input(&pipe.input);
+  tool.parser().output(&pipe.output);
   return tool.run([&] {
     o.validate();
-    rtw::Input in(o.input), ref_in(o.reference);
-    rtw::StreamReader aba_reader(in), ref_reader(ref_in);
-    rtw::Signal aba{aba_reader.header(), aba_reader.read_all()};
-    rtw::Signal ref{ref_reader.header(), ref_reader.read_all()};
     rtw::align::AlignReport report;
-    rtw::Signal out = rtw::align::align(aba, in.name(), ref, ref_in.name(), o.align, report);
-    if (report.low_confidence)
-      std::cerr << "rtw-align: warning: " << in.name() << ": low confidence in the shift ("
-                << report.pairs[0].shift.confidence << " < " << rtw::align::kLowConfidence << ")\n";
-    out.header.add_history(tool.command_line());
-    rtw::Output result(o.output);
-    std::optional<rtw::Output> report_file;
+    std::optional<rtw::Output> report_file;  // opened first: a bad path fails before the work
     if (!o.report.empty()) report_file.emplace(o.report);
-    rtw::StreamWriter writer(result, out.header);
-    writer.write(out.frames);
-    if (report_file) report_file->write(report.json());
-    result.commit();
-    if (report_file) report_file->commit();
+    pipe.history = tool.command_line();
+    rtw::stage::run(*rtw::align::align_stage(o.reference, o.align, report), pipe);
+    const std::string source = pipe.input == "-" ? "stdin" : pipe.input;
+    if (report.low_confidence)
+      std::cerr << "rtw-align: warning: " << source << ": low confidence in the shift ("
+                << report.pairs[0].shift.confidence << " < " << rtw::align::kLowConfidence << ")\n";
+    if (report_file) {
+      report_file->write(report.json());
+      report_file->commit();
+    }
   });
 }

@@ -1,7 +1,7 @@
 // rtw-compare: error measures between the channels of two streams.
-#include "rtw/cli.hpp"
+#include "rtw/cli/cli.hpp"
 #include "rtw/error.hpp"
-#include "rtw/summary.hpp"
+#include "rtw/stats/summary.hpp"
 
 namespace {
 

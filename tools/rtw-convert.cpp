@@ -1,6 +1,6 @@
 // rtw-convert: CSV or raw samples to an RTW stream, and back.
-#include "rtw/cli.hpp"
-#include "rtw/convert.hpp"
+#include "rtw/cli/cli.hpp"
+#include "rtw/convert/convert.hpp"
 #include "rtw/error.hpp"
 
 namespace {
@@ -47,15 +47,14 @@ std::pair<std::string, std::string> split_pair(const std::string& option, const 
   return {s.substr(0, eq), s.substr(eq + 1)};
 }
 
-rtw::SampleFormat parse_format(const std::string& s) {
-  if (s == "f32") return rtw::SampleFormat::f32;
-  if (s == "f64" || s.empty()) return rtw::SampleFormat::f64;
+rtw::SampleFormat format_option(const std::string& s) {
+  if (s.empty()) return rtw::SampleFormat::f64;
+  if (auto f = rtw::parse_format(s)) return *f;
   throw rtw::UsageError("--format must be f32 or f64, not '" + s + "'");
 }
 
-rtw::Domain parse_domain(const std::string& s) {
-  if (s == "time") return rtw::Domain::time;
-  if (s == "space") return rtw::Domain::space;
+rtw::Domain domain_option(const std::string& s) {
+  if (auto d = rtw::parse_domain(s)) return *d;
   throw rtw::UsageError("--domain must be time or space, not '" + s + "'");
 }
 
@@ -67,8 +66,8 @@ rtw::CsvImportOptions csv_options(const Options& o, const std::string& history) 
   }
   if (!o.axis.empty() && o.rate != 0) throw rtw::UsageError("give --rate or --axis, not both");
   if (!o.start.empty()) c.start = rtw::cli::to_double("--start", o.start);
-  c.domain = parse_domain(o.domain);
-  c.format = parse_format(o.format);
+  c.domain = domain_option(o.domain);
+  c.format = format_option(o.format);
   c.units = rtw::split_list(o.units);
   c.axis = o.axis;
   c.axis_tolerance = o.axis_tolerance;
@@ -87,7 +86,7 @@ rtw::Header raw_layout(const Options& o, const std::string& history) {
     throw rtw::UsageError("--from raw needs --channels from 1 to 4096");
   if (!(o.rate > 0)) throw rtw::UsageError("--from raw needs a positive --rate");
   rtw::Header h =
-      rtw::Header::make(o.channels, parse_domain(o.domain), o.rate, parse_format(o.format));
+      rtw::Header::make(o.channels, domain_option(o.domain), o.rate, format_option(o.format));
   if (!o.start.empty()) h.set_start(rtw::cli::to_double("--start", o.start));
   if (!o.units.empty()) {
     auto units = rtw::split_list(o.units);
@@ -116,7 +115,7 @@ int main(int argc, char** argv) {
     rtw::Header layout;
     if (o.from == "csv") csv = csv_options(o, tool.command_line());
     if (o.from == "raw") layout = raw_layout(o, tool.command_line());
-    auto format = o.format.empty() ? std::nullopt : std::optional(parse_format(o.format));
+    auto format = o.format.empty() ? std::nullopt : std::optional(format_option(o.format));
     rtw::Input in(o.input);
     rtw::Output out(o.output);
     if (o.from == "csv") rtw::csv_to_stream(in, out, csv);

@@ -1,6 +1,6 @@
 // rtw-info: the header and per-channel statistics of streams.
-#include "rtw/cli.hpp"
-#include "rtw/summary.hpp"
+#include "rtw/cli/cli.hpp"
+#include "rtw/stats/summary.hpp"
 
 namespace {
 

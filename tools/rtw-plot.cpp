@@ -1,7 +1,7 @@
 // rtw-plot: line plots of stream channels as PNG.
-#include "rtw/cli.hpp"
+#include "rtw/cli/cli.hpp"
 #include "rtw/error.hpp"
-#include "rtw/plot.hpp"
+#include "rtw/plot/plot.hpp"
 
 namespace {
 

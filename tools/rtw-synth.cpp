@@ -1,7 +1,8 @@
 // rtw-synth: a synthetic data set of journeys with a known truth (rtw-synth(1)).
-#include "rtw/cli.hpp"
+#include "rtw/cli/cli.hpp"
 #include "rtw/error.hpp"
-#include "rtw/synth.hpp"
+#include "rtw/stream/stream.hpp"
+#include "rtw/synth/synth.hpp"
 
 namespace {
 
@@ -38,12 +39,9 @@ struct Options {
       synth.track = rtw::synth::TrackClass::high;
     else
       throw rtw::UsageError("--track must be low or high, not '" + track + "'");
-    if (format == "f32")
-      synth.f64 = false;
-    else if (format == "f64")
-      synth.f64 = true;
-    else
-      throw rtw::UsageError("--format must be f32 or f64, not '" + format + "'");
+    const auto f = rtw::parse_format(format);
+    if (!f) throw rtw::UsageError("--format must be f32 or f64, not '" + format + "'");
+    synth.f64 = *f == rtw::SampleFormat::f64;
     if (seed.empty() || seed.size() > 19 ||
         seed.find_first_not_of("0123456789") != std::string::npos)
       throw rtw::UsageError("--seed must be a non-negative integer, not '" + seed + "'");

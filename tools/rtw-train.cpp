@@ -3,10 +3,10 @@
 #include <cstdio>
 #include <memory>
 
-#include "rtw/cli.hpp"
+#include "rtw/cli/cli.hpp"
 #include "rtw/error.hpp"
 #include "rtw/nn/train.hpp"
-#include "rtw/stream.hpp"
+#include "rtw/stream/stream.hpp"
 
 namespace {
 

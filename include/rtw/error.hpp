@@ -4,6 +4,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 namespace rtw {
 
@@ -25,5 +26,17 @@ class UsageError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
+
+// Runs f and returns its result; a DataError without a source gets `source` (the file the data
+// came from), so library code can throw without knowing file names.
+template <class F>
+decltype(auto) with_source(const std::string& source, F&& f) {
+  try {
+    return std::forward<F>(f)();
+  } catch (DataError& e) {
+    if (e.source().empty()) e.set_source(source);
+    throw;
+  }
+}
 
 }  // namespace rtw

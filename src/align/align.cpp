@@ -5,12 +5,12 @@
 #include <cmath>
 #include <sstream>
 
-#include "rtw/align.hpp"
+#include "rtw/align/align.hpp"
 #include "rtw/dsp/domain.hpp"
 #include "rtw/dsp/filter.hpp"
 #include "rtw/dsp/integrate.hpp"
 #include "rtw/error.hpp"
-#include "rtw/json.hpp"
+#include "rtw/io/json.hpp"
 
 namespace rtw::align {
 namespace {
@@ -21,12 +21,7 @@ struct Pair {
 };
 
 int find_channel(const Header& h, const std::string& name, const std::string& source) {
-  try {
-    return h.channel_index(name);
-  } catch (DataError& e) {
-    e.set_source(source);
-    throw;
-  }
+  return with_source(source, [&] { return h.channel_index(name); });
 }
 
 // The channel pairs: as given, or aba_left/aba_right with profile_left/profile_right where
@@ -122,13 +117,9 @@ Signal align(const Signal& aba, const std::string& aba_src, const Signal& ref,
   for (std::size_t p = 0; p < pairs.size(); ++p)
     displacement.col(static_cast<Eigen::Index>(p)) =
         dsp::integrate(aba.frames.col(pairs[p].aba), rate, Domain::time, {.times = 2});
-  dsp::SpaceSignal space;
-  try {
-    space = dsp::to_space(position, displacement, {.spacing = h, .drop_reversals = true});
-  } catch (DataError& e) {
-    e.set_source(aba_src);
-    throw;
-  }
+  const dsp::SpaceSignal space = with_source(aba_src, [&] {
+    return dsp::to_space(position, displacement, {.spacing = h, .drop_reversals = true});
+  });
   // Step 3: the same wavelength band for both.
   if (!(o.wavelength_max > o.wavelength_min) || o.wavelength_min <= 2 * h)
     throw UsageError("--wavelengths MIN MAX needs 2 * spacing < MIN < MAX");
@@ -249,6 +240,23 @@ std::string AlignReport::json() const {
   }
   out << "]}\n";
   return out.str();
+}
+
+std::unique_ptr<stage::Stage> align_stage(const std::string& reference, const AlignOptions& o,
+                                          AlignReport& report) {
+  auto ref = std::make_shared<Signal>();
+  auto ref_source = std::make_shared<std::string>();
+  auto header = [reference, ref, ref_source](const Header& in) {
+    Input rin(reference);
+    StreamReader reader(rin);
+    *ref_source = reader.source();
+    *ref = Signal{reader.header(), with_source(*ref_source, [&] { return reader.read_all(); })};
+    return in;
+  };
+  auto process = [o, ref, ref_source, &report](Signal aba) {
+    return align(aba, "", *ref, *ref_source, o, report);
+  };
+  return std::make_unique<stage::WholeSignalStage>(header, process);
 }
 
 }  // namespace rtw::align

@@ -3,7 +3,7 @@
 #include <opencv2/core.hpp>
 #include <stdexcept>
 
-#include "rtw/align.hpp"
+#include "rtw/align/xcorr.hpp"
 #include "rtw/error.hpp"
 
 namespace rtw::align {

@@ -1,15 +1,17 @@
-#include "rtw/cli.hpp"
+#include "rtw/cli/cli.hpp"
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <sstream>
+#include <thread>
 
 #include "rtw/error.hpp"
-#include "rtw/stream.hpp"
+#include "rtw/stream/stream.hpp"
 #include "rtw/version.hpp"
 
 namespace rtw::cli {
@@ -71,6 +73,10 @@ int to_int(const std::string& option, const std::string& text) {
   return v;
 }
 
+int resolve_threads(int n) {
+  return n > 0 ? n : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+}
+
 Parser::Parser(std::string program, std::string usage)
     : program_(std::move(program)), usage_(std::move(usage)) {}
 
@@ -103,6 +109,24 @@ void Parser::option(const std::string& names, int* target, const std::string& me
 void Parser::option(const std::string& names, std::vector<std::string>* target,
                     const std::string& metavar, const std::string& help) {
   option(names, 1, metavar, help, [target](auto v) { target->push_back(v[0]); });
+}
+
+void Parser::files(const std::string& names, std::vector<std::string>* target,
+                   const std::string& metavar, const std::string& help) {
+  option(names, kMany, metavar, help,
+         [target](auto v) { target->insert(target->end(), v.begin(), v.end()); });
+}
+
+void Parser::threads(int* target) {
+  option("threads", 1, "N",
+         "worker threads, 0 = one per core (default " + std::to_string(*target) + ")",
+         [target](auto v) {
+           const int n = to_int("--threads", v[0]);
+           if (n < 0 || n > kMaxThreads)
+             throw UsageError("--threads must be 0 (one per core) to " +
+                              std::to_string(kMaxThreads) + ", not " + v[0]);
+           *target = n;
+         });
 }
 
 void Parser::input(std::string* path) {
@@ -173,8 +197,15 @@ bool Parser::parse(int argc, char** argv) {
     }
     const Spec* spec = find(name);
     if (!spec) throw UsageError("unknown option '" + a + "'");
-    if (!values.empty() && spec->nargs != 1)
+    if (!values.empty() && spec->nargs != 1 && spec->nargs != kMany)
       throw UsageError(a + ": takes " + std::to_string(spec->nargs) + " values, not '='");
+    if (spec->nargs == kMany && values.empty()) {
+      auto is_value = [](const std::string& s) { return s == "-" || s.empty() || s[0] != '-'; };
+      while (i + 1 < args.size() && is_value(args[i + 1])) values.push_back(args[++i]);
+      if (values.empty())
+        throw UsageError(dashed(name) + " needs " +
+                         (spec->metavar.empty() ? std::string("a value") : spec->metavar));
+    }
     while (static_cast<int>(values.size()) < spec->nargs) {
       if (++i >= args.size())
         throw UsageError(dashed(name) + " needs " +

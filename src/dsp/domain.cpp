@@ -4,7 +4,7 @@
 #include <cmath>
 
 #include "rtw/error.hpp"
-#include "rtw/stream.hpp"
+#include "rtw/stream/stream.hpp"
 
 namespace rtw::dsp {
 

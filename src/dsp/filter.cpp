@@ -17,7 +17,7 @@
 #include <thread>
 
 #include "rtw/error.hpp"
-#include "rtw/stream.hpp"
+#include "rtw/stream/stream.hpp"
 
 namespace rtw::dsp {
 
@@ -261,7 +261,7 @@ Eigen::Index count_zero(const Sos& sos, int col) {
 // (1 Hz at 20 625 Hz): ~1e-11 of the peak in double, enough to make a block and the whole
 // signal differ by that much. The delta form keeps rounding at ~1e-14 and block and whole
 // signal agree to ~1e-15. Other sections (poles near z = -1) keep direct form II transposed.
-struct Kernel {
+struct Recursion {
   int ns = 0;
   double c[kMaxSections][5];  // b0 b1 b2 a1 a2, or beta0 beta1 beta2 alpha1 alpha2
   double u[kMaxSections][2];  // states in the steady state of a unit step (sosfilt_zi)
@@ -270,8 +270,8 @@ struct Kernel {
 
 namespace {
 
-Kernel make_kernel(const Sos& sos) {
-  Kernel k;
+Recursion make_recursion(const Sos& sos) {
+  Recursion k;
   k.ns = static_cast<int>(sos.rows());
   const Zi zi = sosfilt_zi(sos);
   double scale = 1;  // DC gain of the sections before this one
@@ -305,7 +305,7 @@ Kernel make_kernel(const Sos& sos) {
 // NS > 0: that many sections, known at compile time, so that the loops unroll and the states
 // stay in registers instead of going through memory on every sample.
 template <int W, int NS>
-void filtfilt_lanes_ns(const Kernel& k, double* d, Eigen::Index n) {
+void filtfilt_lanes_ns(const Recursion& k, double* d, Eigen::Index n) {
   const int ns = NS > 0 ? NS : k.ns;
   alignas(64) double z0[NS > 0 ? NS : kMaxSections][W], z1[NS > 0 ? NS : kMaxSections][W];
   auto pass = [&](Eigen::Index first, Eigen::Index step) {
@@ -342,7 +342,7 @@ void filtfilt_lanes_ns(const Kernel& k, double* d, Eigen::Index n) {
 }
 
 template <int W>
-void filtfilt_lanes(const Kernel& k, double* d, Eigen::Index n) {
+void filtfilt_lanes(const Recursion& k, double* d, Eigen::Index n) {
   switch (k.ns) {
     case 1:
       return filtfilt_lanes_ns<W, 1>(k, d, n);
@@ -497,7 +497,7 @@ Eigen::VectorXd filtfilt(const Sos& sos, Eigen::Ref<const Eigen::VectorXd> x, Pa
     ext(edge + n - 1 + k) = pad_value(pad.type, x(n - 1), x(n - 1 - k));
   }
   ext.segment(edge, n) = x;
-  const Kernel k = make_kernel(sos);
+  const Recursion k = make_recursion(sos);
   filtfilt_lanes<1>(k, ext.data(), ext.size());
   return ext.segment(edge, n);
 }
@@ -546,7 +546,7 @@ void big_free(void* p) noexcept {
 ZeroPhaseFilter::ZeroPhaseFilter(Sos sos, int channels, Options o)
     : sos_(std::move(sos)), channels_(channels), pad_type_(o.pad.type) {
   if (sos_.rows() > kMaxSections) throw UsageError("too many filter sections");
-  kernel_ = std::make_shared<Kernel>(make_kernel(sos_));
+  recursion_ = std::make_shared<Recursion>(make_recursion(sos_));
   padlen_ = effective_padlen(sos_, o.pad);
   overlap_ = o.overlap > 0 ? o.overlap : settle_length(sos_);
   block_ = o.block > 0 ? o.block : std::max<Eigen::Index>(4 * overlap_, 65536);
@@ -562,7 +562,17 @@ ZeroPhaseFilter::ZeroPhaseFilter(Sos sos, int channels, Options o)
   for (auto& o : out_) o.reserve(static_cast<std::size_t>(batch * block_));
 }
 
-void ZeroPhaseFilter::push(const Eigen::Ref<const Eigen::MatrixXd>& x) {
+Eigen::MatrixXd ZeroPhaseFilter::push(const Eigen::Ref<const Eigen::MatrixXd>& x) {
+  append(x);
+  return drain_columns(out_);
+}
+
+Eigen::MatrixXd ZeroPhaseFilter::finish() {
+  end();
+  return drain_columns(out_);
+}
+
+void ZeroPhaseFilter::append(const Eigen::Ref<const Eigen::MatrixXd>& x) {
   if (finished_) throw DataError("ZeroPhaseFilter: push after finish");
   if (x.cols() != channels_) throw DataError("ZeroPhaseFilter: wrong number of channels");
   if (x.rows() == 0) return;
@@ -585,7 +595,7 @@ void ZeroPhaseFilter::fill_left_pad() {
   left_done_ = true;
 }
 
-void ZeroPhaseFilter::finish() {
+void ZeroPhaseFilter::end() {
   if (finished_) return;
   check_length(n_in_, padlen_);
   finished_ = true;
@@ -599,10 +609,6 @@ void ZeroPhaseFilter::finish() {
   }
   total_ = end + padlen_;
   run(true);
-}
-
-Eigen::MatrixXd ZeroPhaseFilter::take() {
-  return drain_columns(out_);
 }
 
 void ZeroPhaseFilter::run(bool final) {
@@ -683,9 +689,9 @@ void ZeroPhaseFilter::run_jobs(const std::vector<Job>& jobs) {
       for (Eigen::Index i = 0; i < len; ++i) work[i * lanes + l] = src[i];
     }
     if (lanes == kLanes)
-      filtfilt_lanes<kLanes>(*kernel_, work.data(), len);
+      filtfilt_lanes<kLanes>(*recursion_, work.data(), len);
     else
-      filtfilt_lanes<1>(*kernel_, work.data(), len);
+      filtfilt_lanes<1>(*recursion_, work.data(), len);
     const int w = lanes;
     for (int l = 0; l < static_cast<int>(t.count); ++l) {
       const Job& j = jobs[t.first + l];
@@ -714,6 +720,12 @@ void ZeroPhaseFilter::run_jobs(const std::vector<Job>& jobs) {
 
 CausalFilter::CausalFilter(Sos sos, int channels)
     : sos_(std::move(sos)), state_(channels, Zi::Zero(sos_.rows(), 2)) {}
+
+Eigen::MatrixXd CausalFilter::push(const Eigen::Ref<const Eigen::MatrixXd>& x) {
+  Eigen::MatrixXd y = x;
+  process(y);
+  return y;
+}
 
 void CausalFilter::process(Eigen::Ref<Eigen::MatrixXd> x) {
   if (x.cols() != static_cast<Eigen::Index>(state_.size()))

@@ -53,8 +53,8 @@ Integrator::Integrator(double rate, Domain d, int channels, const IntegrateOptio
     : dx_(1.0 / rate), channels_(channels) {
   if (o.times < 1 || o.times > 2) throw UsageError("--times must be 1 or 2");
   const Sos hp = drift_highpass(rate, d, o);
-  stages_.resize(o.times);
-  for (auto& s : stages_) {
+  passes_.resize(o.times);
+  for (auto& s : passes_) {
     s.last = s.sum = Eigen::VectorXd::Zero(channels);
     if (hp.rows()) {
       ZeroPhaseFilter::Options zo;
@@ -63,12 +63,11 @@ Integrator::Integrator(double rate, Domain d, int channels, const IntegrateOptio
       s.hp = std::make_unique<ZeroPhaseFilter>(hp, channels, zo);
     }
   }
-  ready_.resize(0, channels);
 }
 
 Eigen::MatrixXd Integrator::feed(std::size_t k, Eigen::MatrixXd x, bool final) {
-  if (k == stages_.size()) return x;
-  Stage& s = stages_[k];
+  if (k == passes_.size()) return x;
+  Pass& s = passes_[k];
   for (Eigen::Index i = 0; i < x.rows(); ++i) {
     for (int c = 0; c < channels_; ++c) {
       const double v = x(i, c);
@@ -79,33 +78,23 @@ Eigen::MatrixXd Integrator::feed(std::size_t k, Eigen::MatrixXd x, bool final) {
     s.started = true;
   }
   if (s.hp) {
-    s.hp->push(x);
-    if (final) s.hp->finish();
-    x = s.hp->take();
+    Eigen::MatrixXd y = s.hp->push(x);
+    if (final) {
+      Eigen::MatrixXd tail = s.hp->finish(), all(y.rows() + tail.rows(), channels_);
+      all << y, tail;
+      y = std::move(all);
+    }
+    x = std::move(y);
   }
   return feed(k + 1, std::move(x), final);
 }
 
-void Integrator::push(const Eigen::Ref<const Eigen::MatrixXd>& x) {
-  Eigen::MatrixXd y = feed(0, x, false);
-  if (y.rows()) {
-    Eigen::MatrixXd r(ready_.rows() + y.rows(), channels_);
-    r << ready_, y;
-    ready_ = std::move(r);
-  }
+Eigen::MatrixXd Integrator::push(const Eigen::Ref<const Eigen::MatrixXd>& x) {
+  return feed(0, x, false);
 }
 
-void Integrator::finish() {
-  Eigen::MatrixXd y = feed(0, Eigen::MatrixXd(0, channels_), true);
-  Eigen::MatrixXd r(ready_.rows() + y.rows(), channels_);
-  r << ready_, y;
-  ready_ = std::move(r);
-}
-
-Eigen::MatrixXd Integrator::take() {
-  Eigen::MatrixXd r = std::move(ready_);
-  ready_.resize(0, channels_);
-  return r;
+Eigen::MatrixXd Integrator::finish() {
+  return feed(0, Eigen::MatrixXd(0, channels_), true);
 }
 
 }  // namespace rtw::dsp

@@ -10,7 +10,7 @@
 #include <thread>
 
 #include "rtw/error.hpp"
-#include "rtw/stream.hpp"
+#include "rtw/stream/stream.hpp"
 
 namespace rtw::dsp {
 
@@ -93,9 +93,7 @@ Eigen::Index resample_length(Eigen::Index n, long up, long down) {
 Eigen::VectorXd resample_poly(Eigen::Ref<const Eigen::VectorXd> x, long up, long down,
                               const ResampleOptions& o) {
   PolyphaseResampler r(up, down, 1, o, 1);
-  r.push(x);
-  r.finish();
-  return r.take().col(0);
+  return stage::run_kernel(r, x, std::max<Eigen::Index>(1, x.size())).col(0);
 }
 
 PolyphaseResampler::PolyphaseResampler(long up, long down, int channels, const ResampleOptions& o,
@@ -124,7 +122,17 @@ PolyphaseResampler::PolyphaseResampler(long up, long down, int channels, const R
   out_.assign(channels_, {});
 }
 
-void PolyphaseResampler::push(const Eigen::Ref<const Eigen::MatrixXd>& x) {
+Eigen::MatrixXd PolyphaseResampler::push(const Eigen::Ref<const Eigen::MatrixXd>& x) {
+  append(x);
+  return take();
+}
+
+Eigen::MatrixXd PolyphaseResampler::finish() {
+  end();
+  return take();
+}
+
+void PolyphaseResampler::append(const Eigen::Ref<const Eigen::MatrixXd>& x) {
   if (finished_) throw DataError("PolyphaseResampler: push after finish");
   if (x.cols() != channels_) throw DataError("PolyphaseResampler: wrong number of channels");
   for (int c = 0; c < channels_; ++c)
@@ -134,7 +142,7 @@ void PolyphaseResampler::push(const Eigen::Ref<const Eigen::MatrixXd>& x) {
   compute(n_in_);
 }
 
-void PolyphaseResampler::finish() {
+void PolyphaseResampler::end() {
   if (finished_) return;
   finished_ = true;
   n_out_total_ = up_ == 1 && down_ == 1 ? n_in_ : resample_length(n_in_, up_, down_);

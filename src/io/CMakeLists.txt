@@ -1,1 +1,2 @@
-target_sources(rtw PRIVATE io.cpp stream.cpp csv.cpp stats.cpp convert.cpp summary.cpp json.cpp)
+# Bytes in and out: files, standard streams, temporary output renamed on success; JSON text.
+target_sources(rtw PRIVATE io.cpp json.cpp)

@@ -1,4 +1,4 @@
-#include "rtw/io.hpp"
+#include "rtw/io/io.hpp"
 
 #include <fcntl.h>
 #include <sys/stat.h>

@@ -1,9 +1,9 @@
-#include "rtw/json.hpp"
+#include "rtw/io/json.hpp"
 
 #include <cmath>
 #include <cstdio>
 
-#include "rtw/stream.hpp"
+#include "rtw/stream/stream.hpp"
 
 namespace rtw::json {
 

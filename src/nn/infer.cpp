@@ -3,63 +3,40 @@
 #include <algorithm>
 #include <cmath>
 
+#include "rtw/cli/cli.hpp"
 #include "rtw/error.hpp"
 #include "rtw/nn/parallel.hpp"
 
 namespace rtw::nn {
 
-Runner::Runner(const Model& model, const Header& in, const std::string& source, RunOptions o)
+Runner::Runner(const Model& model, const Header& in, RunOptions o)
     : model_(model), o_(std::move(o)), out_header_(in) {
   if (in.domain() != Domain::time)
-    throw DataError(source, "the stream is in the space domain; the model works in time");
+    throw DataError("the stream is in the space domain; the model works in time");
   if (std::abs(in.rate() - model.rate) > 1e-6 * model.rate)
-    throw DataError(source, "rate " + format_number(in.rate()) +
-                                " differs from the model's training rate " +
-                                format_number(model.rate) + " (resample first)");
+    throw DataError("rate " + format_number(in.rate()) +
+                    " differs from the model's training rate " + format_number(model.rate) +
+                    " (resample first)");
   const bool aba_in = o_.mode != Mode::decode;
   std::string channel = o_.channel;
   if (channel.empty()) channel = aba_in ? model.input_name : model.target_name;
-  try {
-    in_channel_ = in.channel_index(channel);
-  } catch (DataError& e) {
-    e.set_source(source);
-    throw;
-  }
+  in_channel_ = in.channel_index(channel);
   in_columns_ = in.channels();
   const int re = model.encoder.receptive_half(), rd = model.decoder.receptive_half();
   // The physics output needs u_hat one sample beyond each side.
   margin_ = o_.mode == Mode::encode ? re : o_.mode == Mode::decode ? rd : re + std::max(rd, 1);
 
-  std::vector<std::pair<std::string, std::string>> outs;
-  if (o_.mode == Mode::encode)
-    outs = {{o_.name.empty() ? "profile" : o_.name, model.target_unit}};
-  else if (o_.mode == Mode::decode)
-    outs = {{o_.name.empty() ? "aba_decoder" : o_.name, model.input_unit}};
-  else
-    outs = {{"profile", model.target_unit},
-            {"aba_decoder", model.input_unit},
-            {"aba_physics", model.input_unit},
-            {"trust_decoder", model.input_unit},
-            {"trust_physics", model.input_unit}};
-  const auto names = in.names();
-  for (int c = 0; c < in.channels(); ++c) {
-    if (o_.replace && c == in_channel_) continue;
-    for (const auto& [n, u] : outs)
-      if (names[c] == n)
-        throw DataError(
-            source, "the stream has a channel '" + n + "' already (use " +
-                        (o_.mode == Mode::both ? "rtw-select to drop it" : "--name or --replace") +
-                        ")");
-  }
-  if (o_.replace) {
-    auto n = out_header_.names();
-    auto u = out_header_.units();
-    n[in_channel_] = outs[0].first;
-    u[in_channel_] = outs[0].second;
-    out_header_.set_channels(n, u);
-  } else {
-    for (const auto& [n, u] : outs) out_header_.add_channel(n, u);
-  }
+  // The one output-channel policy (stage::place_channels); --both adds four more channels.
+  std::vector<stage::Channel> extra;
+  if (o_.mode == Mode::both)
+    extra = {{"aba_decoder", model.input_unit},
+             {"aba_physics", model.input_unit},
+             {"trust_decoder", model.input_unit},
+             {"trust_physics", model.input_unit}};
+  const stage::Channel derived = o_.mode == Mode::decode
+                                     ? stage::Channel{"aba_decoder", model.input_unit}
+                                     : stage::Channel{"profile", model.target_unit};
+  out_columns_ = stage::place_channels(out_header_, {in_channel_}, {derived}, o_.output, extra);
   trust_n_ = std::max<Eigen::Index>(1, std::llround(o_.trust_window * model.rate));
   ring_dec_.assign(trust_n_, 0.0);
   ring_ph_.assign(trust_n_, 0.0);
@@ -121,19 +98,18 @@ Frames Runner::emit(Eigen::Index out_end, bool at_end) {
     results[p] = compute(pb, pe, sb, se, at_end && se == total);
   });
 
-  const int extra = o_.mode == Mode::both ? 5 : o_.replace ? 0 : 1;
-  Frames out(n, in_columns_ + extra);
+  Frames out(n, out_header_.channels());
+  const auto& to = out_columns_;
   Eigen::Index row = 0;
   for (const auto& r : results)
     for (Eigen::Index i = 0; i < r.rows(); ++i, ++row) {
       const auto src = pending_.row(begin + row - buf_start_);
       out.row(row).head(in_columns_) = src;
-      if (o_.mode != Mode::both) {
-        out(row, o_.replace ? in_channel_ : in_columns_) = r(i, 0);
-        continue;
-      }
+      out(row, to[0]) = r(i, 0);
+      if (o_.mode != Mode::both) continue;
       const double a = src(in_channel_);
-      out.row(row).segment(in_columns_, 3) = r.row(i);
+      out(row, to[1]) = r(i, 1);
+      out(row, to[2]) = r(i, 2);
       // Trailing RMS over trust_n_ samples of decoder and physics reconstruction errors: the
       // paper's measure of trustworthiness without reference data.
       const double ed = (r(i, 1) - a) * (r(i, 1) - a), ep = (r(i, 2) - a) * (r(i, 2) - a);
@@ -144,8 +120,8 @@ Frames Runner::emit(Eigen::Index out_end, bool at_end) {
       ring_ph_[slot] = ep;
       ++trust_count_;
       const double w = static_cast<double>(std::min(trust_count_, trust_n_));
-      out(row, in_columns_ + 3) = std::sqrt(std::max(0.0, sum_dec_) / w);
-      out(row, in_columns_ + 4) = std::sqrt(std::max(0.0, sum_ph_) / w);
+      out(row, to[3]) = std::sqrt(std::max(0.0, sum_dec_) / w);
+      out(row, to[4]) = std::sqrt(std::max(0.0, sum_ph_) / w);
     }
   emitted_ = out_end;
   // Keep the context the next chunk needs.
@@ -178,6 +154,39 @@ Frames Runner::finish() {
   const Eigen::Index total = buf_start_ + pending_.rows();
   if (total == emitted_) return Frames(0, out_header_.channels());
   return emit(total, true);
+}
+
+Header CnnStage::header(const Header& in) {
+  runner_.emplace(model_, in, options_);
+  return runner_->header();
+}
+
+void CnnOptions::register_on(cli::Parser& p) {
+  p.option("model", &model, "FILE", "the .rtwm model (rtw-train)");
+  p.flag("encode", &encode, "ABA in, channel 'profile' out");
+  p.flag("decode", &decode, "profile in, channel 'aba_decoder' out");
+  p.flag("both", &both,
+         "ABA in: profile, aba_decoder, aba_physics, trust_decoder, trust_physics out");
+  p.option("channel", &run.channel, "NAME",
+           "input channel (default: the channel the model was trained on)");
+  run.output.register_on(p, "output (--encode, --decode)");
+  p.option("trust-window", &run.trust_window, "S",
+           "seconds of the trailing RMS of the trust channels (default " +
+               format_number(run.trust_window) + ")");
+  p.threads(&run.threads);
+}
+
+RunOptions CnnOptions::validated() const {
+  if (model.empty()) throw UsageError("give --model FILE");
+  if (encode + decode + both != 1) throw UsageError("give one of --encode, --decode or --both");
+  if (both && (run.output.replace || !run.output.name.empty()))
+    throw UsageError("--replace and --name go with --encode or --decode");
+  run.output.validate();
+  if (!(run.trust_window > 0)) throw UsageError("--trust-window must be positive");
+  RunOptions r = run;
+  r.mode = encode ? Mode::encode : decode ? Mode::decode : Mode::both;
+  r.threads = cli::resolve_threads(run.threads);
+  return r;
 }
 
 }  // namespace rtw::nn

@@ -9,8 +9,8 @@
 #include <stdexcept>
 
 #include "rtw/error.hpp"
-#include "rtw/io.hpp"
-#include "rtw/stream.hpp"
+#include "rtw/io/io.hpp"
+#include "rtw/stream/stream.hpp"
 
 namespace rtw::nn {
 

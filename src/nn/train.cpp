@@ -6,7 +6,7 @@
 
 #include "rtw/error.hpp"
 #include "rtw/nn/parallel.hpp"
-#include "rtw/stream.hpp"
+#include "rtw/stream/stream.hpp"
 
 namespace rtw::nn {
 

@@ -1,4 +1,4 @@
-#include "rtw/plot.hpp"
+#include "rtw/plot/plot.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -13,11 +13,11 @@
 #include <numbers>
 #include <thread>
 
-#include "rtw/csv.hpp"
+#include "rtw/convert/csv.hpp"
 #include "rtw/error.hpp"
-#include "rtw/io.hpp"
-#include "rtw/stream.hpp"
-#include "rtw/synth.hpp"
+#include "rtw/io/io.hpp"
+#include "rtw/stream/stream.hpp"
+#include "rtw/synth/synth.hpp"
 #include "rtw/version.hpp"
 
 namespace rtw::synth {

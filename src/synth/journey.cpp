@@ -3,7 +3,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "rtw/synth.hpp"
+#include "rtw/synth/synth.hpp"
 
 namespace rtw::synth {
 

@@ -5,7 +5,7 @@
 #include <numbers>
 #include <unsupported/Eigen/FFT>
 
-#include "rtw/synth.hpp"
+#include "rtw/synth/synth.hpp"
 
 namespace rtw::synth {
 

@@ -1,7 +1,4 @@
 // The vehicle-track model of one wheel, integrated with CVODE (BDF, dense analytic Jacobian).
-#include <cvode/cvode.h>
-#include <nvector/nvector_serial.h>
-#include <sunlinsol/sunlinsol_dense.h>
 #include <sunmatrix/sunmatrix_dense.h>
 
 #include <cmath>
@@ -9,7 +6,9 @@
 #include <string>
 
 #include "rtw/error.hpp"
-#include "rtw/synth.hpp"
+#include "rtw/ode/cvode.hpp"
+#include "rtw/stream/stream.hpp"
+#include "rtw/synth/synth.hpp"
 
 namespace rtw::synth {
 
@@ -21,45 +20,6 @@ double VehicleTrackParams::k_lin() const {
 }
 
 namespace {
-
-// Owns the SUNDIALS objects of one integration.
-class Cvode {
- public:
-  explicit Cvode(sunindextype n) {
-    if (SUNContext_Create(nullptr, &ctx_) != 0) throw DataError("cannot create a SUNDIALS context");
-    y_ = N_VNew_Serial(n, ctx_);
-    a_ = SUNDenseMatrix(n, n, ctx_);
-    mem_ = CVodeCreate(CV_BDF, ctx_);
-    if (!y_ || !a_ || !mem_) throw DataError("cannot allocate the CVODE integrator");
-    ls_ = SUNLinSol_Dense(y_, a_, ctx_);
-    if (!ls_) throw DataError("cannot allocate the CVODE linear solver");
-  }
-  ~Cvode() {
-    if (mem_) CVodeFree(&mem_);
-    if (ls_) SUNLinSolFree(ls_);
-    if (a_) SUNMatDestroy(a_);
-    if (y_) N_VDestroy(y_);
-    if (ctx_) SUNContext_Free(&ctx_);
-  }
-  Cvode(const Cvode&) = delete;
-  Cvode& operator=(const Cvode&) = delete;
-  void* mem() { return mem_; }
-  N_Vector y() { return y_; }
-  SUNMatrix a() { return a_; }
-  SUNLinearSolver ls() { return ls_; }
-
- private:
-  SUNContext ctx_ = nullptr;
-  N_Vector y_ = nullptr;
-  SUNMatrix a_ = nullptr;
-  SUNLinearSolver ls_ = nullptr;
-  void* mem_ = nullptr;
-};
-
-void check(int flag, const char* what) {
-  if (flag < 0)
-    throw DataError(std::string("CVODE ") + what + " failed (flag " + std::to_string(flag) + ")");
-}
 
 struct Model {
   const VehicleTrackParams& p;
@@ -174,7 +134,7 @@ SimulationResult simulate_wheel(const VehicleTrackParams& p, const IntegratorSet
           p.static_load() / p.k_b,
           p.k_lin()};
 
-  Cvode cv(8);
+  ode::Cvode cv(8);
   double* y = N_VGetArrayPointer(cv.y());
   // Start in the static equilibrium at the first position: the pad carries W at its local
   // stiffness and the contact overlap is the static deflection.
@@ -186,19 +146,17 @@ SimulationResult simulate_wheel(const VehicleTrackParams& p, const IntegratorSet
   for (int i = 4; i < 8; ++i) y[i] = 0;
 
   void* mem = cv.mem();
-  check(CVodeInit(mem, rhs, 0.0, cv.y()), "init");
+  cv.init(rhs, 0.0, &m);
   N_Vector atol = N_VClone(cv.y());
   double* at = N_VGetArrayPointer(atol);
   for (int i = 0; i < 4; ++i) at[i] = s.atol_displacement, at[4 + i] = s.atol_velocity;
   const int tol_flag = CVodeSVtolerances(mem, s.rtol, atol);
   N_VDestroy(atol);
-  check(tol_flag, "tolerances");
-  check(CVodeSetUserData(mem, &m), "user data");
-  check(CVodeSetLinearSolver(mem, cv.ls(), cv.a()), "linear solver");
-  check(CVodeSetJacFn(mem, jac), "Jacobian");
-  check(CVodeSetMaxNumSteps(mem, 1000000), "max steps");
+  cv.check(tol_flag, "tolerances");
+  cv.check(CVodeSetJacFn(mem, jac), "Jacobian");
+  cv.check(CVodeSetMaxNumSteps(mem, 1000000), "max steps");
   // A bounded step, so a short defect under a quiet wheel is never stepped over.
-  check(CVodeSetMaxStep(mem, s.max_step_samples / rate), "max step");
+  cv.check(CVodeSetMaxStep(mem, s.max_step_samples / rate), "max step");
 
   double a[4], f;
   m.accel(0.0, y, a, f);
@@ -208,9 +166,7 @@ SimulationResult simulate_wheel(const VehicleTrackParams& p, const IntegratorSet
     const double tout = static_cast<double>(i) / rate;
     double t = 0;
     const int flag = CVode(mem, tout, cv.y(), &t, CV_NORMAL);
-    if (flag < 0)
-      throw DataError("CVODE failed at t = " + std::to_string(tout) + " s (flag " +
-                      std::to_string(flag) + ")");
+    if (flag < 0) cv.check(flag, "at t = " + format_number(tout) + " s");
     m.accel(tout, y, a, f);
     r.aba[i] = a[1];
     r.contact_force[i] = f;

@@ -1,6 +1,6 @@
 # rtw-align: recovers a known shift end to end, writes the report, and refuses bad input cleanly.
 source "$(dirname "$0")/lib.sh"
-export PYTHONPATH="$RTW_SOURCE/tools"
+export PYTHONPATH="$RTW_SOURCE/python"
 /usr/bin/python3 - <<'PY' || die "making the journey failed"
 import numpy as np, rtwstream
 rng = np.random.default_rng(4)

@@ -1,5 +1,5 @@
 # Shared by tests/programs/{filter,resample,integrate}.sh: the input stream and a comparison
-# with the SciPy outputs of tools/make_golden_dsp.py (tests/data/dsp/prog_*).
+# with the SciPy outputs of tools/dev/make_golden_dsp.py (tests/data/dsp/prog_*).
 source "$RTW_SOURCE/tests/programs/lib.sh"
 D="$RTW_TEST_DATA/dsp"
 check rtw-convert --from csv --rate 2667 --units 'm/s^2 m' -i "$D/prog_in.csv" -o in.rtw

@@ -8,7 +8,7 @@ for tool in "$RTW_BIN"/rtw-*; do
 done
 [ -f "$WORK/prefix/share/man/man1/rtw-convert.1" ] || die "man1 not installed"
 [ -f "$WORK/prefix/share/man/man5/rtw-stream.5" ] || die "man5 not installed"
-[ -f "$WORK/prefix/include/rtw/stream.hpp" ] || die "headers not installed"
+[ -f "$WORK/prefix/include/rtw/stream/stream.hpp" ] || die "headers not installed"
 mkdir consumer
 cat > consumer/CMakeLists.txt <<'CM'
 cmake_minimum_required(VERSION 3.20)
@@ -20,7 +20,7 @@ target_link_libraries(consumer PRIVATE rtw::rtw)
 CM
 cat > consumer/main.cpp <<'CPP'
 #include <iostream>
-#include "rtw/stream.hpp"
+#include "rtw/stream/stream.hpp"
 int main() {
   auto h = rtw::Header::make(2, rtw::Domain::space, 500);
   std::cout << h.frame_bytes() << " " << rtw::format_number(h.rate()) << "\n";

@@ -2,13 +2,14 @@
 source "$RTW_SOURCE/tests/programs/dsp_lib.sh"
 
 check rtw-integrate -i in.rtw -o v.rtw
-close prog_integrate1 v.rtw aba 1e-9 2667
-rtw-info v.rtw | grep -q 'units: m/s m$' || die "units after one integration"
+close prog_integrate1 v.rtw aba_velocity 1e-9 2667
+rtw-info v.rtw | grep -q 'names: aba position aba_velocity$' || die "names after one integration"
+rtw-info v.rtw | grep -q 'units: m/s^2 m m/s$' || die "units after one integration"
 rtw-compare v.rtw in.rtw --channel position --json | grep -q '"max_abs_error": 0,' ||
   die "the position channel was changed"
 check rtw-integrate --times 2 --channel aba -i in.rtw -o d.rtw
-close prog_integrate2 d.rtw aba 1e-9 2667
-rtw-info d.rtw | grep -q 'units: m m$' || die "units after two integrations"
+close prog_integrate2 d.rtw aba_displacement 1e-9 2667
+rtw-info d.rtw | grep -q 'units: m/s^2 m m$' || die "units after two integrations"
 
 fails 2 '--times must be 1 or 2' rtw-integrate --times 3 -i in.rtw -o out.rtw
 no_file out.rtw
@@ -23,5 +24,5 @@ check rtw-convert --from csv --rate 100 -i short.csv -o short.rtw
 fails 1 'short.rtw: .*pad length 9 of the drift high-pass' rtw-integrate -i short.rtw -o out.rtw
 no_file out.rtw
 check rtw-integrate --highpass 0 -i short.rtw -o out.rtw  # plain trapezoid: 0, 1.5/100, 4/100
-rtw-convert --to csv -i out.rtw | awk 'NR == 4 { exit !($1 == 0.04) }' || die "trapezoid values"
+rtw-convert --to csv -i out.rtw | awk -F, 'NR == 4 { exit !($2 == 0.04) }' || die "trapezoid values"
 exit 0

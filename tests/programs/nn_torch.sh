@@ -1,10 +1,10 @@
 # PyTorch builds the same network, loads .rtwm files (written by rtw-train and by PyTorch
-# itself) and its forward output matches rtw-cnn to 1e-5 (tools/rtwm_torch.py). Skipped (77)
+# itself) and its forward output matches rtw-cnn to 1e-5 (tools/dev/rtwm_torch.py). Skipped (77)
 # where torch does not import.
 source "$RTW_SOURCE/tests/programs/lib.sh"
 /usr/bin/python3 -c 'import torch' 2>/dev/null || exit 77
-T="$RTW_SOURCE/tools/rtwm_torch.py"
-"$RTW_SOURCE/tools/make_nn_demo.py" --seconds 1.5 --seed 3 |
+T="$RTW_SOURCE/tools/dev/rtwm_torch.py"
+"$RTW_SOURCE/tools/dev/make_nn_demo.py" --seconds 1.5 --seed 3 |
   rtw-convert --from csv --rate 2667 --units 'm/s^2 m' -o d.rtw
 check rtw-train --train d.rtw --val d.rtw --encoder 6:5:1,6:5:2,1:5:1 --decoder 6:5:1,1:5:3 \
   --window 512 --batch 4 --epochs 2 --activation gelu -o trained.rtwm

@@ -1,8 +1,8 @@
-# tools/rtwstream.py reads what the C++ writer writes and writes what the C++ reader reads,
+# python/rtwstream.py reads what the C++ writer writes and writes what the C++ reader reads,
 # byte for byte the same as the C++ writer for the same header and samples.
 source "$(dirname "$0")/lib.sh"
 /usr/bin/python3 -c 'import numpy' || die "NumPy missing (scripts/install-deps --test)"
-export PYTHONPATH="$RTW_SOURCE/tools"
+export PYTHONPATH="$RTW_SOURCE/python"
 /usr/bin/python3 -c '
 import random
 random.seed(2)

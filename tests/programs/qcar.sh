@@ -10,34 +10,35 @@ awk 'BEGIN { print "profile"; pi = 3.141592653589793;
     printf "%.17g\n", 1e-3*sin(2*pi*3*t) + 1e-4*sin(2*pi*40*t+0.5) + 1e-5*sin(2*pi*150*t+1) } }' > u.csv
 check rtw-convert --from csv --rate 2667 --units m -i u.csv -o u.rtw
 
-# simulate: CVODE and the exact discretisation agree; header keeps rate/start, adds history.
+# simulate: CVODE and the exact discretisation agree; header keeps rate/start, adds history;
+# the ABA is appended to the input channels (the output-channel policy).
 check rtw-qcar simulate --params p.txt -i u.rtw -o a.rtw
 check rtw-qcar simulate --params p.txt --method exact -i u.rtw -o ae.rtw
-rtw-compare a.rtw ae.rtw --json > cmp.json
+rtw-compare a.rtw ae.rtw --channel aba --json > cmp.json
 rel=$(sed -n 's/.*"rmse": *\([^,]*\),.*"rms_b": *\([^,}]*\).*/\1 \2/p' cmp.json | awk '{ print $1 / $2 }')
 [ -n "$rel" ] || die "no comparison: $(cat cmp.json)"
 awk -v r="$rel" 'BEGIN { exit !(r < 1e-6) }' || die "cvode vs exact relative RMS $rel"
 rtw-info a.rtw > info.txt
-grep -q 'names: aba' info.txt || die "output channel not aba"
-grep -q 'units: m/s^2' info.txt || die "output unit not m/s^2"
+grep -q 'names: profile aba$' info.txt || die "output channels not profile aba"
+grep -q 'units: m m/s^2$' info.txt || die "output unit not m/s^2"
 grep -q 'rate: 2667' info.txt || die "rate changed"
 grep -q 'history: rtw-qcar simulate' info.txt || die "no history line"
 check rtw-qcar simulate --params p.txt --method exact --states -i u.rtw -o s.rtw
-rtw-info s.rtw | grep -q 'names: aba x_s x_us v_s v_us f_contact' || die "--states channels"
+rtw-info s.rtw | grep -q 'names: profile aba x_s x_us v_s v_us f_contact' || die "--states channels"
 check rtw-qcar simulate --params p.txt --multistep adams --linear-solver band -i u.rtw -o aa.rtw
 
 # invert: the exact round trip recovers the profile (its 3 Hz part survives the 1 Hz high-pass).
-check rtw-qcar invert --params p.txt --method exact -i ae.rtw -o ur.rtw
-rtw-compare ur.rtw u.rtw --channel profile --json > inv.json
+check rtw-qcar invert --params p.txt --method exact --name u_est -i ae.rtw -o ur.rtw
+rtw-compare ur.rtw u.rtw --channels u_est profile --json > inv.json
 corr=$(sed -n 's/.*"correlation": *\([^,}]*\).*/\1/p' inv.json)
 awk -v c="$corr" 'BEGIN { exit !(c > 0.999) }' || die "round-trip correlation $corr"
-rtw-info ur.rtw | grep -q 'names: profile' || die "invert output channel"
+rtw-info ur.rtw | grep -q 'names: profile aba u_est$' || die "invert output channel"
 
 # Nonlinear (Hertzian contact) forward and inverse with CVODE; exact refuses it.
 sed 's/^c_h: .*/c_h: 1e11/' p.txt > hertz.txt
 check rtw-qcar simulate --params hertz.txt -i u.rtw -o ah.rtw
-check rtw-qcar invert --params hertz.txt -i ah.rtw -o uh.rtw
-rtw-compare uh.rtw u.rtw --channel profile --json > invh.json
+check rtw-qcar invert --params hertz.txt --name u_est -i ah.rtw -o uh.rtw
+rtw-compare uh.rtw u.rtw --channels u_est profile --json > invh.json
 corr=$(sed -n 's/.*"correlation": *\([^,}]*\).*/\1/p' invh.json)
 awk -v c="$corr" 'BEGIN { exit !(c > 0.999) }' || die "Hertz round-trip correlation $corr"
 fails 2 "need the LTI model" rtw-qcar invert --params hertz.txt --method exact -i ah.rtw
@@ -47,9 +48,9 @@ fails 2 "needs the LTI model" rtw-qcar simulate --params hertz.txt --method exac
 sed 's/^c: .*/c: -2e4/' p.txt > neg.txt
 fails 1 "parameter 'c' is negative" rtw-qcar invert --params neg.txt -i ae.rtw -o x.rtw
 fails 1 "unstable.*positive real part: 2\.5.*--regularize" \
-  rtw-qcar invert --params neg.txt --allow-negative -i ae.rtw -o x.rtw
+  rtw-qcar invert --params neg.txt --allow-negative --name u_est -i ae.rtw -o x.rtw
 no_file x.rtw
-check rtw-qcar invert --params neg.txt --allow-negative --regularize -i ae.rtw -o reg.rtw
+check rtw-qcar invert --params neg.txt --allow-negative --regularize --name u_est -i ae.rtw -o reg.rtw
 rtw-info reg.rtw | grep -q ' 0$' || die "regularised answer has nonfinite samples"
 
 # Params files: missing, negative, unknown, repeated key; a missing file.
@@ -67,7 +68,7 @@ fails 2 "needs --params" rtw-qcar simulate -i u.rtw
 # Bad streams: space domain, wrong unit, usage.
 check rtw-convert --from csv --rate 500 --domain space --units m -i u.csv -o space.rtw
 fails 1 "space.rtw: space-domain input" rtw-qcar simulate --params p.txt -i space.rtw -o x.rtw
-fails 1 "space.rtw: space-domain input" rtw-qcar fit -i space.rtw -o ae.rtw
+fails 1 "space.rtw: space-domain input" rtw-qcar fit -i space.rtw --measured ae.rtw
 no_file x.rtw
 check rtw-convert --from csv --rate 2667 --units mm -i u.csv -o mm.rtw
 fails 1 "unit 'mm', expected m" rtw-qcar simulate --params p.txt -i mm.rtw
@@ -78,17 +79,17 @@ fails 2 "--states is for simulate" rtw-qcar invert --params p.txt --states -i ae
 # fit: mismatched rates and lengths between u and a.
 head -n 5001 u.csv > short.csv
 check rtw-convert --from csv --rate 2667 --units m -i short.csv -o ushort.rtw
-fails 1 "samples, but" rtw-qcar fit --input ushort.rtw --output ae.rtw
+fails 1 "samples, but" rtw-qcar fit -i ushort.rtw --measured ae.rtw
 check rtw-convert --from csv --rate 2000 --units m -i u.csv -o u2000.rtw
-fails 1 "rate 2667 differs from 2000" rtw-qcar fit --input u2000.rtw --output ae.rtw
-fails 2 "unknown parameter 'mass'" rtw-qcar fit --input u.rtw --output ae.rtw --fix mass
-fails 1 "u.rtw: one channel only: give the measured acceleration with --output" rtw-qcar fit -i u.rtw
-fails 2 "--free-scale or --fix" rtw-qcar fit --input u.rtw --output ae.rtw --fix m_s --free-scale
+fails 1 "rate 2667 differs from 2000" rtw-qcar fit -i u2000.rtw --measured ae.rtw
+fails 2 "unknown parameter 'mass'" rtw-qcar fit -i u.rtw --measured ae.rtw --fix mass
+fails 1 "u.rtw: one channel only: give the measured acceleration with --measured" rtw-qcar fit -i u.rtw
+fails 2 "--free-scale or --fix" rtw-qcar fit -i u.rtw --measured ae.rtw --fix m_s --free-scale
 
 # fit from a start 3x off recovers the parameters (noiseless, exact simulation).
 awk '/^m_s:/ { print "m_s: 12000"; next } /^k_s:/ { print "k_s: 5e5"; next }
      /^c:/ { print "c: 6e4"; next } /^k_us:/ { print "k_us: 3e8"; next } { print }' p.txt > start.txt
-rtw-qcar fit --input u.rtw --output ae.rtw --params start.txt > fitted.txt 2> report.txt ||
+rtw-qcar fit -i u.rtw --measured ae.rtw --params start.txt > fitted.txt 2> report.txt ||
   die "fit failed: $(cat report.txt)"
 grep -q 'held: m_us = 750' report.txt || die "fit does not say m_us is held: $(cat report.txt)"
 grep -q 'inverse: stable' report.txt || die "no inverse stability in the report"
@@ -99,17 +100,15 @@ for kv in m_s:4000 k_s:1500000 c:20000 k_us:100000000; do
   awk -v g="$got" -v w="$want" 'BEGIN { d = g / w - 1; exit !(d < 0.01 && d > -0.01) }' ||
     die "fit $k = $got, want $want"
 done
-# One stream holding both channels gives the same fit.
-rtw-convert --to csv -i u.rtw > uc.csv && rtw-convert --to csv -i ae.rtw > ac.csv ||
-  die "to csv failed"
-paste -d, uc.csv ac.csv > both.csv
-check rtw-convert --from csv --rate 2667 --units 'm m/s^2' -i both.csv -o both.rtw
-rtw-qcar fit -i both.rtw --u profile --a aba --params start.txt --quiet > fitted2.txt ||
-  die "one-stream fit failed"
+# One stream holding both channels (simulate keeps the profile) gives the same fit, written
+# with -o like every other program's output.
+check rtw-qcar fit -i ae.rtw --u profile --a aba --params start.txt --quiet -o fitted2.txt
 same fitted.txt fitted2.txt
+fails 1 "nothere.rtw: cannot open" rtw-qcar fit -i nothere.rtw --params start.txt -o fitted3.txt
+no_file fitted3.txt
 # The fitted file is a params file.
 check rtw-qcar simulate --params fitted.txt --method exact -i u.rtw -o af.rtw
 # --quiet: nothing on stderr.
-rtw-qcar fit --input u.rtw --output ae.rtw --params start.txt --quiet > /dev/null 2> quiet.txt
+rtw-qcar fit -i u.rtw --measured ae.rtw --params start.txt --quiet > /dev/null 2> quiet.txt
 [ ! -s quiet.txt ] || die "--quiet printed: $(cat quiet.txt)"
 echo "cvode vs exact $rel, round-trip correlation $corr"

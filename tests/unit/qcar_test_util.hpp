@@ -4,7 +4,7 @@
 #include <cmath>
 #include <random>
 
-#include "rtw/qcar.hpp"
+#include "rtw/qcar/qcar.hpp"
 
 namespace rtw::qcar {
 

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <random>
 
-#include "rtw/align.hpp"
+#include "rtw/align/align.hpp"
 #include "sine_rail.hpp"
 
 namespace rtw::align {

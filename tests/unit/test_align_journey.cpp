@@ -5,7 +5,7 @@
 #include <cmath>
 #include <random>
 
-#include "rtw/align.hpp"
+#include "rtw/align/align.hpp"
 #include "rtw/error.hpp"
 #include "sine_rail.hpp"
 

@@ -1,6 +1,6 @@
 #include <gtest/gtest.h>
 
-#include "rtw/cli.hpp"
+#include "rtw/cli/cli.hpp"
 #include "rtw/error.hpp"
 
 namespace rtw::cli {

@@ -3,8 +3,8 @@
 #include <cmath>
 #include <cstring>
 
-#include "rtw/convert.hpp"
-#include "rtw/csv.hpp"
+#include "rtw/convert/convert.hpp"
+#include "rtw/convert/csv.hpp"
 #include "rtw/error.hpp"
 #include "test_util.hpp"
 

@@ -1,4 +1,4 @@
-// dsp against SciPy: golden vectors from tools/make_golden_dsp.py (tests/data/dsp/cases.txt).
+// dsp against SciPy: golden vectors from tools/dev/make_golden_dsp.py (tests/data/dsp/cases.txt).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -43,7 +43,7 @@ std::vector<std::vector<std::string>> cases(const std::string& kind) {
   return out;
 }
 
-// The same generators as tools/make_golden_dsp.py.
+// The same generators as tools/dev/make_golden_dsp.py.
 VectorXd splitmix(uint64_t seed, Index n) {
   VectorXd v(n);
   uint64_t s = seed;
@@ -103,12 +103,10 @@ VectorXd stream_filtfilt(const Sos& sos, const VectorXd& x, ZeroPhaseFilter::Opt
   };
   for (Index i = 0; i < x.size();) {
     const Index n = std::min(chunk + (i % 7), x.size() - i);
-    f.push(x.segment(i, n));
-    append(f.take());
+    append(f.push(x.segment(i, n)));
     i += n;
   }
-  f.finish();
-  append(f.take());
+  append(f.finish());
   return y;
 }
 
@@ -204,16 +202,7 @@ TEST(DspFilter, BlocksEqualWholeSignalOverManyBlocks) {
   xx.col(1) = signal("drift", m, 2667, 9);
   ZeroPhaseFilter f(hp, 2);
   ASSERT_LT(8 * f.block(), m);
-  Eigen::MatrixXd yy(0, 2);
-  for (Index i = 0; i < m; i += 65536) {
-    f.push(xx.middleRows(i, std::min<Index>(65536, m - i)));
-    Eigen::MatrixXd t = f.take(), r(yy.rows() + t.rows(), 2);
-    r << yy, t;
-    yy = r;
-  }
-  f.finish();
-  Eigen::MatrixXd t = f.take(), r(yy.rows() + t.rows(), 2);
-  r << yy, t;
+  const Eigen::MatrixXd r = rtw::stage::run_kernel(f, xx, 65536);
   for (int c = 0; c < 2; ++c) {
     const VectorXd w = filtfilt(hp, xx.col(c));
     EXPECT_LE(max_err(r.col(c), w), 1e-12 * peak(w));
@@ -233,19 +222,7 @@ TEST(DspResample, MatchesScipyResamplePoly) {
     const double tol = 1e-9 * peak(want);
     EXPECT_LE(max_err(resample_poly(x, up, down, o), want), tol);
     PolyphaseResampler r(up, down, 1, o, 2);
-    VectorXd y(0);
-    for (Index i = 0; i < n; i += 333) {
-      r.push(x.segment(i, std::min<Index>(333, n - i)));
-      Eigen::MatrixXd t = r.take();
-      VectorXd c(y.size() + t.rows());
-      c << y, t.col(0);
-      y = c;
-    }
-    r.finish();
-    Eigen::MatrixXd t = r.take();
-    VectorXd c(y.size() + t.rows());
-    c << y, t.col(0);
-    EXPECT_LE(max_err(c, want), tol);
+    EXPECT_LE(max_err(rtw::stage::run_kernel(r, x, 333).col(0), want), tol);
   }
 }
 
@@ -278,9 +255,7 @@ TEST(DspIntegrate, MatchesScipyTrapezoidAndHighpass) {
     const double tol = 1e-9 * peak(want);
     EXPECT_LE(max_err(integrate(x, rate, d, o), want), tol);
     Integrator in(rate, d, 1, o, 2);
-    for (Index i = 0; i < n; i += 500) in.push(x.segment(i, std::min<Index>(500, n - i)));
-    in.finish();
-    EXPECT_LE(max_err(in.take().col(0), want), tol);
+    EXPECT_LE(max_err(rtw::stage::run_kernel(in, x, 500).col(0), want), tol);
   }
 }
 
@@ -368,16 +343,7 @@ TEST(DspIntegrate, StreamingEqualsWholeSignalOverManyBlocks) {
   IntegrateOptions o;
   o.times = 2;
   Integrator in(rate, rtw::Domain::time, 2, o, 2);
-  Eigen::MatrixXd y(0, 2);
-  for (Index i = 0; i < n; i += 50000) {
-    in.push(x.middleRows(i, std::min<Index>(50000, n - i)));
-    Eigen::MatrixXd t = in.take(), r(y.rows() + t.rows(), 2);
-    r << y, t;
-    y = r;
-  }
-  in.finish();
-  Eigen::MatrixXd t = in.take(), r(y.rows() + t.rows(), 2);
-  r << y, t;
+  const Eigen::MatrixXd r = rtw::stage::run_kernel(in, x, 50000);
   for (int c = 0; c < 2; ++c) {
     const VectorXd w = integrate(x.col(c), rate, rtw::Domain::time, o);
     EXPECT_LE(max_err(r.col(c), w), 1e-12 * peak(w));

@@ -300,7 +300,7 @@ std::vector<double> signal(Eigen::Index n, double scale, unsigned seed) {
 Frames run_stream(const Model& m, const Frames& in, RunOptions o, Eigen::Index block) {
   Header h = Header::make(static_cast<int>(in.cols()), Domain::time, 2667);
   h.set_channels({"x", "aba_right", "profile_right"}, {"-", "m/s^2", "m"});
-  Runner r(m, h, "test", o);
+  Runner r(m, h, o);
   Frames out(0, r.header().channels());
   auto append = [&](const Frames& f) {
     Frames j(out.rows() + f.rows(), out.cols());
@@ -371,31 +371,30 @@ TEST(Runner, ReplaceNamesAndRefusals) {
   Header h = Header::make(2, Domain::time, 2667);
   h.set_channels({"aba_right", "profile"}, {"g", "m"});
   RunOptions o;
-  EXPECT_THROW(Runner(m, h, "s", o), DataError);  // 'profile' exists
-  o.name = "u_hat";
-  EXPECT_EQ(Runner(m, h, "s", o).header().names(),
+  EXPECT_THROW(Runner(m, h, o), DataError);  // 'profile' exists
+  o.output.name = "u_hat";
+  EXPECT_EQ(Runner(m, h, o).header().names(),
             (std::vector<std::string>{"aba_right", "profile", "u_hat"}));
-  o.name = "";
-  o.replace = true;
-  EXPECT_THROW(Runner(m, h, "s", o), DataError);  // replacing aba_right by a second 'profile'
+  o.output.name = "";
+  o.output.replace = true;
+  EXPECT_THROW(Runner(m, h, o), DataError);  // replacing aba_right by a second 'profile'
   h.set_channels({"aba_right", "x"}, {"g", "m"});
-  Runner replaced(m, h, "s", o);
+  Runner replaced(m, h, o);
   EXPECT_EQ(replaced.header().names(), (std::vector<std::string>{"profile", "x"}));
   EXPECT_EQ(replaced.header().units(), (std::vector<std::string>{"m", "m"}));
   Header other = Header::make(1, Domain::time, 2000);
   try {
-    Runner(m, other, "in.rtw", RunOptions{.channel = "0"});
+    Runner(m, other, RunOptions{.channel = "0"});
     FAIL();
   } catch (const DataError& e) {
-    EXPECT_EQ(e.source(), "in.rtw");
     EXPECT_NE(std::string(e.what()).find("differs from the model's training rate 2667"),
               std::string::npos);
   }
-  EXPECT_THROW(Runner(m, Header::make(1, Domain::time, 2667), "s", RunOptions{}),
+  EXPECT_THROW(Runner(m, Header::make(1, Domain::time, 2667), RunOptions{}),
                DataError);  // no aba_right
 }
 
-// Golden vectors from NumPy (tools/make_golden_nn.py): direct sums of the rtwm(5) definition.
+// Golden vectors from NumPy (tools/dev/make_golden_nn.py): direct sums of the rtwm(5) definition.
 class Golden : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(Golden, ForwardMatchesNumpy) {
@@ -419,7 +418,7 @@ TEST_P(Golden, ForwardMatchesNumpy) {
   RunOptions o;
   o.mode = Mode::both;
   o.chunk = 128;  // several chunks, so the overlap is exercised too
-  Runner r(m, h, "golden", o);
+  Runner r(m, h, o);
   Frames a = r.push(in), b = r.finish(), out(600, 6);
   out << a, b;
   for (int t = 0; t < 600; ++t) {

@@ -4,7 +4,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "rtw/error.hpp"
-#include "rtw/plot.hpp"
+#include "rtw/plot/plot.hpp"
 #include "test_util.hpp"
 
 namespace rtw::plot {

@@ -6,7 +6,7 @@
 
 #include "qcar_test_util.hpp"
 #include "rtw/error.hpp"
-#include "rtw/qcar.hpp"
+#include "rtw/qcar/qcar.hpp"
 
 namespace rtw::qcar {
 namespace {
@@ -92,7 +92,7 @@ struct RateCase {
 };
 
 TEST(Simulate, ExactMatchesScipyLsim) {
-  // tests/data/qcar_lsim.csv from tools/make_golden_qcar.py: scipy.signal.lsim of eqs. 2-6 with
+  // tests/data/qcar_lsim.csv from tools/dev/make_golden_qcar.py: scipy.signal.lsim of eqs. 2-6 with
   // the input linear between samples, from the equilibrium on u[0].
   std::ifstream f(std::string(RTW_TEST_DATA) + "/qcar_lsim.csv");
   ASSERT_TRUE(f) << "missing golden file";
@@ -266,7 +266,7 @@ TEST(Invert, UnstableInverseIsAClearErrorAndRegularizeIsBounded) {
 }
 
 TEST(HighpassZeroPhase, MatchesScipyFiltfilt) {
-  // tests/data/qcar_highpass.csv from tools/make_golden_qcar.py: x, then
+  // tests/data/qcar_highpass.csv from tools/dev/make_golden_qcar.py: x, then
   // scipy.signal.filtfilt(*butter(2, 1.0, 'high', fs=100), x, padtype='odd', padlen=300).
   std::ifstream f(std::string(RTW_TEST_DATA) + "/qcar_highpass.csv");
   ASSERT_TRUE(f) << "missing golden file";

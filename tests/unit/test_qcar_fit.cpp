@@ -6,7 +6,7 @@
 
 #include "qcar_test_util.hpp"
 #include "rtw/error.hpp"
-#include "rtw/qcar.hpp"
+#include "rtw/qcar/qcar.hpp"
 
 namespace rtw::qcar {
 namespace {

@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "rtw/stats.hpp"
+#include "rtw/stats/stats.hpp"
 
 namespace rtw {
 namespace {

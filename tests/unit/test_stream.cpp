@@ -7,7 +7,7 @@
 #include <limits>
 
 #include "rtw/error.hpp"
-#include "rtw/stream.hpp"
+#include "rtw/stream/stream.hpp"
 #include "test_util.hpp"
 
 namespace rtw {

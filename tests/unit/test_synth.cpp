@@ -16,8 +16,8 @@
 #include <fstream>
 #include <sstream>
 
-#include "rtw/stream.hpp"
-#include "rtw/synth.hpp"
+#include "rtw/stream/stream.hpp"
+#include "rtw/synth/synth.hpp"
 
 namespace rtw::synth {
 namespace {

@@ -10,7 +10,7 @@
 #include <sstream>
 #include <string>
 
-#include "rtw/stream.hpp"
+#include "rtw/stream/stream.hpp"
 
 namespace rtw::test {
 

@@ -11,9 +11,11 @@
 #include <string>
 #include <vector>
 
+#include "rtw/stage/stage.hpp"
+
 namespace rtw::dsp {
 
-struct Kernel;  // the prepared recursion (filter.cpp)
+struct Recursion;  // the prepared recursion (filter.cpp)
 
 namespace detail {
 // Allocator for the block buffers (tens of MB): large ones on 2 MB boundaries and advised as
@@ -95,7 +97,7 @@ Eigen::Index settle_length(const Sos& sos, double tolerance = 1e-17);
 // threads. Memory is about 4 * threads blocks of input and output plus lane buffers of
 // 4 * (block + 2 L) samples per thread, whatever the stream length (docs/dsp.md: 351 MB for
 // the paper's filter on 2 channels at 20 625 Hz).
-class ZeroPhaseFilter {
+class ZeroPhaseFilter : public stage::Kernel {
  public:
   struct Options {
     PadOptions pad;
@@ -107,18 +109,11 @@ class ZeroPhaseFilter {
   ZeroPhaseFilter(Sos sos, int channels) : ZeroPhaseFilter(std::move(sos), channels, Options{}) {}
 
   int channels() const { return channels_; }
-  // Appends frames (rows) of the channels (columns).
-  void push(const Eigen::Ref<const Eigen::MatrixXd>& x);
-  // Declares the end of the signal. Throws DataError if it is not longer than the pad length.
-  void finish();
-  // Returns and removes the output frames ready so far (in order; all of them after finish()).
-  Eigen::MatrixXd take();
-  // The same without a copy: ready() frames of channel c at output(c); then drop_output().
-  Eigen::Index ready() const { return channels_ ? static_cast<Eigen::Index>(out_[0].size()) : 0; }
-  const double* output(int c) const { return out_[c].data(); }
-  void drop_output() {
-    for (auto& o : out_) o.clear();
-  }
+  // Appends frames (rows) of the channels (columns); returns the output frames ready so far.
+  Eigen::MatrixXd push(const Eigen::Ref<const Eigen::MatrixXd>& x) override;
+  // Declares the end of the signal and returns the rest of the output. Throws DataError if the
+  // signal is not longer than the pad length.
+  Eigen::MatrixXd finish() override;
   Eigen::Index overlap() const { return overlap_; }
   Eigen::Index block() const { return block_; }
   Eigen::Index padlen() const { return padlen_; }
@@ -128,13 +123,14 @@ class ZeroPhaseFilter {
     int channel;
     Eigen::Index s, e, a, b;  // extended-signal span filtered [s, e), kept [a, b)
   };
-  void append_input(int c, const double* x, Eigen::Index n);
+  void append(const Eigen::Ref<const Eigen::MatrixXd>& x);
+  void end();
   void fill_left_pad();
   void run(bool final);
   void run_jobs(const std::vector<Job>& jobs);
 
   Sos sos_;
-  std::shared_ptr<const Kernel> kernel_;
+  std::shared_ptr<const Recursion> recursion_;
   int channels_, threads_;
   PadType pad_type_;
   Eigen::Index padlen_, overlap_, block_;
@@ -149,11 +145,16 @@ class ZeroPhaseFilter {
 };
 
 // Causal streaming filter (sosfilt with zero initial state, state carried across blocks).
-class CausalFilter {
+class CausalFilter : public stage::Kernel {
  public:
   CausalFilter(Sos sos, int channels);
   // Filters the columns of x in place.
   void process(Eigen::Ref<Eigen::MatrixXd> x);
+  // The Kernel interface: the filtered columns at once; nothing is held back.
+  Eigen::MatrixXd push(const Eigen::Ref<const Eigen::MatrixXd>& x) override;
+  Eigen::MatrixXd finish() override {
+    return Eigen::MatrixXd(0, static_cast<Eigen::Index>(state_.size()));
+  }
 
  private:
   Sos sos_;

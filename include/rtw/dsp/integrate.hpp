@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "rtw/dsp/filter.hpp"
-#include "rtw/stream.hpp"
+#include "rtw/stream/stream.hpp"
 
 namespace rtw::dsp {
 
@@ -40,15 +40,14 @@ std::string integrated_unit(const std::string& unit, const std::string& axis_uni
 
 // Streaming version of integrate() for several channels in bounded memory (the high-passes
 // are ZeroPhaseFilter stages); equal to integrate() of the whole signal to ~1e-15 of the peak.
-class Integrator {
+class Integrator : public stage::Kernel {
  public:
   Integrator(double rate, Domain d, int channels, const IntegrateOptions& o = {}, int threads = 0);
-  void push(const Eigen::Ref<const Eigen::MatrixXd>& x);
-  void finish();
-  Eigen::MatrixXd take();
+  Eigen::MatrixXd push(const Eigen::Ref<const Eigen::MatrixXd>& x) override;
+  Eigen::MatrixXd finish() override;
 
  private:
-  struct Stage {
+  struct Pass {
     Eigen::VectorXd last, sum;  // trapezoid state per channel
     bool started = false;
     std::unique_ptr<ZeroPhaseFilter> hp;
@@ -56,8 +55,7 @@ class Integrator {
   Eigen::MatrixXd feed(std::size_t stage, Eigen::MatrixXd x, bool final);
   double dx_;
   int channels_;
-  std::vector<Stage> stages_;
-  Eigen::MatrixXd ready_;
+  std::vector<Pass> passes_;
 };
 
 }  // namespace rtw::dsp

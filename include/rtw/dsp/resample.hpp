@@ -6,6 +6,8 @@
 #include <Eigen/Core>
 #include <vector>
 
+#include "rtw/stage/stage.hpp"
+
 namespace rtw::dsp {
 
 // Largest up or down accepted: the FIR has 20 * max(up, down) + 1 taps (SciPy's default), so
@@ -42,15 +44,18 @@ Eigen::VectorXd resample_poly(Eigen::Ref<const Eigen::VectorXd> x, long up, long
 // (the input history of one filter span plus one block). Equal to resample_poly of the whole
 // signal: every output sample is one dot product of a phase of the filter with the input.
 // Large batches are split over threads.
-class PolyphaseResampler {
+class PolyphaseResampler : public stage::Kernel {
  public:
   PolyphaseResampler(long up, long down, int channels, const ResampleOptions& o = {},
                      int threads = 0);
-  void push(const Eigen::Ref<const Eigen::MatrixXd>& x);  // frames x channels
-  void finish();
-  Eigen::MatrixXd take();  // output frames ready so far
+  // Input frames x channels in; the output frames ready so far.
+  Eigen::MatrixXd push(const Eigen::Ref<const Eigen::MatrixXd>& x) override;
+  Eigen::MatrixXd finish() override;  // the rest of the output
 
  private:
+  void append(const Eigen::Ref<const Eigen::MatrixXd>& x);
+  void end();
+  Eigen::MatrixXd take();
   void compute(Eigen::Index available_end);
   long up_, down_, half_;
   int channels_, threads_;

@@ -4,11 +4,13 @@
 // while memory stays independent of the length.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "rtw/nn/model.hpp"
-#include "rtw/stream.hpp"
+#include "rtw/stage/stage.hpp"
+#include "rtw/stream/stream.hpp"
 
 namespace rtw::nn {
 
@@ -20,9 +22,8 @@ enum class Mode {
 
 struct RunOptions {
   Mode mode = Mode::encode;
-  std::string channel;   // input channel (name or index); empty: the model's training channel
-  std::string name;      // name of the output channel (encode/decode); empty: the default
-  bool replace = false;  // the output replaces the input channel (encode/decode)
+  std::string channel;  // input channel (name or index); empty: the model's training channel
+  stage::OutputChannels output;  // the derived channel: profile (encode) or aba_decoder (decode)
   int threads = 1;
   Eigen::Index chunk = 16384;  // output frames computed per step (per thread)
   double trust_window = 0.5;   // seconds of the trailing RMS window of the trust channels
@@ -30,9 +31,9 @@ struct RunOptions {
 
 class Runner {
  public:
-  // Throws DataError(source, ...) for a rate differing from the model's, the space domain, a
-  // missing input channel or an output name that exists already.
-  Runner(const Model& model, const Header& input, const std::string& source, RunOptions options);
+  // Throws DataError for a rate differing from the model's, the space domain, a missing input
+  // channel or an output name that exists already.
+  Runner(const Model& model, const Header& input, RunOptions options);
   // The output header (input header with the new channels; no history added).
   const Header& header() const { return out_header_; }
   // Feeds frames; returns the output frames that are ready (maybe none).
@@ -52,12 +53,36 @@ class Runner {
   RunOptions o_;
   Header out_header_;
   int in_channel_ = 0, margin_ = 0, in_columns_ = 0;
-  Frames pending_;  // input frames from buf_start_ on
+  std::vector<int> out_columns_;  // where each output goes (stage::place_channels)
+  Frames pending_;                // input frames from buf_start_ on
   Eigen::Index buf_start_ = 0, emitted_ = 0;
   // Trailing RMS state of the trust channels.
   Eigen::Index trust_n_ = 1, trust_count_ = 0;
   std::vector<double> ring_dec_, ring_ph_;
   double sum_dec_ = 0, sum_ph_ = 0;
+};
+
+// rtw-cnn as a stage: the Runner made for the input's header.
+class CnnStage : public stage::Stage {
+ public:
+  CnnStage(const Model& model, RunOptions options) : model_(model), options_(std::move(options)) {}
+  Header header(const Header& in) override;
+  Frames push(const Frames& in) override { return runner_->push(in); }
+  Frames finish() override { return runner_->finish(); }
+
+ private:
+  const Model& model_;
+  RunOptions options_;
+  std::optional<Runner> runner_;
+};
+
+// rtw-cnn's options.
+struct CnnOptions {
+  std::string model;
+  bool encode = false, decode = false, both = false;
+  RunOptions run;
+  void register_on(cli::Parser& p);
+  RunOptions validated() const;  // UsageError
 };
 
 }  // namespace rtw::nn

@@ -1,0 +1,58 @@
+// Line plots of stream channels, drawn with OpenCV and written as PNG: stacked panels with a
+// shared x axis, ticks and labels in physical units, a legend, and a min/max envelope per pixel
+// column so that a defect one sample long is never lost.
+#pragma once
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "rtw/io/io.hpp"
+#include "rtw/stream/stream.hpp"
+
+namespace rtw::plot {
+
+// A series spec FILE:CHANNEL[:label]. Throws UsageError when malformed.
+struct SeriesSpec {
+  std::string file, channel, label;
+};
+SeriesSpec parse_series(const std::string& spec);
+
+// One channel in display units: profiles (m) are shown in mm.
+struct Trace {
+  Eigen::VectorXd y;
+  double start = 0, rate = 1;
+  Domain domain = Domain::time;
+  std::string label, unit;  // unit as displayed
+  double x_end() const { return start + static_cast<double>(y.size()) / rate; }
+};
+// Reads the channel of a spec (only that channel is kept in memory).
+Trace load_trace(const SeriesSpec& spec);
+// Display unit and factor for a stream unit: m -> mm (x1000); others unchanged.
+std::pair<std::string, double> display_unit(const std::string& unit);
+
+struct Figure {
+  std::string title;
+  std::optional<std::pair<double, double>> range;  // x range; default the union of the traces
+  std::vector<std::vector<Trace>> panels;
+  int width = 1400, panel_height = 340;
+};
+
+// Per pixel column over [x0, x1): the min and max of the samples falling in it (NaN where none).
+struct Envelope {
+  std::vector<double> lo, hi;
+};
+Envelope envelope(const Trace& t, double x0, double x1, int columns);
+
+// About `target` round tick values (1, 2, 5 x 10^k steps) covering [lo, hi].
+std::vector<double> nice_ticks(double lo, double hi, int target = 6);
+
+// Draws the figure. Throws DataError if the panels mix time and space domains.
+cv::Mat render(const Figure& figure);
+// Encodes as PNG into out (committed by the caller).
+void write_png(const cv::Mat& image, Output& out);
+
+}  // namespace rtw::plot

@@ -1,0 +1,50 @@
+// rtw-qcar's options and its commands as stages: simulate (profile in, ABA appended) and invert
+// (ABA in, profile appended) run through the stage driver; fit reads a stream that holds both.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "rtw/qcar/qcar.hpp"
+#include "rtw/stage/stage.hpp"
+
+namespace rtw::cli {
+class Parser;
+}
+
+namespace rtw::qcar {
+
+// Every option of rtw-qcar, each default taken from the library's option structs.
+struct QcarOptions {
+  std::string params, channel, method = "cvode", multistep = "bdf", solver = "dense";
+  bool example = false, states = false, allow_negative = false, quiet = false, strict = false;
+  IntegratorOptions integrator;
+  InvertOptions invert;
+  FitOptions fit;
+  std::string u = "profile", a = "aba", measured;  // fit: channels; a second stream
+  std::vector<std::string> bounds;                 // fit: KEY=LO:HI
+  stage::OutputChannels output;
+  void register_on(cli::Parser& p);
+  // The validated integrator, inverse and fit options (UsageError).
+  IntegratorOptions integrator_options() const;
+  InvertOptions invert_options() const;
+  FitOptions fit_options() const;
+};
+
+// The time-domain channel the quarter car computes on: `wanted`, else the one named `fallback`,
+// else the only channel; checked for its unit. Throws DataError (no source).
+int quarter_car_channel(const Header& h, const std::string& wanted, const std::string& fallback,
+                        const std::string& unit);
+
+// simulate: the ABA (and with states x_s, x_us, v_s, v_us, f_contact) appended as `aba`.
+std::unique_ptr<stage::Stage> simulate_stage(const QuarterCarParams& p, const QcarOptions& o);
+// invert: the profile appended as `profile`.
+std::unique_ptr<stage::Stage> invert_stage(const QuarterCarParams& p, const QcarOptions& o);
+
+// fit: the parameters from the profile and ABA channels of `input` (or the ABA of o.measured);
+// returns the parameter file's text (with the fit's RMSE as a comment) and reports on stderr
+// unless quiet.
+std::string fit_streams(const std::string& input, const QcarOptions& o);
+
+}  // namespace rtw::qcar

@@ -1,0 +1,43 @@
+// What rtw-info and rtw-compare report: per-channel statistics of a stream, and error measures
+// between the channels of two streams over their common span.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "rtw/stats/stats.hpp"
+#include "rtw/stream/stream.hpp"
+
+namespace rtw {
+
+struct StreamSummary {
+  std::string source;
+  Header header;
+  Eigen::Index frames = 0;
+  std::vector<ChannelStats> channels;
+};
+
+// Reads the rest of the stream (which should allow non-finite samples: they are counted).
+StreamSummary summarize(StreamReader& in);
+std::string summary_text(const StreamSummary& s);
+std::string summary_json(const StreamSummary& s);
+
+struct ChannelPair {
+  int a, b;
+};
+
+struct ChannelComparison {
+  std::string name_a, name_b, unit;
+  Comparison stats;
+};
+
+// Compares the given channel pairs sample by sample over the span both streams cover. Refuses
+// streams whose domain or rate differ, or whose sample grids are offset by part of a sample.
+std::vector<ChannelComparison> compare_streams(StreamReader& a, StreamReader& b,
+                                               const std::vector<ChannelPair>& pairs);
+// The pairs rtw-compare takes by default: channels of the same name in both (or the only ones).
+std::vector<ChannelPair> default_pairs(const Header& a, const Header& b);
+std::string comparison_text(const std::vector<ChannelComparison>& c);
+std::string comparison_json(const std::vector<ChannelComparison>& c);
+
+}  // namespace rtw

@@ -1,0 +1,240 @@
+// rtw-qcar's commands as stages and the fit of a stream (rtw/qcar/stages.hpp).
+#include "rtw/qcar/stages.hpp"
+
+#include <algorithm>
+#include <iostream>
+
+#include "rtw/cli/cli.hpp"
+#include "rtw/error.hpp"
+
+namespace rtw::qcar {
+
+void QcarOptions::register_on(cli::Parser& p) {
+  IntegratorOptions& io = integrator;
+  p.option("params", &params, "FILE", "parameters, `key: value` lines (see rtw-qcar(1))");
+  p.flag("example", &example, "params: print a documented starting set");
+  p.option("channel", &channel, "NAME",
+           "channel to read (default: profile resp. aba, or the only channel)");
+  output.register_on(p, "simulated (aba) or inverted (profile)");
+  p.option("method", &method, "cvode|exact",
+           "CVODE (default) or the exact discretisation (LTI only)");
+  p.option("multistep", &multistep, "bdf|adams", "CVODE method (default bdf)");
+  p.option("linear-solver", &solver, "dense|band", "CVODE linear solver (default dense)");
+  p.option("rtol", &io.rtol, "R",
+           "CVODE relative tolerance (default " + format_number(io.rtol) + ")");
+  p.option("atol", &io.atol, "A",
+           "CVODE absolute tolerance on every state, m and m/s (default " + format_number(io.atol) +
+               ")");
+  p.flag("states", &states, "simulate: also output x_s x_us v_s v_us f_contact");
+  p.flag("allow-negative", &allow_negative,
+         "accept negative LTI parameters (nonphysical; to study unstable inverses)");
+  p.option(
+      "highpass", &invert.highpass, "HZ",
+      "invert: drift suppression cut-off (default " + format_number(invert.highpass) + "; 0 off)");
+  p.option("zero-tol", &invert.zero_tol, "T",
+           "invert: |eigenvalue| <= T ||A*|| counts as zero (default " +
+               format_number(invert.zero_tol) + ")");
+  p.flag("regularize", &invert.regularize,
+         "invert: Tikhonov-regularised deconvolution instead (for unstable inverses)");
+  p.option("lambda", &invert.lambda, "L",
+           "invert --regularize: weight (default " + format_number(invert.lambda) + ")");
+  p.option("u", &u, "NAME", "fit: profile channel (default " + u + ")");
+  p.option("a", &a, "NAME", "fit: acceleration channel (default " + a + ")");
+  p.option("measured", &measured, "FILE",
+           "fit: the measured acceleration in a second stream (default: the input holds both)");
+  p.option("fix", 1, "KEY", "fit: hold KEY at its --params value (repeatable; default m_us)",
+           [this, first = true](auto v) mutable {
+             if (first) fit.fixed.clear(), first = false;
+             fit.fixed.push_back(v[0]);
+           });
+  p.flag("free-scale", &fit.free_scale, "fit: fix nothing, report the four identifiable ratios");
+  p.option("bounds", &bounds, "KEY=LO:HI", "fit: search range of KEY (repeatable)");
+  p.option(
+      "global-evals", &fit.global_evals, "N",
+      "fit: evaluations of the global search (default " + std::to_string(fit.global_evals) + ")");
+  p.option(
+      "global-samples", 1, "N",
+      "fit: samples the global search uses (default " + std::to_string(fit.global_samples) + ")",
+      [this](auto v) { fit.global_samples = cli::to_int("--global-samples", v[0]); });
+  p.option(
+      "max-iterations", &fit.max_iterations, "N",
+      "fit: Levenberg-Marquardt iterations (default " + std::to_string(fit.max_iterations) + ")");
+  p.flag("quiet", &quiet, "fit: no progress and no report on stderr");
+}
+
+IntegratorOptions QcarOptions::integrator_options() const {
+  IntegratorOptions o = integrator;
+  if (method == "exact")
+    o.method = Method::exact;
+  else if (method != "cvode")
+    throw UsageError("--method must be cvode or exact");
+  if (multistep == "adams")
+    o.multistep = Multistep::adams;
+  else if (multistep != "bdf")
+    throw UsageError("--multistep must be bdf or adams");
+  if (solver == "band")
+    o.solver = LinearSolver::band;
+  else if (solver != "dense")
+    throw UsageError("--linear-solver must be dense or band");
+  if (!(o.rtol > 0 && o.rtol < 1)) throw UsageError("--rtol must be in (0, 1)");
+  if (!(o.atol > 0)) throw UsageError("--atol must be positive");
+  return o;
+}
+
+InvertOptions QcarOptions::invert_options() const {
+  InvertOptions o = invert;
+  o.integrator = integrator_options();
+  if (!(o.highpass >= 0)) throw UsageError("--highpass must be >= 0");
+  if (!(o.lambda > 0)) throw UsageError("--lambda must be positive");
+  if (!(o.zero_tol > 0)) throw UsageError("--zero-tol must be positive");
+  return o;
+}
+
+FitOptions QcarOptions::fit_options() const {
+  FitOptions o = fit;
+  if (o.free_scale && (o.fixed != FitOptions{}.fixed))
+    throw UsageError("give --free-scale or --fix, not both");
+  if (o.global_evals < 0) throw UsageError("--global-evals must be >= 0");
+  if (o.global_samples < 16) throw UsageError("--global-samples must be >= 16");
+  if (o.max_iterations < 1) throw UsageError("--max-iterations must be >= 1");
+  for (const auto& b : bounds) {
+    auto eq = b.find('='), colon = b.find(':');
+    if (eq == std::string::npos || colon == std::string::npos || colon < eq)
+      throw UsageError("--bounds: expected KEY=LO:HI, not '" + b + "'");
+    o.bounds.push_back({b.substr(0, eq),
+                        {cli::to_double("--bounds", b.substr(eq + 1, colon - eq - 1)),
+                         cli::to_double("--bounds", b.substr(colon + 1))}});
+  }
+  return o;
+}
+
+int quarter_car_channel(const Header& h, const std::string& wanted, const std::string& fallback,
+                        const std::string& unit) {
+  if (h.domain() != Domain::time)
+    throw DataError(
+        "space-domain input: the quarter car needs a time-domain stream "
+        "(resample it to time with the vehicle speed first)");
+  int c = 0;
+  if (!wanted.empty()) {
+    c = h.channel_index(wanted);
+  } else if (auto f = h.find_channel(fallback)) {
+    c = *f;
+  } else if (h.channels() != 1) {
+    throw DataError(std::to_string(h.channels()) + " channels and none named '" + fallback +
+                    "': choose one with --channel");
+  }
+  const std::string got = h.units()[c];
+  if (got != unit && got != "-")
+    throw DataError("channel '" + h.names()[c] + "' has unit '" + got + "', expected " + unit);
+  return c;
+}
+
+namespace {
+
+// f(signal, rate): the quarter car on the whole signal of its channel.
+using ChannelFunction = std::function<Eigen::MatrixXd(const Eigen::MatrixXd&, double rate)>;
+
+// One channel of the quarter car, computed on the whole signal (the model's recursions are not
+// streamed yet), with its derived channel appended by the output-channel policy.
+std::unique_ptr<stage::Stage> whole_channel_stage(const QcarOptions& o, const std::string& fallback,
+                                                  const std::string& unit, stage::Channel result,
+                                                  std::vector<stage::Channel> extra,
+                                                  ChannelFunction f) {
+  stage::ChannelStage::Spec s;
+  s.select = [channel = o.channel, fallback, unit](const Header& in) {
+    return std::vector<int>{quarter_car_channel(in, channel, fallback, unit)};
+  };
+  s.output = o.output;
+  s.derive = [result](const Header&, const stage::Channel&) { return result; };
+  s.extra = std::move(extra);
+  s.kernel = [f](const Header& in, const std::vector<int>&) {
+    return std::make_unique<stage::WholeKernel>(
+        [f, rate = in.rate()](const Eigen::MatrixXd& x) { return f(x, rate); });
+  };
+  return std::make_unique<stage::ChannelStage>(std::move(s));
+}
+
+}  // namespace
+
+std::unique_ptr<stage::Stage> simulate_stage(const QuarterCarParams& p, const QcarOptions& o) {
+  const IntegratorOptions io = o.integrator_options();
+  if (io.method == Method::exact && !p.linear())
+    throw UsageError("--method exact needs the LTI model (c_h, f_c, k_3 zero in " + o.params + ")");
+  std::vector<stage::Channel> states;
+  if (o.states)
+    states = {{"x_s", "m"}, {"x_us", "m"}, {"v_s", "m/s"}, {"v_us", "m/s"}, {"f_contact", "N"}};
+  return whole_channel_stage(
+      o, "profile", "m", {"aba", "m/s^2"}, states,
+      [p, io, with_states = o.states](const Eigen::MatrixXd& u, double rate) {
+        const Simulation sim = simulate(p, u.col(0), rate, io, with_states);
+        Eigen::MatrixXd y(u.rows(), with_states ? 6 : 1);
+        y.col(0) = sim.aba;
+        if (with_states) y.rightCols(5) = sim.states;
+        return y;
+      });
+}
+
+std::unique_ptr<stage::Stage> invert_stage(const QuarterCarParams& p, const QcarOptions& o) {
+  const InvertOptions io = o.invert_options();
+  if (!p.linear() && (io.regularize || io.integrator.method == Method::exact))
+    throw UsageError("--regularize and --method exact need the LTI model (c_h, f_c, k_3 zero in " +
+                     o.params + ")");
+  return whole_channel_stage(
+      o, "aba", "m/s^2", {"profile", "m"}, {},
+      [p, io, params = o.params](const Eigen::MatrixXd& a, double rate) {
+        if (io.highpass >= rate / 2) throw UsageError("--highpass must be below rate / 2");
+        // An unusable inverse is a property of the parameters.
+        return with_source(params, [&] { return Eigen::MatrixXd(invert(p, a.col(0), rate, io)); });
+      });
+}
+
+std::string fit_streams(const std::string& input, const QcarOptions& o) {
+  const FitOptions fo0 = o.fit_options();
+  FitOptions fo = fo0;
+  QuarterCarParams start = o.params.empty() ? example() : read_params(o.params);
+  for (const auto& k : fo.fixed) param(start, k);  // UsageError on an unknown key
+  const Signal su = read_signal(input);
+  const std::string src_u = input == "-" ? "stdin" : input;
+  const bool two = !o.measured.empty();
+  const Signal sa = two ? read_signal(o.measured) : su;
+  const std::string src_a = two ? o.measured : src_u;
+  if (!two && su.header.channels() < 2)
+    throw DataError(src_u,
+                    "one channel only: give the measured acceleration with --measured FILE, or "
+                    "one stream holding both (--u NAME --a NAME)");
+  const int cu = with_source(src_u, [&] { return quarter_car_channel(su.header, o.u, "", "m"); });
+  const int ca =
+      with_source(src_a, [&] { return quarter_car_channel(sa.header, o.a, "", "m/s^2"); });
+  if (su.header.rate() != sa.header.rate())
+    throw DataError(src_a, "rate " + format_number(sa.header.rate()) + " differs from " +
+                               format_number(su.header.rate()) + " of " + src_u);
+  if (su.frames.rows() != sa.frames.rows())
+    throw DataError(src_a, std::to_string(sa.frames.rows()) + " samples, but " + src_u + " has " +
+                               std::to_string(su.frames.rows()));
+  if (!o.quiet && cli::stderr_is_terminal())
+    fo.progress = [](const std::string& s) {
+      std::cerr << "rtw-qcar: " << s << "\r" << std::flush;
+    };
+  const FitResult r = with_source(src_a, [&] {
+    return fit(su.frames.col(cu), sa.frames.col(ca), su.header.rate(), start, fo);
+  });
+  if (fo.progress) std::cerr << "\n";
+  if (!o.quiet) {
+    std::string held;
+    for (const auto& k : fo.free_scale ? std::vector<std::string>{} : fo.fixed)
+      held += " " + k + " = " + format_number(param(start, k));
+    std::cerr << "rtw-qcar: fit: only four ratios are identifiable from profile and acceleration; "
+              << (fo.free_scale ? "--free-scale: the parameters below are one of the equivalent "
+                                  "sets (m_us held at its start value), the ratios are the result"
+                                : "held:" + held)
+              << "\n";
+    std::cerr << "rtw-qcar: " << r.report();
+  }
+  std::string text = "# rtw-qcar fit: RMSE " + format_number(r.rmse) + " m/s^2";
+  text += fo.free_scale ? "; --free-scale: only the ratios are determined\n" : "\n";
+  if (fo.free_scale)
+    for (const auto& [k, v] : r.ratios) text += "# " + k + ": " + format_number(v) + "\n";
+  return text + format_params(r.params);
+}
+
+}  // namespace rtw::qcar

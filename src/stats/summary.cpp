@@ -1,0 +1,168 @@
+#include "rtw/stats/summary.hpp"
+
+#include <cmath>
+#include <sstream>
+
+#include "rtw/error.hpp"
+#include "rtw/io/json.hpp"
+
+namespace rtw {
+namespace {
+
+std::string num(double v) {
+  return format_number(v);
+}
+
+// Frames to skip in a and in b so that both start at the same axis value.
+std::pair<Eigen::Index, Eigen::Index> common_start(const Header& a, const Header& b,
+                                                   const std::string& sa, const std::string& sb) {
+  if (a.domain() != b.domain())
+    throw DataError(sa + " and " + sb + ": domains differ (" + to_string(a.domain()) + " and " +
+                    to_string(b.domain()) + ")");
+  if (std::abs(a.rate() - b.rate()) > 1e-12 * a.rate())
+    throw DataError(sa + " and " + sb + ": rates differ (" + num(a.rate()) + " and " +
+                    num(b.rate()) + "); resample one with rtw-resample");
+  const double offset = (b.start() - a.start()) * a.rate();  // in samples
+  const double whole = std::round(offset);
+  if (std::abs(offset - whole) > 1e-6)
+    throw DataError(sa + " and " + sb + ": sample grids are offset by " + num(offset - whole) +
+                    " of a sample; resample one onto the other's grid");
+  const auto k = static_cast<Eigen::Index>(whole);
+  return k >= 0 ? std::pair<Eigen::Index, Eigen::Index>{k, 0}
+                : std::pair<Eigen::Index, Eigen::Index>{0, -k};
+}
+
+void skip(StreamReader& r, Eigen::Index n) {
+  Frames block;
+  while (n > 0) {
+    Eigen::Index got = r.read(block, std::min(n, kBlockFrames));
+    if (got == 0) return;
+    n -= got;
+  }
+}
+
+}  // namespace
+
+StreamSummary summarize(StreamReader& in) {
+  StreamSummary s{in.source(), in.header(), 0, {}};
+  s.channels.resize(static_cast<std::size_t>(in.header().channels()));
+  Frames block;
+  while (Eigen::Index n = in.read(block)) {
+    for (Eigen::Index i = 0; i < n; ++i)
+      for (Eigen::Index c = 0; c < block.cols(); ++c) s.channels[c].add(block(i, c));
+    s.frames += n;
+  }
+  return s;
+}
+
+std::string summary_text(const StreamSummary& s) {
+  std::ostringstream out;
+  const Header& h = s.header;
+  out << s.source << ":\n";
+  for (const auto& e : h.entries()) out << "  " << e.key << ": " << e.value << "\n";
+  const double extent = static_cast<double>(s.frames) / h.rate();
+  out << "  frames " << s.frames << ", " << (h.domain() == Domain::time ? "duration " : "length ")
+      << num(extent) << " " << h.axis_unit() << "\n";
+  out << "  channel unit count min max mean rms nonfinite\n";
+  auto names = h.names();
+  auto units = h.units();
+  for (std::size_t c = 0; c < s.channels.size(); ++c) {
+    const auto& st = s.channels[c];
+    out << "  " << names[c] << " " << units[c] << " " << st.count() << " " << num(st.min()) << " "
+        << num(st.max()) << " " << num(st.mean()) << " " << num(st.rms()) << " " << st.nonfinite()
+        << "\n";
+  }
+  return out.str();
+}
+
+std::string summary_json(const StreamSummary& s) {
+  std::ostringstream out;
+  const Header& h = s.header;
+  out << "{\"source\": " << json::quote(s.source) << ", \"header\": [";
+  for (std::size_t i = 0; i < h.entries().size(); ++i)
+    out << (i ? ", " : "") << "[" << json::quote(h.entries()[i].key) << ", "
+        << json::quote(h.entries()[i].value) << "]";
+  out << "], \"frames\": " << s.frames << ", \"domain\": " << json::quote(to_string(h.domain()))
+      << ", \"rate\": " << json::number(h.rate()) << ", \"start\": " << json::number(h.start())
+      << ", \"extent\": " << json::number(static_cast<double>(s.frames) / h.rate())
+      << ", \"channels\": [";
+  auto names = h.names();
+  auto units = h.units();
+  for (std::size_t c = 0; c < s.channels.size(); ++c) {
+    const auto& st = s.channels[c];
+    out << (c ? ", " : "") << "{\"name\": " << json::quote(names[c])
+        << ", \"unit\": " << json::quote(units[c]) << ", \"count\": " << st.count()
+        << ", \"min\": " << json::number(st.min()) << ", \"max\": " << json::number(st.max())
+        << ", \"mean\": " << json::number(st.mean()) << ", \"rms\": " << json::number(st.rms())
+        << ", \"nonfinite\": " << st.nonfinite() << "}";
+  }
+  out << "]}\n";
+  return out.str();
+}
+
+std::vector<ChannelPair> default_pairs(const Header& a, const Header& b) {
+  if (a.channels() == 1 && b.channels() == 1) return {{0, 0}};
+  std::vector<ChannelPair> pairs;
+  auto na = a.names();
+  auto nb = b.names();
+  for (std::size_t i = 0; i < na.size(); ++i)
+    for (std::size_t j = 0; j < nb.size(); ++j)
+      if (na[i] == nb[j]) pairs.push_back({static_cast<int>(i), static_cast<int>(j)});
+  if (pairs.empty())
+    throw DataError("the streams have no channel name in common; choose with --channels A B");
+  return pairs;
+}
+
+std::vector<ChannelComparison> compare_streams(StreamReader& a, StreamReader& b,
+                                               const std::vector<ChannelPair>& pairs) {
+  auto [skip_a, skip_b] = common_start(a.header(), b.header(), a.source(), b.source());
+  skip(a, skip_a);
+  skip(b, skip_b);
+  std::vector<ComparisonAccumulator> acc(pairs.size());
+  Frames ba, bb;
+  for (;;) {
+    const Eigen::Index na = a.read(ba);
+    if (na == 0) break;
+    const Eigen::Index nb = b.read(bb, na);  // b in lockstep with a
+    for (std::size_t p = 0; p < pairs.size(); ++p)
+      for (Eigen::Index i = 0; i < nb; ++i) acc[p].add(ba(i, pairs[p].a), bb(i, pairs[p].b));
+    if (nb < na) break;
+  }
+  std::vector<ChannelComparison> out;
+  auto names_a = a.header().names(), names_b = b.header().names(), units = a.header().units();
+  for (std::size_t p = 0; p < pairs.size(); ++p)
+    out.push_back({names_a[pairs[p].a], names_b[pairs[p].b], units[pairs[p].a], acc[p].result()});
+  if (out.empty() || out[0].stats.count == 0)
+    throw DataError(a.source() + " and " + b.source() + ": no common span");
+  return out;
+}
+
+std::string comparison_text(const std::vector<ChannelComparison>& cs) {
+  std::ostringstream out;
+  out << "channel_a channel_b count rmse mae max_abs_error correlation rms_a rms_b\n";
+  for (const auto& c : cs)
+    out << c.name_a << " " << c.name_b << " " << c.stats.count << " " << num(c.stats.rmse) << " "
+        << num(c.stats.mae) << " " << num(c.stats.max_abs_error) << " " << num(c.stats.correlation)
+        << " " << num(c.stats.rms_a) << " " << num(c.stats.rms_b) << "\n";
+  return out.str();
+}
+
+std::string comparison_json(const std::vector<ChannelComparison>& cs) {
+  std::ostringstream out;
+  out << "[";
+  for (std::size_t i = 0; i < cs.size(); ++i) {
+    const auto& c = cs[i];
+    out << (i ? ", " : "") << "{\"channel_a\": " << json::quote(c.name_a)
+        << ", \"channel_b\": " << json::quote(c.name_b) << ", \"unit\": " << json::quote(c.unit)
+        << ", \"count\": " << c.stats.count << ", \"rmse\": " << json::number(c.stats.rmse)
+        << ", \"mae\": " << json::number(c.stats.mae)
+        << ", \"max_abs_error\": " << json::number(c.stats.max_abs_error)
+        << ", \"correlation\": " << json::number(c.stats.correlation)
+        << ", \"rms_a\": " << json::number(c.stats.rms_a)
+        << ", \"rms_b\": " << json::number(c.stats.rms_b) << "}";
+  }
+  out << "]\n";
+  return out.str();
+}
+
+}  // namespace rtw
