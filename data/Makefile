@@ -18,6 +18,9 @@ ENCODER  ?= 16:9:1,16:9:2,16:9:4,16:9:8,16:9:16,16:9:32,16:9:64,16:9:128,1:9:1
 TRAIN    ?= --threads 1 --window 8192 --batch 8 --lambda 0.05 --patience 25 --encoder $(ENCODER)
 BAND     ?= 1 1000
 RATE     ?= 2667
+# rtw-align: the ABA lags the rail under the axle by the vehicle-track response (6.5 ms, tuned on
+# the training and validation journeys against their truth; a calibration of the vehicle).
+ALIGN    ?= --delay 0.0065
 export PATH := $(BIN):$(PATH)
 SHELL    := /bin/bash
 .SHELLFLAGS := -o pipefail -c
@@ -60,7 +63,7 @@ $(OUT)/pre/%.rtw: $(S)/journey_%.rtw
 	rtw-filter --bandpass $(BAND) --channel aba_left --channel aba_right -i $< | rtw-resample --rate $(RATE) -o $@
 $(OUT)/aligned/%.rtw: $(OUT)/pre/%.rtw $(S)/reference.rtw
 	@mkdir -p $(@D)
-	rtw-align --reference $(S)/reference.rtw --bandpass $(BAND) --report $(@:.rtw=.json) -i $< -o $@
+	rtw-align --reference $(S)/reference.rtw --bandpass $(BAND) $(ALIGN) --report $(@:.rtw=.json) -i $< -o $@
 $(OUT)/truth/%.rtw: $(S)/truth/journey_%.rtw $(S)/truth/profile.rtw
 	@mkdir -p $(@D)
 	rtw-resample --to-time --position position --reference $< -i $(S)/truth/profile.rtw | rtw-filter --bandpass $(BAND) | rtw-resample --rate $(RATE) -o $@

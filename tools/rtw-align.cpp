@@ -11,10 +11,11 @@ namespace {
 const char* kUsage =
     "Usage: rtw-align --reference REF [--channel ABA]... [--ref-channel NAME]... [options]\n"
     "                 < aba.rtw > aligned.rtw\n"
-    "Estimates the shift between the vehicle's position and the reference profile's positions\n"
-    "by cross-correlating the double-integrated ABA with the reference on the reference's\n"
-    "distance grid, then adds the shifted reference, sampled at every ABA frame and band-passed\n"
-    "like the ABA, as new channels, trimmed to the span where both exist.\n";
+    "Estimates the vehicle's position error against the reference profile by cross-correlating\n"
+    "the double-integrated ABA with the reference on the reference's distance grid: one shift,\n"
+    "then (unless --rigid) a smooth drift curve through windowed local shifts. Adds the\n"
+    "reference, sampled at every ABA frame's corrected position and band-passed like the ABA,\n"
+    "as new channels, trimmed to the span where both exist.\n";
 
 struct Options {
   std::string reference, report;
@@ -41,7 +42,22 @@ struct Options {
                align.band_lo = rtw::cli::to_double("--bandpass", v[0]);
                align.band_hi = rtw::cli::to_double("--bandpass", v[1]);
              });
-    p.flag("per-channel", &align.per_channel, "estimate one shift per channel pair");
+    p.flag("per-channel", &align.per_channel, "estimate one shift (and curve) per channel pair");
+    p.flag("rigid", &align.rigid, "apply the single shift only (the paper's method), no drift");
+    p.option("drift-window", &align.drift.window, "M", "drift: correlation window (default 6)");
+    p.option("drift-hop", &align.drift.hop, "M", "drift: distance between windows (default 1)");
+    p.option("drift-search", &align.drift.search, "M",
+             "drift: local shift searched about the rigid shift (default 1)");
+    p.option("drift-refine", &align.drift.refine, "M",
+             "drift: local shift searched about the curve in later passes (default 0.1)");
+    p.option("delay", &align.delay, "S",
+             "the ABA's lag behind the rail under the axle, a vehicle calibration (default 0)");
+    p.option("drift-knots", &align.drift.knots, "M",
+             "drift: knot spacing of the curve (default 2)");
+    p.option("drift-curvature", &align.drift.curvature, "PER_M",
+             "drift: curvature scale of the smoothness penalty (default 1e-4)");
+    p.option("max-jump", &align.max_jump, "M",
+             "position step beyond the speed's reach that marks a glitch (default 1)");
     p.option("report", &report, "FILE", "write the shift, correlation and confidence as JSON");
   }
   void validate() const {
@@ -69,6 +85,8 @@ int main(int argc, char** argv) {
     pipe.history = tool.command_line();
     rtw::stage::run(*rtw::align::align_stage(o.reference, o.align, report), pipe);
     const std::string source = pipe.input == "-" ? "stdin" : pipe.input;
+    for (const auto& w : report.warnings)
+      std::cerr << "rtw-align: warning: " << source << ": " << w << "\n";
     if (report.low_confidence)
       std::cerr << "rtw-align: warning: " << source << ": low confidence in the shift ("
                 << report.pairs[0].shift.confidence << " < " << rtw::align::kLowConfidence << ")\n";

@@ -102,23 +102,171 @@ Eigen::VectorXd reference_window(const Eigen::VectorXd& r, double r0, double h, 
   return out;
 }
 
+// A step between neighbouring samples larger than the speed channel allows (|v| dt) plus
+// max_jump: a vehicle cannot make it.
+bool is_jump(const Eigen::VectorXd& x, const Eigen::VectorXd* speed, double dt, double max_jump,
+             Eigen::Index i) {
+  const double v = speed ? std::abs((*speed)[i]) : 0.0;
+  return std::abs(x[i] - x[i - 1]) > max_jump + v * dt;
+}
+
+// Position glitches: samples further than max_jump / 2 from the median of the kGlitchRun samples
+// on each side (only looked for near a jump, so a clean journey costs one pass). They are
+// bridged by linear interpolation between the good samples around them and reported; a jump
+// that remains (a step the median does not remove) is an error naming the sample.
+constexpr Eigen::Index kGlitchRun = 32;
+constexpr std::size_t kGlitchesListed = 100;
+
+Eigen::VectorXd clean_position(Eigen::VectorXd x, const Eigen::VectorXd* full_speed,
+                               Eigen::Index offset, double rate, double start, double max_jump,
+                               const std::string& src, AlignReport& report) {
+  const Eigen::Index n = x.size();
+  const double dt = 1.0 / rate;
+  start += static_cast<double>(offset) * dt;
+  Eigen::VectorXd speed_segment;
+  if (full_speed) speed_segment = full_speed->segment(offset, n);
+  const Eigen::VectorXd* speed = full_speed ? &speed_segment : nullptr;
+  std::vector<char> bad(static_cast<std::size_t>(n), 0);
+  std::vector<double> around;
+  Eigen::Index jumps = 0;
+  for (Eigen::Index i = 1; i < n; ++i) jumps += is_jump(x, speed, dt, max_jump, i);
+  if (jumps * 20 > n)
+    throw DataError(src, std::to_string(jumps) + " of " + std::to_string(n) +
+                             " position steps exceed what the speed allows; nothing to align");
+  for (Eigen::Index i = 1; i < n && jumps > 0; ++i) {
+    if (!is_jump(x, speed, dt, max_jump, i)) continue;
+    for (Eigen::Index j = std::max<Eigen::Index>(0, i - kGlitchRun);
+         j < std::min(n, i + kGlitchRun); ++j) {
+      around.clear();
+      for (Eigen::Index k = std::max<Eigen::Index>(0, j - kGlitchRun);
+           k <= std::min(n - 1, j + kGlitchRun); ++k)
+        around.push_back(x[k]);
+      auto mid = around.begin() + static_cast<std::ptrdiff_t>(around.size() / 2);
+      std::nth_element(around.begin(), mid, around.end());
+      // Half the jump: two neighbours that both pass differ by less than a jump plus the
+      // median's own motion, so a jump that remains is a step, not a glitch.
+      if (std::abs(x[j] - *mid) > 0.5 * max_jump) bad[static_cast<std::size_t>(j)] = 1;
+    }
+  }
+  Eigen::Index last_good = -1;
+  for (Eigen::Index i = 0; i <= n; ++i) {
+    if (i < n && bad[static_cast<std::size_t>(i)]) {
+      ++report.glitch_count;
+      if (report.glitches.size() < kGlitchesListed)
+        report.glitches.push_back({offset + i, start + static_cast<double>(i) * dt, x[i]});
+      continue;
+    }
+    if (i - last_good > 1) {  // bridge last_good+1 .. i-1
+      for (Eigen::Index k = last_good + 1; k < i; ++k)
+        x[k] = last_good < 0 ? x[std::min(i, n - 1)]
+               : i == n
+                   ? x[last_good]
+                   : x[last_good] + (x[i] - x[last_good]) * static_cast<double>(k - last_good) /
+                                        static_cast<double>(i - last_good);
+    }
+    last_good = i;
+  }
+  if (report.glitch_count * 2 > n)
+    throw DataError(src, "most position samples are glitches; nothing to align");
+  for (Eigen::Index i = 1; i < n; ++i)
+    if (is_jump(x, speed, dt, max_jump, i))
+      throw DataError(src, "position jumps by " + format_number(x[i] - x[i - 1]) + " m at sample " +
+                               std::to_string(offset + i) + " (" +
+                               format_number(start + static_cast<double>(i) * dt) +
+                               " s), more than the speed allows; not a glitch that can be bridged");
+  return x;
+}
+
+// The position at each frame's time minus `lag` samples (linear; held at both ends): the vehicle
+// and track respond to the rail with a lag (their phase at the correlated wavelengths), so the
+// ABA at time t belongs to the rail the axle was over at t - delay. A calibration constant of
+// the vehicle, like a sensor's latency.
+Eigen::VectorXd delayed(const Eigen::VectorXd& x, double lag) {
+  const Eigen::Index n = x.size();
+  Eigen::VectorXd out(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double u = std::clamp(static_cast<double>(i) - lag, 0.0, static_cast<double>(n - 1));
+    const auto k = std::min(static_cast<Eigen::Index>(u), n - 2);
+    const double f = u - static_cast<double>(k);
+    out[i] = (1 - f) * x[k] + f * x[k + 1];
+  }
+  return out;
+}
+
+// The contiguous frames from the first to the last whose position lies within `margin` of the
+// reference: only they can correlate, and they bound the distance grid by the reference.
+std::pair<Eigen::Index, Eigen::Index> frames_near(const Eigen::VectorXd& x, double lo, double hi,
+                                                  double margin) {
+  Eigen::Index first = -1, last = -1;
+  for (Eigen::Index i = 0; i < x.size(); ++i)
+    if (x[i] >= lo - margin && x[i] <= hi + margin) {
+      if (first < 0) first = i;
+      last = i;
+    }
+  return {first, last};
+}
+
+// Samples that move against the direction of travel (first to last): to_space drops them.
+Eigen::Index count_reversed(const Eigen::VectorXd& x) {
+  const double dir = x[x.size() - 1] >= x[0] ? 1 : -1;
+  double furthest = dir * x[0];
+  Eigen::Index count = 0;
+  for (Eigen::Index i = 1; i < x.size(); ++i) {
+    if (dir * x[i] < furthest) ++count;
+    furthest = std::max(furthest, dir * x[i]);
+  }
+  return count;
+}
+
 }  // namespace
 
 Signal align(const Signal& aba, const std::string& aba_src, const Signal& ref,
              const std::string& ref_src, const AlignOptions& o, AlignReport& report) {
   check_inputs(aba, aba_src, ref, ref_src);
+  if (!o.rigid) validate(o.drift);
+  if (!(o.max_jump > 0) || o.max_jump > 1e4) throw UsageError("--max-jump must lie in (0, 1e4] m");
+  if (!(std::abs(o.delay) <= 1)) throw UsageError("--delay must lie in [-1, 1] s");
   const std::vector<Pair> pairs = choose_pairs(aba.header, aba_src, ref.header, ref_src, o);
   const int pos_channel = find_channel(aba.header, o.position, aba_src);
   const double rate = aba.header.rate(), ref_rate = ref.header.rate(), h = 1.0 / ref_rate;
-  const Eigen::VectorXd position = aba.frames.col(pos_channel);
+  report = {};
+  report.mode = o.rigid ? "rigid" : "drift";
+  const auto names = aba.header.names();
+  const bool has_speed = std::find(names.begin(), names.end(), o.speed) != names.end();
+  const Eigen::VectorXd speed =
+      has_speed ? Eigen::VectorXd(aba.frames.col(find_channel(aba.header, o.speed, aba_src)))
+                : Eigen::VectorXd();
+  const double ref_lo = ref.header.start(), ref_hi = ref.header.axis(ref.frames.rows() - 1);
+  report.delay = o.delay;
+  // The frames near the reference (only they can correlate; this also bounds the distance grid
+  // by the reference), their position glitches bridged.
+  Eigen::VectorXd position = aba.frames.col(pos_channel);
+  const auto [near_first, near_last] = frames_near(position, ref_lo, ref_hi, 2 * o.max_shift);
+  if (near_first < 0)
+    throw DataError(ref_src + ": does not overlap the journey's positions (" +
+                    format_number(position.minCoeff()) + " to " +
+                    format_number(position.maxCoeff()) + " m)");
+  const Eigen::Index near_n = near_last - near_first + 1;
+  position.segment(near_first, near_n) =
+      clean_position(position.segment(near_first, near_n), has_speed ? &speed : nullptr, near_first,
+                     rate, aba.header.start(), o.max_jump, aba_src, report);
+  // The correlation pairs each ABA sample with the position it responds to; the output samples
+  // the reference at each frame's own position.
+  const Eigen::VectorXd responds_at = o.delay != 0 ? delayed(position, o.delay * rate) : position;
 
-  // Steps 1 and 2: double integration (drift-suppressed), then the reference's distance grid.
+  // Steps 1 and 2: double integration (drift-suppressed) of the whole journey, then the frames
+  // near the reference on the reference's distance grid.
   Eigen::MatrixXd displacement(aba.frames.rows(), static_cast<Eigen::Index>(pairs.size()));
   for (std::size_t p = 0; p < pairs.size(); ++p)
     displacement.col(static_cast<Eigen::Index>(p)) =
         dsp::integrate(aba.frames.col(pairs[p].aba), rate, Domain::time, {.times = 2});
+  report.frames_outside = aba.frames.rows() - near_n;
+  if (near_n < 16) throw DataError(aba_src + ": too few samples near the reference to align");
+  report.frames_reversed = count_reversed(position.segment(near_first, near_n));
   const dsp::SpaceSignal space = with_source(aba_src, [&] {
-    return dsp::to_space(position, displacement, {.spacing = h, .drop_reversals = true});
+    return dsp::to_space(responds_at.segment(near_first, near_n),
+                         displacement.middleRows(near_first, near_n),
+                         {.spacing = h, .drop_reversals = true});
   });
   // Step 3: the same wavelength band for both.
   if (!(o.wavelength_max > o.wavelength_min) || o.wavelength_min <= 2 * h)
@@ -127,7 +275,7 @@ Signal align(const Signal& aba, const std::string& aba_src, const Signal& ref,
       o.order, dsp::BandType::bandpass, {1.0 / o.wavelength_max, 1.0 / o.wavelength_min}, ref_rate);
   const Eigen::Index n = space.values.rows();
   const auto m = static_cast<Eigen::Index>(std::ceil(o.max_shift / h));
-  std::vector<Eigen::VectorXd> signals, windows;
+  std::vector<Eigen::VectorXd> signals, windows, bandlimited, refs;
   Eigen::Index i0 = 0;
   for (std::size_t p = 0; p < pairs.size(); ++p) {
     Eigen::VectorXd d =
@@ -141,7 +289,7 @@ Signal align(const Signal& aba, const std::string& aba_src, const Signal& ref,
     if (nominal + n + m < 0 || nominal - m >= ref.frames.rows())
       throw DataError(ref_src + ": does not overlap the journey's positions (" +
                       format_number(space.start) + " to " +
-                      format_number(space.start + (n - 1) * h) + " m)");
+                      format_number(space.start + static_cast<double>(n - 1) * h) + " m)");
     const Eigen::Index lo = std::clamp<Eigen::Index>(nominal - m, 0, ref.frames.rows() - 1),
                        hi = std::clamp<Eigen::Index>(nominal + n + m, 0, ref.frames.rows() - 1);
     const auto raw = ref.frames.col(pairs[p].ref).segment(lo, hi - lo + 1);
@@ -149,41 +297,58 @@ Signal align(const Signal& aba, const std::string& aba_src, const Signal& ref,
       throw DataError(ref_src + ": channel " + ref.header.names()[pairs[p].ref] +
                       " is flat over the journey's span; nothing to correlate");
     windows.push_back(reference_window(r, ref.header.start(), h, space.start, n, m, i0));
+    bandlimited.push_back(std::move(d));
+    refs.push_back(std::move(r));
   }
-  // Step 4: one shift from all pairs together, or one per pair.
+  // Step 4: one shift from all pairs together, or one per pair; in drift mode the curve through
+  // the local shifts, starting from it.
   const double delta = ref.header.start() + static_cast<double>(i0) * h - space.start;
+  auto subset = [](const std::vector<Eigen::VectorXd>& v, std::size_t first, std::size_t count) {
+    return std::vector<Eigen::VectorXd>(v.begin() + static_cast<std::ptrdiff_t>(first),
+                                        v.begin() + static_cast<std::ptrdiff_t>(first + count));
+  };
   auto estimate = [&](std::size_t first, std::size_t count) {
-    std::vector<Eigen::VectorXd> a(windows.begin() + first, windows.begin() + first + count),
-        b(signals.begin() + first, signals.begin() + first + count);
-    Shift s = estimate_shift(a, b, static_cast<int>(m));
+    Shift s = estimate_shift(subset(windows, first, count), subset(signals, first, count),
+                             static_cast<int>(m));
     if (s.at_limit)
       throw DataError(aba_src + ": the best shift lies at the --max-shift limit of " +
                       format_number(o.max_shift) + " m; the true shift may be larger");
-    return std::pair<Shift, double>{s, -(delta + s.lag * h)};
+    const double shift_m = -(delta + s.lag * h);
+    DriftResult drift;
+    if (!o.rigid)
+      drift = estimate_drift(subset(bandlimited, first, count), space.start,
+                             subset(refs, first, count), ref.header.start(), h, shift_m, o.drift);
+    return std::tuple<Shift, double, DriftResult>{s, shift_m, drift};
   };
-  report = {};
   const std::size_t groups = o.per_channel ? pairs.size() : 1;
   for (std::size_t g = 0; g < groups; ++g) {
-    auto [s, shift_m] = estimate(o.per_channel ? g : 0, o.per_channel ? 1 : pairs.size());
+    auto [s, shift_m, drift] = estimate(o.per_channel ? g : 0, o.per_channel ? 1 : pairs.size());
+    if (!o.rigid && !drift.resolved) {
+      report.mode = "rigid";
+      report.warnings.push_back("drift not resolved (" + drift.reason + "); the rigid shift of " +
+                                format_number(shift_m) + " m is applied");
+    }
     for (std::size_t p = 0; p < pairs.size(); ++p)
       if (!o.per_channel || p == g)
         report.pairs.push_back({aba.header.names()[pairs[p].aba], ref.header.names()[pairs[p].ref],
-                                pairs[p].out_name, shift_m, s});
+                                pairs[p].out_name, shift_m, s, drift});
   }
+  // A fallback on one group is a fallback on all: one journey gets one kind of correction.
+  if (report.mode == "rigid")
+    for (auto& p : report.pairs) p.drift.resolved = false;
   report.shift_m = report.pairs[0].shift_m;
   report.low_confidence =
       std::any_of(report.pairs.begin(), report.pairs.end(),
                   [](const PairReport& p) { return p.shift.confidence < kLowConfidence; });
 
-  // Steps 5 and 6: the shifted reference at every frame's position, trimmed, band-passed.
-  const double ref_lo = ref.header.start(), ref_hi = ref.header.axis(ref.frames.rows() - 1);
-  // The longest run of frames whose shifted positions all lie on the reference.
+  // Steps 5 and 6: the reference at every frame's corrected position, trimmed, band-passed.
+  // The longest run of frames whose corrected positions all lie on the reference.
   Eigen::Index first = -1, last = -1, run_start = -1;
   for (Eigen::Index i = 0; i <= position.size(); ++i) {
     bool inside = i < position.size();
     for (const auto& p : report.pairs) {
       if (!inside) break;
-      const double x = position[i] - p.shift_m;
+      const double x = position[i] - p.correction(position[i]);
       inside = x >= ref_lo && x <= ref_hi;
     }
     if (inside && run_start < 0) run_start = i;
@@ -194,6 +359,18 @@ Signal align(const Signal& aba, const std::string& aba_src, const Signal& ref,
   }
   if (first < 0) throw DataError(ref_src + ": the shifted reference does not overlap the journey");
   const Eigen::Index kept = last - first + 1;
+  // Frames dropped as reversals inside the kept span make the mapping doubtful.
+  if (count_reversed(position.segment(first, kept)) > 0) {
+    report.low_confidence = true;
+    report.warnings.push_back(std::to_string(count_reversed(position.segment(first, kept))) +
+                              " frames move backwards within the aligned span and were left out "
+                              "of the correlation");
+  }
+  if (report.glitch_count > 0)
+    report.warnings.push_back(std::to_string(report.glitch_count) +
+                              " position glitches bridged, the first at sample " +
+                              std::to_string(report.glitches[0].sample) + " (" +
+                              format_number(report.glitches[0].time) + " s)");
   const dsp::Sos time_band =
       dsp::design_butterworth(o.order, dsp::BandType::bandpass, {o.band_lo, o.band_hi}, rate);
   if (kept <= dsp::default_padlen(time_band))
@@ -202,7 +379,14 @@ Signal align(const Signal& aba, const std::string& aba_src, const Signal& ref,
   out.frames.leftCols(aba.frames.cols()) = aba.frames.middleRows(first, kept);
   for (std::size_t p = 0; p < pairs.size(); ++p) {
     const auto& pr = report.pairs[p];
-    Eigen::VectorXd at = position.segment(first, kept).array() - pr.shift_m;
+    Eigen::VectorXd correction(kept);
+    for (Eigen::Index i = 0; i < kept; ++i) correction[i] = pr.correction(position[first + i]);
+    if (p == 0) {
+      const double mean = correction.mean();
+      report.correction_rms = std::sqrt((correction.array() - mean).square().mean());
+      report.correction_p2p = correction.maxCoeff() - correction.minCoeff();
+    }
+    Eigen::VectorXd at = position.segment(first, kept) - correction;
     Eigen::VectorXd sampled =
         dsp::to_time(ref_lo, ref_rate, ref.frames.col(pairs[p].ref), at, dsp::Interp::linear);
     out.frames.col(aba.frames.cols() + static_cast<Eigen::Index>(p)) =
@@ -211,12 +395,39 @@ Signal align(const Signal& aba, const std::string& aba_src, const Signal& ref,
   }
   out.header.set_start(aba.header.axis(first));
   out.header.set("align_shift", format_number(report.shift_m));
+  out.header.set("align_mode", report.mode);
+  out.header.set("align_correction_rms", format_number(report.correction_rms));
   report.time_start = aba.header.axis(first);
   report.time_end = aba.header.axis(last);
   report.overlap_start = std::min(position[first], position[last]);
   report.overlap_end = std::max(position[first], position[last]);
   return out;
 }
+
+namespace {
+
+// The drift curve as rtw-align(1) documents it: every window, and the knots of the curve.
+void write_drift(std::ostream& out, const DriftResult& d) {
+  out << "{\"resolved\": " << (d.resolved ? "true" : "false")
+      << ", \"reason\": " << json::quote(d.reason)
+      << ", \"residual_rms_m\": " << json::number(d.residual_rms) << ", \"windows\": [";
+  for (std::size_t i = 0; i < d.windows.size(); ++i) {
+    const auto& w = d.windows[i];
+    out << (i ? ", " : "") << "{\"distance_m\": " << json::number(w.distance)
+        << ", \"shift_m\": " << json::number(w.shift) << ", \"peak\": " << json::number(w.peak)
+        << ", \"confidence\": " << json::number(w.confidence)
+        << ", \"accepted\": " << (w.accepted ? "true" : "false")
+        << ", \"reason\": " << json::quote(w.reason) << ", \"fitted_m\": " << json::number(w.fitted)
+        << "}";
+  }
+  out << "], \"curve\": {\"start_m\": " << json::number(d.curve.start)
+      << ", \"spacing_m\": " << json::number(d.curve.spacing) << ", \"values_m\": [";
+  for (std::size_t i = 0; i < d.curve.values.size(); ++i)
+    out << (i ? ", " : "") << json::number(d.curve.values[i]);
+  out << "]}}";
+}
+
+}  // namespace
 
 std::string AlignReport::json() const {
   std::ostringstream out;
@@ -228,7 +439,23 @@ std::string AlignReport::json() const {
       << ", \"overlap_end_m\": " << json::number(overlap_end)
       << ", \"overlap_start_s\": " << json::number(time_start)
       << ", \"overlap_end_s\": " << json::number(time_end)
-      << ", \"low_confidence\": " << (low_confidence ? "true" : "false") << ", \"pairs\": [";
+      << ", \"low_confidence\": " << (low_confidence ? "true" : "false")
+      << ", \"mode\": " << json::quote(mode) << ", \"delay_s\": " << json::number(delay)
+      << ", \"correction_rms_m\": " << json::number(correction_rms)
+      << ", \"correction_p2p_m\": " << json::number(correction_p2p)
+      << ", \"windows\": " << p0.drift.windows.size()
+      << ", \"windows_rejected\": " << p0.drift.rejected << ", \"warnings\": [";
+  for (std::size_t i = 0; i < warnings.size(); ++i)
+    out << (i ? ", " : "") << json::quote(warnings[i]);
+  out << "], \"position_glitches\": " << glitch_count << ", \"glitches\": [";
+  for (std::size_t i = 0; i < glitches.size(); ++i)
+    out << (i ? ", " : "") << "{\"sample\": " << glitches[i].sample
+        << ", \"time_s\": " << json::number(glitches[i].time)
+        << ", \"position_m\": " << json::number(glitches[i].position) << "}";
+  out << "], \"frames_outside_reference\": " << frames_outside
+      << ", \"frames_reversed\": " << frames_reversed << ", \"drift\": ";
+  write_drift(out, p0.drift);
+  out << ", \"pairs\": [";
   for (std::size_t i = 0; i < pairs.size(); ++i) {
     const auto& p = pairs[i];
     out << (i ? ", " : "") << "{\"channel\": " << json::quote(p.channel)
@@ -236,7 +463,12 @@ std::string AlignReport::json() const {
         << ", \"out_name\": " << json::quote(p.out_name)
         << ", \"shift_m\": " << json::number(p.shift_m)
         << ", \"peak\": " << json::number(p.shift.peak)
-        << ", \"confidence\": " << json::number(p.shift.confidence) << "}";
+        << ", \"confidence\": " << json::number(p.shift.confidence);
+    if (i > 0 && p.drift.windows.size() != p0.drift.windows.size()) {
+      out << ", \"drift\": ";
+      write_drift(out, p.drift);
+    }
+    out << "}";
   }
   out << "]}\n";
   return out.str();

@@ -47,6 +47,34 @@ Eigen::VectorXd cross_correlation(const Eigen::VectorXd& a, const Eigen::VectorX
   return c;
 }
 
+Eigen::VectorXd local_correlation(const Eigen::Ref<const Eigen::VectorXd>& a,
+                                  const Eigen::Ref<const Eigen::VectorXd>& b, int max_lag) {
+  const Eigen::Index n = b.size(), lags = 2 * static_cast<Eigen::Index>(max_lag) + 1;
+  if (n < 2 || a.size() != n + lags - 1)
+    throw std::invalid_argument("local_correlation: a needs b.size() + 2 max_lag samples");
+  const int size = cv::getOptimalDFTSize(static_cast<int>(a.size() + n));
+  auto spectrum = [size](const Eigen::Ref<const Eigen::VectorXd>& x) {
+    cv::Mat m = cv::Mat::zeros(1, size, CV_64F), s;
+    for (Eigen::Index i = 0; i < x.size(); ++i) m.at<double>(0, static_cast<int>(i)) = x[i];
+    cv::dft(m, s, cv::DFT_COMPLEX_OUTPUT);
+    return s;
+  };
+  cv::Mat A = spectrum(a), B = spectrum(b), C, r;
+  cv::mulSpectrums(A, B, C, 0, /*conjB=*/true);
+  cv::dft(C, r, cv::DFT_INVERSE | cv::DFT_REAL_OUTPUT | cv::DFT_SCALE);
+  // The energy of a under each lag from a running sum of squares.
+  Eigen::VectorXd cumulative(a.size() + 1);
+  cumulative[0] = 0;
+  for (Eigen::Index i = 0; i < a.size(); ++i) cumulative[i + 1] = cumulative[i] + a[i] * a[i];
+  const double nb = b.norm();
+  Eigen::VectorXd c(lags);
+  for (Eigen::Index k = 0; k < lags; ++k) {
+    const double na = std::sqrt(std::max(0.0, cumulative[k + n] - cumulative[k]));
+    c[k] = na > 0 && nb > 0 ? r.at<double>(0, static_cast<int>(k)) / (na * nb) : 0.0;
+  }
+  return c;
+}
+
 Shift estimate_shift(const std::vector<Eigen::VectorXd>& signals,
                      const std::vector<Eigen::VectorXd>& references, int max_lag) {
   if (signals.empty() || signals.size() != references.size())
@@ -56,6 +84,10 @@ Shift estimate_shift(const std::vector<Eigen::VectorXd>& signals,
     c += cross_correlation(signals[i], references[i], max_lag);
   c /= static_cast<double>(signals.size());
 
+  return find_peak(c, max_lag);
+}
+
+Shift find_peak(const Eigen::VectorXd& c, int max_lag) {
   Shift s;
   Eigen::Index peak = 0;
   c.maxCoeff(&peak);

@@ -5,6 +5,7 @@
 #include <memory>
 #include <string>
 
+#include "rtw/align/drift.hpp"
 #include "rtw/align/xcorr.hpp"
 #include "rtw/stage/stage.hpp"
 #include "rtw/stream/stream.hpp"
@@ -21,12 +22,26 @@ struct AlignOptions {
   double band_lo = 1, band_hi = 1000;               // time-domain band-pass of the result (Hz)
   int order = 2;                                    // Butterworth order of both filters
   bool per_channel = false;                         // one shift per channel pair
+  bool rigid = false;                               // the paper's single shift only, no drift curve
+  DriftOptions drift;                               // the drift mode's windows and curve
+  double delay = 0;             // s: the ABA lags the rail under the axle by this (calibrated)
+  double max_jump = 1;          // m: a position step the speed channel cannot explain is a glitch
+  std::string speed = "speed";  // speed channel (m/s) bounding each step, if the stream has it
+};
+
+// A position sample that jumps away from its neighbours, bridged by linear interpolation.
+struct Glitch {
+  Eigen::Index sample = 0;
+  double time = 0, position = 0;  // s, m (the reported value)
 };
 
 struct PairReport {
   std::string channel, ref_channel, out_name;
-  double shift_m = 0;
+  double shift_m = 0;  // the rigid shift (drift mode: its starting point)
   Shift shift;
+  DriftResult drift;  // drift mode: windows and curve (drift.resolved: the curve was applied)
+  // The correction applied at reported position x: the curve, or the rigid shift.
+  double correction(double x) const { return drift.resolved ? drift.curve(x) : shift_m; }
 };
 
 struct AlignReport {
@@ -35,6 +50,15 @@ struct AlignReport {
   double overlap_start = 0, overlap_end = 0;  // positions (m) of the kept span
   double time_start = 0, time_end = 0;        // times (s) of the kept span
   bool low_confidence = false;
+  std::string mode = "drift";         // "drift" or "rigid" (what was applied)
+  double correction_rms = 0;          // m: RMS of the correction about its mean, kept frames
+  double correction_p2p = 0;          // m: peak-to-peak of the correction, kept frames
+  std::vector<std::string> warnings;  // also printed by rtw-align
+  std::vector<Glitch> glitches;       // position glitches bridged (first 100)
+  Eigen::Index glitch_count = 0;
+  Eigen::Index frames_outside = 0;   // frames far beyond the reference, not correlated
+  double delay = 0;                  // s: as given
+  Eigen::Index frames_reversed = 0;  // frames moving backwards, dropped from the mapping
   std::string json() const;
 };
 

@@ -30,4 +30,16 @@ inline constexpr double kLowConfidence = 1.5;
 Shift estimate_shift(const std::vector<Eigen::VectorXd>& signals,
                      const std::vector<Eigen::VectorXd>& references, int max_lag);
 
+// Windowed normalised cross-correlation: for lags k = -max_lag..max_lag (element k + max_lag),
+// c(k) = sum_n b[n] a[n + max_lag + k] / (|b| |a[k + max_lag .. k + max_lag + len(b))|), so each
+// lag is normalised by the reference samples it covers (a has b.size() + 2 max_lag samples).
+// Used on band-passed signals, whose means are zero: no mean is removed. Computed with one DFT.
+Eigen::VectorXd local_correlation(const Eigen::Ref<const Eigen::VectorXd>& a,
+                                  const Eigen::Ref<const Eigen::VectorXd>& b, int max_lag);
+
+// The peak of a correlation curve over lags -max_lag..max_lag (c.size() = 2 max_lag + 1), refined
+// by a parabola through the three samples around it, with its distinctness (next_peak,
+// confidence) as in estimate_shift.
+Shift find_peak(const Eigen::VectorXd& c, int max_lag);
+
 }  // namespace rtw::align

@@ -1,0 +1,96 @@
+#!/usr/bin/python3
+"""Residual position error and profile error of rtw-align on an rtw-synth data set.
+
+For every journey: the corrected position of each aligned frame (its reported position minus the
+correction in the --report JSON: the drift curve, or the rigid shift) against the true position
+in truth/journey_NN.rtw at the same time, in the trolley's frame (the trolley's own offset,
+truth/parameters.csv, is part of the reference's positions and no alignment can see it); and
+the aligned trolley profile (profile_left and profile_right) against the true profile taken
+through the study's chain (data/Makefile's truth/NN.rtw), over the aligned frames.
+
+  tools/dev/align_accuracy.py --synth data/work/synth --aligned data/work/aligned \\
+      --truth data/work/truth [--journeys 01,02] [--json out.json]
+"""
+import argparse, csv, json, os, sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "python"))
+import rtwstream  # noqa: E402
+
+
+def header_dict(h):
+    return {k: v for k, v in h}
+
+
+def axis(h, n):
+    d = header_dict(h)
+    return float(d.get("start", 0)) + np.arange(n) / float(d["rate"])
+
+
+def correction(report, x):
+    if report.get("mode") != "drift":
+        return np.full_like(x, report["shift_m"])
+    c = report["drift"]["curve"]
+    knots = c["start_m"] + c["spacing_m"] * np.arange(len(c["values_m"]))
+    return np.interp(x, knots, c["values_m"])  # constant beyond both ends, as DriftCurve
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--synth", required=True)
+    ap.add_argument("--aligned", required=True)
+    ap.add_argument("--truth", help="the truth chain's NN.rtw (profile scores need it)")
+    ap.add_argument("--journeys", help="comma-separated journey numbers (default all)")
+    ap.add_argument("--json")
+    a = ap.parse_args()
+    with open(os.path.join(a.synth, "manifest.csv")) as f:
+        manifest = list(csv.DictReader(f))
+    with open(os.path.join(a.synth, "truth", "parameters.csv")) as f:
+        trolley = next(float(r[1]) for r in csv.reader(f) if r and r[0] == "trolley_offset")
+    wanted = set(a.journeys.split(",")) if a.journeys else None
+    rows = []
+    for m in manifest:
+        j = m["journey"]
+        if wanted and j not in wanted:
+            continue
+        with open(os.path.join(a.aligned, j + ".json")) as f:
+            report = json.load(f)
+        h, d = rtwstream.read(os.path.join(a.aligned, j + ".rtw"))
+        names = header_dict(h)["names"].split()
+        t = axis(h, len(d))
+        x = d[:, names.index("position")].astype(float)
+        th, td = rtwstream.read(os.path.join(a.synth, "truth", "journey_%s.rtw" % j))
+        tnames = header_dict(th)["names"].split()
+        true_x = np.interp(t, axis(th, len(td)), td[:, tnames.index("position")])
+        # The reference at position p shows the rail at p + trolley offset.
+        err = x - correction(report, x) + trolley - true_x
+        row = {"journey": j, "split": m["split"], "direction": m["direction"],
+               "mode": report.get("mode", "rigid"),
+               "position_rms_mm": 1e3 * float(np.sqrt(np.mean(err ** 2))),
+               "position_mean_mm": 1e3 * float(np.mean(err)),
+               "position_p2p_mm": 1e3 * float(err.max() - err.min())}
+        if a.truth:
+            gh, gd = rtwstream.read(os.path.join(a.truth, j + ".rtw"))
+            gnames = header_dict(gh)["names"].split()
+            gt = axis(gh, len(gd))
+            for side in ("left", "right"):
+                ref = d[:, names.index("profile_" + side)].astype(float)
+                tru = np.interp(t, gt, gd[:, gnames.index("profile_" + side)])
+                row["profile_%s_rms_mm" % side] = 1e3 * float(np.sqrt(np.mean((ref - tru) ** 2)))
+        rows.append(row)
+    keys = list(rows[0].keys())
+    print(" ".join(keys))
+    for r in rows:
+        print(" ".join("%.2f" % v if isinstance(v, float) else str(v) for v in (r[k] for k in keys)))
+    worst = max(r["position_rms_mm"] for r in rows)
+    print("worst position RMS %.2f mm" % worst)
+    if a.truth:
+        print("worst profile RMS %.4f mm" % max(max(r["profile_left_rms_mm"], r["profile_right_rms_mm"]) for r in rows))
+    if a.json:
+        with open(a.json, "w") as f:
+            json.dump(rows, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()
