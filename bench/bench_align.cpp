@@ -46,17 +46,32 @@ Case make_case() {
   return c;
 }
 
+// The paper's single shift (--rigid).
 void BM_Align1km(benchmark::State& state) {
   static const Case c = make_case();
   for (auto _ : state) {
     rtw::align::AlignReport report;
-    auto out = rtw::align::align(c.aba, "aba", c.reference, "ref", {}, report);
+    auto out = rtw::align::align(c.aba, "aba", c.reference, "ref", {.rigid = true}, report);
     benchmark::DoNotOptimize(out.frames.data());
     if (std::abs(report.shift_m - 1.7) > 1e-3) state.SkipWithError("wrong shift");
   }
   state.counters["journey_samples"] = static_cast<double>(c.aba.frames.rows());
 }
 BENCHMARK(BM_Align1km)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+
+// The default drift mode: the rigid shift, then about 1000 windows in three passes and the curve.
+void BM_AlignDrift1km(benchmark::State& state) {
+  static const Case c = make_case();
+  for (auto _ : state) {
+    rtw::align::AlignReport report;
+    auto out = rtw::align::align(c.aba, "aba", c.reference, "ref", {}, report);
+    benchmark::DoNotOptimize(out.frames.data());
+    if (report.mode != "drift" || report.correction_rms > 1e-3)
+      state.SkipWithError("drift not resolved or a correction the data do not need");
+  }
+  state.counters["journey_samples"] = static_cast<double>(c.aba.frames.rows());
+}
+BENCHMARK(BM_AlignDrift1km)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
 }  // namespace
 

@@ -55,7 +55,7 @@ struct Options {
     p.option("drift-knots", &align.drift.knots, "M",
              "drift: knot spacing of the curve (default 2)");
     p.option("drift-curvature", &align.drift.curvature, "PER_M",
-             "drift: curvature scale of the smoothness penalty (default 1e-4)");
+             "drift: curvature scale of the smoothness penalty (default 0: by cross-validation)");
     p.option("max-jump", &align.max_jump, "M",
              "position step beyond the speed's reach that marks a glitch (default 1)");
     p.option("report", &report, "FILE", "write the shift, correlation and confidence as JSON");

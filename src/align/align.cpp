@@ -410,7 +410,8 @@ namespace {
 void write_drift(std::ostream& out, const DriftResult& d) {
   out << "{\"resolved\": " << (d.resolved ? "true" : "false")
       << ", \"reason\": " << json::quote(d.reason)
-      << ", \"residual_rms_m\": " << json::number(d.residual_rms) << ", \"windows\": [";
+      << ", \"residual_rms_m\": " << json::number(d.residual_rms)
+      << ", \"curvature_per_m\": " << json::number(d.curvature) << ", \"windows\": [";
   for (std::size_t i = 0; i < d.windows.size(); ++i) {
     const auto& w = d.windows[i];
     out << (i ? ", " : "") << "{\"distance_m\": " << json::number(w.distance)

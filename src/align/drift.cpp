@@ -4,8 +4,12 @@
 // out, and a journey where too few windows remain is reported as unresolved.
 #include <ceres/ceres.h>
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <optional>
+#include <thread>
 
 #include "rtw/align/drift.hpp"
 #include "rtw/align/xcorr.hpp"
@@ -35,10 +39,58 @@ struct SmoothResidual {
   }
 };
 
+// Threads for the windows (the machine this is measured on has two cores).
+constexpr std::size_t kThreads = 2;
+
 // The scale of a local shift's error the Huber loss treats as ordinary (m).
 constexpr double kShiftNoise = 0.003;
 
-void fit_curve(const std::vector<DriftWindow>& windows, const DriftOptions& o, DriftCurve& curve) {
+// The knot pair and weight of a window at `distance`.
+std::pair<std::size_t, double> locate(const DriftCurve& curve, double distance) {
+  const double u = std::clamp((distance - curve.start) / curve.spacing, 0.0,
+                              static_cast<double>(curve.values.size() - 1));
+  const auto k = std::min(static_cast<std::size_t>(u), curve.values.size() - 2);
+  return {k, u - static_cast<double>(k)};
+}
+
+// The curvature scale chosen by generalised cross-validation (Craven and Wahba 1979) of the
+// linear penalised fit, on every stride-th accepted window so that the local shifts it sees do
+// not share samples (overlapping windows have correlated errors, which GCV would follow).
+double gcv_curvature(const std::vector<DriftWindow>& windows, const DriftCurve& curve,
+                     std::size_t stride) {
+  std::vector<const DriftWindow*> used;
+  for (std::size_t i = 0; i < windows.size(); i += stride)
+    if (windows[i].accepted) used.push_back(&windows[i]);
+  const auto m = static_cast<Eigen::Index>(used.size());
+  const auto K = static_cast<Eigen::Index>(curve.values.size());
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(m, K),
+                  D = Eigen::MatrixXd::Zero(std::max<Eigen::Index>(K - 2, 0), K);
+  Eigen::VectorXd s(m);
+  for (Eigen::Index i = 0; i < m; ++i) {
+    auto [k, w] = locate(curve, used[static_cast<std::size_t>(i)]->distance);
+    A(i, static_cast<Eigen::Index>(k)) = 1 - w;
+    A(i, static_cast<Eigen::Index>(k) + 1) = w;
+    s[i] = used[static_cast<std::size_t>(i)]->shift;
+  }
+  const double k2 = curve.spacing * curve.spacing;
+  for (Eigen::Index k = 0; k + 2 < K; ++k)
+    D(k, k) = 1 / k2, D(k, k + 1) = -2 / k2, D(k, k + 2) = 1 / k2;
+  double best = 1e-4, best_score = std::numeric_limits<double>::infinity();
+  for (double kappa : {1e-5, 3e-5, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2}) {
+    const double lambda = kShiftNoise * kShiftNoise / (kappa * kappa);
+    const Eigen::MatrixXd M = A.transpose() * A + lambda * D.transpose() * D;
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(M);
+    const Eigen::MatrixXd H = A * ldlt.solve(A.transpose());
+    const double dof = static_cast<double>(m) - H.trace();
+    if (!(dof > 1)) continue;
+    const double score = static_cast<double>(m) * (s - H * s).squaredNorm() / (dof * dof);
+    if (score < best_score) best_score = score, best = kappa;
+  }
+  return best;
+}
+
+void fit_curve(const std::vector<DriftWindow>& windows, const DriftOptions& o, DriftCurve& curve,
+               double curvature) {
   ceres::Problem problem;
   std::vector<double>& v = curve.values;
   for (double& x : v) problem.AddParameterBlock(&x, 1);
@@ -54,7 +106,8 @@ void fit_curve(const std::vector<DriftWindow>& windows, const DriftOptions& o, D
   }
   // Penalty (c[k-1] - 2 c[k] + c[k+1]) / K^2 / curvature: one unit where the curve bends by the
   // allowed curvature, as a data residual is one unit at the shift noise.
-  const double weight = 1.0 / (o.curvature * curve.spacing * curve.spacing);
+  (void)o;
+  const double weight = 1.0 / (curvature * curve.spacing * curve.spacing);
   for (std::size_t k = 1; k + 1 < v.size(); ++k)
     problem.AddResidualBlock(
         new ceres::AutoDiffCostFunction<SmoothResidual, 1, 1, 1, 1>(new SmoothResidual{weight}),
@@ -104,29 +157,44 @@ std::vector<DriftWindow> local_shifts(const std::vector<Eigen::VectorXd>& signal
     }
     warped.push_back(std::move(u));
   }
+  // The windows are independent: split them over up to kThreads threads, each its own range.
+  std::vector<Eigen::Index> starts;
+  for (Eigen::Index j0 = 0; j0 + N <= n; j0 += hop) starts.push_back(j0);
+  std::vector<std::optional<DriftWindow>> found(starts.size());
+  auto work = [&](std::size_t lo, std::size_t hi) {
+    for (std::size_t k = lo; k < hi; ++k) {
+      const Eigen::Index j0 = starts[k];
+      bool inside = true;
+      for (const auto& u : warped) inside = inside && u.segment(j0, N + 2 * L).allFinite();
+      if (!inside) continue;  // the reference does not cover this window
+      Eigen::VectorXd c = Eigen::VectorXd::Zero(2 * L + 1);
+      for (std::size_t p = 0; p < signals.size(); ++p)
+        c += local_correlation(warped[p].segment(j0, N + 2 * L), signals[p].segment(j0, N),
+                               static_cast<int>(L));
+      c /= static_cast<double>(signals.size());
+      const Shift s = find_peak(c, static_cast<int>(L));
+      DriftWindow w;
+      w.distance = x0 + (static_cast<double>(j0) + 0.5 * static_cast<double>(N - 1)) * h;
+      w.shift = curve(w.distance) - s.lag * h;
+      w.peak = s.peak;
+      w.confidence = s.confidence;
+      w.reason = s.at_limit                      ? "at limit"
+                 : s.peak < o.min_peak           ? "low peak"
+                 : s.confidence < kLowConfidence ? "low confidence"
+                                                 : "";
+      w.accepted = w.reason.empty();
+      found[k] = w;
+    }
+  };
+  const std::size_t threads = std::clamp<std::size_t>(starts.size() / 64, 1, kThreads);
+  std::vector<std::thread> pool;
+  for (std::size_t t = 1; t < threads; ++t)
+    pool.emplace_back(work, starts.size() * t / threads, starts.size() * (t + 1) / threads);
+  work(0, starts.size() / threads);
+  for (auto& t : pool) t.join();
   std::vector<DriftWindow> out;
-  for (Eigen::Index j0 = 0; j0 + N <= n; j0 += hop) {
-    bool inside = true;
-    for (const auto& u : warped) inside = inside && u.segment(j0, N + 2 * L).allFinite();
-    if (!inside) continue;  // the reference does not cover this window
-    Eigen::VectorXd c = Eigen::VectorXd::Zero(2 * L + 1);
-    for (std::size_t p = 0; p < signals.size(); ++p)
-      c += local_correlation(warped[p].segment(j0, N + 2 * L), signals[p].segment(j0, N),
-                             static_cast<int>(L));
-    c /= static_cast<double>(signals.size());
-    const Shift s = find_peak(c, static_cast<int>(L));
-    DriftWindow w;
-    w.distance = x0 + (static_cast<double>(j0) + 0.5 * static_cast<double>(N - 1)) * h;
-    w.shift = curve(w.distance) - s.lag * h;
-    w.peak = s.peak;
-    w.confidence = s.confidence;
-    w.reason = s.at_limit                      ? "at limit"
-               : s.peak < o.min_peak           ? "low peak"
-               : s.confidence < kLowConfidence ? "low confidence"
-                                               : "";
-    w.accepted = w.reason.empty();
-    out.push_back(w);
-  }
+  for (auto& w : found)
+    if (w) out.push_back(std::move(*w));
   return out;
 }
 
@@ -175,7 +243,8 @@ void validate(const DriftOptions& o) {
   check(o.search > 0 && o.search <= 5, "--drift-search must lie in (0, 5] m");
   check(o.refine > 0 && o.refine <= o.search, "--drift-refine must lie in (0, search] m");
   check(o.knots >= 0.1 && o.knots <= 1000, "--drift-knots must lie in [0.1, 1000] m");
-  check(o.curvature > 0 && o.curvature <= 10, "--drift-curvature must lie in (0, 10] 1/m");
+  check(o.curvature >= 0 && o.curvature <= 10,
+        "--drift-curvature must lie in [0, 10] 1/m (0: chosen by cross-validation)");
 }
 
 DriftResult estimate_drift(const std::vector<Eigen::VectorXd>& signals, double x0,
@@ -209,8 +278,13 @@ DriftResult estimate_drift(const std::vector<Eigen::VectorXd>& signals, double x
       return result;
     }
     DriftCurve fitted = curve;
-    fit_curve(windows, o, fitted);
-    if (reject_inconsistent(windows, fitted, o) > 0) fit_curve(windows, o, fitted);
+    const auto stride = static_cast<std::size_t>(std::max(1.0, std::round(o.window / o.hop)));
+    result.curvature = o.curvature > 0 ? o.curvature : gcv_curvature(windows, curve, stride);
+    fit_curve(windows, o, fitted, result.curvature);
+    if (reject_inconsistent(windows, fitted, o) > 0) {
+      if (!(o.curvature > 0)) result.curvature = gcv_curvature(windows, curve, stride);
+      fit_curve(windows, o, fitted, result.curvature);
+    }
     result.windows = windows;
     result.rejected = static_cast<int>(windows.size()) - static_cast<int>(accepted());
     if (static_cast<double>(accepted()) < o.min_accepted * static_cast<double>(windows.size())) {

@@ -56,7 +56,7 @@ Eigen::VectorXd local_correlation(const Eigen::Ref<const Eigen::VectorXd>& a,
   auto spectrum = [size](const Eigen::Ref<const Eigen::VectorXd>& x) {
     cv::Mat m = cv::Mat::zeros(1, size, CV_64F), s;
     for (Eigen::Index i = 0; i < x.size(); ++i) m.at<double>(0, static_cast<int>(i)) = x[i];
-    cv::dft(m, s, cv::DFT_COMPLEX_OUTPUT);
+    cv::dft(m, s);  // real input: the packed (CCS) spectrum, half the work of a complex one
     return s;
   };
   cv::Mat A = spectrum(a), B = spectrum(b), C, r;

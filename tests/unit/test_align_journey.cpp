@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
+#include <memory>
 #include <random>
 
 #include "rtw/align/align.hpp"
@@ -22,11 +24,15 @@ struct Journey {
   std::vector<double> true_position;
 };
 
+// The reported position's error at true position x, distance s travelled.
+using Drift = std::function<double(double x, double s)>;
+
 // A journey at about `speed` m/s over [x0, x0 +- length], with a slow speed fluctuation, whose
-// reported position is the true one plus `shift`.
-Journey make_journey(double shift, bool decreasing, double noise, unsigned seed) {
+// reported position is the true one plus `shift` plus `drift`.
+Journey make_journey(double shift, bool decreasing, double noise, unsigned seed,
+                     const Drift& drift = nullptr, double length = 50) {
   Rail left(seed), right(seed + 100);
-  const double rate = 2667, speed = 4.7, x0 = 150, length = 50;
+  const double rate = 2667, speed = 4.7, x0 = 150;
   const double duration = length / speed;
   const auto n = static_cast<Eigen::Index>(duration * rate);
   std::mt19937 rng(seed);
@@ -45,10 +51,10 @@ Journey make_journey(double shift, bool decreasing, double noise, unsigned seed)
     int c = 0;
     for (const Rail* r : {&left, &right})
       j.aba.frames(i, c++) = r->height(x, 2) * v * v + r->height(x, 1) * acc + noise * g(rng);
-    j.aba.frames(i, 2) = x + shift;
+    j.aba.frames(i, 2) = x + shift + (drift ? drift(x, std::abs(x - x0)) : 0.0);
   }
   const double ref_start = 10.0007, spacing = 0.002;  // the trolley's grid is off the k*h grid
-  const auto m = static_cast<Eigen::Index>(300 / spacing);
+  const auto m = static_cast<Eigen::Index>(400 / spacing);
   j.reference.header = Header::make(2, Domain::space, 500);
   j.reference.header.set_start(ref_start);
   j.reference.header.set_channels({"profile_left", "profile_right"}, {"m", "m"});
@@ -103,6 +109,141 @@ TEST(Align, AlignedProfileFollowsTheTrueProfileAtEachFrame) {
     truth[i] = left.height(j.true_position[first + i]);
   Eigen::VectorXd tc = truth.array() - truth.mean(), gc = got.array() - got.mean();
   EXPECT_GT(tc.dot(gc) / (tc.norm() * gc.norm()), 0.99);
+}
+
+// The residual position error of the aligned frames: reported position minus the applied
+// correction against the true position, RMS and largest, over the frames rtw-align kept.
+struct Residual {
+  double rms = 0, max = 0;
+};
+Residual residual(const Journey& j, const Signal& out, const AlignReport& r) {
+  const auto first = static_cast<Eigen::Index>(
+      std::llround((out.header.start() - j.aba.header.start()) * j.aba.header.rate()));
+  double sum = 0, worst = 0;
+  for (Eigen::Index i = 0; i < out.frames.rows(); ++i) {
+    const double x = out.frames(i, 2);
+    const double e = x - r.pairs[0].correction(x) - j.true_position[first + i];
+    sum += e * e;
+    worst = std::max(worst, std::abs(e));
+  }
+  return {std::sqrt(sum / static_cast<double>(out.frames.rows())), worst};
+}
+
+struct DriftCase {
+  const char* name;
+  Drift drift;
+  double rms_bound, max_bound;  // m
+};
+
+// A random walk of the position error: steps of 1 cm per metre, interpolated linearly.
+Drift random_walk(unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> g(0, 0.01);
+  auto nodes = std::make_shared<std::vector<double>>(1, 0.0);
+  for (int i = 0; i < 200; ++i) nodes->push_back(nodes->back() + g(rng));
+  return [nodes](double, double s) {
+    const auto k = std::min<std::size_t>(static_cast<std::size_t>(s), nodes->size() - 2);
+    const double f = s - static_cast<double>(k);
+    return (1 - f) * (*nodes)[k] + f * (*nodes)[k + 1];
+  };
+}
+
+const DriftCase kDrifts[] = {
+    {"scale", [](double, double s) { return 0.005 * s; }, 0.006, 0.02},
+    {"sine", [](double, double s) { return 0.2 * std::sin(2 * M_PI * s / 50); }, 0.02, 0.05},
+    {"walk", random_walk(11), 0.012, 0.06},
+    {"mix",
+     [](double x, double s) {
+       static const Drift walk = random_walk(12);
+       return 0.005 * s + 0.1 * std::sin(2 * M_PI * s / 60) + walk(x, s);
+     },
+     0.015, 0.05},
+};
+
+class KnownDrift : public ::testing::TestWithParam<std::tuple<int, bool>> {};
+
+TEST_P(KnownDrift, FollowedWithinTheStatedBoundsWhereRigidCannot) {
+  const auto [index, decreasing] = GetParam();
+  const DriftCase& c = kDrifts[index];
+  Journey j = make_journey(1.3, decreasing, 0.5, 20 + static_cast<unsigned>(index), c.drift, 80);
+  AlignReport drift_report, rigid_report;
+  Signal drift_out = align(j.aba, "aba", j.reference, "ref", {}, drift_report);
+  Signal rigid_out = align(j.aba, "aba", j.reference, "ref", {.rigid = true}, rigid_report);
+  const Residual d = residual(j, drift_out, drift_report), r = residual(j, rigid_out, rigid_report);
+  EXPECT_EQ(drift_report.mode, "drift") << c.name;
+  EXPECT_TRUE(drift_report.warnings.empty()) << c.name;
+  EXPECT_LT(d.rms, c.rms_bound) << c.name << " rigid " << r.rms;
+  EXPECT_LT(d.max, c.max_bound) << c.name;
+  EXPECT_LT(d.rms, 0.5 * r.rms) << c.name;
+  EXPECT_GT(drift_report.correction_rms, 0.5 * r.rms) << c.name;
+  EXPECT_EQ(rigid_report.mode, "rigid");
+  EXPECT_EQ(drift_out.header.get("align_mode").value_or(""), "drift");
+}
+
+INSTANTIATE_TEST_SUITE_P(Drifts, KnownDrift,
+                         ::testing::Combine(::testing::Range(0, 4), ::testing::Bool()));
+
+TEST(Align, UnresolvableDriftFallsBackToRigidWithAWarning) {
+  // ABA of pure noise: the rigid shift is doubtful, and no window correlates.
+  Journey j = make_journey(1.0, false, 0.0, 30);
+  std::mt19937 rng(5);
+  std::normal_distribution<double> g(0, 1);
+  for (Eigen::Index i = 0; i < j.aba.frames.rows(); ++i)
+    j.aba.frames(i, 0) = g(rng), j.aba.frames(i, 1) = g(rng);
+  AlignReport r;
+  try {
+    Signal out = align(j.aba, "aba", j.reference, "ref", {}, r);
+    EXPECT_EQ(r.mode, "rigid");
+    ASSERT_FALSE(r.warnings.empty());
+    EXPECT_NE(r.warnings[0].find("drift not resolved"), std::string::npos);
+    EXPECT_EQ(out.header.get("align_mode").value_or(""), "rigid");
+    EXPECT_NE(r.json().find("\"resolved\": false"), std::string::npos);
+  } catch (const DataError& e) {  // the rigid shift itself at the search limit: also refused
+    EXPECT_NE(std::string(e.what()).find("--max-shift"), std::string::npos);
+  }
+}
+
+TEST(Align, TooShortForWindowsFallsBackToRigid) {
+  Journey j = make_journey(0.7, false, 0, 31);
+  AlignReport r;
+  AlignOptions o;
+  o.drift.window = 20;  // a 50 m journey has fewer than 4 windows of 20 m within the reference
+  o.drift.hop = 20;
+  align(j.aba, "aba", j.reference, "ref", o, r);
+  EXPECT_EQ(r.mode, "rigid");
+  EXPECT_NEAR(r.shift_m, 0.7, 1e-3);
+  ASSERT_FALSE(r.warnings.empty());
+  EXPECT_NE(r.warnings[0].find("too short"), std::string::npos);
+}
+
+TEST(Align, PositionGlitchesAreBridgedAndReported) {
+  for (double glitch : {1e3, 1e5}) {
+    Journey j = make_journey(-1.383, false, 0, 32);
+    const Eigen::Index at = j.aba.frames.rows() / 3;
+    j.aba.frames(at, 2) += glitch;
+    AlignReport r;
+    Signal out = align(j.aba, "aba", j.reference, "ref", {.rigid = true}, r);
+    EXPECT_NEAR(r.shift_m, -1.383, 1e-3) << glitch;
+    EXPECT_EQ(r.glitch_count, 1) << glitch;
+    ASSERT_EQ(r.glitches.size(), 1u);
+    EXPECT_EQ(r.glitches[0].sample, at);
+    EXPECT_GT(out.frames.rows(), j.aba.frames.rows() * 9 / 10) << glitch;
+    EXPECT_NE(r.json().find("\"position_glitches\": 1"), std::string::npos);
+  }
+}
+
+TEST(Align, AStepTheSpeedCannotExplainIsRefused) {
+  Journey j = make_journey(1, false, 0, 33);
+  for (Eigen::Index i = j.aba.frames.rows() / 2; i < j.aba.frames.rows(); ++i)
+    j.aba.frames(i, 2) += 30;
+  AlignReport r;
+  try {
+    align(j.aba, "aba", j.reference, "ref", {}, r);
+    ADD_FAILURE() << "accepted";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("position jumps by 30 m at sample"), std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(Align, ErrorsNameTheProblem) {

@@ -17,7 +17,7 @@ struct DriftOptions {
   double search = 1;          // m: largest local shift searched about the rigid shift (first pass)
   double refine = 0.1;        // m: searched about the curve in the later passes
   double knots = 2;           // m: knot spacing of the piecewise-linear curve
-  double curvature = 1e-4;    // 1/m: scale of the curvature the smoothness penalty allows
+  double curvature = 0;  // 1/m: curvature scale the smoothness penalty allows; 0: by GCV
   double min_peak = 0.3;      // windows whose correlation peak is lower are rejected
   double tolerance = 0.01;    // m: windows further from the curve (and 4 robust sigma) are rejected
   double min_accepted = 0.5;  // fraction of accepted windows below which the drift is unresolved
@@ -48,6 +48,7 @@ struct DriftResult {
   std::string reason;  // why unresolved
   int rejected = 0;
   double residual_rms = 0;  // m: accepted windows about the curve
+  double curvature = 0;     // 1/m: the smoothness used (given, or chosen by GCV)
 };
 
 // The drift of signals (grid x0 + j h, reported positions) against references (grid ref0 + i h)
