@@ -39,12 +39,7 @@ int main(int argc, char** argv) {
     rtw::StreamReader a(in_a), b(in_b);
     std::vector<rtw::ChannelPair> pairs;
     auto index = [](const rtw::StreamReader& r, const std::string& name) {
-      try {
-        return r.header().channel_index(name);
-      } catch (rtw::DataError& e) {
-        e.set_source(r.source());
-        throw;
-      }
+      return rtw::with_source(r.source(), [&] { return r.header().channel_index(name); });
     };
     if (!o.channel.empty())
       pairs.push_back({index(a, o.channel), index(b, o.channel)});

@@ -7,7 +7,8 @@ namespace {
 
 const char* kUsage =
     "Usage: rtw-plot -o FIG.png [--title T] [--range A B] SERIES... [--panel SERIES...]...\n"
-    "Draws each SERIES, FILE:CHANNEL[:label], as a line over time (s) or distance (m); profiles\n"
+    "Draws each SERIES, FILE:CHANNEL[:label] (FILE - is standard input, read once for all\n"
+    "its series), as a line over time (s) or distance (m); profiles\n"
     "(unit m) are shown in mm. --panel starts a new panel below, sharing the x axis. Long\n"
     "signals are drawn as their min/max envelope per pixel column, so short defects show.\n";
 
@@ -52,11 +53,12 @@ int main(int argc, char** argv) {
     std::vector<rtw::plot::SeriesSpec> specs;
     for (const auto& s : o.series) specs.push_back(rtw::plot::parse_series(s));
     rtw::plot::Figure figure{o.title, o.range, {{}}, o.width, o.panel_height};
+    std::vector<rtw::plot::Trace> traces = rtw::plot::load_traces(specs);
     for (std::size_t i = 0; i < specs.size(); ++i) {
       if (std::find(o.panel_starts.begin(), o.panel_starts.end(), i) != o.panel_starts.end() &&
           !figure.panels.back().empty())
         figure.panels.emplace_back();
-      figure.panels.back().push_back(rtw::plot::load_trace(specs[i]));
+      figure.panels.back().push_back(std::move(traces[i]));
     }
     rtw::Output out(o.output);
     rtw::plot::write_png(rtw::plot::render(figure), out);

@@ -27,7 +27,7 @@ struct Options {
     p.option("roughness", &synth.roughness_db, "DB",
              "roughness level re the ISO 3095 limit spectrum (default 0)");
     p.option("format", &format, "F", "journey sample format: f32 (default) or f64");
-    p.option("threads", &synth.threads, "N", "worker threads (default: all cores)");
+    p.threads(&synth.threads);
     p.flag("ideal", &synth.ideal,
            "the paper's linear quarter car, rigid track, no noise: the same track truth");
   }

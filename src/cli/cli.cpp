@@ -165,7 +165,9 @@ bool Parser::parse(int argc, char** argv) {
   bool only_positional = false;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
-    if (only_positional || a == "-" || a.empty() || a[0] != '-') {
+    // "-" and "-:..." (standard input named in a positional, as rtw-plot's -:CHANNEL) are not
+    // options.
+    if (only_positional || a == "-" || a.empty() || a[0] != '-' || a.starts_with("-:")) {
       add_positional(a);
       continue;
     }

@@ -2,6 +2,7 @@
 // design.py: buttap, lp2*_zpk, bilinear_zpk, zpk2sos; _signaltools.py: sosfilt_zi, sosfiltfilt)
 // so that the numbers agree with a user's SciPy script to rounding.
 #include "rtw/dsp/filter.hpp"
+#include "rtw/cli/cli.hpp"
 #include "rtw/dsp/channels.hpp"
 
 #include <sys/mman.h>
@@ -550,7 +551,7 @@ ZeroPhaseFilter::ZeroPhaseFilter(Sos sos, int channels, Options o)
   padlen_ = effective_padlen(sos_, o.pad);
   overlap_ = o.overlap > 0 ? o.overlap : settle_length(sos_);
   block_ = o.block > 0 ? o.block : std::max<Eigen::Index>(4 * overlap_, 65536);
-  threads_ = o.threads > 0 ? o.threads : std::max(1u, std::thread::hardware_concurrency());
+  threads_ = cli::resolve_threads(o.threads);
   buf_.assign(channels_, detail::BigVector(padlen_, 0.0));
   out_.assign(channels_, {});
   // Reserve what one batch needs, so that growing never copies or overshoots (every page

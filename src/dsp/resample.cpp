@@ -1,6 +1,7 @@
 // Polyphase resampling as scipy.signal.resample_poly (scipy/signal/_signaltools.py) and the
 // firwin/kaiser filter it designs, so that the numbers agree with SciPy to rounding.
 #include "rtw/dsp/resample.hpp"
+#include "rtw/cli/cli.hpp"
 #include "rtw/dsp/channels.hpp"
 
 #include <algorithm>
@@ -107,7 +108,7 @@ PolyphaseResampler::PolyphaseResampler(long up, long down, int channels, const R
   if (!(o.beta >= 0) || !std::isfinite(o.beta)) throw UsageError("--window-beta must be >= 0");
   const long g = std::gcd(up, down);
   up_ = up / g, down_ = down / g;
-  threads_ = threads > 0 ? threads : std::max(1u, std::thread::hardware_concurrency());
+  threads_ = cli::resolve_threads(threads);
   const Eigen::VectorXd h = resample_filter(up_, down_, o);
   half_ = (h.size() - 1) / 2;
   phase_.resize(up_);

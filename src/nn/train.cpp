@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "rtw/cli/cli.hpp"
 #include "rtw/error.hpp"
 #include "rtw/nn/parallel.hpp"
 #include "rtw/stream/stream.hpp"
@@ -83,14 +84,8 @@ TrainingSet read_training_set(const std::vector<std::string>& files, const std::
     Input in(path);
     StreamReader reader(in);
     const Header& h = reader.header();
-    int ia = 0, iu = 0;
-    try {
-      ia = h.channel_index(input);
-      iu = h.channel_index(target);
-    } catch (DataError& e) {
-      e.set_source(reader.source());
-      throw;
-    }
+    const int ia = with_source(reader.source(), [&] { return h.channel_index(input); });
+    const int iu = with_source(reader.source(), [&] { return h.channel_index(target); });
     if (h.domain() != Domain::time)
       throw DataError(reader.source(),
                       "the stream is in the space domain; training needs time-domain data "
@@ -321,6 +316,74 @@ void train(Model& model, const TrainingSet& train_set, const TrainingSet& val_se
   push(best);
   model.info.emplace_back("best_epoch", std::to_string(best_epoch));
   model.info.emplace_back("val_loss", format_number(best_val));
+}
+
+void TrainerOptions::register_on(cli::Parser& p) {
+  TrainOptions& t = training;
+  auto dflt = [](auto v) { return " (default " + format_number(static_cast<double>(v)) + ")"; };
+  p.files("train", &train, "FILE...", "training streams (several after one flag, or repeated)");
+  p.files("val", &val, "FILE...", "validation streams (several after one flag, or repeated)");
+  p.option("input", &input, "NAME", "ABA channel (default " + input + ")");
+  p.option("target", &target, "NAME", "profile channel (default " + target + ")");
+  p.option("lambda", &lambda, "L", "weight of the ABA terms" + dflt(lambda));
+  p.option("beta", &beta, "B",
+           "share of the decoder term in the ABA terms, 0..1" + dflt(beta) +
+               "; 1 removes the physics term, 0 the decoder term");
+  p.flag("no-physics", &no_physics, "remove the physics term from the loss");
+  p.option("window", 1, "N", "samples per training window" + dflt(t.window),
+           [&t](auto v) { t.window = cli::to_int("--window", v[0]); });
+  p.option("batch", &t.batch, "N", "windows per batch" + dflt(t.batch));
+  p.option("epochs", &t.epochs, "N", "maximum number of epochs" + dflt(t.epochs));
+  p.option("lr", &t.lr, "R", "Adam learning rate" + dflt(t.lr));
+  p.option("patience", &t.patience, "P",
+           "stop after P epochs without a better validation loss; 0 never" + dflt(t.patience));
+  p.option("seed", 1, "S", "random seed of weights and windows" + dflt(t.seed), [&t](auto v) {
+    const int s = cli::to_int("--seed", v[0]);
+    if (s < 0) throw UsageError("--seed must be >= 0");
+    t.seed = static_cast<std::uint64_t>(s);
+  });
+  p.threads(&t.threads);
+  p.option("encoder", &encoder, "ARCH",
+           "encoder layers CHANNELS:KERNEL:DILATION,... (default " + encoder + ")");
+  p.option("decoder", &decoder, "ARCH", "decoder layers (default as the encoder's default)");
+  p.option("activation", &activation, "tanh|relu|elu|gelu",
+           "hidden activation (default " + activation + ")");
+}
+
+void TrainerOptions::validate() const {
+  const TrainOptions& t = training;
+  if (train.empty()) throw UsageError("give at least one --train FILE");
+  if (val.empty()) throw UsageError("give at least one --val FILE");
+  if (!(lambda >= 0)) throw UsageError("--lambda must be >= 0");
+  if (!(beta >= 0 && beta <= 1)) throw UsageError("--beta must be from 0 to 1");
+  if (!(t.lr > 0)) throw UsageError("--lr must be positive");
+  if (t.window < 16) throw UsageError("--window must be at least 16");
+  if (t.batch < 1) throw UsageError("--batch must be at least 1");
+  if (t.epochs < 1) throw UsageError("--epochs must be at least 1");
+  if (t.patience < 0) throw UsageError("--patience must be >= 0");
+}
+
+Model TrainerOptions::make_model() const {
+  auto arch = [](const std::string& option, const std::string& text) {
+    try {
+      return parse_arch(text);
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(option + ": " + e.what());
+    }
+  };
+  Activation act;
+  try {
+    act = parse_activation(activation);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("--activation: ") + e.what());
+  }
+  Model model = Model::make(arch("--encoder", encoder), arch("--decoder", decoder), act);
+  model.input_name = input;
+  model.target_name = target;
+  model.lambda = lambda;
+  model.beta = beta;
+  model.physics = !no_physics;
+  return model;
 }
 
 }  // namespace rtw::nn

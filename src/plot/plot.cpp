@@ -153,30 +153,47 @@ std::pair<std::string, double> display_unit(const std::string& unit) {
 }
 
 Trace load_trace(const SeriesSpec& spec) {
-  Input in(spec.file);
-  StreamReader reader(in);
-  const Header& h = reader.header();
-  int channel = 0;
-  try {
-    channel = h.channel_index(spec.channel);
-  } catch (DataError& e) {
-    e.set_source(spec.file);
-    throw;
+  return load_traces({spec}).front();
+}
+
+std::vector<Trace> load_traces(const std::vector<SeriesSpec>& specs) {
+  std::vector<Trace> traces(specs.size());
+  std::vector<bool> done(specs.size(), false);
+  for (std::size_t first = 0; first < specs.size(); ++first) {
+    if (done[first]) continue;
+    // Every series of this file, from one pass over it; only their channels are kept.
+    const std::string& file = specs[first].file;
+    Input in(file);
+    StreamReader reader(in);
+    const Header& h = reader.header();
+    std::vector<std::size_t> mine;
+    std::vector<int> channel;
+    std::vector<std::vector<double>> y;
+    for (std::size_t k = first; k < specs.size(); ++k) {
+      if (specs[k].file != file) continue;
+      mine.push_back(k);
+      channel.push_back(with_source(in.name(), [&] { return h.channel_index(specs[k].channel); }));
+      y.emplace_back();
+    }
+    Frames block;
+    while (Eigen::Index n = reader.read(block))
+      for (std::size_t m = 0; m < mine.size(); ++m)
+        for (Eigen::Index i = 0; i < n; ++i) y[m].push_back(block(i, channel[m]));
+    if (y[0].empty()) throw DataError(in.name(), "no samples");
+    for (std::size_t m = 0; m < mine.size(); ++m) {
+      auto [unit, factor] = display_unit(h.units()[channel[m]]);
+      Trace& t = traces[mine[m]];
+      t.y =
+          Eigen::Map<Eigen::VectorXd>(y[m].data(), static_cast<Eigen::Index>(y[m].size())) * factor;
+      t.start = h.start();
+      t.rate = h.rate();
+      t.domain = h.domain();
+      t.label = specs[mine[m]].label;
+      t.unit = unit;
+      done[mine[m]] = true;
+    }
   }
-  auto [unit, factor] = display_unit(h.units()[channel]);
-  std::vector<double> y;
-  Frames block;
-  while (Eigen::Index n = reader.read(block))
-    for (Eigen::Index i = 0; i < n; ++i) y.push_back(block(i, channel) * factor);
-  if (y.empty()) throw DataError(spec.file, "no samples");
-  Trace t;
-  t.y = Eigen::Map<Eigen::VectorXd>(y.data(), static_cast<Eigen::Index>(y.size()));
-  t.start = h.start();
-  t.rate = h.rate();
-  t.domain = h.domain();
-  t.label = spec.label;
-  t.unit = unit;
-  return t;
+  return traces;
 }
 
 Envelope envelope(const Trace& t, double x0, double x1, int columns) {

@@ -351,12 +351,7 @@ StreamReader::StreamReader(Input& in, Options options) : in_(in), options_(optio
     text += '\n';
   }
   if (!text.empty()) text.pop_back();
-  try {
-    header_ = Header::parse(text);
-  } catch (DataError& e) {
-    e.set_source(in_.name());
-    throw;
-  }
+  header_ = with_source(in_.name(), [&] { return Header::parse(text); });
 }
 
 StreamReader::StreamReader(Input& in, const Header& header, Options options)

@@ -13,6 +13,7 @@
 #include <numbers>
 #include <thread>
 
+#include "rtw/cli/cli.hpp"
 #include "rtw/convert/csv.hpp"
 #include "rtw/error.hpp"
 #include "rtw/io/io.hpp"
@@ -481,7 +482,7 @@ void write_dataset(const SynthOptions& o, const std::string& dir_in,
       }
     }
   };
-  int threads = o.threads > 0 ? o.threads : static_cast<int>(std::thread::hardware_concurrency());
+  int threads = cli::resolve_threads(o.threads);
   threads = std::clamp(threads, 1, o.journeys);
   std::vector<std::thread> pool;
   for (int t = 1; t < threads; ++t) pool.emplace_back(worker);

@@ -45,6 +45,15 @@ rtw-train --train train.rtw --val val.rtw "${ARCH[@]}" --threads 2 >b.rtwm 2>/de
 same a.rtwm b.rtwm
 rtw-train --train train.rtw --val val.rtw "${ARCH[@]}" --threads 2 --seed 9 >c.rtwm 2>/dev/null
 cmp -s a.rtwm c.rtwm && die "another seed gave the same model"
+# Several files after one flag (so globs work) are the repeated form: the same model, except the
+# recorded command line and the header checksum over it.
+cp train.rtw train2.rtw
+rtw-train --train train.rtw --train train2.rtw --val val.rtw "${ARCH[@]}" --threads 2 >r.rtwm 2>/dev/null ||
+  die "train repeated"
+rtw-train --train train.rtw train2.rtw --val val.rtw "${ARCH[@]}" --threads 2 >g.rtwm 2>/dev/null ||
+  die "train several after one flag"
+same <(grep -av '^command:\|^checksum:' r.rtwm) <(grep -av '^command:\|^checksum:' g.rtwm)
+cmp -s a.rtwm r.rtwm && die "a second training file did not change the model"
 # Quiet when stderr is not a terminal.
 rtw-train --train train.rtw --val val.rtw "${ARCH[@]}" -o q.rtwm 2>err.txt
 [ ! -s err.txt ] || die "progress printed to a non-terminal: $(cat err.txt)"
@@ -64,7 +73,10 @@ fails 2 "--beta must be from 0 to 1" rtw-train --train train.rtw --val val.rtw -
 fails 2 "--lambda must be >= 0" rtw-train --train train.rtw --val val.rtw --lambda -1 -o x.rtwm
 fails 2 "--lr must be positive" rtw-train --train train.rtw --val val.rtw --lr 0 -o x.rtwm
 fails 2 "--window must be at least 16" rtw-train --train train.rtw --val val.rtw --window 4 -o x.rtwm
-fails 2 "--threads must be from 1 to 256" rtw-train --train train.rtw --val val.rtw --threads 0 -o x.rtwm
+# --threads is the same in every program: 0 (one per core) to 256.
+fails 2 "--threads must be 0 \(one per core\) to 256, not 257" rtw-train --train train.rtw --val val.rtw --threads 257 -o x.rtwm
+fails 2 "--threads must be 0 \(one per core\) to 256, not -1" rtw-cnn --model m.rtwm --encode --threads -1 -i val.rtw -o x.rtw
+fails 2 "--threads must be 0 \(one per core\) to 256" rtw-filter --lowpass 10 --threads 100000 -i val.rtw -o x.rtw
 fails 2 "--encoder: kernel sizes must be odd" rtw-train --train train.rtw --val val.rtw --encoder 4:4:1,1:3:1 -o x.rtwm
 fails 2 "--decoder: the last layer must have 1 channel" rtw-train --train train.rtw --val val.rtw --decoder 4:3:1 -o x.rtwm
 fails 2 "--activation: unknown activation 'sigmoid'" rtw-train --train train.rtw --val val.rtw --activation sigmoid -o x.rtwm

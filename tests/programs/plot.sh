@@ -11,6 +11,10 @@ check rtw-plot -o fig.png --title 'Test' s.rtw:profile:predicted s.rtw:profile:t
 [ "$(head -c 8 fig.png | od -An -tx1 | tr -d ' ')" = 89504e470d0a1a0a ] || die "not a PNG"
 # IHDR: width and height, big-endian, at bytes 16..23: 1400 x (50 + 2*340 + 30 + 60)
 [ "$(od -An -tu1 -j16 -N8 fig.png | tr -s ' ')" = " 0 0 5 120 0 0 3 52" ] || die "size $(od -An -tu1 -j16 -N8 fig.png)"
+# Standard input as one file of several series (read once): the same figure.
+check sh -c 'rtw-plot -o stdin.png --title Test -:profile:predicted -:profile:true --panel -:aba < s.rtw'
+same fig.png stdin.png
+fails 1 "stdin: no channel 'nope'" sh -c 'rtw-plot -o x.png -:nope < s.rtw'
 fails 2 "is not FILE:CHANNEL" rtw-plot -o x.png s.rtw
 no_file x.png
 fails 1 "s.rtw: no channel 'nope'" rtw-plot -o x.png s.rtw:nope

@@ -11,6 +11,10 @@
 
 #include "rtw/nn/model.hpp"
 
+namespace rtw::cli {
+class Parser;
+}
+
 namespace rtw::nn {
 
 // Equation (9): L = |u_hat - u|^2 + lambda*beta*|a_d - a|^2 + lambda*(1-beta)*|a_ph - a|^2,
@@ -59,6 +63,21 @@ struct TrainOptions {
   int batch = 32, epochs = 100, patience = 10, threads = 1;
   double lr = 1e-3;
   std::uint64_t seed = 1;
+};
+
+// rtw-train's options: the data, the model's architecture and loss, and TrainOptions, each
+// default written once (here and in Model, TrainOptions).
+struct TrainerOptions {
+  std::vector<std::string> train, val;  // files
+  std::string input = "aba_right", target = "profile_right";
+  std::string encoder = kDefaultArch, decoder = kDefaultArch, activation = "tanh";
+  double lambda = Model{}.lambda, beta = Model{}.beta;
+  bool no_physics = false;
+  TrainOptions training;
+  void register_on(cli::Parser& p);
+  void validate() const;  // UsageError
+  // An untrained model of the chosen architecture and loss, named for its channels.
+  Model make_model() const;
 };
 
 struct EpochReport {

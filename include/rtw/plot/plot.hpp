@@ -31,6 +31,9 @@ struct Trace {
 };
 // Reads the channel of a spec (only that channel is kept in memory).
 Trace load_trace(const SeriesSpec& spec);
+// The traces of all specs, each file read once (so several series can come from "-", standard
+// input), only the channels asked for kept in memory.
+std::vector<Trace> load_traces(const std::vector<SeriesSpec>& specs);
 // Display unit and factor for a stream unit: m -> mm (x1000); others unchanged.
 std::pair<std::string, double> display_unit(const std::string& unit);
 
