@@ -1,3 +1,5 @@
+// Normalised cross-correlation by OpenCV's DFT and the sub-sample shift between signals
+// (rtw/align/xcorr.hpp).
 #include <cmath>
 #include <limits>
 #include <opencv2/core.hpp>

@@ -1,3 +1,4 @@
+// The option parser and the tool runner every program shares (rtw/cli/cli.hpp).
 #include "rtw/cli/cli.hpp"
 
 #include <unistd.h>

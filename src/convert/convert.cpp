@@ -1,3 +1,4 @@
+// CSV and raw samples to streams and back: rtw-convert's library (rtw/convert/convert.hpp).
 #include "rtw/convert/convert.hpp"
 
 #include <cmath>

@@ -1,3 +1,4 @@
+// The CSV reader and number formatting of rtw-convert (rtw/convert/csv.hpp).
 #include "rtw/convert/csv.hpp"
 
 #include "rtw/error.hpp"

@@ -1,3 +1,4 @@
+// Interpolation and the mapping between the time and the space domain (rtw/dsp/domain.hpp).
 #include "rtw/dsp/domain.hpp"
 
 #include <algorithm>

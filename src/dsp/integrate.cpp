@@ -1,3 +1,5 @@
+// Trapezoidal integration with a zero-phase drift high-pass, whole and streamed
+// (rtw/dsp/integrate.hpp).
 #include "rtw/dsp/integrate.hpp"
 
 #include "rtw/error.hpp"

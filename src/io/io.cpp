@@ -1,3 +1,5 @@
+// Buffered input and output with every call checked; output renamed into place on commit
+// (rtw/io/io.hpp).
 #include "rtw/io/io.hpp"
 
 #include <fcntl.h>

@@ -1,3 +1,4 @@
+// JSON text for the reports and summaries (rtw/io/json.hpp).
 #include "rtw/io/json.hpp"
 
 #include <cmath>

@@ -1,3 +1,5 @@
+// Running a trained model over a stream block by block, and rtw-cnn's stage and options
+// (rtw/nn/infer.hpp).
 #include "rtw/nn/infer.hpp"
 
 #include <algorithm>

@@ -1,3 +1,4 @@
+// The .rtwm model: the two networks, their normalisation, reading and writing (rtw/nn/model.hpp).
 #include "rtw/nn/model.hpp"
 
 #include <algorithm>

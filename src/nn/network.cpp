@@ -1,3 +1,4 @@
+// The 1-D convolutional networks: forward pass and gradients (rtw/nn/network.hpp).
 #include "rtw/nn/network.hpp"
 
 #include <algorithm>

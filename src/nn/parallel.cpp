@@ -1,3 +1,4 @@
+// The persistent thread pool of the CNN (rtw/nn/parallel.hpp).
 #include "rtw/nn/parallel.hpp"
 
 #include <algorithm>

@@ -1,3 +1,4 @@
+// Training with the loss of eq. 9, and rtw-train's options (rtw/nn/train.hpp).
 #include "rtw/nn/train.hpp"
 
 #include <algorithm>

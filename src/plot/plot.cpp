@@ -1,3 +1,4 @@
+// Line plots of stream channels as PNG with OpenCV (rtw/plot/plot.hpp).
 #include "rtw/plot/plot.hpp"
 
 #include <algorithm>

@@ -170,6 +170,7 @@ Header ChannelStage::header(const Header& in) {
 }
 
 Frames ChannelStage::merge(const Eigen::MatrixXd& y) {
+  if (y.rows() == 0) return Frames(0, out_channels_);
   Frames f(y.rows(), out_channels_);
   if (keep_input_) f.leftCols(in_channels_) = pending_.pop(y.rows(), in_channels_);
   for (std::size_t k = 0; k < to_.size(); ++k) f.col(to_[k]) = y.col(static_cast<Eigen::Index>(k));

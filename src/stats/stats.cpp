@@ -1,3 +1,4 @@
+// Per-channel running statistics (rtw/stats/stats.hpp).
 #include "rtw/stats/stats.hpp"
 
 #include <algorithm>

@@ -1,3 +1,4 @@
+// The summaries of rtw-info and rtw-compare (rtw/stats/summary.hpp).
 #include "rtw/stats/summary.hpp"
 
 #include <cmath>

@@ -1,3 +1,4 @@
+// The RTW stream format: header, reader and writer, the only code that knows its bytes.
 #include "rtw/stream/stream.hpp"
 
 #include <algorithm>

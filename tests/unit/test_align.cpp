@@ -1,3 +1,4 @@
+// Cross-correlation and rtw-align's shift estimate on signals with a known shift.
 #include <gtest/gtest.h>
 
 #include <cmath>

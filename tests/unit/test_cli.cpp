@@ -1,3 +1,4 @@
+// The option parser: values, aliases, files after one flag, errors.
 #include <gtest/gtest.h>
 
 #include "rtw/cli/cli.hpp"

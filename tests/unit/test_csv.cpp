@@ -1,3 +1,4 @@
+// CSV import and export: layouts, quoting, the bit-exact round trip.
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -1,3 +1,4 @@
+// rtw-plot's library: series specs, traces, envelopes, the rendered PNG.
 #include <gtest/gtest.h>
 
 #include <cmath>

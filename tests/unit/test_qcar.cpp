@@ -1,3 +1,4 @@
+// The quarter car against exact solutions and SciPy golden vectors.
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -1,3 +1,4 @@
+// Per-channel statistics against direct sums.
 #include <gtest/gtest.h>
 
 #include <cmath>

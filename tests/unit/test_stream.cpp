@@ -1,3 +1,4 @@
+// The stream format: header rules, reader and writer, malformed input.
 #include <gtest/gtest.h>
 
 #include <sys/stat.h>
