@@ -1,5 +1,4 @@
 // rtw-filter: Butterworth filtering, zero-phase (scipy.signal.sosfiltfilt) or causal (sosfilt).
-#include "rtw/cli/cli.hpp"
 #include "rtw/dsp/channels.hpp"
 #include "rtw/dsp/stages.hpp"
 
@@ -19,14 +18,6 @@ const char* kUsage =
 
 int main(int argc, char** argv) {
   rtw::dsp::keep_freed_memory();
-  rtw::cli::Tool tool("rtw-filter", kUsage, argc, argv);
-  rtw::dsp::FilterOptions o;
-  rtw::stage::Pipe pipe;
-  o.register_on(tool.parser());
-  tool.parser().input(&pipe.input);
-  tool.parser().output(&pipe.output);
-  return tool.run([&] {
-    pipe.history = tool.command_line();
-    rtw::stage::run(*rtw::dsp::filter_stage(o), pipe);
-  });
+  return rtw::stage::program<rtw::dsp::FilterOptions>("rtw-filter", kUsage, argc, argv,
+                                                      rtw::dsp::filter_stage);
 }

@@ -1,6 +1,5 @@
 // rtw-integrate: acceleration to velocity or displacement (trapezoidal rule) with a zero-phase
 // Butterworth high-pass after each integration against drift.
-#include "rtw/cli/cli.hpp"
 #include "rtw/dsp/channels.hpp"
 #include "rtw/dsp/stages.hpp"
 
@@ -19,14 +18,6 @@ const char* kUsage =
 
 int main(int argc, char** argv) {
   rtw::dsp::keep_freed_memory();
-  rtw::cli::Tool tool("rtw-integrate", kUsage, argc, argv);
-  rtw::dsp::IntegrateStageOptions o;
-  rtw::stage::Pipe pipe;
-  o.register_on(tool.parser());
-  tool.parser().input(&pipe.input);
-  tool.parser().output(&pipe.output);
-  return tool.run([&] {
-    pipe.history = tool.command_line();
-    rtw::stage::run(*rtw::dsp::integrate_stage(o), pipe);
-  });
+  return rtw::stage::program<rtw::dsp::IntegrateStageOptions>("rtw-integrate", kUsage, argc, argv,
+                                                              rtw::dsp::integrate_stage);
 }

@@ -119,8 +119,8 @@ Simulation simulate(const QuarterCarParams& p, const Eigen::VectorXd& profile, d
 
 // Drift suppression of the inverse: the least-squares quadratic in time is removed (it holds the
 // unknown initial position and velocity and a constant acceleration offset), then a zero-phase
-// (forward-backward) 2nd-order Butterworth high-pass at `cutoff` Hz, odd-extended at both ends.
-// The place to swap for the dsp library's filter (rtw-integrate) at merge time.
+// (forward-backward) 2nd-order Butterworth high-pass at `cutoff` Hz, odd-extended at both ends
+// (the dsp library's filtfilt).
 Eigen::VectorXd suppress_drift(const Eigen::VectorXd& x, double rate, double cutoff);
 // The high-pass alone (= scipy.signal.filtfilt(*butter(2, cutoff, 'high', fs=rate), x,
 // padtype='odd', padlen=ceil(3 rate / cutoff)), at most n - 1).

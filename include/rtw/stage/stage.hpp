@@ -20,9 +20,7 @@
 
 #include "rtw/stream/stream.hpp"
 
-namespace rtw::cli {
-class Parser;
-}
+#include "rtw/cli/cli.hpp"
 
 namespace rtw::stage {
 
@@ -51,6 +49,24 @@ struct Pipe {
 // reader -> stage.header -> history -> output -> push loop -> finish -> commit. Every DataError
 // without a source is attributed to the input; the output is committed only on success.
 void run(Stage& stage, const Pipe& pipe);
+
+// The whole main of a streaming program whose stage is made from its options alone:
+//   return rtw::stage::program<dsp::FilterOptions>("rtw-filter", kUsage, argc, argv,
+//                                                    dsp::filter_stage);
+// (options registered, -i/-o, the history line, errors to exit codes).
+template <class Options, class MakeStage>
+int program(const char* name, const char* usage, int argc, char** argv, MakeStage make_stage) {
+  cli::Tool tool(name, usage, argc, argv);
+  Options options;
+  Pipe pipe;
+  options.register_on(tool.parser());
+  tool.parser().input(&pipe.input);
+  tool.parser().output(&pipe.output);
+  return tool.run([&] {
+    pipe.history = tool.command_line();
+    run(*make_stage(options), pipe);
+  });
+}
 
 // The one output-channel policy of every program that derives a channel from an input channel:
 // by default the result is appended under a documented name and every input channel is kept;
