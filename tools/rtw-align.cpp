@@ -65,6 +65,7 @@ struct Options {
     if (!(align.max_shift > 0)) throw rtw::UsageError("--max-shift must be positive");
     if (!(align.band_hi > align.band_lo) || !(align.band_lo > 0))
       throw rtw::UsageError("--bandpass LO HI needs 0 < LO < HI");
+    if (!align.rigid) rtw::align::validate(align.drift);  // before any input is read
   }
 };
 

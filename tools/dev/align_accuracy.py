@@ -10,6 +10,10 @@ through the study's chain (data/Makefile's truth/NN.rtw), over the aligned frame
 
   tools/dev/align_accuracy.py --synth data/work/synth --aligned data/work/aligned \\
       --truth data/work/truth [--journeys 01,02] [--json out.json]
+      [--rigid data/work/aligned_rigid --markdown alignment.md]
+
+With --rigid (the same journeys aligned with rtw-align --rigid) and --markdown, writes the table
+of both modes that the README shows (data/Makefile's alignment target).
 """
 import argparse, csv, json, os, sys
 
@@ -43,7 +47,52 @@ def main():
     ap.add_argument("--truth", help="the truth chain's NN.rtw (profile scores need it)")
     ap.add_argument("--journeys", help="comma-separated journey numbers (default all)")
     ap.add_argument("--json")
+    ap.add_argument("--rigid", help="the same journeys aligned with --rigid, for --markdown")
+    ap.add_argument("--markdown", help="write the table of both modes here")
     a = ap.parse_args()
+    rows = measure(a, a.aligned)
+    keys = list(rows[0].keys())
+    print(" ".join(keys))
+    for r in rows:
+        print(" ".join("%.2f" % v if isinstance(v, float) else str(v) for v in (r[k] for k in keys)))
+    worst = max(r["position_rms_mm"] for r in rows)
+    print("worst position RMS %.2f mm" % worst)
+    if a.truth:
+        print("worst profile RMS %.4f mm" % max(max(r["profile_left_rms_mm"], r["profile_right_rms_mm"]) for r in rows))
+    if a.json:
+        with open(a.json, "w") as f:
+            json.dump(rows, f, indent=1)
+    if a.markdown:
+        write_markdown(a.markdown, rows, measure(a, a.rigid))
+
+
+def write_markdown(path, drift, rigid):
+    """Per journey and split: residual position error (RMS, peak to peak) of both modes, and the
+    aligned trolley profile against the truth (mean of both rails' RMS)."""
+    def prof(r):
+        return 0.5 * (r["profile_left_rms_mm"] + r["profile_right_rms_mm"])
+    out = ["Residual position error after rtw-align against the true positions (mm; RMS and peak "
+           "to peak over the aligned frames) and the aligned trolley profile against the true "
+           "profile (mm RMS, mean of both rails), per journey of the default data set.", "",
+           "| journey | split | direction | drift RMS | drift p-p | rigid RMS | rigid p-p "
+           "| profile, drift | profile, rigid |", "|---|---|---|---|---|---|---|---|---|"]
+    for d, r in zip(drift, rigid):
+        out.append("| %s | %s | %s | %.1f | %.1f | %.1f | %.1f | %.4f | %.4f |" % (
+            d["journey"], d["split"], d["direction"], d["position_rms_mm"], d["position_p2p_mm"],
+            r["position_rms_mm"], r["position_p2p_mm"], prof(d), prof(r)))
+    for split in ("train", "val", "test"):
+        ds = [x for x in drift if x["split"] == split]
+        rs = [x for x in rigid if x["split"] == split]
+        if ds:
+            out.append("| all %s | %s | | max %.1f | | max %.1f | | %.4f | %.4f |" % (
+                split, split, max(x["position_rms_mm"] for x in ds),
+                max(x["position_rms_mm"] for x in rs),
+                sum(map(prof, ds)) / len(ds), sum(map(prof, rs)) / len(rs)))
+    with open(path, "w") as f:
+        f.write("\n".join(out) + "\n")
+
+
+def measure(a, aligned_dir):
     with open(os.path.join(a.synth, "manifest.csv")) as f:
         manifest = list(csv.DictReader(f))
     with open(os.path.join(a.synth, "truth", "parameters.csv")) as f:
@@ -54,9 +103,9 @@ def main():
         j = m["journey"]
         if wanted and j not in wanted:
             continue
-        with open(os.path.join(a.aligned, j + ".json")) as f:
+        with open(os.path.join(aligned_dir, j + ".json")) as f:
             report = json.load(f)
-        h, d = rtwstream.read(os.path.join(a.aligned, j + ".rtw"))
+        h, d = rtwstream.read(os.path.join(aligned_dir, j + ".rtw"))
         names = header_dict(h)["names"].split()
         t = axis(h, len(d))
         x = d[:, names.index("position")].astype(float)
@@ -79,17 +128,7 @@ def main():
                 tru = np.interp(t, gt, gd[:, gnames.index("profile_" + side)])
                 row["profile_%s_rms_mm" % side] = 1e3 * float(np.sqrt(np.mean((ref - tru) ** 2)))
         rows.append(row)
-    keys = list(rows[0].keys())
-    print(" ".join(keys))
-    for r in rows:
-        print(" ".join("%.2f" % v if isinstance(v, float) else str(v) for v in (r[k] for k in keys)))
-    worst = max(r["position_rms_mm"] for r in rows)
-    print("worst position RMS %.2f mm" % worst)
-    if a.truth:
-        print("worst profile RMS %.4f mm" % max(max(r["profile_left_rms_mm"], r["profile_right_rms_mm"]) for r in rows))
-    if a.json:
-        with open(a.json, "w") as f:
-            json.dump(rows, f, indent=1)
+    return rows
 
 
 if __name__ == "__main__":
