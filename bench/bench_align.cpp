@@ -2,6 +2,7 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <ctime>
 #include <random>
 
 #include "rtw/align/align.hpp"
@@ -62,6 +63,7 @@ BENCHMARK(BM_Align1km)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 // The default drift mode: the rigid shift, then about 1000 windows in three passes and the curve.
 void BM_AlignDrift1km(benchmark::State& state) {
   static const Case c = make_case();
+  const std::clock_t cpu0 = std::clock();  // process CPU time: both threads
   for (auto _ : state) {
     rtw::align::AlignReport report;
     auto out = rtw::align::align(c.aba, "aba", c.reference, "ref", {}, report);
@@ -70,6 +72,8 @@ void BM_AlignDrift1km(benchmark::State& state) {
       state.SkipWithError("drift not resolved or a correction the data do not need");
   }
   state.counters["journey_samples"] = static_cast<double>(c.aba.frames.rows());
+  state.counters["process_cpu_s"] = static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC /
+                                    static_cast<double>(state.iterations());
 }
 BENCHMARK(BM_AlignDrift1km)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 

@@ -1,7 +1,7 @@
 # The README's main job: the pipeline on the default data set with the shipped models (no
 # training). Checks the claims the README makes from it: every cell finite, the physics-informed
 # CNN's profile RMSE below double integration's, the physics term making the physics ABA right,
-# and the README's table is this run's table.
+# and the README's tables are this run's tables.
 source "$(dirname "$0")/lib.sh"
 make -s -C "$RTW_SOURCE/data" -j2 BIN="$RTW_BIN" OUT="$WORK/out" demo > out.txt 2> make.err \
   || die "make demo failed: $(tail -5 make.err)"
@@ -21,4 +21,11 @@ PY
 table=$(grep '^|' "$WORK/out/demo/results/summary.md")
 readme=$(sed -n '/^<!-- study table -->/,/^<!-- end -->/p' "$RTW_SOURCE/README.md" | grep '^|')
 [ "$table" = "$readme" ] || die "README's table is not this run's: $table"
+# ... and rtw-align's table of both modes, in which the drift mode beats the rigid shift on
+# every journey.
+table=$(grep '^|' "$WORK/out/demo/results/alignment.md")
+readme=$(sed -n '/^<!-- alignment table -->/,/^<!-- end -->/p' "$RTW_SOURCE/README.md" | grep '^|')
+[ "$table" = "$readme" ] || die "README's alignment table is not this run's: $table"
+echo "$table" | awk -F'|' 'NR > 2 && $2 !~ /all/ && !($5 + 0 < $7 + 0) { bad = 1 } END { exit bad }' \
+  || die "drift mode not better than rigid everywhere: $table"
 echo "demo: ok"
