@@ -1,6 +1,7 @@
 # The README's main job: the pipeline on the default data set with the shipped models (no
-# training). Checks the claims the README makes from it: every cell finite, the physics-informed
-# CNN's profile RMSE below double integration's, the physics term making the physics ABA right,
+# training). Checks the claims the README makes from it: every cell finite, the fitted quarter
+# car's profile RMSE below double integration's, the scores against the trolley equal to those
+# against the truth (the drift alignment), the physics term making the physics ABA right,
 # and the README's tables are this run's tables.
 source "$(dirname "$0")/lib.sh"
 make -s -C "$RTW_SOURCE/data" -j2 BIN="$RTW_BIN" OUT="$WORK/out" demo > out.txt 2> make.err \
@@ -13,8 +14,11 @@ for m, r in rows.items():
     for k, v in r.items():
         if k != "method" and v != "":
             assert math.isfinite(float(v)), (m, k, v)
-cnn, dint = float(rows["cnn"]["ref_all"]), float(rows["dint"]["ref_all"])
-assert cnn < dint, f"physics-informed CNN {cnn} mm is not below double integration {dint} mm"
+qcar, dint = float(rows["qcar"]["ref_all"]), float(rows["dint"]["ref_all"])
+assert qcar < dint, f"fitted quarter car {qcar} mm is not below double integration {dint} mm"
+# With the drift alignment the scores against the trolley equal those against the truth.
+for m, r in rows.items():
+    assert abs(float(r["ref_all"]) - float(r["truth_all"])) < 0.002, (m, r["ref_all"], r["truth_all"])
 assert float(rows["cnn"]["physics_all"]) < 0.1 * float(rows["cnn_nophys"]["physics_all"]), rows
 PY
 # The README shows this table as measured.
