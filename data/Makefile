@@ -16,8 +16,8 @@ EPOCHS   ?= 200
 # on this data (rtw-train's defaults, lambda 1 and 48 ms of context, learn next to nothing here).
 ENCODER  ?= 16:9:1,16:9:2,16:9:4,16:9:8,16:9:16,16:9:32,16:9:64,16:9:128,1:9:1
 TRAIN    ?= --threads 1 --window 8192 --batch 8 --lambda 0.05 --patience 25 --encoder $(ENCODER)
-BAND     ?= 1 1000
-RATE     ?= 2667
+# The commands of the per-journey steps, shared with workflow/Snakefile (BAND, RATE).
+include steps.mk
 export PATH := $(BIN):$(PATH)
 SHELL    := /bin/bash
 .SHELLFLAGS := -o pipefail -c
@@ -56,13 +56,13 @@ $(S)/reference.rtw $(S)/truth/profile.rtw: $(S)/manifest.csv ;
 #    align the trolley reference; the truth taken through the same chain for scoring.
 $(OUT)/pre/%.rtw: $(S)/journey_%.rtw
 	@mkdir -p $(@D)
-	rtw-filter --bandpass $(BAND) --channel aba_left --channel aba_right -i $< | rtw-resample --rate $(RATE) -o $@
+	$(STEP_pre)
 $(OUT)/aligned/%.rtw: $(OUT)/pre/%.rtw $(S)/reference.rtw
 	@mkdir -p $(@D)
-	rtw-align --reference $(S)/reference.rtw --bandpass $(BAND) --report $(@:.rtw=.json) -i $< -o $@
+	$(STEP_align)
 $(OUT)/truth/%.rtw: $(S)/truth/journey_%.rtw $(S)/truth/profile.rtw
 	@mkdir -p $(@D)
-	rtw-resample --to-time --position position --reference $< -i $(S)/truth/profile.rtw | rtw-filter --bandpass $(BAND) | rtw-resample --rate $(RATE) -o $@
+	$(STEP_truth)
 
 # 3. Models: trained on the right rail of the training journeys, validated on the validation ones.
 TRAIN_FILES = $(patsubst %,--train $(OUT)/aligned/%.rtw,$(TRAIN_J))
@@ -85,43 +85,45 @@ $(MODELS)/nophys.rtwm: $(TRAIN_DEPS)
 	rtw-train $(TRAIN_FILES) $(VAL_FILES) --input aba_right --target profile_right --no-physics --epochs $(EPOCHS) --seed $(SEED) $(TRAIN) --log $(OUT)/$(@F).log -o $@
 # The quarter car fitted on the right rail of the first training journey (m_us held).
 $(OUT)/qcar.params: $(OUT)/aligned/$(FIRST_TRAIN).rtw
-	rtw-qcar fit -i $< -u profile_right -a aba_right --quiet > $@
+	$(STEP_qcar_fit)
 
 # 4. The four methods on the left rail of the test journeys, each band-passed like the reference.
 $(V)/est/dint/%.rtw: $(OUT)/aligned/%.rtw
 	@mkdir -p $(@D)
-	rtw-integrate --times 2 --channel aba_left -i $< | rtw-filter --bandpass $(BAND) --channel aba_left -o $@
+	$(STEP_dint)
 $(V)/est/qcar/%.rtw: $(OUT)/aligned/%.rtw $(OUT)/qcar.params
 	@mkdir -p $(@D)
-	rtw-qcar invert --params $(OUT)/qcar.params --method exact --channel aba_left -i $< | rtw-filter --bandpass $(BAND) -o $@
+	$(STEP_qcar)
 $(V)/est/cnn/%.rtw: $(OUT)/aligned/%.rtw $(MODELS)/default.rtwm
 	@mkdir -p $(@D)
-	rtw-cnn --model $(MODELS)/default.rtwm --both --channel aba_left -i $< | rtw-filter --bandpass $(BAND) --channel profile -o $@
+	$(STEP_cnn)
 $(V)/est/cnn_nophys/%.rtw: $(OUT)/aligned/%.rtw $(MODELS)/nophys.rtwm
 	@mkdir -p $(@D)
-	rtw-cnn --model $(MODELS)/nophys.rtwm --both --channel aba_left -i $< | rtw-filter --bandpass $(BAND) --channel profile -o $@
+	$(STEP_cnn_nophys)
 $(V)/est/train/%.rtw: $(OUT)/aligned/%.rtw $(MODELS)/default.rtwm
 	@mkdir -p $(@D)
-	rtw-cnn --model $(MODELS)/default.rtwm --both --channel aba_right -i $< | rtw-filter --bandpass $(BAND) --channel profile -o $@
+	$(STEP_cnn_right)
 
 # 5. Scores: profile RMSE against the aligned trolley reference and against the truth; for the
 #    CNNs the RMSE of the decoder's and the physics model's ABA against the measured ABA.
-EST_CH = $(if $(filter dint,$(1)),aba_left,profile)
 define SCORE_RULES
+$(V)/cmp/$(1)/%: METHOD = $(1)
+$(V)/cmp/$(1)/%.decoder.json: TRUST = decoder
+$(V)/cmp/$(1)/%.physics.json: TRUST = physics
 $(V)/cmp/$(1)/%.ref.json: $(V)/est/$(1)/%.rtw $(OUT)/aligned/%.rtw
 	@mkdir -p $$(@D)
-	rtw-compare $$< $(OUT)/aligned/$$*.rtw --channels $(2) profile_left --json > $$@
+	$$(STEP_score)
 $(V)/cmp/$(1)/%.truth.json: $(V)/est/$(1)/%.rtw $(OUT)/truth/%.rtw
 	@mkdir -p $$(@D)
-	rtw-compare $$< $(OUT)/truth/$$*.rtw --channels $(2) profile_left --json > $$@
+	$$(STEP_score)
 $(V)/cmp/$(1)/%.decoder.json: $(V)/est/$(1)/%.rtw
 	@mkdir -p $$(@D)
-	rtw-compare $$< $$< --channels aba_decoder aba_left --json > $$@
+	$$(STEP_score_aba)
 $(V)/cmp/$(1)/%.physics.json: $(V)/est/$(1)/%.rtw
 	@mkdir -p $$(@D)
-	rtw-compare $$< $$< --channels aba_physics aba_left --json > $$@
+	$$(STEP_score_aba)
 endef
-$(foreach m,$(METHODS),$(eval $(call SCORE_RULES,$(m),$(call EST_CH,$(m)))))
+$(foreach m,$(METHODS),$(eval $(call SCORE_RULES,$(m))))
 
 SCORES := $(foreach m,$(METHODS),$(foreach j,$(TEST_J),$(V)/cmp/$(m)/$(j).ref.json $(V)/cmp/$(m)/$(j).truth.json)) \
           $(foreach m,cnn cnn_nophys,$(foreach j,$(TEST_J),$(V)/cmp/$(m)/$(j).decoder.json $(V)/cmp/$(m)/$(j).physics.json))

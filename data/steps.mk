@@ -1,0 +1,50 @@
+# The per-journey steps of rtw, one command each: the one list that data/Makefile (one machine)
+# and workflow/Snakefile (one machine or a Slurm cluster) both run, so that the two cannot drift.
+#
+# Each STEP_name is a recipe. It may use only what both engines understand:
+#   $<  the first input, $(word N,$^) the N-th input, $@ the output,
+#   $(@:.rtw=.json) the output with its suffix replaced (a second output of the step),
+#   $(NAME) a variable of this file or one the caller sets per step (METHOD, TRUST).
+# Anything else (a Make function, a shell variable written $$X) is refused by the Snakefile
+# when it loads; tests/programs/workflow.sh checks that both engines print the same commands.
+# The inputs are listed in this order by both callers (the comment above each step).
+
+BAND ?= 1 1000
+RATE ?= 2667
+
+# Pre-processing. Inputs: the recording. Band-pass 1-1000 Hz (2nd-order Butterworth, zero-phase),
+# resample to 2667 Hz.
+STEP_pre = rtw-filter --bandpass $(BAND) --channel aba_left --channel aba_right -i $< | rtw-resample --rate $(RATE) -o $@
+# Alignment of the trolley reference (paper, section 3.2). Inputs: pre-processed, reference.
+# Second output: the report (shift, confidence).
+STEP_align = rtw-align --reference $(word 2,$^) --bandpass $(BAND) --report $(@:.rtw=.json) -i $< -o $@
+# The truth through the same chain, for scoring (synthetic data only). Inputs: the true
+# position of the journey, the true profile.
+STEP_truth = rtw-resample --to-time --position position --reference $< -i $(word 2,$^) | rtw-filter --bandpass $(BAND) | rtw-resample --rate $(RATE) -o $@
+# The quarter car fitted on the right rail of one aligned journey (m_us held). Inputs: aligned.
+STEP_qcar_fit = rtw-qcar fit -i $< -u profile_right -a aba_right --quiet > $@
+
+# Estimates of the left rail, each band-passed like the reference.
+# Inputs: aligned (or pre-processed where there is no reference).
+STEP_dint = rtw-integrate --times 2 --channel aba_left -i $< | rtw-filter --bandpass $(BAND) --channel aba_left -o $@
+# Inputs: aligned, quarter-car parameters.
+STEP_qcar = rtw-qcar invert --params $(word 2,$^) --method exact --channel aba_left -i $< | rtw-filter --bandpass $(BAND) -o $@
+# Inputs: aligned, model (default.rtwm for cnn, nophys.rtwm for cnn_nophys).
+STEP_cnn = rtw-cnn --model $(word 2,$^) --both --channel aba_left -i $< | rtw-filter --bandpass $(BAND) --channel profile -o $@
+STEP_cnn_nophys = $(STEP_cnn)
+# The same on the right rail (the training journey's figure). Inputs: aligned, model.
+STEP_cnn_right = rtw-cnn --model $(word 2,$^) --both --channel aba_right -i $< | rtw-filter --bandpass $(BAND) --channel profile -o $@
+
+# Scores. The channel holding each method's estimate:
+EST_CH_dint = aba_left
+EST_CH_qcar = profile
+EST_CH_cnn = profile
+EST_CH_cnn_nophys = profile
+# Profile RMSE against the aligned reference (or the truth). Inputs: estimate, aligned (truth).
+STEP_score = rtw-compare $< $(word 2,$^) --channels $(EST_CH_$(METHOD)) profile_left --json > $@
+# The CNN's reconstructed ABA (TRUST = decoder or physics) against the measured ABA.
+# Inputs: estimate.
+STEP_score_aba = rtw-compare $< $< --channels aba_$(TRUST) aba_left --json > $@
+# Count, min, max, mean and RMS of every channel of an estimate: the estimate's RMS and, for
+# the CNNs, the trust channels' (trust_decoder, trust_physics). Inputs: estimate.
+STEP_info = rtw-info --json $< > $@

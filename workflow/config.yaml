@@ -1,0 +1,13 @@
+# Defaults of the rtw workflow; override with --configfile FILE or --config KEY=VALUE.
+# manifest: the recordings, CSV with columns path, vehicle, axle, date, direction, reference,
+#   split (optional: journey, segment, truth, truth_profile); docs/workflow.md. Required.
+manifest: ""
+# The methods run on every recording (dint, qcar, cnn_nophys, cnn).
+methods: [dint, qcar, cnn_nophys, cnn]
+# Folder of default.rtwm and nophys.rtwm; empty: the shipped data/models.
+models: ""
+# Folder of the rtw programs, put first on PATH; empty: PATH as it is.
+bin: ""
+# Band (Hz) and rate (Hz) of the pre-processing; empty: data/steps.mk's BAND and RATE.
+band: ""
+rate: ""
