@@ -1,6 +1,6 @@
 # The paper's study on rtw-synth data, in one Make run.
 #
-#   make -C data -j2 demo     the pipeline with the shipped models (no training): summary + figures
+#   make -C data -j2 [demo]   the pipeline with the shipped models (no training): summary + figures
 #   make -C data -j2 study    the whole study, training both CNNs from scratch
 #   make -C data model        retrain the shipped default model (data/models/) from scratch
 #
@@ -40,6 +40,7 @@ FIRST_TEST  = $(firstword $(TEST_J))
 FIRST_TRAIN = $(firstword $(TRAIN_J))
 
 .PHONY: demo study model data clean
+.DEFAULT_GOAL := demo
 demo:  ; $(MAKE) RUN=demo MODELS=models summary
 study: ; $(MAKE) RUN=study MODELS=$(OUT)/models summary
 model: ; rm -f models/default.rtwm models/nophys.rtwm && $(MAKE) MODELS=models FORCE_TRAIN=1 models/default.rtwm models/nophys.rtwm
@@ -105,9 +106,9 @@ $(V)/est/train/%.rtw: $(OUT)/aligned/%.rtw $(MODELS)/default.rtwm
 	$(STEP_cnn_right)
 
 # 5. Scores: profile RMSE against the aligned trolley reference and against the truth; for the
-#    CNNs the RMSE of the decoder's and the physics model's ABA against the measured ABA.
+#    CNNs the RMSE of the decoder's and the physics model's ABA against the measured ABA. Every
+#    method appends its estimate as the channel 'profile'.
 define SCORE_RULES
-$(V)/cmp/$(1)/%: METHOD = $(1)
 $(V)/cmp/$(1)/%.decoder.json: TRUST = decoder
 $(V)/cmp/$(1)/%.physics.json: TRUST = physics
 $(V)/cmp/$(1)/%.ref.json: $(V)/est/$(1)/%.rtw $(OUT)/aligned/%.rtw
@@ -143,8 +144,8 @@ $(R)/fig7_test_nophys.png: $(V)/est/cnn_nophys/$(FIRST_TEST).rtw
 	$(call FIG,$<,Test journey $(FIRST_TEST)$(,) left rail$(,) CNN without the physics term,profile_left,aba_left)
 , := ,
 
-$(R)/summary.md: $(SCORES) $(S)/manifest.csv $(FIGURES) ../tools/rtw_study_summary.py
-	../tools/rtw_study_summary.py --manifest $(S)/manifest.csv --scores $(V)/cmp --methods "$(METHODS)" --csv $(R)/summary.csv -o $@
+$(R)/summary.md: $(SCORES) $(S)/manifest.csv $(FIGURES) study_summary.py
+	./study_summary.py --manifest $(S)/manifest.csv --scores $(V)/cmp --methods "$(METHODS)" --csv $(R)/summary.csv -o $@
 
 .PHONY: summary
 summary: $(R)/summary.md

@@ -4,7 +4,7 @@
 # Each STEP_name is a recipe. It may use only what both engines understand:
 #   $<  the first input, $(word N,$^) the N-th input, $@ the output,
 #   $(@:.rtw=.json) the output with its suffix replaced (a second output of the step),
-#   $(NAME) a variable of this file or one the caller sets per step (METHOD, TRUST).
+#   $(NAME) a variable of this file or one the caller sets per step (TRUST).
 # Anything else (a Make function, a shell variable written $$X) is refused by the Snakefile
 # when it loads; tests/programs/workflow.sh checks that both engines print the same commands.
 # The inputs are listed in this order by both callers (the comment above each step).
@@ -22,26 +22,22 @@ STEP_align = rtw-align --reference $(word 2,$^) --bandpass $(BAND) --report $(@:
 # position of the journey, the true profile.
 STEP_truth = rtw-resample --to-time --position position --reference $< -i $(word 2,$^) | rtw-filter --bandpass $(BAND) | rtw-resample --rate $(RATE) -o $@
 # The quarter car fitted on the right rail of one aligned journey (m_us held). Inputs: aligned.
-STEP_qcar_fit = rtw-qcar fit -i $< -u profile_right -a aba_right --quiet > $@
+STEP_qcar_fit = rtw-qcar fit -i $< -u profile_right -a aba_right --quiet -o $@
 
 # Estimates of the left rail, each band-passed like the reference.
 # Inputs: aligned (or pre-processed where there is no reference).
-STEP_dint = rtw-integrate --times 2 --channel aba_left -i $< | rtw-filter --bandpass $(BAND) --channel aba_left -o $@
+STEP_dint = rtw-integrate --times 2 --channel aba_left --name profile -i $< | rtw-filter --bandpass $(BAND) --channel profile -o $@
 # Inputs: aligned, quarter-car parameters.
-STEP_qcar = rtw-qcar invert --params $(word 2,$^) --method exact --channel aba_left -i $< | rtw-filter --bandpass $(BAND) -o $@
+STEP_qcar = rtw-qcar invert --params $(word 2,$^) --method exact --channel aba_left -i $< | rtw-filter --bandpass $(BAND) --channel profile -o $@
 # Inputs: aligned, model (default.rtwm for cnn, nophys.rtwm for cnn_nophys).
 STEP_cnn = rtw-cnn --model $(word 2,$^) --both --channel aba_left -i $< | rtw-filter --bandpass $(BAND) --channel profile -o $@
 STEP_cnn_nophys = $(STEP_cnn)
 # The same on the right rail (the training journey's figure). Inputs: aligned, model.
 STEP_cnn_right = rtw-cnn --model $(word 2,$^) --both --channel aba_right -i $< | rtw-filter --bandpass $(BAND) --channel profile -o $@
 
-# Scores. The channel holding each method's estimate:
-EST_CH_dint = aba_left
-EST_CH_qcar = profile
-EST_CH_cnn = profile
-EST_CH_cnn_nophys = profile
+# Scores. Every method appends its estimate as the channel 'profile'.
 # Profile RMSE against the aligned reference (or the truth). Inputs: estimate, aligned (truth).
-STEP_score = rtw-compare $< $(word 2,$^) --channels $(EST_CH_$(METHOD)) profile_left --json > $@
+STEP_score = rtw-compare $< $(word 2,$^) --channels profile profile_left --json > $@
 # The CNN's reconstructed ABA (TRUST = decoder or physics) against the measured ABA.
 # Inputs: estimate.
 STEP_score_aba = rtw-compare $< $< --channels aba_$(TRUST) aba_left --json > $@

@@ -1,7 +1,7 @@
 // rtw-compare: error measures between the channels of two streams.
-#include "rtw/cli.hpp"
+#include "rtw/cli/cli.hpp"
 #include "rtw/error.hpp"
-#include "rtw/summary.hpp"
+#include "rtw/stats/summary.hpp"
 
 namespace {
 
@@ -39,12 +39,7 @@ int main(int argc, char** argv) {
     rtw::StreamReader a(in_a), b(in_b);
     std::vector<rtw::ChannelPair> pairs;
     auto index = [](const rtw::StreamReader& r, const std::string& name) {
-      try {
-        return r.header().channel_index(name);
-      } catch (rtw::DataError& e) {
-        e.set_source(r.source());
-        throw;
-      }
+      return rtw::with_source(r.source(), [&] { return r.header().channel_index(name); });
     };
     if (!o.channel.empty())
       pairs.push_back({index(a, o.channel), index(b, o.channel)});

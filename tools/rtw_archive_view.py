@@ -87,17 +87,6 @@ def read_manifest(path):
     return journeys
 
 
-def estimate_channels(steps_mk=os.path.join(REPO, "data", "steps.mk")):
-    """EST_CH_<method> of data/steps.mk: the channel that holds each method's estimate."""
-    out = {}
-    with open(steps_mk) as f:
-        for line in f:
-            m = re.fullmatch(r"EST_CH_(\w+)\s*\??=\s*(\S+)\s*", line.split("#", 1)[0])
-            if m:
-                out[m.group(1)] = m.group(2)
-    return out
-
-
 def _load(path):
     if not os.path.exists(path):
         return None
@@ -112,7 +101,7 @@ def _channel(info, name):
     raise SystemExit(f"rtw_archive_view: error: {info['source']}: no channel '{name}'")
 
 
-def journey_row(r, methods, est_ch):
+def journey_row(r, methods):
     j = r["journey"]
     row = {k: r.get(k, "") for k in ("journey", "vehicle", "axle", "date", "direction", "split", "segment")}
     row["row"] = "journey"
@@ -125,7 +114,7 @@ def journey_row(r, methods, est_ch):
         info = _load(f"info/{m}/{j}.json")
         if info is None:
             continue
-        est = _channel(info, est_ch[m])
+        est = _channel(info, "profile")  # every method appends its estimate as profile
         row[f"{m}_rms_mm"] = (1e3 * est["rms"], est["count"])
         for kind in ("ref", "truth"):
             s = _load(f"cmp/{m}/{j}.{kind}.json")
@@ -244,7 +233,7 @@ def main():
     if a.command == "journey":
         if a.journey not in journeys:
             sys.exit(f"rtw_archive_view: error: {a.manifest}: no journey '{a.journey}'")
-        row = journey_row(journeys[a.journey], methods, estimate_channels())
+        row = journey_row(journeys[a.journey], methods)
         tmp = a.output + ".tmp"
         with open(tmp, "w") as f:
             json.dump(row, f, indent=0, sort_keys=True)

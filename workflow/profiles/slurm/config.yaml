@@ -28,14 +28,8 @@ groups:
   - qcar=estimate
   - cnn=estimate
   - cnn_nophys=estimate
-  - score_ref_dint=estimate
-  - score_truth_dint=estimate
-  - score_ref_qcar=estimate
-  - score_truth_qcar=estimate
-  - score_ref_cnn_nophys=estimate
-  - score_truth_cnn_nophys=estimate
-  - score_ref_cnn=estimate
-  - score_truth_cnn=estimate
+  - score_ref=estimate
+  - score_truth=estimate
   - score_decoder=estimate
   - score_physics=estimate
   - info=estimate
