@@ -3,9 +3,9 @@
 
 Run in the working directory of workflow/Snakefile, after its steps (docs/workflow.md):
 
-    rtw_archive_view.py journey --manifest archive.csv --methods "dint qcar cnn_nophys cnn" \
+    archive_view.py journey --manifest archive.csv --methods "dint qcar cnn_nophys cnn" \
         --journey J -o view/journeys/J.json                  (once per journey)
-    rtw_archive_view.py archive --manifest archive.csv --methods "dint qcar cnn_nophys cnn" \
+    archive_view.py archive --manifest archive.csv --methods "dint qcar cnn_nophys cnn" \
         --rows view/journeys --csv view/archive.csv --figure view/archive.png
 
 Per journey (a row "journey") and per surveyed segment (a row "segment": the journeys that share
@@ -98,7 +98,7 @@ def _channel(info, name):
     for c in info["channels"]:
         if c["name"] == name:
             return c
-    raise SystemExit(f"rtw_archive_view: error: {info['source']}: no channel '{name}'")
+    raise SystemExit(f"archive_view: error: {info['source']}: no channel '{name}'")
 
 
 def journey_row(r, methods):
@@ -181,7 +181,7 @@ def write_figure(path, rows, methods):
               [(f"{m}_rms_mm", f"{m} RMS of the estimate", "m") for m in methods],
               [(f"{m}_trust_{t}_rms", f"{m} trust_{t} RMS", "m/s^2")
                for m in methods if m == "cnn" for t in ("decoder", "physics")]]
-    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    sys.path.insert(0, os.path.join(REPO, "tools"))
     import rtwstream  # NumPy: only the figure needs it
 
     steps = max(4, -(-2800 // len(rows)))  # samples per journey: two per pixel column or more
@@ -228,11 +228,11 @@ def main():
     try:
         journeys = read_manifest(a.manifest)
     except ManifestError as e:
-        sys.exit(f"rtw_archive_view: error: {e}")
+        sys.exit(f"archive_view: error: {e}")
     methods = a.methods.split()
     if a.command == "journey":
         if a.journey not in journeys:
-            sys.exit(f"rtw_archive_view: error: {a.manifest}: no journey '{a.journey}'")
+            sys.exit(f"archive_view: error: {a.manifest}: no journey '{a.journey}'")
         row = journey_row(journeys[a.journey], methods)
         tmp = a.output + ".tmp"
         with open(tmp, "w") as f:
