@@ -181,7 +181,7 @@ def write_figure(path, rows, methods):
               [(f"{m}_rms_mm", f"{m} RMS of the estimate", "m") for m in methods],
               [(f"{m}_trust_{t}_rms", f"{m} trust_{t} RMS", "m/s^2")
                for m in methods if m == "cnn" for t in ("decoder", "physics")]]
-    sys.path.insert(0, os.path.join(REPO, "tools"))
+    sys.path.insert(0, os.path.join(REPO, "python"))
     import rtwstream  # NumPy: only the figure needs it
 
     steps = max(4, -(-2800 // len(rows)))  # samples per journey: two per pixel column or more
