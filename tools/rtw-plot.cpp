@@ -6,14 +6,15 @@
 namespace {
 
 const char* kUsage =
-    "Usage: rtw-plot -o FIG.png [--title T] [--range A B] SERIES... [--panel SERIES...]...\n"
+    "Usage: rtw-plot -o FIG.png [--title T] [--range A B] [--x-label TEXT] SERIES...\n"
+    "       [--panel SERIES...]...\n"
     "Draws each SERIES, FILE:CHANNEL[:label] (FILE - is standard input, read once for all\n"
     "its series), as a line over time (s) or distance (m); profiles\n"
     "(unit m) are shown in mm. --panel starts a new panel below, sharing the x axis. Long\n"
     "signals are drawn as their min/max envelope per pixel column, so short defects show.\n";
 
 struct Options {
-  std::string output, title;
+  std::string output, title, x_label;
   std::vector<std::string> series;
   std::vector<std::size_t> panel_starts;  // index into series where each new panel begins
   std::optional<std::pair<double, double>> range;
@@ -31,6 +32,7 @@ struct Options {
              [this](auto) { panel_starts.push_back(series.size()); });
     p.option("width", &width, "PX", "figure width in pixels (default 1400)");
     p.option("panel-height", &panel_height, "PX", "height of each panel (default 340)");
+    p.option("x-label", &x_label, "TEXT", "label of the x axis (default time (s) or distance (m))");
     p.positional(&series, "SERIES", 1);
   }
 
@@ -52,7 +54,7 @@ int main(int argc, char** argv) {
     o.validate();
     std::vector<rtw::plot::SeriesSpec> specs;
     for (const auto& s : o.series) specs.push_back(rtw::plot::parse_series(s));
-    rtw::plot::Figure figure{o.title, o.range, {{}}, o.width, o.panel_height};
+    rtw::plot::Figure figure{o.title, o.range, {{}}, o.width, o.panel_height, o.x_label};
     std::vector<rtw::plot::Trace> traces = rtw::plot::load_traces(specs);
     for (std::size_t i = 0; i < specs.size(); ++i) {
       if (std::find(o.panel_starts.begin(), o.panel_starts.end(), i) != o.panel_starts.end() &&

@@ -205,8 +205,9 @@ def write_figure(path, rows, methods):
                 series.append(f"{f}:0:{label}")
             if series:
                 args += (["--panel"] if args else []) + series
-        title = f"{len(rows)} journeys: quality indicators (x: figure_x of archive.csv)"
+        title = f"{len(rows)} journeys: quality indicators"
         command = ["rtw-plot", "-o", path, "--title", title, "--panel-height", "220",
+                   "--x-label", "journey (figure_x of archive.csv)",
                    "--range", "0.5", f"{len(rows) + 0.5}"]
         subprocess.run(command + args, check=True)
 

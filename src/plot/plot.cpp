@@ -244,7 +244,9 @@ cv::Mat render(const Figure& f) {
   const int height = kTop + n * f.panel_height + (n - 1) * kGap + kBottom;
   cv::Mat img(height, f.width, CV_8UC3, kWhite);
   if (!f.title.empty()) text(img, f.title, {f.width / 2, 30}, 0.7, 1);
-  const std::string x_name = domain == Domain::time ? "time (s)" : "distance (m)";
+  const std::string x_name = !f.x_label.empty()       ? f.x_label
+                             : domain == Domain::time ? "time (s)"
+                                                      : "distance (m)";
   for (int p = 0; p < n; ++p) {
     cv::Rect box(kLeft, kTop + p * (f.panel_height + kGap), f.width - kLeft - kRight,
                  f.panel_height);

@@ -74,6 +74,21 @@ TEST(Render, TheSpikeReachesTheTopOfThePlotArea) {
   EXPECT_GT(coloured, 5);
 }
 
+TEST(Render, TheXLabelReplacesTheDomainsOnlyWhereGiven) {
+  Figure f;
+  f.panels = {{trace(Eigen::VectorXd::LinSpaced(100, 0, 1), 10, Domain::time)}};
+  const cv::Mat by_domain = render(f);
+  f.x_label = "time (s)";  // the time domain's own label: the same pixels
+  EXPECT_EQ(cv::norm(render(f), by_domain, cv::NORM_INF), 0);
+  f.x_label = "journey";
+  const cv::Mat other = render(f);
+  // The label is drawn below the panel, and nothing else changes.
+  const cv::Rect below(0, 50 + f.panel_height + 25, f.width, other.rows - 50 - f.panel_height - 25);
+  EXPECT_GT(cv::norm(other(below), by_domain(below), cv::NORM_L1), 0);
+  const cv::Rect above(0, 0, f.width, 50 + f.panel_height + 25);
+  EXPECT_EQ(cv::norm(other(above), by_domain(above), cv::NORM_INF), 0);
+}
+
 TEST(Render, MixedDomainsAreRefused) {
   Figure f;
   f.panels = {{trace(Eigen::VectorXd::Ones(10), 1, Domain::time)},

@@ -42,6 +42,7 @@ struct Figure {
   std::optional<std::pair<double, double>> range;  // x range; default the union of the traces
   std::vector<std::vector<Trace>> panels;
   int width = 1400, panel_height = 340;
+  std::string x_label;  // empty: "time (s)" or "distance (m)", by the traces' domain
 };
 
 // Per pixel column over [x0, x1): the min and max of the samples falling in it (NaN where none).
