@@ -3,7 +3,8 @@
 #   make -C data -j2 [demo]   the pipeline with the shipped models (no training): summary + figures
 #   make -C data -j2 study    the whole study, training both CNNs from scratch
 #   make -C data model        retrain the shipped default model (data/models/) from scratch
-#   make -C data alignment    rtw-align's residual position error, drift and rigid, every journey
+#   make -C data alignment    rtw-align's residual position error, drift and rigid, every journey,
+#                             and the drift figure (results/fig_drift.png)
 #
 # Every recipe is one line of rtw programs that can be copied into a pipeline of one's own.
 # Outputs go below $(OUT); nothing is rebuilt unless an input changed. Variables:
@@ -150,10 +151,10 @@ $(R)/fig_drift.png: $(OUT)/aligned/$(FIRST_TEST).rtw drift_curve.py
 	@mkdir -p $(@D)
 	./drift_curve.py --report $(OUT)/aligned/$(FIRST_TEST).json --aligned $< --truth-journey $(S)/truth/journey_$(FIRST_TEST).rtw --parameters $(S)/truth/parameters.csv | rtw-convert --from csv --axis distance --domain space --units 'mm mm mm - -' -o $(V)/drift_$(FIRST_TEST).rtw
 	rtw-plot -o $@ --title "Test journey $(FIRST_TEST): position correction about the rigid shift (mm)" $(V)/drift_$(FIRST_TEST).rtw:local_shift:local $(V)/drift_$(FIRST_TEST).rtw:fitted:fitted $(V)/drift_$(FIRST_TEST).rtw:true:true --panel $(V)/drift_$(FIRST_TEST).rtw:peak:"correlation peak" $(V)/drift_$(FIRST_TEST).rtw:accepted:accepted
-FIGURES += $(R)/fig_drift.png
 
 # rtw-align's residual position error, drift mode and --rigid, on every journey (a table of
-# results/alignment.md; the README shows it).
+# results/alignment.md; the README shows it), and the drift figure: `make alignment` after the
+# demo (not part of it, so that the demo runs exactly the steps workflow/Snakefile runs).
 $(OUT)/aligned_rigid/%.rtw: $(OUT)/pre/%.rtw $(S)/reference.rtw
 	@mkdir -p $(@D)
 	$(STEP_align) --rigid
@@ -162,16 +163,15 @@ $(R)/alignment.md: $(foreach j,$(ALL_J),$(OUT)/aligned/$(j).rtw $(OUT)/aligned_r
 	@mkdir -p $(@D)
 	../tools/dev/align_accuracy.py --synth $(S) --aligned $(OUT)/aligned --rigid $(OUT)/aligned_rigid --truth $(OUT)/truth --markdown $@ > /dev/null
 
-$(R)/summary.md: $(SCORES) $(S)/manifest.csv $(FIGURES) $(R)/alignment.md study_summary.py
+$(R)/summary.md: $(SCORES) $(S)/manifest.csv $(FIGURES) study_summary.py
 	./study_summary.py --manifest $(S)/manifest.csv --scores $(V)/cmp --methods "$(METHODS)" --csv $(R)/summary.csv -o $@
 
 .PHONY: summary alignment
-alignment: $(R)/alignment.md
+alignment: $(R)/alignment.md $(R)/fig_drift.png
 	@cat $<
+	@echo "figure: $(abspath $(R)/fig_drift.png)"
 summary: $(R)/summary.md
 	@cat $<
-	@echo
-	@cat $(R)/alignment.md
 	@echo "figures: $(abspath $(FIGURES))"
 
 clean:

@@ -25,8 +25,11 @@ PY
 table=$(grep '^|' "$WORK/out/demo/results/summary.md")
 readme=$(sed -n '/^<!-- study table -->/,/^<!-- end -->/p' "$RTW_SOURCE/README.md" | grep '^|')
 [ "$table" = "$readme" ] || die "README's table is not this run's: $table"
-# ... and rtw-align's table of both modes, in which the drift mode beats the rigid shift on
-# every journey.
+# ... and rtw-align's table of both modes (make alignment), in which the drift mode beats the
+# rigid shift on every journey.
+make -s -C "$RTW_SOURCE/data" -j2 BIN="$RTW_BIN" OUT="$WORK/out" alignment > align.txt 2> align.err \
+  || die "make alignment failed: $(tail -5 align.err)"
+grep -q "^figure: .*fig_drift.png" align.txt || die "no drift figure"
 table=$(grep '^|' "$WORK/out/demo/results/alignment.md")
 readme=$(sed -n '/^<!-- alignment table -->/,/^<!-- end -->/p' "$RTW_SOURCE/README.md" | grep '^|')
 [ "$table" = "$readme" ] || die "README's alignment table is not this run's: $table"
