@@ -9,7 +9,9 @@ const char* kUsage =
     "Usage: rtw-plot -o FIG.png [--title T] [--range A B] SERIES... [--panel SERIES...]...\n"
     "Draws each SERIES, FILE:CHANNEL[:label], as a line over time (s) or distance (m); profiles\n"
     "(unit m) are shown in mm. --panel starts a new panel below, sharing the x axis. Long\n"
-    "signals are drawn as their min/max envelope per pixel column, so short defects show.\n";
+    "signals are drawn as their min/max envelope per pixel column, so short defects show.\n"
+    "With --xy each SERIES is FILE.csv:XCOLUMN:YCOLUMN[:label], points joined in row order\n"
+    "(spectra: --xy --log-x --reverse-x for wavelengths, long ones on the left).\n";
 
 struct Options {
   std::string output, title;
@@ -17,6 +19,8 @@ struct Options {
   std::vector<std::size_t> panel_starts;  // index into series where each new panel begins
   std::optional<std::pair<double, double>> range;
   int width = 1400, panel_height = 340;
+  bool xy = false, log_x = false, reverse_x = false;
+  std::string x_label, y_label;
 
   void register_on(rtw::cli::Parser& p) {
     p.option("o|output", &output, "FIG.png", "the PNG file to write (required)");
@@ -30,6 +34,11 @@ struct Options {
              [this](auto) { panel_starts.push_back(series.size()); });
     p.option("width", &width, "PX", "figure width in pixels (default 1400)");
     p.option("panel-height", &panel_height, "PX", "height of each panel (default 340)");
+    p.flag("xy", &xy, "series are x-y columns of CSV files: FILE.csv:XCOLUMN:YCOLUMN[:label]");
+    p.flag("log-x", &log_x, "logarithmic x axis (with --xy)");
+    p.flag("reverse-x", &reverse_x, "x decreasing to the right (with --xy)");
+    p.option("xlabel", &x_label, "T", "x axis label (default by domain; with --xy 'x')");
+    p.option("ylabel", &y_label, "T", "y axis label of x-y series (default none)");
     p.positional(&series, "SERIES", 1);
   }
 
@@ -38,6 +47,7 @@ struct Options {
     if (range && !(range->second > range->first)) throw rtw::UsageError("--range A B needs A < B");
     if (width < 300 || width > 20000 || panel_height < 100 || panel_height > 5000)
       throw rtw::UsageError("--width must be 300..20000 and --panel-height 100..5000");
+    if ((log_x || reverse_x) && !xy) throw rtw::UsageError("--log-x and --reverse-x need --xy");
   }
 };
 
@@ -50,13 +60,21 @@ int main(int argc, char** argv) {
   return tool.run([&] {
     o.validate();
     std::vector<rtw::plot::SeriesSpec> specs;
-    for (const auto& s : o.series) specs.push_back(rtw::plot::parse_series(s));
-    rtw::plot::Figure figure{o.title, o.range, {{}}, o.width, o.panel_height};
-    for (std::size_t i = 0; i < specs.size(); ++i) {
+    if (!o.xy)
+      for (const auto& s : o.series) specs.push_back(rtw::plot::parse_series(s));
+    rtw::plot::Figure figure{o.title,        o.range, {{}},        o.width,
+                             o.panel_height, o.log_x, o.reverse_x, o.x_label};
+    for (std::size_t i = 0; i < o.series.size(); ++i) {
       if (std::find(o.panel_starts.begin(), o.panel_starts.end(), i) != o.panel_starts.end() &&
           !figure.panels.back().empty())
         figure.panels.emplace_back();
-      figure.panels.back().push_back(rtw::plot::load_trace(specs[i]));
+      if (o.xy) {
+        auto t = rtw::plot::load_xy_trace(o.series[i]);
+        t.unit = o.y_label;
+        figure.panels.back().push_back(std::move(t));
+      } else {
+        figure.panels.back().push_back(rtw::plot::load_trace(specs[i]));
+      }
     }
     rtw::Output out(o.output);
     rtw::plot::write_png(rtw::plot::render(figure), out);

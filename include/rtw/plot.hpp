@@ -24,11 +24,18 @@ SeriesSpec parse_series(const std::string& spec);
 // One channel in display units: profiles (m) are shown in mm.
 struct Trace {
   Eigen::VectorXd y;
+  Eigen::VectorXd
+      x;  // an x-y trace (from CSV): points (x_i, y_i) joined by lines; empty: start + i / rate
   double start = 0, rate = 1;
   Domain domain = Domain::time;
   std::string label, unit;  // unit as displayed
   double x_end() const { return start + static_cast<double>(y.size()) / rate; }
+  bool is_xy() const { return x.size() > 0; }
 };
+// An x-y series FILE.csv:XCOLUMN:YCOLUMN[:label] read with CsvReader ("nan" y values leave a
+// gap, the line is drawn in row order). Throws UsageError when malformed, DataError when the
+// file or a column is missing.
+Trace load_xy_trace(const std::string& spec);
 // Reads the channel of a spec (only that channel is kept in memory).
 Trace load_trace(const SeriesSpec& spec);
 // Display unit and factor for a stream unit: m -> mm (x1000); others unchanged.
@@ -39,6 +46,10 @@ struct Figure {
   std::optional<std::pair<double, double>> range;  // x range; default the union of the traces
   std::vector<std::vector<Trace>> panels;
   int width = 1400, panel_height = 340;
+  // x-y figures (spectra): a logarithmic x axis, optionally decreasing (long wavelengths left),
+  // and the x axis label. Every trace must then be an x-y trace.
+  bool log_x = false, reverse_x = false;
+  std::string x_name;
 };
 
 // Per pixel column over [x0, x1): the min and max of the samples falling in it (NaN where none).

@@ -6,6 +6,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "rtw/csv.hpp"
 #include "rtw/error.hpp"
 
 namespace rtw::plot {
@@ -38,8 +39,39 @@ std::pair<double, double> x_span(const Figure& f) {
   if (f.range) return *f.range;
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   for (const auto& panel : f.panels)
-    for (const auto& t : panel) lo = std::min(lo, t.start), hi = std::max(hi, t.x_end());
+    for (const auto& t : panel)
+      if (t.is_xy()) {
+        for (double x : t.x)
+          if (std::isfinite(x) && (!f.log_x || x > 0)) lo = std::min(lo, x), hi = std::max(hi, x);
+      } else {
+        lo = std::min(lo, t.start), hi = std::max(hi, t.x_end());
+      }
   return {lo, hi};
+}
+
+// The x axis of a figure: linear or logarithmic, increasing or decreasing, to pixels.
+struct XAxis {
+  double a0, a1;  // axis values (log10 when logarithmic) at the left and right edges
+  bool log;
+  double value(double x) const { return log ? std::log10(x) : x; }
+  double fraction(double x) const { return (value(x) - a0) / (a1 - a0); }
+};
+
+// Ticks of a logarithmic axis: 1, 2 and 5 times the powers of ten inside [lo, hi].
+std::vector<double> log_ticks(double lo, double hi) {
+  std::vector<double> t;
+  for (int k = static_cast<int>(std::floor(std::log10(lo))); k <= std::ceil(std::log10(hi)); ++k)
+    for (double m : {1.0, 2.0, 5.0}) {
+      const double v = m * std::pow(10.0, k);
+      if (v >= lo * (1 - 1e-9) && v <= hi * (1 + 1e-9)) t.push_back(v);
+    }
+  return t;
+}
+
+std::string log_tick_label(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
 }
 
 std::pair<double, double> y_span(const std::vector<Envelope>& envs) {
@@ -77,23 +109,32 @@ std::string units_label(const std::vector<Trace>& traces) {
   return out;
 }
 
+// The points of x-y traces as a one-column "envelope" each, for y_span.
+Envelope points(const Trace& t) {
+  Envelope e;
+  for (Eigen::Index i = 0; i < t.y.size(); ++i)
+    if (std::isfinite(t.y[i])) e.lo.push_back(t.y[i]), e.hi.push_back(t.y[i]);
+  return e;
+}
+
 void draw_panel(cv::Mat& img, const std::vector<Trace>& traces, cv::Rect box, double x0, double x1,
-                bool x_labels, const std::string& x_name) {
+                bool x_labels, const std::string& x_name, const XAxis& axis) {
   std::vector<Envelope> envs;
-  for (const auto& t : traces) envs.push_back(envelope(t, x0, x1, box.width));
+  for (const auto& t : traces)
+    envs.push_back(t.is_xy() ? points(t) : envelope(t, x0, x1, box.width));
   auto [y0, y1] = y_span(envs);
   auto px = [&](double x) {
-    return box.x + static_cast<int>(std::lround((x - x0) / (x1 - x0) * box.width));
+    return box.x + static_cast<int>(std::lround(axis.fraction(x) * box.width));
   };
   auto py = [&](double y) {
     return box.y + box.height - static_cast<int>(std::lround((y - y0) / (y1 - y0) * box.height));
   };
-  auto xt = nice_ticks(x0, x1, 10), yt = nice_ticks(y0, y1, 5);
+  auto xt = axis.log ? log_ticks(x0, x1) : nice_ticks(x0, x1, 10), yt = nice_ticks(y0, y1, 5);
   for (double x : xt)
     if (x >= x0 && x <= x1) {
       cv::line(img, {px(x), box.y}, {px(x), box.y + box.height}, kGrid);
       if (x_labels)
-        text(img, tick_label(x, xt.size() > 1 ? xt[1] - xt[0] : 1),
+        text(img, axis.log ? log_tick_label(x) : tick_label(x, xt.size() > 1 ? xt[1] - xt[0] : 1),
              {px(x), box.y + box.height + 20}, 0.45, 1);
     }
   for (double y : yt)
@@ -112,6 +153,22 @@ void draw_panel(cv::Mat& img, const std::vector<Trace>& traces, cv::Rect box, do
   cv::Mat plot = img(box);
   for (std::size_t s = envs.size(); s-- > 0;) {  // the first series (the prediction) on top
     const cv::Scalar colour = kColours[s % std::size(kColours)];
+    if (traces[s].is_xy()) {  // points joined in row order, a gap at NaN
+      const Trace& t = traces[s];
+      cv::Point prev(-1, -1);
+      for (Eigen::Index i = 0; i < t.y.size(); ++i) {
+        if (!std::isfinite(t.y[i]) || !std::isfinite(t.x[i]) || (axis.log && !(t.x[i] > 0)) ||
+            t.x[i] < std::min(x0, x1) || t.x[i] > std::max(x0, x1)) {
+          prev = {-1, -1};
+          continue;
+        }
+        cv::Point at(px(t.x[i]) - box.x, py(t.y[i]) - box.y);
+        cv::circle(plot, at, 3, colour, cv::FILLED, cv::LINE_AA);
+        if (prev.x >= 0) cv::line(plot, prev, at, colour, 2, cv::LINE_AA);
+        prev = at;
+      }
+      continue;
+    }
     const auto& e = envs[s];
     cv::Point prev(-1, -1);
     for (int c = 0; c < box.width; ++c) {
@@ -179,6 +236,35 @@ Trace load_trace(const SeriesSpec& spec) {
   return t;
 }
 
+Trace load_xy_trace(const std::string& spec) {
+  std::vector<std::string> part;
+  for (std::size_t a = 0;;) {
+    const auto b = spec.find(':', a);
+    part.push_back(spec.substr(a, b == std::string::npos ? std::string::npos : b - a));
+    if (b == std::string::npos) break;
+    a = b + 1;
+  }
+  if (part.size() < 3 || part.size() > 4 || part[0].empty() || part[1].empty() || part[2].empty())
+    throw UsageError("x-y series '" + spec + "' is not FILE.csv:XCOLUMN:YCOLUMN[:label]");
+  Input in(part[0]);
+  CsvReader csv(in);
+  auto column = [&](const std::string& name) {
+    const auto& cols = csv.columns();
+    const auto it = std::find(cols.begin(), cols.end(), name);
+    if (it == cols.end()) throw DataError(part[0], "no column '" + name + "'");
+    return static_cast<std::size_t>(it - cols.begin());
+  };
+  const std::size_t cx = column(part[1]), cy = column(part[2]);
+  std::vector<double> xs, ys, row;
+  while (csv.next(row)) xs.push_back(row[cx]), ys.push_back(row[cy]);
+  if (xs.empty()) throw DataError(part[0], "no rows");
+  Trace t;
+  t.x = Eigen::Map<Eigen::VectorXd>(xs.data(), static_cast<Eigen::Index>(xs.size()));
+  t.y = Eigen::Map<Eigen::VectorXd>(ys.data(), static_cast<Eigen::Index>(ys.size()));
+  t.label = part.size() == 4 ? part[3] : part[2];
+  return t;
+}
+
 Envelope envelope(const Trace& t, double x0, double x1, int columns) {
   Envelope e{std::vector<double>(columns, kNaN), std::vector<double>(columns, kNaN)};
   const double per_column = (x1 - x0) / columns;
@@ -217,21 +303,32 @@ std::vector<double> nice_ticks(double lo, double hi, int target) {
 cv::Mat render(const Figure& f) {
   if (f.panels.empty()) throw DataError("nothing to plot");
   const Domain domain = f.panels[0].at(0).domain;
+  const bool xy = f.panels[0].at(0).is_xy();
   for (const auto& panel : f.panels)
-    for (const auto& t : panel)
-      if (t.domain != domain)
+    for (const auto& t : panel) {
+      if (t.is_xy() != xy) throw DataError("series '" + t.label + "': x-y and stream series mixed");
+      if (!xy && t.domain != domain)
         throw DataError("series '" + t.label + "' is in another domain than the first");
+    }
+  if ((f.log_x || f.reverse_x) && !xy)
+    throw DataError("a logarithmic or reversed x axis needs x-y series");
   auto [x0, x1] = x_span(f);
   if (!(x1 > x0)) throw DataError("empty x range");
+  if (f.log_x && !(x0 > 0)) throw DataError("a logarithmic x axis needs positive x values");
+  XAxis axis{f.log_x ? std::log10(x0) : x0, f.log_x ? std::log10(x1) : x1, f.log_x};
+  if (f.reverse_x) std::swap(axis.a0, axis.a1);
   const int n = static_cast<int>(f.panels.size());
   const int height = kTop + n * f.panel_height + (n - 1) * kGap + kBottom;
   cv::Mat img(height, f.width, CV_8UC3, kWhite);
   if (!f.title.empty()) text(img, f.title, {f.width / 2, 30}, 0.7, 1);
-  const std::string x_name = domain == Domain::time ? "time (s)" : "distance (m)";
+  const std::string x_name = !f.x_name.empty()        ? f.x_name
+                             : xy                     ? std::string("x")
+                             : domain == Domain::time ? "time (s)"
+                                                      : "distance (m)";
   for (int p = 0; p < n; ++p) {
     cv::Rect box(kLeft, kTop + p * (f.panel_height + kGap), f.width - kLeft - kRight,
                  f.panel_height);
-    draw_panel(img, f.panels[p], box, x0, x1, p == n - 1, x_name);
+    draw_panel(img, f.panels[p], box, x0, x1, p == n - 1, x_name, axis);
   }
   return img;
 }

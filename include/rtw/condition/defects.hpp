@@ -1,0 +1,100 @@
+// Isolated rail defects along the track (rtw-defects(1)): a matched-filter bank on the profile
+// along the track, the kinds of rtw-synth(1) (welds, dipped joints, squats, corrugation), and
+// the fusion of repeated journeys over the same track into one list.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "rtw/condition/track.hpp"
+#include "rtw/io.hpp"
+#include "rtw/synth.hpp"
+
+namespace rtw::condition {
+
+using synth::DefectKind;
+
+struct DetectOptions {
+  // A defect is reported where the least-squares depth of a template is this many robust
+  // standard deviations (1.4826 MAD along the journey, per template) away from zero.
+  double threshold = 8;
+  // m: shallower isolated defects are not reported. 0: the ABA route underestimates short
+  // defects (a squat's depth by a factor of about ten), so the threshold alone decides.
+  double min_depth = 0;
+  // Template lengths (m): squats (2-4 cm) to dipped joints (about 1 m).
+  std::vector<double> lengths = {0.02, 0.025, 0.03, 0.04, 0.05, 0.065, 0.08, 0.1, 0.13, 0.16,
+                                 0.2,  0.25,  0.32, 0.4,  0.5,  0.63,  0.8,  1.0, 1.25};
+  double squat_length = 0.1;  // m: a defect up to this long is a squat, longer a weld
+  // Corrugation: band 2.5-12 cm wavelength, RMS over a moving window, reported where it stays
+  // above corrugation_ratio times its median along the journey (and above corrugation_min_rms)
+  // for at least corrugation_min_length.
+  double corrugation_lo = 0.025, corrugation_hi = 0.12;
+  double corrugation_window = 0.5;      // m
+  double corrugation_ratio = 3;         // x the median band RMS
+  double corrugation_min_rms = 3e-6;    // m
+  double corrugation_min_length = 1.0;  // m
+  // A run of at least corrugation_run squat-like dips, each within corrugation_gap metres of
+  // the next, is a corrugation patch too.
+  int corrugation_run = 5;
+  double corrugation_gap = 0.8;
+};
+
+struct Detection {
+  int rail = 0;  // 0 left, 1 right
+  DefectKind kind = DefectKind::weld;
+  double position = 0;    // m on the track, centre
+  double length = 0;      // m
+  double depth = 0;       // m, positive a dip, negative a bump; the amplitude for corrugation
+  double wavelength = 0;  // m, corrugation only
+  double score = 0;       // detection statistic: robust standard deviations (or RMS ratio)
+  double confidence = 0;  // 0..1, score^2 / (score^2 + threshold^2); fused: 1 - prod(1 - c)
+  int journeys = 1;       // journeys that saw it
+  int passes = 1;         // journeys that covered its position
+};
+
+// The defects of one rail's profile along the track, sorted by position.
+std::vector<Detection> detect(const TrackProfile& profile, int rail, const DetectOptions& o);
+
+// One journey's detections and the span of track (m) each rail's profile covered.
+struct JourneyDefects {
+  std::vector<Detection> defects;
+  double lo[2] = {0, 0}, hi[2] = {-1, -1};  // per rail; hi < lo: not covered
+};
+
+// Repeated journeys: detections of the same rail within `tolerance` metres (or half the
+// defect's length, if longer) are one defect: position the confidence-weighted mean, depth,
+// length and wavelength the medians, kind the most frequent, confidence 1 - prod(1 - c_i),
+// `journeys` the journeys that saw it, `passes` those that covered its position.
+std::vector<Detection> fuse(const std::vector<JourneyDefects>& journeys, double tolerance);
+
+// Everything rtw-defects(1) is told.
+struct DefectsOptions {
+  TrackOptions track;
+  DetectOptions detect;
+  // Channels to search, each NAME or NAME:left / NAME:right (the rail; default from the name).
+  // Empty: aba_left and aba_right where the stream has them.
+  std::vector<std::string> channels;
+  double tolerance = 0.3;  // m, the fusion distance of repeated journeys
+};
+
+// The defects of one journey on every channel asked for. Throws DataError without a source.
+JourneyDefects find_defects(const Signal& journey, const DefectsOptions& o);
+
+// The rail of a channel: 1 if its name contains "right", otherwise 0.
+int rail_of(const std::string& channel);
+
+// CSV: rail,kind,position,length,depth,wavelength,confidence,journeys,passes,score
+// (rail left/right, kinds as in truth/defects.csv of rtw-synth(1)).
+std::string defects_csv(const std::vector<Detection>& defects);
+
+// The detections as a per-frame channel of a journey: the depth (m) of the defect of that rail
+// whose extent holds the frame's track position, 0 elsewhere.
+Eigen::VectorXd defect_marks(const Eigen::VectorXd& track_position,
+                             const std::vector<Detection>& defects, int rail);
+// The journey with a channel defect_left / defect_right (unit m) of these marks for each rail
+// searched.
+Signal with_marks(const Signal& journey, const std::vector<Detection>& defects,
+                  const DefectsOptions& o);
+
+}  // namespace rtw::condition

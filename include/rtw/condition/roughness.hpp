@@ -1,0 +1,53 @@
+// Rail roughness spectra (rtw-roughness(1)): third-octave band levels in dB re 1 um per section
+// of track, from the profile along the track, by the processing of EN 15610 (the spectrum of
+// the profile in the space domain, summed over the band of each centre wavelength), beside the
+// ISO 3095 limit spectrum (the one table in rtw-synth, synth::iso3095_levels()).
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "rtw/condition/track.hpp"
+
+namespace rtw::condition {
+
+// The third-octave bands of the ISO 3095 limit: centre wavelengths 10^(-(4 + b)/10) m (the
+// nominal 40 cm .. 3.15 mm), edges at 10^(+-1/20) of the centre (IEC 61260, base 10).
+struct Band {
+  double centre, longest, shortest;  // m
+  double limit_db;                   // ISO 3095 limit, dB re 1 um
+};
+std::vector<Band> roughness_bands();
+
+// Band levels of one stretch of profile z (m) sampled every `spacing` metres: the stretch less
+// its mean and linear trend, a Hann window (the periodogram scaled by the window's mean square,
+// so a sine's power is kept), the one-sided power summed over the bins inside each band,
+// L = 10 log10(r^2 / (1 um)^2). NaN for a band the stretch cannot resolve: shorter than
+// twice `sample_distance` (never measured) or longer than a quarter of the stretch.
+Eigen::VectorXd band_levels(const Eigen::Ref<const Eigen::VectorXd>& z, double spacing,
+                            double sample_distance);
+
+struct RoughnessOptions {
+  double section = 20;  // m; sections [k section, (k + 1) section) on the track
+};
+
+struct Section {
+  double start = 0, end = 0;  // m on the track
+  Eigen::VectorXd level;      // per band, dB re 1 um (NaN: not resolved)
+};
+struct RoughnessSpectrum {
+  std::vector<Band> bands;
+  std::vector<Section> sections;  // only the sections the profile covers entirely
+  Eigen::VectorXd all;            // the energy mean of the sections' band powers, dB
+};
+
+// Throws DataError when the profile covers no whole section.
+RoughnessSpectrum roughness_spectrum(const TrackProfile& profile, const RoughnessOptions& o);
+
+// CSV, one row per band: wavelength (m), limit (dB), then one column per section named
+// s<START> (its start in m on the track), `all`, and `exceed` (dB by which the worst section
+// exceeds the limit, negative: below it). "nan" where a band is not resolved.
+std::string roughness_csv(const RoughnessSpectrum& s);
+
+}  // namespace rtw::condition

@@ -1,0 +1,46 @@
+// A journey's channel as a profile along the track: the common first step of the condition
+// tools (rtw-defects(1), rtw-roughness(1)), which report in metres on the track, not in seconds.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+
+#include "rtw/stream.hpp"
+
+namespace rtw::condition {
+
+struct TrackOptions {
+  double spacing = 0.002;  // m, the space grid of a time-domain stream (the trolley's 2 mm)
+  double min_speed = 1.0;  // m/s, frames slower than this are left out (a / v^2 is unbounded)
+  std::string position = "position", speed = "speed";
+  // Wavelength (m) above which the double integration of an ABA channel is high-passed (the
+  // drift suppression of rtw-integrate(1), applied in the space domain).
+  double drift_wavelength = 5;
+};
+
+// A profile (m, upward positive) on the uniform grid start + i * spacing, increasing.
+struct TrackProfile {
+  double start = 0, spacing = 0;
+  Eigen::VectorXd z;
+  // The largest distance between the samples the grid was interpolated from (m): wavelengths
+  // shorter than twice this were never measured.
+  double sample_distance = 0;
+  double x(Eigen::Index i) const { return start + spacing * static_cast<double>(i); }
+  double end() const { return x(z.size() - 1); }
+};
+
+// The position on the track of every frame: the position channel minus the stream's
+// `align_shift` (written by rtw-align(1): the GNSS error found against the trolley reference).
+Eigen::VectorXd track_position(const Signal& s, const std::string& position_channel);
+
+// Channel `channel` of a stream as a profile along the track.
+// - space-domain stream: the channel as it is (unit m);
+// - time-domain, unit m (an estimated profile): mapped onto the grid with dsp::to_space;
+// - time-domain, unit m/s^2 (ABA): the curvature a / v^2 (1/m: for a wheel that follows the rail,
+//   a = v^2 z''(x), the paper's "ABA equals the second time derivative of the profile" at a
+//   steady speed) mapped onto the grid and integrated twice over distance with the drift
+//   high-pass of rtw-integrate(1) at 1 / drift_wavelength cycles per metre.
+// Throws DataError (without source) for anything else.
+TrackProfile track_profile(const Signal& s, const std::string& channel, const TrackOptions& o);
+
+}  // namespace rtw::condition

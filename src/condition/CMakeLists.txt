@@ -1,0 +1,2 @@
+# condition: what a track engineer acts on: isolated defects and roughness spectra along the track.
+target_sources(rtw PRIVATE track.cpp defects.cpp roughness.cpp)

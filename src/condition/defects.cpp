@@ -1,0 +1,469 @@
+#include "rtw/condition/defects.hpp"
+
+#include <Eigen/QR>
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <cstdio>
+#include <numbers>
+#include <unsupported/Eigen/FFT>
+
+#include "rtw/csv.hpp"
+#include "rtw/dsp/filter.hpp"
+#include "rtw/error.hpp"
+
+namespace rtw::condition {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+enum class Shape { raised_cosine, cusp };
+
+// The unit-depth dip of a shape (positive downwards), as rtw-synth's Defect::height draws it.
+double dip(Shape s, double xi) {
+  if (std::abs(xi) >= 0.5) return 0.0;
+  if (s == Shape::raised_cosine) return 0.5 * (1 + std::cos(2 * kPi * xi));
+  const double r = 1 - 2 * std::abs(xi);
+  return r * r;
+}
+
+// A template over [-L, L]: the dip with the part a local level and a local curvature explain
+// (span{1, u^2}) projected out, so that the long waves of the track do not look like a defect.
+// Then z = -d dip + a + b u^2 + noise has the least-squares depth d = -<t, z> / <t, t>.
+struct Template {
+  Shape shape;
+  double length;
+  Eigen::Index half;  // samples each side
+  Eigen::VectorXd t;  // 2 half + 1
+  double norm2 = 0;   // <t, t>
+};
+
+Eigen::VectorXd project_out_level_and_curvature(Eigen::VectorXd v, Eigen::Index half,
+                                                double spacing) {
+  const Eigen::Index n = v.size();
+  Eigen::MatrixXd basis(n, 2);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const double u = spacing * static_cast<double>(j - half);
+    basis(j, 0) = 1;
+    basis(j, 1) = u * u;
+  }
+  const Eigen::VectorXd coef = basis.colPivHouseholderQr().solve(v);
+  return v - basis * coef;
+}
+
+Template make_template(Shape shape, double length, double spacing) {
+  Template m{shape, length, std::max<Eigen::Index>(2, std::lround(length / spacing)), {}, 0};
+  Eigen::VectorXd h(2 * m.half + 1);
+  for (Eigen::Index j = 0; j < h.size(); ++j)
+    h[j] = dip(shape, spacing * static_cast<double>(j - m.half) / length);
+  m.t = project_out_level_and_curvature(h, m.half, spacing);
+  m.norm2 = m.t.squaredNorm();
+  return m;
+}
+
+// c[i] = sum_j t[j] z[i + j - half] for the interior (NaN where the window leaves the signal),
+// by FFT: the templates are up to 1100 samples long.
+class Correlator {
+ public:
+  explicit Correlator(const Eigen::VectorXd& z) : n_(z.size()) {
+    nfft_ = 1;
+    while (nfft_ < static_cast<std::size_t>(n_) + 4096) nfft_ <<= 1;
+    std::vector<double> x(nfft_, 0.0);
+    for (Eigen::Index i = 0; i < n_; ++i) x[static_cast<std::size_t>(i)] = z[i];
+    fft_.fwd(zf_, x);
+  }
+  Eigen::VectorXd operator()(const Template& m) {
+    std::vector<double> k(nfft_, 0.0), out;
+    // The template reversed (it is symmetric) at 0..2 half: a convolution delayed by `half`.
+    for (Eigen::Index j = 0; j < m.t.size(); ++j) k[static_cast<std::size_t>(j)] = m.t[j];
+    std::vector<std::complex<double>> kf;
+    fft_.fwd(kf, k);
+    for (std::size_t i = 0; i < kf.size(); ++i) kf[i] *= zf_[i];
+    fft_.inv(out, kf);
+    Eigen::VectorXd c = Eigen::VectorXd::Constant(n_, std::nan(""));
+    for (Eigen::Index i = m.half; i + m.half < n_; ++i)
+      c[i] = out[static_cast<std::size_t>(i + m.half)];
+    return c;
+  }
+
+ private:
+  Eigen::Index n_;
+  std::size_t nfft_;
+  Eigen::FFT<double> fft_;
+  std::vector<std::complex<double>> zf_;
+};
+
+double median(std::vector<double> v) {
+  if (v.empty()) return std::nan("");
+  auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+// 1.4826 MAD of the finite values: the standard deviation of Gaussian noise, blind to the few
+// samples a defect occupies.
+double robust_sigma(const Eigen::VectorXd& v) {
+  std::vector<double> x;
+  for (double e : v)
+    if (std::isfinite(e)) x.push_back(e);
+  const double m = median(x);
+  for (double& e : x) e = std::abs(e - m);
+  return 1.4826 * median(x);
+}
+
+double confidence(double score, double threshold) {
+  return score * score / (score * score + threshold * threshold);
+}
+
+// |<t, z_w>| / (|t| |z_w without level and curvature|): how much of the window the template
+// explains, to choose the shape and length at a detection.
+double fit_quality(const Template& m, const Eigen::VectorXd& z, Eigen::Index i, double spacing) {
+  if (i - m.half < 0 || i + m.half >= z.size()) return 0;
+  const Eigen::VectorXd w =
+      project_out_level_and_curvature(z.segment(i - m.half, m.t.size()), m.half, spacing);
+  const double den = std::sqrt(m.norm2) * w.norm();
+  return den > 0 ? std::abs(m.t.dot(w)) / den : 0;
+}
+
+struct Response {
+  Eigen::VectorXd depth, snr;
+};
+
+DefectKind kind_of(Shape s, double length, double depth, const DetectOptions& o) {
+  if (s == Shape::cusp && length >= 0.5 && depth > 0) return DefectKind::dipped_joint;
+  if (length <= o.squat_length) return DefectKind::squat;  // the ABA of an impact: either sign
+  return DefectKind::weld;
+}
+
+std::vector<Detection> isolated(const TrackProfile& p, int rail, const DetectOptions& o) {
+  std::vector<Template> bank;
+  for (Shape s : {Shape::raised_cosine, Shape::cusp})
+    for (double l : o.lengths)
+      if (l >= 4 * p.spacing && 2 * l < p.spacing * static_cast<double>(p.z.size()))
+        bank.push_back(make_template(s, l, p.spacing));
+  if (bank.empty()) return {};
+  Correlator corr(p.z);
+  std::vector<Response> resp;
+  for (const auto& m : bank) {
+    Eigen::VectorXd d = -corr(m) / m.norm2;
+    const double sigma = std::max(robust_sigma(d), 1e-15);
+    resp.push_back({d, d / sigma});
+  }
+  // The best template at every point, among those deep enough.
+  const Eigen::Index n = p.z.size();
+  Eigen::VectorXd score = Eigen::VectorXd::Zero(n);
+  for (std::size_t k = 0; k < bank.size(); ++k)
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double s = std::abs(resp[k].snr[i]);
+      if (std::isfinite(s) && std::abs(resp[k].depth[i]) >= o.min_depth && s > score[i])
+        score[i] = s;
+    }
+  // Candidates: local maxima of the score above the threshold (within 2 cm).
+  const Eigen::Index r = std::max<Eigen::Index>(1, std::lround(0.02 / p.spacing));
+  std::vector<Eigen::Index> cand;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (score[i] < o.threshold) continue;
+    const Eigen::Index a = std::max<Eigen::Index>(0, i - r), b = std::min(n - 1, i + r);
+    if (score.segment(a, b - a + 1).maxCoeff() == score[i]) cand.push_back(i);
+  }
+  std::sort(cand.begin(), cand.end(), [&](auto a, auto b) { return score[a] > score[b]; });
+  std::vector<Detection> out;
+  for (Eigen::Index i : cand) {
+    // Shape and length: the template that explains the window best (the largest normalised
+    // correlation after level and curvature are taken out), among those that detect it at
+    // their best position within a quarter of their length.
+    struct Fit {
+      std::size_t k;
+      Eigen::Index at;
+      double quality;
+    };
+    std::vector<Fit> fits;
+    for (std::size_t k = 0; k < bank.size(); ++k) {
+      const Eigen::Index q = std::max<Eigen::Index>(1, bank[k].half / 4);
+      Eigen::Index best = -1;
+      for (Eigen::Index j = std::max<Eigen::Index>(0, i - q); j <= std::min(n - 1, i + q); ++j)
+        if (std::isfinite(resp[k].snr[j]) &&
+            (best < 0 || std::abs(resp[k].snr[j]) > std::abs(resp[k].snr[best])))
+          best = j;
+      if (best < 0 || std::abs(resp[k].snr[best]) < o.threshold ||
+          std::abs(resp[k].depth[best]) < o.min_depth)
+        continue;
+      fits.push_back({k, best, fit_quality(bank[k], p.z, best, p.spacing)});
+    }
+    if (fits.empty()) continue;
+    const Fit* chosen = &fits[0];
+    for (const auto& f : fits)
+      if (f.quality > chosen->quality) chosen = &f;
+    const Template& m = bank[chosen->k];
+    Detection d;
+    d.rail = rail;
+    d.position = p.x(chosen->at);
+    d.length = m.length;
+    d.depth = resp[chosen->k].depth[chosen->at];
+    d.kind = kind_of(m.shape, m.length, d.depth, o);
+    d.score = score[i];
+    d.confidence = confidence(d.score, o.threshold);
+    // One defect per place: a stronger one already found here takes it.
+    // Within 1.5 lengths (the template window is +-length) a much weaker one is a side lobe.
+    const bool taken = std::any_of(out.begin(), out.end(), [&](const Detection& e) {
+      const double gap = std::abs(e.position - d.position);
+      return gap < 0.5 * (e.length + d.length) ||
+             (gap < 1.5 * std::max(e.length, d.length) && d.score < 0.5 * e.score);
+    });
+    if (!taken) out.push_back(d);
+  }
+  return out;
+}
+
+std::vector<Detection> corrugation(const TrackProfile& p, int rail, const DetectOptions& o) {
+  const double rate = 1.0 / p.spacing;
+  if (!(1.0 / o.corrugation_lo < 0.45 * rate)) return {};  // the grid cannot hold the band
+  const auto sos = dsp::design_butterworth(2, dsp::BandType::bandpass,
+                                           {1.0 / o.corrugation_hi, 1.0 / o.corrugation_lo}, rate);
+  const Eigen::Index n = p.z.size();
+  const Eigen::Index w = std::max<Eigen::Index>(2, std::lround(o.corrugation_window / p.spacing));
+  if (n <= 2 * w || n <= dsp::effective_padlen(sos, {})) return {};
+  const Eigen::VectorXd b = dsp::filtfilt(sos, p.z);
+  // Moving RMS over the window centred on each point.
+  Eigen::VectorXd cum(n + 1);
+  cum[0] = 0;
+  for (Eigen::Index i = 0; i < n; ++i) cum[i + 1] = cum[i] + b[i] * b[i];
+  Eigen::VectorXd rms = Eigen::VectorXd::Zero(n);
+  std::vector<double> inner;
+  for (Eigen::Index i = w / 2; i + w / 2 < n; ++i) {
+    rms[i] =
+        std::sqrt((cum[i + w / 2 + 1] - cum[i - w / 2]) / static_cast<double>(2 * (w / 2) + 1));
+    inner.push_back(rms[i]);
+  }
+  const double base = median(inner),
+               level = std::max(o.corrugation_ratio * base, o.corrugation_min_rms);
+  std::vector<Detection> out;
+  const Eigen::Index min_run = std::lround(o.corrugation_min_length / p.spacing);
+  for (Eigen::Index i = 0; i < n;) {
+    if (!(rms[i] > level)) {
+      ++i;
+      continue;
+    }
+    Eigen::Index j = i;
+    while (j < n && rms[j] > level) ++j;
+    if (j - i >= min_run) {
+      std::vector<double> run(rms.data() + i, rms.data() + j);
+      int crossings = 0;
+      for (Eigen::Index k = i + 1; k < j; ++k) crossings += (b[k - 1] < 0) != (b[k] < 0);
+      Detection d;
+      d.rail = rail;
+      d.kind = DefectKind::corrugation;
+      d.position = 0.5 * (p.x(i) + p.x(j - 1));
+      d.length = p.x(j - 1) - p.x(i);
+      const double r = median(run);
+      d.depth = std::sqrt(2.0) * r;  // the amplitude of a sine of that RMS
+      d.wavelength = crossings > 0 ? 2 * d.length / crossings : 0;
+      d.score = base > 0 ? r / base : o.corrugation_ratio * 10;
+      d.confidence = confidence(d.score, o.corrugation_ratio);
+      out.push_back(d);
+    }
+    i = j;
+  }
+  return out;
+}
+
+// A run of short dips close together is a corrugation patch the band RMS missed (at low speed
+// the gear-mesh tone, whose wavelength is the wheel circumference over the teeth, 4.5 cm at any
+// speed, lifts the band's median): at least `corrugation_run` of them, each within
+// `corrugation_gap` of the next, become one corrugation defect.
+std::vector<Detection> merge_short_runs(const std::vector<Detection>& sorted,
+                                        const DetectOptions& o) {
+  std::vector<Detection> out;
+  for (std::size_t i = 0; i < sorted.size();) {
+    std::size_t j = i + 1;
+    if (sorted[i].kind == DefectKind::squat)
+      while (j < sorted.size() && sorted[j].kind == DefectKind::squat &&
+             sorted[j].position - sorted[j - 1].position <= o.corrugation_gap)
+        ++j;
+    if (j - i < static_cast<std::size_t>(o.corrugation_run)) {
+      out.insert(out.end(), sorted.begin() + static_cast<std::ptrdiff_t>(i),
+                 sorted.begin() + static_cast<std::ptrdiff_t>(j));
+      i = j;
+      continue;
+    }
+    Detection c = sorted[i];
+    c.kind = DefectKind::corrugation;
+    const double lo = sorted[i].position, hi = sorted[j - 1].position;
+    c.position = 0.5 * (lo + hi), c.length = hi - lo, c.wavelength = 0;
+    std::vector<double> depth, score;
+    for (std::size_t k = i; k < j; ++k)
+      depth.push_back(std::abs(sorted[k].depth)), score.push_back(sorted[k].score);
+    c.depth = median(depth), c.score = median(score);
+    c.confidence = confidence(c.score, o.threshold);
+    out.push_back(c);
+    i = j;
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<Detection> detect(const TrackProfile& profile, int rail, const DetectOptions& o) {
+  if (!(o.threshold > 0) || !(o.min_depth >= 0) || o.lengths.empty())
+    throw UsageError("--threshold must be positive and --min-depth not negative");
+  std::vector<Detection> out = corrugation(profile, rail, o);
+  // Inside a corrugation patch every trough looks like a short dip: those are the patch.
+  for (const auto& d : isolated(profile, rail, o)) {
+    const bool in_patch = d.length <= 0.1 && std::any_of(out.begin(), out.end(), [&](auto& c) {
+                            return c.kind == DefectKind::corrugation &&
+                                   std::abs(d.position - c.position) <= 0.5 * c.length;
+                          });
+    if (!in_patch) out.push_back(d);
+  }
+  std::sort(out.begin(), out.end(), [](auto& a, auto& b) { return a.position < b.position; });
+  return merge_short_runs(out, o);
+}
+
+std::vector<Detection> fuse(const std::vector<JourneyDefects>& journeys, double tolerance) {
+  struct Seen {
+    Detection d;
+    std::size_t journey;
+  };
+  std::vector<Seen> all;
+  for (std::size_t j = 0; j < journeys.size(); ++j)
+    for (const auto& d : journeys[j].defects) all.push_back({d, j});
+  std::sort(all.begin(), all.end(), [](const Seen& a, const Seen& b) {
+    return a.d.rail != b.d.rail ? a.d.rail < b.d.rail : a.d.position < b.d.position;
+  });
+  std::vector<Detection> out;
+  for (std::size_t i = 0; i < all.size();) {
+    // A cluster: consecutive detections of the rail each close to the cluster's first.
+    std::size_t j = i + 1;
+    auto close = [&](const Detection& a, const Detection& b) {
+      return a.rail == b.rail && std::abs(a.position - b.position) <=
+                                     std::max({tolerance, 0.5 * a.length, 0.5 * b.length});
+    };
+    while (j < all.size() && close(all[i].d, all[j].d)) ++j;
+    Detection f = all[i].d;
+    std::vector<double> depth, length, wavelength;
+    std::vector<std::size_t> seen_by;
+    double wsum = 0, xsum = 0, miss = 1;
+    std::vector<double> kind_weight(4, 0.0);
+    for (std::size_t k = i; k < j; ++k) {
+      const Detection& d = all[k].d;
+      depth.push_back(d.depth), length.push_back(d.length), wavelength.push_back(d.wavelength);
+      const double w = std::max(d.confidence, 1e-6);
+      wsum += w, xsum += w * d.position;
+      miss *= 1 - d.confidence;
+      kind_weight[static_cast<std::size_t>(d.kind)] += 1 + 1e-3 * d.confidence;
+      if (std::find(seen_by.begin(), seen_by.end(), all[k].journey) == seen_by.end())
+        seen_by.push_back(all[k].journey);
+      f.score = std::max(f.score, d.score);
+    }
+    f.position = xsum / wsum;
+    f.depth = median(depth), f.length = median(length), f.wavelength = median(wavelength);
+    f.kind = static_cast<DefectKind>(std::max_element(kind_weight.begin(), kind_weight.end()) -
+                                     kind_weight.begin());
+    f.confidence = 1 - miss;
+    f.journeys = static_cast<int>(seen_by.size());
+    f.passes = 0;
+    for (const auto& jd : journeys)
+      f.passes += f.position >= jd.lo[f.rail] && f.position <= jd.hi[f.rail];
+    f.passes = std::max(f.passes, f.journeys);
+    out.push_back(f);
+    i = j;
+  }
+  std::sort(out.begin(), out.end(), [](auto& a, auto& b) {
+    return a.rail != b.rail ? a.rail < b.rail : a.position < b.position;
+  });
+  return out;
+}
+
+namespace {
+struct ChannelRail {
+  std::string name;
+  int rail;
+};
+std::vector<ChannelRail> channel_rails(const Header& h, const std::vector<std::string>& asked) {
+  std::vector<ChannelRail> out;
+  if (asked.empty()) {
+    const auto names = h.names();
+    for (const char* n : {"aba_left", "aba_right"})
+      if (std::find(names.begin(), names.end(), n) != names.end()) out.push_back({n, rail_of(n)});
+    if (out.empty()) throw DataError("no aba_left or aba_right channel: name one with --channel");
+    return out;
+  }
+  for (const auto& a : asked) {
+    const auto colon = a.rfind(':');
+    if (colon == std::string::npos) {
+      out.push_back({a, rail_of(a)});
+      continue;
+    }
+    const std::string rail = a.substr(colon + 1);
+    if (rail != "left" && rail != "right")
+      throw UsageError("--channel " + a + ": the rail after ':' must be left or right");
+    out.push_back({a.substr(0, colon), rail == "right" ? 1 : 0});
+  }
+  return out;
+}
+}  // namespace
+
+JourneyDefects find_defects(const Signal& journey, const DefectsOptions& o) {
+  JourneyDefects j;
+  for (const auto& c : channel_rails(journey.header, o.channels)) {
+    const TrackProfile p = track_profile(journey, c.name, o.track);
+    auto found = detect(p, c.rail, o.detect);
+    j.defects.insert(j.defects.end(), found.begin(), found.end());
+    j.lo[c.rail] = p.start, j.hi[c.rail] = p.end();
+  }
+  return j;
+}
+
+Signal with_marks(const Signal& journey, const std::vector<Detection>& defects,
+                  const DefectsOptions& o) {
+  const Eigen::VectorXd x = track_position(journey, o.track.position);
+  Signal s{journey.header, {}};
+  const auto rails = channel_rails(journey.header, o.channels);
+  std::vector<int> done;
+  std::vector<Eigen::VectorXd> marks;
+  for (const auto& c : rails) {
+    if (std::find(done.begin(), done.end(), c.rail) != done.end()) continue;
+    done.push_back(c.rail);
+    marks.push_back(defect_marks(x, defects, c.rail));
+    s.header.add_channel(c.rail == 0 ? "defect_left" : "defect_right", "m");
+  }
+  s.frames.resize(journey.frames.rows(),
+                  journey.frames.cols() + static_cast<Eigen::Index>(marks.size()));
+  s.frames.leftCols(journey.frames.cols()) = journey.frames;
+  for (std::size_t k = 0; k < marks.size(); ++k)
+    s.frames.col(journey.frames.cols() + static_cast<Eigen::Index>(k)) = marks[k];
+  return s;
+}
+
+int rail_of(const std::string& channel) {
+  return channel.find("right") != std::string::npos ? 1 : 0;
+}
+
+std::string defects_csv(const std::vector<Detection>& defects) {
+  std::string out =
+      csv_line(std::vector<std::string>{"rail", "kind", "position", "length", "depth", "wavelength",
+                                        "confidence", "journeys", "passes", "score"});
+  auto rounded = [](double v, int decimals) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+    return std::string(buf);
+  };
+  for (const auto& d : defects)
+    out += csv_line(std::vector<std::string>{
+        d.rail == 0 ? "left" : "right", synth::to_string(d.kind), rounded(d.position, 3),
+        rounded(d.length, 3), rounded(d.depth, 7), rounded(d.wavelength, 4),
+        rounded(d.confidence, 3), std::to_string(d.journeys), std::to_string(d.passes),
+        rounded(d.score, 1)});
+  return out;
+}
+
+Eigen::VectorXd defect_marks(const Eigen::VectorXd& track_position,
+                             const std::vector<Detection>& defects, int rail) {
+  Eigen::VectorXd m = Eigen::VectorXd::Zero(track_position.size());
+  for (Eigen::Index i = 0; i < m.size(); ++i)
+    for (const auto& d : defects)
+      if (d.rail == rail && std::abs(track_position[i] - d.position) <= 0.5 * d.length)
+        m[i] = d.depth;
+  return m;
+}
+
+}  // namespace rtw::condition

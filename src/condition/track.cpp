@@ -1,0 +1,107 @@
+#include "rtw/condition/track.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "rtw/dsp/domain.hpp"
+#include "rtw/dsp/integrate.hpp"
+#include "rtw/error.hpp"
+
+namespace rtw::condition {
+
+Eigen::VectorXd track_position(const Signal& s, const std::string& position_channel) {
+  const int p = s.header.channel_index(position_channel);
+  Eigen::VectorXd x = s.frames.col(p);
+  if (auto shift = s.header.get("align_shift")) {
+    auto v = parse_number(*shift);
+    if (!v || !std::isfinite(*v)) throw DataError("align_shift '" + *shift + "' is not a number");
+    x.array() -= *v;  // rtw-align(1): shift = reported position - true position
+  }
+  return x;
+}
+
+namespace {
+
+// The frames at or above the minimum speed, as (positions, values) ready for dsp::to_space.
+struct Moving {
+  Eigen::VectorXd position;
+  Eigen::MatrixXd values;  // the channel, then the speed
+};
+
+Moving moving_frames(const Signal& s, int channel, const TrackOptions& o) {
+  const Eigen::VectorXd x = track_position(s, o.position);
+  const Eigen::Index n = x.size();
+  Eigen::VectorXd v(n);
+  const auto names = s.header.names();
+  if (std::find(names.begin(), names.end(), o.speed) != names.end()) {
+    v = s.frames.col(s.header.channel_index(o.speed)).cwiseAbs();
+  } else {  // the speed from the positions (central differences)
+    const double rate = s.header.rate();
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const Eigen::Index a = std::max<Eigen::Index>(i - 1, 0), b = std::min(i + 1, n - 1);
+      v[i] = b > a ? std::abs(x[b] - x[a]) * rate / static_cast<double>(b - a) : 0;
+    }
+  }
+  std::vector<Eigen::Index> keep;
+  for (Eigen::Index i = 0; i < n; ++i)
+    if (v[i] >= o.min_speed) keep.push_back(i);
+  if (keep.size() < 2)
+    throw DataError("fewer than two frames at or above the minimum speed of " +
+                    format_number(o.min_speed) + " m/s");
+  Moving m{Eigen::VectorXd(keep.size()), Eigen::MatrixXd(keep.size(), 2)};
+  for (std::size_t k = 0; k < keep.size(); ++k) {
+    m.position[k] = x[keep[k]];
+    m.values(k, 0) = s.frames(keep[k], channel);
+    m.values(k, 1) = v[keep[k]];
+  }
+  return m;
+}
+
+double largest_step(const Eigen::VectorXd& x) {
+  double step = 0;
+  for (Eigen::Index i = 1; i < x.size(); ++i) step = std::max(step, std::abs(x[i] - x[i - 1]));
+  return step;
+}
+
+}  // namespace
+
+TrackProfile track_profile(const Signal& s, const std::string& channel, const TrackOptions& o) {
+  if (!(o.spacing > 0) || !(o.min_speed > 0) || !(o.drift_wavelength > 0))
+    throw UsageError("--spacing, --min-speed and --drift-wavelength must be positive");
+  const int c = s.header.channel_index(channel);
+  const std::string unit = s.header.units()[c];
+  TrackProfile t;
+  if (s.header.domain() == Domain::space) {
+    if (unit != "m")
+      throw DataError("channel " + channel + " has unit '" + unit + "': a profile needs m");
+    t.start = s.header.start();
+    t.spacing = 1.0 / s.header.rate();
+    t.z = s.frames.col(c);
+    t.sample_distance = t.spacing;
+    return t;
+  }
+  const bool aba = unit == "m/s^2" || unit == "m/s2";
+  if (!aba && unit != "m")
+    throw DataError("channel " + channel + " has unit '" + unit +
+                    "': expected a profile (m) or an ABA (m/s^2)");
+  const Moving m = moving_frames(s, c, o);
+  const dsp::SpaceSignal sp =
+      dsp::to_space(m.position, m.values, {.spacing = o.spacing, .drop_reversals = true});
+  if (sp.values.rows() < 16) throw DataError("the journey covers less than 16 grid points");
+  t.start = sp.start;
+  t.spacing = o.spacing;
+  t.sample_distance = std::max(largest_step(m.position), o.spacing);
+  if (!aba) {
+    t.z = sp.values.col(0);
+    return t;
+  }
+  // a = v^2 z''(x) for a wheel on the rail at a steady speed: the curvature, integrated twice.
+  const Eigen::VectorXd curvature = sp.values.col(0).array() / sp.values.col(1).array().square();
+  dsp::IntegrateOptions io;
+  io.times = 2;
+  io.cutoff = 1.0 / o.drift_wavelength;
+  t.z = dsp::integrate(curvature, 1.0 / o.spacing, Domain::space, io);
+  return t;
+}
+
+}  // namespace rtw::condition
