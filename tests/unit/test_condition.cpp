@@ -46,7 +46,9 @@ TEST(Roughness, ASineLandsInItsBandAtItsLevel) {
     for (const auto& sec : s.sections) {
       EXPECT_NEAR(sec.level[static_cast<Eigen::Index>(b)], want, 0.5) << wavelength;
       for (Eigen::Index k = 0; k < sec.level.size(); ++k)
-        if (std::abs(k - static_cast<Eigen::Index>(b)) > 1) EXPECT_LT(sec.level[k], want - 30) << k;
+        if (std::abs(k - static_cast<Eigen::Index>(b)) > 1) {
+          EXPECT_LT(sec.level[k], want - 30) << k;
+        }
     }
   }
 }
