@@ -74,6 +74,33 @@ TEST(Render, TheSpikeReachesTheTopOfThePlotArea) {
   EXPECT_GT(coloured, 5);
 }
 
+TEST(Render, XyPointsOnALogarithmicAxisAtTheirDecadeFraction) {
+  // 10^-1.5 lies a quarter of the way from 0.01 to 1 on a log axis, three quarters reversed.
+  for (bool reverse : {false, true}) {
+    Trace t;
+    t.x = Eigen::Vector3d(0.01, std::pow(10.0, -1.5), 1);
+    t.y = Eigen::Vector3d(0, 1, 0);
+    t.label = "spectrum";
+    Figure f;
+    f.panels = {{t}};
+    f.log_x = true;
+    f.reverse_x = reverse;
+    cv::Mat img = render(f);
+    const int x = 110 + static_cast<int>((reverse ? 0.75 : 0.25) * (f.width - 140));
+    int coloured = 0;
+    for (int row = 50; row < 50 + f.panel_height / 5; ++row)
+      for (int dx = -3; dx <= 3; ++dx) {
+        auto p = img.at<cv::Vec3b>(row, x + dx);
+        if (p[0] > 150 && p[2] < 100) ++coloured;
+      }
+    EXPECT_GT(coloured, 5) << reverse;
+  }
+  Figure bad;
+  bad.panels = {{trace(Eigen::VectorXd::Ones(10), 1)}};
+  bad.log_x = true;
+  EXPECT_THROW(render(bad), DataError);  // a log axis needs x-y series
+}
+
 TEST(Render, MixedDomainsAreRefused) {
   Figure f;
   f.panels = {{trace(Eigen::VectorXd::Ones(10), 1, Domain::time)},
