@@ -3,6 +3,7 @@
 #   make -C data -j2 demo     the pipeline with the shipped models (no training): summary + figures
 #   make -C data -j2 study    the whole study, training both CNNs from scratch
 #   make -C data model        retrain the shipped default model (data/models/) from scratch
+#   make -C data -j2 condition  the defect list and the roughness spectra, scored (part of demo)
 #
 # Every recipe is one line of rtw programs that can be copied into a pipeline of one's own.
 # Outputs go below $(OUT); nothing is rebuilt unless an input changed. Variables:
@@ -144,10 +145,69 @@ $(R)/fig7_test_nophys.png: $(V)/est/cnn_nophys/$(FIRST_TEST).rtw
 $(R)/summary.md: $(SCORES) $(S)/manifest.csv $(FIGURES) ../tools/rtw_study_summary.py
 	../tools/rtw_study_summary.py --manifest $(S)/manifest.csv --scores $(V)/cmp --methods "$(METHODS)" --csv $(R)/summary.csv -o $@
 
-.PHONY: summary
-summary: $(R)/summary.md
+# 7. Condition (rtw-defects, rtw-roughness): the defects of both rails from the ABA of each test
+#    journey, and of all of them fused; the left rail's defects and roughness from the CNN's profile,
+#    the aligned trolley reference and the true profile; scored against truth/defects.csv and the
+#    true profile's spectra (tools/rtw_condition_score.py).
+C       := $(V)/condition
+CD      := $(OUT)/condition
+TEST_AL  = $(patsubst %,$(OUT)/aligned/%.rtw,$(TEST_J))
+TEST_CNN = $(patsubst %,$(V)/est/cnn/%.rtw,$(TEST_J))
+$(CD)/aba/fused.csv: $(TEST_AL)
+	@mkdir -p $(@D)
+	rtw-defects $^ -o $@
+$(CD)/aba/%.csv: $(OUT)/aligned/%.rtw
+	@mkdir -p $(@D)
+	rtw-defects $< --marks $(@:.csv=.marks.rtw) -o $@
+$(CD)/trolley/fused.csv: $(TEST_AL)
+	@mkdir -p $(@D)
+	rtw-defects --channel profile_left $^ -o $@
+$(CD)/trolley/%.csv: $(OUT)/aligned/%.rtw
+	@mkdir -p $(@D)
+	rtw-defects --channel profile_left $< -o $@
+$(CD)/truth.csv: $(S)/truth/profile.rtw
+	@mkdir -p $(@D)
+	rtw-defects --channel profile_left --channel profile_right $< -o $@
+$(C)/cnn/fused.csv: $(TEST_CNN)
+	@mkdir -p $(@D)
+	rtw-defects --channel profile:left $^ -o $@
+$(C)/cnn/%.csv: $(V)/est/cnn/%.rtw
+	@mkdir -p $(@D)
+	rtw-defects --channel profile:left $< -o $@
+# Roughness per 20 m section: the CNN's and the double integration's profile, the trolley, the truth.
+$(C)/rough_cnn/%.csv: $(V)/est/cnn/%.rtw
+	@mkdir -p $(@D)
+	rtw-roughness --channel profile -i $< -o $@
+$(C)/rough_dint/%.csv: $(V)/est/dint/%.rtw
+	@mkdir -p $(@D)
+	rtw-roughness --channel aba_left -i $< -o $@
+$(CD)/rough_trolley/%.csv: $(OUT)/aligned/%.rtw
+	@mkdir -p $(@D)
+	rtw-roughness --channel profile_left -i $< -o $@
+$(CD)/rough_truth.csv: $(S)/truth/profile.rtw
+	@mkdir -p $(@D)
+	rtw-roughness --channel profile_left -i $< -o $@
+CONDITION := $(CD)/aba/fused.csv $(CD)/trolley/fused.csv $(C)/cnn/fused.csv $(CD)/truth.csv $(CD)/rough_truth.csv \
+  $(foreach j,$(TEST_J),$(CD)/aba/$(j).csv $(CD)/trolley/$(j).csv $(C)/cnn/$(j).csv \
+    $(C)/rough_cnn/$(j).csv $(C)/rough_dint/$(j).csv $(CD)/rough_trolley/$(j).csv)
+CFIGURES := $(R)/defects_test.png $(R)/roughness_test.png
+$(R)/defects_test.png: $(CD)/aba/$(FIRST_TEST).csv
+	@mkdir -p $(@D)
+	rtw-plot -o $@ --title "Test journey $(FIRST_TEST): ABA and the defects rtw-defects marks (depth$(,) + a dip)" $(CD)/aba/$(FIRST_TEST).marks.rtw:aba_left:left --panel $(CD)/aba/$(FIRST_TEST).marks.rtw:defect_left:left --panel $(CD)/aba/$(FIRST_TEST).marks.rtw:aba_right:right --panel $(CD)/aba/$(FIRST_TEST).marks.rtw:defect_right:right
+$(R)/roughness_test.png: $(C)/rough_cnn/$(FIRST_TEST).csv $(C)/rough_dint/$(FIRST_TEST).csv $(CD)/rough_trolley/$(FIRST_TEST).csv $(CD)/rough_truth.csv
+	@mkdir -p $(@D)
+	rtw-plot --xy --log-x --reverse-x --xlabel "wavelength (m)" --ylabel "dB re 1 um" -o $@ --title "Left rail roughness$(,) section 20-40 m$(,) test journey $(FIRST_TEST)" $(C)/rough_cnn/$(FIRST_TEST).csv:wavelength:s20:CNN $(CD)/rough_truth.csv:wavelength:s20:truth $(C)/rough_dint/$(FIRST_TEST).csv:wavelength:s20:"double integration" $(CD)/rough_trolley/$(FIRST_TEST).csv:wavelength:s20:trolley $(CD)/rough_truth.csv:wavelength:limit:"ISO 3095 limit"
+$(R)/condition.md: $(CONDITION) $(CFIGURES) $(S)/manifest.csv ../tools/rtw_condition_score.py
+	../tools/rtw_condition_score.py --manifest $(S)/manifest.csv --truth $(S)/truth/defects.csv --aba $(CD)/aba --left CNN=$(C)/cnn --left trolley=$(CD)/trolley --left-once "true profile=$(CD)/truth.csv" --rough CNN=$(C)/rough_cnn --rough "double integration=$(C)/rough_dint" --rough trolley=$(CD)/rough_trolley --rough-truth $(CD)/rough_truth.csv --csv $(R)/defects.csv --roughness-csv $(R)/roughness.csv -o $@
+
+.PHONY: summary condition
+summary: $(R)/summary.md $(R)/condition.md
 	@cat $<
 	@echo "figures: $(abspath $(FIGURES))"
+	@cat $(R)/condition.md
+	@echo "figures: $(abspath $(CFIGURES))"
+condition: $(R)/condition.md
+	@cat $<
 
 clean:
 	rm -rf $(OUT)

@@ -2,15 +2,15 @@
 """Scores rtw-defects and rtw-roughness against rtw-synth's truth (the study, data/Makefile).
 
 defects: DIR/NN.csv (rtw-defects of one journey) and DIR/fused.csv (all journeys fused) against
-truth/defects.csv. A detection hits a true defect of the same rail when its position is within
+truth/defects.csv, both rails from the ABA, and the left rail from each source given. A detection hits a true defect of the same rail when its position is within
 --distance metres of the true centre (for a corrugation patch: of the patch, half its length
 either side). Matching is one to one, nearest first. Precision = hits / detections, recall =
 hits / true defects; per true kind (recall), per detected kind (precision), per speed class
 (per-journey lists), and the depth error of the hits (detected - true, mm).
 
-roughness: DIR/NN.est.csv and DIR/NN.truth.csv (rtw-roughness of the estimate and of the true
-profile over the same sections): per band, the mean and RMS over journeys of the difference of
-the `all` levels (estimate - truth, dB).
+roughness: DIR/NN.csv (rtw-roughness of an estimate per journey) against the rtw-roughness of
+the true profile, section by section (the same sections of the track): per band, the mean and
+RMS of the level differences (estimate - truth, dB).
 """
 import argparse
 import csv
@@ -94,65 +94,144 @@ def defect_rows(label, s):
     return row
 
 
+def labelled(text):
+    label, _, path = text.partition("=")
+    if not path:
+        raise SystemExit(f"expected LABEL=PATH, not {text}")
+    return label, path
+
+
+def journey_lists(folder, journeys, span, rails):
+    out = {}
+    for j in journeys:
+        rows = covered(read_csv(os.path.join(folder, f"{j['journey']}.csv")), *span)
+        out[j["journey"]] = [r for r in rows if r["rail"] in rails]
+    return out
+
+
+def spectrum(path):
+    """{section column: {wavelength: level}} of an rtw-roughness CSV."""
+    rows = read_csv(path)
+    cols = [c for c in rows[0] if c.startswith("s")]
+    return {c: {r["wavelength"]: float(r[c]) for r in rows} for c in cols}, \
+        {r["wavelength"]: float(r["limit"]) for r in rows}
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--manifest", required=True)
     ap.add_argument("--truth", required=True, help="truth/defects.csv")
-    ap.add_argument("--defects", required=True, help="folder of NN.csv and fused.csv")
-    ap.add_argument("--roughness", help="folder of NN.est.csv and NN.truth.csv")
+    ap.add_argument("--aba", required=True, help="folder of NN.csv and fused.csv, both rails")
+    ap.add_argument("--left", action="append", default=[], metavar="LABEL=DIR",
+                    help="left-rail lists from another source: DIR/NN.csv and DIR/fused.csv")
+    ap.add_argument("--left-once", action="append", default=[], metavar="LABEL=FILE",
+                    help="one left-rail list (the true profile)")
+    ap.add_argument("--rough", action="append", default=[], metavar="LABEL=DIR",
+                    help="DIR/NN.csv: rtw-roughness of an estimate of the left rail per journey")
+    ap.add_argument("--rough-truth", help="rtw-roughness of the true left profile")
     ap.add_argument("--split", default="test")
     ap.add_argument("--distance", type=float, default=0.3)
     ap.add_argument("--span", nargs=2, type=float, default=[0, 100],
                     help="track span scored (m): the segment every journey covers")
-    ap.add_argument("--csv", required=True)
+    ap.add_argument("--csv", required=True, help="the defect tables as CSV")
+    ap.add_argument("--roughness-csv", help="the roughness table as CSV")
     ap.add_argument("-o", "--output", required=True)
     a = ap.parse_args()
     journeys = [r for r in read_csv(a.manifest) if r["split"] == a.split]
-    truth = covered(read_csv(a.truth), *a.span)
+    truth_all = covered(read_csv(a.truth), *a.span)
     classes = sorted({r["speed_class"] for r in journeys}, key=lambda c: -float(c))
-    head = ["journeys", "true", "found", "precision", "recall"] + \
+    head = ["source", "lists", "true", "found", "precision", "recall"] + \
         [f"recall {k}" for k in KINDS] + [f"precision {k}" for k in KINDS] + \
         [f"depth err {k} (mm)" for k in KINDS]
-    table = []
-    per_class = {}
-    for j in journeys:
-        found = covered(read_csv(os.path.join(a.defects, f"{j['journey']}.csv")), *a.span)
-        add(per_class.setdefault(j["speed_class"], {}), score(truth, found, a.distance))
-    total = {}
+    ids = ", ".join(j["journey"] for j in journeys)
+    n = len(journeys)
+
+    def table(rows):
+        return ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)] + \
+            ["| " + " | ".join(r) + " |" for r in rows]
+
+    # 1. The ABA route on both rails: each journey alone per speed class, and fused.
+    lists = journey_lists(a.aba, journeys, a.span, {"left", "right"})
+    t1, total = [], {}
     for c in classes:
-        table.append(defect_rows(f"each alone, {c} km/h", per_class[c]))
-        add(total, per_class[c])
-    table.append(defect_rows("each alone, all", total))
-    fused = covered(read_csv(os.path.join(a.defects, "fused.csv")), *a.span)
-    table.append(defect_rows(f"fused ({len(journeys)} journeys)", score(truth, fused, a.distance)))
-    two = [d for d in fused if int(d["journeys"]) >= 2]
-    table.append(defect_rows("fused, seen at least twice", score(truth, two, a.distance)))
-    lines = [f"Defects: {a.split} journeys {', '.join(j['journey'] for j in journeys)}, both rails, "
-             f"track {a.span[0]:g}-{a.span[1]:g} m; a hit is within {a.distance:g} m of the true "
-             "centre (a corrugation patch: of the patch). Depth error: median |detected - true|.",
-             "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    lines += ["| " + " | ".join(r) + " |" for r in table]
+        sc = {}
+        for j in journeys:
+            if j["speed_class"] == c:
+                add(sc, score(truth_all, lists[j["journey"]], a.distance))
+        t1.append(["ABA, both rails", f"each alone, {c} km/h"] + defect_rows("", sc)[1:])
+        add(total, sc)
+    t1.append(["ABA, both rails", f"each alone, all {n}"] + defect_rows("", total)[1:])
+    fused = covered(read_csv(os.path.join(a.aba, "fused.csv")), *a.span)
+    t1.append(["ABA, both rails", f"{n} fused"] + defect_rows("", score(truth_all, fused, a.distance))[1:])
+    twice = [d for d in fused if int(d["journeys"]) >= 2]
+    t1.append(["ABA, both rails", f"{n} fused, seen twice or more"] +
+              defect_rows("", score(truth_all, twice, a.distance))[1:])
+    # 2. The left rail from each source.
+    truth_left = [t for t in truth_all if t["rail"] == "left"]
+    t2 = []
+    sources = [("ABA", a.aba)] + [labelled(x) for x in a.left]
+    for label, folder in sources:
+        lists = journey_lists(folder, journeys, a.span, {"left"})
+        sc = {}
+        for j in journeys:
+            add(sc, score(truth_left, lists[j["journey"]], a.distance))
+        t2.append([label, f"each alone, all {n}"] + defect_rows("", sc)[1:])
+        fused = [d for d in covered(read_csv(os.path.join(folder, "fused.csv")), *a.span)
+                 if d["rail"] == "left"]
+        t2.append([label, f"{n} fused"] + defect_rows("", score(truth_left, fused, a.distance))[1:])
+    for label, path in [labelled(x) for x in a.left_once]:
+        found = [d for d in covered(read_csv(path), *a.span) if d["rail"] == "left"]
+        t2.append([label, "one"] + defect_rows("", score(truth_left, found, a.distance))[1:])
+    lines = [f"Defects: {a.split} journeys {ids}; track {a.span[0]:g}-{a.span[1]:g} m "
+             f"({len(truth_all)} true defects, {len(truth_left)} on the left rail). A hit lies "
+             f"within {a.distance:g} m of the true centre (of a corrugation patch: of the patch), one "
+             "detection per true defect; precision = hits / found, recall = hits / true. Depth "
+             "error: median |found - true| of the hits.", "", "Both rails, from the ABA "
+             "(rtw-defects on the aligned journeys):", ""] + table(t1) + \
+        ["", "Left rail, by the profile searched (the ABA as above; the CNN's estimate; the aligned "
+         "trolley reference; the true profile, the detector's own limit):", ""] + table(t2)
     with open(a.csv, "w") as f:
         w = csv.writer(f)
         w.writerow(head)
-        w.writerows(table)
-    if a.roughness:
-        diffs = {}
-        for j in journeys:
-            est = read_csv(os.path.join(a.roughness, f"{j['journey']}.est.csv"))
-            tru = read_csv(os.path.join(a.roughness, f"{j['journey']}.truth.csv"))
-            for e, t in zip(est, tru):
-                x, y = float(e["all"]), float(t["all"])
-                if not (math.isnan(x) or math.isnan(y)):
-                    diffs.setdefault(e["wavelength"], []).append((x - y, y, float(t["limit"])))
-        lines += ["", "Roughness: third-octave levels (dB re 1 um) of the estimated profile against "
-                  "those of the true profile over the same sections, mean over the journeys.", "",
-                  "| wavelength (mm) | ISO 3095 limit | truth | estimate - truth: mean | RMS |",
-                  "|---|---|---|---|---|"]
-        for wl, v in diffs.items():
-            d = [x for x, _, _ in v]
-            lines.append(f"| {1e3 * float(wl):g} | {v[0][2]:.1f} | "
-                         f"{statistics.mean(y for _, y, _ in v):.1f} | {statistics.mean(d):+.1f} | {rms(d):.1f} |")
+        w.writerows(t1 + t2)
+    if a.rough and a.rough_truth:
+        truth_spec, limit = spectrum(a.rough_truth)
+        diffs = {label: {} for label, _ in map(labelled, a.rough)}
+        truth_levels = {}
+        for label, folder in map(labelled, a.rough):
+            for j in journeys:
+                est, _ = spectrum(os.path.join(folder, f"{j['journey']}.csv"))
+                for sec, levels in est.items():
+                    if sec not in truth_spec:
+                        continue
+                    for wl, v in levels.items():
+                        t = truth_spec[sec][wl]
+                        if not (math.isnan(v) or math.isnan(t)):
+                            diffs[label].setdefault(wl, []).append(v - t)
+                            truth_levels.setdefault(wl, {})[sec] = t
+        labels = list(diffs)
+        rhead = ["wavelength (mm)", "ISO 3095 limit", "truth"] + \
+            [f"{l} - truth: mean" for l in labels] + [f"{l}: RMS" for l in labels]
+        rrows = []
+        for wl in limit:
+            tl = truth_levels.get(wl, {})
+            row = [f"{1e3 * float(wl):g}", f"{limit[wl]:.1f}",
+                   fmt(10 * math.log10(statistics.mean(10 ** (x / 10) for x in tl.values())), 1)
+                   if tl else "-"]
+            row += [fmt(statistics.mean(diffs[l][wl]), 1) if diffs[l].get(wl) else "-" for l in labels]
+            row += [fmt(rms(diffs[l][wl]), 1) if diffs[l].get(wl) else "-" for l in labels]
+            rrows.append(row)
+        lines += ["", "Roughness of the left rail (rtw-roughness, 20 m sections): third-octave levels "
+                  "in dB re 1 um of each estimate against those of the true profile over the same "
+                  f"sections of the {n} journeys (truth: energy mean of those sections); mean and "
+                  "RMS of the difference over journeys and sections; - where the estimate cannot "
+                  "resolve the band.", "", "| " + " | ".join(rhead) + " |", "|" + "---|" * len(rhead)]
+        lines += ["| " + " | ".join(r) + " |" for r in rrows]
+        if a.roughness_csv:
+            with open(a.roughness_csv, "w") as f:
+                w = csv.writer(f)
+                w.writerow(rhead)
+                w.writerows(rrows)
     with open(a.output, "w") as f:
         f.write("\n".join(lines) + "\n")
 
