@@ -25,8 +25,8 @@ struct Options {
              "search this channel (ABA m/s^2 or profile m; repeatable; default aba_left and "
              "aba_right)");
     p.option("threshold", &d.detect.threshold, "S",
-             "detection threshold in robust standard deviations (default 8)");
-    p.option("min-depth", &d.detect.min_depth, "M", "smallest depth reported, m (default 5e-05)");
+             "detection threshold in robust standard deviations (default 5)");
+    p.option("min-depth", &d.detect.min_depth, "M", "smallest depth reported, m (default 0)");
     p.option("tolerance", &d.tolerance, "M",
              "fusion distance of repeated journeys, m (default 0.3)");
     p.option("spacing", &d.track.spacing, "M",

@@ -129,7 +129,7 @@ def main():
     ap.add_argument("--rough", action="append", default=[], metavar="LABEL=DIR",
                     help="DIR/NN.csv: rtw-roughness of an estimate of the left rail per journey")
     ap.add_argument("--rough-truth", help="rtw-roughness of the true left profile")
-    ap.add_argument("--split", default="test")
+    ap.add_argument("--split", default="test", help="the journeys scored: test, train, val or all")
     ap.add_argument("--distance", type=float, default=0.3)
     ap.add_argument("--span", nargs=2, type=float, default=[0, 100],
                     help="track span scored (m): the segment every journey covers")
@@ -137,7 +137,7 @@ def main():
     ap.add_argument("--roughness-csv", help="the roughness table as CSV")
     ap.add_argument("-o", "--output", required=True)
     a = ap.parse_args()
-    journeys = [r for r in read_csv(a.manifest) if r["split"] == a.split]
+    journeys = [r for r in read_csv(a.manifest) if a.split in ("all", r["split"])]
     truth_all = covered(read_csv(a.truth), *a.span)
     classes = sorted({r["speed_class"] for r in journeys}, key=lambda c: -float(c))
     head = ["source", "lists", "true", "found", "precision", "recall"] + \

@@ -203,11 +203,12 @@ std::vector<Detection> isolated(const TrackProfile& p, int rail, const DetectOpt
     d.score = score[i];
     d.confidence = confidence(d.score, o.threshold);
     // One defect per place: a stronger one already found here takes it.
-    // Within 1.5 lengths (the template window is +-length) a much weaker one is a side lobe.
+    // Within 2 lengths (the template window is +-length; the high-pass undershoots beyond it)
+    // a much weaker one is a side lobe.
     const bool taken = std::any_of(out.begin(), out.end(), [&](const Detection& e) {
       const double gap = std::abs(e.position - d.position);
       return gap < 0.5 * (e.length + d.length) ||
-             (gap < 1.5 * std::max(e.length, d.length) && d.score < 0.5 * e.score);
+             (gap < 2 * std::max(e.length, d.length) && d.score < 0.5 * e.score);
     });
     if (!taken) out.push_back(d);
   }
@@ -302,16 +303,24 @@ std::vector<Detection> merge_short_runs(const std::vector<Detection>& sorted,
 
 }  // namespace
 
-std::vector<Detection> detect(const TrackProfile& profile, int rail, const DetectOptions& o) {
+std::vector<Detection> detect(const TrackProfile& input, int rail, const DetectOptions& o) {
   if (!(o.threshold > 0) || !(o.min_depth >= 0) || o.lengths.empty())
     throw UsageError("--threshold must be positive and --min-depth not negative");
+  TrackProfile profile = input;
+  if (o.highpass_wavelength > 0) {
+    const auto hp = dsp::design_butterworth(2, dsp::BandType::highpass,
+                                            {1.0 / o.highpass_wavelength}, 1.0 / input.spacing);
+    if (input.z.size() > dsp::effective_padlen(hp, {})) profile.z = dsp::filtfilt(hp, input.z);
+  }
   std::vector<Detection> out = corrugation(profile, rail, o);
-  // Inside a corrugation patch every trough looks like a short dip: those are the patch.
+  // Inside a corrugation patch every trough looks like a short dip, and its ends like shallow
+  // ones: those are the patch.
   for (const auto& d : isolated(profile, rail, o)) {
-    const bool in_patch = d.length <= 0.1 && std::any_of(out.begin(), out.end(), [&](auto& c) {
-                            return c.kind == DefectKind::corrugation &&
-                                   std::abs(d.position - c.position) <= 0.5 * c.length;
-                          });
+    const bool in_patch = std::any_of(out.begin(), out.end(), [&](auto& c) {
+      return c.kind == DefectKind::corrugation &&
+             std::abs(d.position - c.position) <= 0.5 * c.length &&
+             (d.length <= 0.1 || std::abs(d.depth) < 3 * c.depth);
+    });
     if (!in_patch) out.push_back(d);
   }
   std::sort(out.begin(), out.end(), [](auto& a, auto& b) { return a.position < b.position; });

@@ -16,9 +16,13 @@ namespace rtw::condition {
 using synth::DefectKind;
 
 struct DetectOptions {
+  // The profile searched is high-passed first (second-order Butterworth, zero-phase) at this
+  // wavelength (m), so a profile with the track's long waves (a trolley's, the truth) is
+  // searched like the ABA route's, which its drift suppression high-passes at the same 5 m.
+  double highpass_wavelength = 5;
   // A defect is reported where the least-squares depth of a template is this many robust
   // standard deviations (1.4826 MAD along the journey, per template) away from zero.
-  double threshold = 8;
+  double threshold = 5;
   // m: shallower isolated defects are not reported. 0: the ABA route underestimates short
   // defects (a squat's depth by a factor of about ten), so the threshold alone decides.
   double min_depth = 0;
