@@ -114,14 +114,19 @@ double confidence(double score, double threshold) {
   return score * score / (score * score + threshold * threshold);
 }
 
-// |<t, z_w>| / (|t| |z_w without level and curvature|): how much of the window the template
-// explains, to choose the shape and length at a detection.
-double fit_quality(const Template& m, const Eigen::VectorXd& z, Eigen::Index i, double spacing) {
-  if (i - m.half < 0 || i + m.half >= z.size()) return 0;
-  const Eigen::VectorXd w =
-      project_out_level_and_curvature(z.segment(i - m.half, m.t.size()), m.half, spacing);
-  const double den = std::sqrt(m.norm2) * w.norm();
-  return den > 0 ? std::abs(m.t.dot(w)) / den : 0;
+// The energy a template takes out of the profile around sample i when fitted, with a level and
+// a curvature, over a common window of `half` samples each side (the longest template's): the
+// generalised likelihood ratio of "this defect here" in white noise, comparable across lengths
+// and shapes because every template is judged on the same stretch of profile.
+double explained_energy(const Template& m, const Eigen::VectorXd& z, Eigen::Index i,
+                        Eigen::Index half, double spacing) {
+  if (i - half < 0 || i + half >= z.size()) return 0;
+  Eigen::VectorXd v = Eigen::VectorXd::Zero(2 * half + 1);
+  for (Eigen::Index j = -m.half; j <= m.half; ++j)
+    v[half + j] = dip(m.shape, spacing * static_cast<double>(j) / m.length);
+  v = project_out_level_and_curvature(v, half, spacing);
+  const double vv = v.squaredNorm(), c = v.dot(z.segment(i - half, 2 * half + 1));
+  return vv > 0 ? c * c / vv : 0;
 }
 
 struct Response {
@@ -166,15 +171,17 @@ std::vector<Detection> isolated(const TrackProfile& p, int rail, const DetectOpt
     if (score.segment(a, b - a + 1).maxCoeff() == score[i]) cand.push_back(i);
   }
   std::sort(cand.begin(), cand.end(), [&](auto a, auto b) { return score[a] > score[b]; });
+  Eigen::Index common = 0;
+  for (const auto& m : bank) common = std::max(common, m.half);
   std::vector<Detection> out;
   for (Eigen::Index i : cand) {
-    // Shape and length: the template that explains the window best (the largest normalised
-    // correlation after level and curvature are taken out), among those that detect it at
-    // their best position within a quarter of their length.
+    // Shape and length: the template that takes the most energy out of the profile over the
+    // longest template's window (the least-squares fit with a level and a curvature), among
+    // those that detect it at their best position within a quarter of their length.
     struct Fit {
       std::size_t k;
       Eigen::Index at;
-      double quality;
+      double energy;
     };
     std::vector<Fit> fits;
     for (std::size_t k = 0; k < bank.size(); ++k) {
@@ -187,12 +194,12 @@ std::vector<Detection> isolated(const TrackProfile& p, int rail, const DetectOpt
       if (best < 0 || std::abs(resp[k].snr[best]) < o.threshold ||
           std::abs(resp[k].depth[best]) < o.min_depth)
         continue;
-      fits.push_back({k, best, fit_quality(bank[k], p.z, best, p.spacing)});
+      fits.push_back({k, best, explained_energy(bank[k], p.z, best, common, p.spacing)});
     }
-    if (fits.empty()) continue;
-    const Fit* chosen = &fits[0];
+    const Fit* chosen = nullptr;
     for (const auto& f : fits)
-      if (f.quality > chosen->quality) chosen = &f;
+      if (!chosen || f.energy > chosen->energy) chosen = &f;
+    if (!chosen) continue;
     const Template& m = bank[chosen->k];
     Detection d;
     d.rail = rail;
