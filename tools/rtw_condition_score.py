@@ -166,6 +166,9 @@ def main():
     twice = [d for d in fused if int(d["journeys"]) >= 2]
     t1.append(["ABA, both rails", f"{n} fused, seen twice or more"] +
               defect_rows("", score(truth_all, twice, a.distance))[1:])
+    half = [d for d in fused if 2 * int(d["journeys"]) >= int(d["passes"])]
+    t1.append(["ABA, both rails", f"{n} fused, seen on half the passes or more"] +
+              defect_rows("", score(truth_all, half, a.distance))[1:])
     # 2. The left rail from each source.
     truth_left = [t for t in truth_all if t["rail"] == "left"]
     t2 = []

@@ -315,6 +315,15 @@ cv::Mat render(const Figure& f) {
   auto [x0, x1] = x_span(f);
   if (!(x1 > x0)) throw DataError("empty x range");
   if (f.log_x && !(x0 > 0)) throw DataError("a logarithmic x axis needs positive x values");
+  if (xy && !f.range) {  // points on the edge stay whole: 2 % of the span either side
+    if (f.log_x) {
+      const double m = std::pow(x1 / x0, 0.02);
+      x0 /= m, x1 *= m;
+    } else {
+      const double m = 0.02 * (x1 - x0);
+      x0 -= m, x1 += m;
+    }
+  }
   XAxis axis{f.log_x ? std::log10(x0) : x0, f.log_x ? std::log10(x1) : x1, f.log_x};
   if (f.reverse_x) std::swap(axis.a0, axis.a1);
   const int n = static_cast<int>(f.panels.size());

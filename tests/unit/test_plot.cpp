@@ -75,7 +75,7 @@ TEST(Render, TheSpikeReachesTheTopOfThePlotArea) {
 }
 
 TEST(Render, XyPointsOnALogarithmicAxisAtTheirDecadeFraction) {
-  // 10^-1.5 lies a quarter of the way from 0.01 to 1 on a log axis, three quarters reversed.
+  // 10^-1.5 lies a quarter of the way from 0.01 to 1 on a log axis (three quarters reversed).
   for (bool reverse : {false, true}) {
     Trace t;
     t.x = Eigen::Vector3d(0.01, std::pow(10.0, -1.5), 1);
@@ -86,7 +86,9 @@ TEST(Render, XyPointsOnALogarithmicAxisAtTheirDecadeFraction) {
     f.log_x = true;
     f.reverse_x = reverse;
     cv::Mat img = render(f);
-    const int x = 110 + static_cast<int>((reverse ? 0.75 : 0.25) * (f.width - 140));
+    // The axis spans 2 % more of the (log) range on either side: 0.54 / 2.08 of it.
+    const double at = 0.54 / 2.08;
+    const int x = 110 + static_cast<int>((reverse ? 1 - at : at) * (f.width - 140));
     int coloured = 0;
     for (int row = 50; row < 50 + f.panel_height / 5; ++row)
       for (int dx = -3; dx <= 3; ++dx) {
