@@ -198,7 +198,7 @@ $(R)/roughness_test.png: $(C)/rough_cnn/$(FIRST_TEST).csv $(C)/rough_dint/$(FIRS
 	@mkdir -p $(@D)
 	rtw-plot --xy --log-x --reverse-x --xlabel "wavelength (m)" --ylabel "dB re 1 um" -o $@ --title "Left rail roughness$(,) section 20-40 m$(,) test journey $(FIRST_TEST)" $(C)/rough_cnn/$(FIRST_TEST).csv:wavelength:s20:CNN $(CD)/rough_truth.csv:wavelength:s20:truth $(C)/rough_dint/$(FIRST_TEST).csv:wavelength:s20:"double integration" $(CD)/rough_trolley/$(FIRST_TEST).csv:wavelength:s20:trolley $(CD)/rough_truth.csv:wavelength:limit:"ISO 3095 limit"
 $(R)/condition.md: $(CONDITION) $(CFIGURES) $(S)/manifest.csv ../tools/rtw_condition_score.py
-	../tools/rtw_condition_score.py --manifest $(S)/manifest.csv --truth $(S)/truth/defects.csv --aba $(CD)/aba --left CNN=$(C)/cnn --left trolley=$(CD)/trolley --left-once "true profile=$(CD)/truth.csv" --rough CNN=$(C)/rough_cnn --rough "double integration=$(C)/rough_dint" --rough trolley=$(CD)/rough_trolley --rough-truth $(CD)/rough_truth.csv --csv $(R)/defects.csv --roughness-csv $(R)/roughness.csv -o $@
+	../tools/rtw_condition_score.py --manifest $(S)/manifest.csv --truth $(S)/truth/defects.csv --aba $(CD)/aba --left CNN=$(C)/cnn --left trolley=$(CD)/trolley --left-once "true profile=$(CD)/truth.csv" --rough CNN=$(C)/rough_cnn --rough "double integration=$(C)/rough_dint" --rough trolley=$(CD)/rough_trolley --rough-truth $(CD)/rough_truth.csv --csv $(R)/defects.csv --roughness-csv $(R)/roughness.csv --readme $(R)/condition_readme.md -o $@
 
 .PHONY: summary condition
 summary: $(R)/summary.md $(R)/condition.md

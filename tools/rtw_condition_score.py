@@ -135,6 +135,7 @@ def main():
                     help="track span scored (m): the segment every journey covers")
     ap.add_argument("--csv", required=True, help="the defect tables as CSV")
     ap.add_argument("--roughness-csv", help="the roughness table as CSV")
+    ap.add_argument("--readme", help="a short version of the tables for the README")
     ap.add_argument("-o", "--output", required=True)
     a = ap.parse_args()
     journeys = [r for r in read_csv(a.manifest) if a.split in ("all", r["split"])]
@@ -237,6 +238,18 @@ def main():
                 w.writerows(rrows)
     with open(a.output, "w") as f:
         f.write("\n".join(lines) + "\n")
+    if a.readme:
+        keep = [0, 1, 4, 5, 6, 7, 8, 9, 15]  # source, lists, precision, recall, per-kind recall, joint depth
+        short = [head[i] for i in keep]
+        out = ["| " + " | ".join(short) + " |", "|" + "---|" * len(short)]
+        out += ["| " + " | ".join(r[i] for i in keep) + " |" for r in t1 + t2]
+        if a.rough and a.rough_truth:
+            bands = {"400", "200", "100", "50", "25", "12.5", "6.3"}
+            rk = [0, 1, 2] + list(range(3, 3 + len(labels)))
+            out += ["", "| " + " | ".join(rhead[i] for i in rk) + " |", "|" + "---|" * len(rk)]
+            out += ["| " + " | ".join(r[i] for i in rk) + " |" for r in rrows if r[0] in bands]
+        with open(a.readme, "w") as f:
+            f.write("\n".join(out) + "\n")
 
 
 if __name__ == "__main__":

@@ -21,4 +21,20 @@ PY
 table=$(grep '^|' "$WORK/out/demo/results/summary.md")
 readme=$(sed -n '/^<!-- study table -->/,/^<!-- end -->/p' "$RTW_SOURCE/README.md" | grep '^|')
 [ "$table" = "$readme" ] || die "README's table is not this run's: $table"
+# The condition part: the README's defect and roughness tables are this run's, and the claims
+# made from them hold (every dipped joint found on single journeys; the fused list kept to the
+# defects seen on half the passes more precise than the whole fused list).
+grep -q "^figures: .*roughness_test.png" out.txt || die "no condition figure paths printed"
+table=$(cat "$WORK/out/demo/results/condition_readme.md" | grep '^|')
+readme=$(sed -n '/^<!-- condition table -->/,/^<!-- end -->/p' "$RTW_SOURCE/README.md" | grep '^|')
+[ "$table" = "$readme" ] || die "README's condition table is not this run's: $table"
+/usr/bin/python3 - "$WORK/out/demo/results/defects.csv" <<'PY' || die "condition claims: $(cat "$WORK/out/demo/results/defects.csv")"
+import csv, sys
+rows = {(r["source"], r["lists"]): r for r in csv.DictReader(open(sys.argv[1]))}
+each = rows[("ABA, both rails", "each alone, all 10")]
+assert float(each["recall dipped_joint"]) == 1.0, each
+fused = rows[("ABA, both rails", "10 fused")]
+half = rows[("ABA, both rails", "10 fused, seen on half the passes or more")]
+assert float(half["precision"]) > float(fused["precision"]), (half, fused)
+PY
 echo "demo: ok"
