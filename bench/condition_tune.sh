@@ -20,7 +20,7 @@ for t in ${thresholds[@]}; do
   for j in 01 02 03 04 05 06; do rtw-defects --threshold "$t" "$out/aligned/$j.rtw" -o "$d/aba/$j.csv"; done
   rtw-defects --threshold "$t" "$out"/aligned/0?.rtw -o "$d/aba/fused.csv"
   rtw-defects --threshold "$t" --channel profile_left --channel profile_right "$out/synth/truth/profile.rtw" -o "$d/truth.csv"
-  /usr/bin/python3 "$src/tools/rtw_condition_score.py" --manifest "$out/synth/manifest.csv" \
+  /usr/bin/python3 "$src/data/condition_score.py" --manifest "$out/synth/manifest.csv" \
     --truth "$out/synth/truth/defects.csv" --aba "$d/aba" --left-once "true profile=$d/truth.csv" \
     --split all --csv "$d/score.csv" -o "$d/score.md"
   echo "== --threshold $t"

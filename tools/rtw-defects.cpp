@@ -1,5 +1,5 @@
 // rtw-defects: isolated rail defects along the track from one or more journeys, fused.
-#include "rtw/cli.hpp"
+#include "rtw/cli/cli.hpp"
 #include "rtw/condition/defects.hpp"
 #include "rtw/error.hpp"
 

@@ -1,5 +1,5 @@
 // rtw-roughness: third-octave rail roughness spectra per section of track beside ISO 3095.
-#include "rtw/cli.hpp"
+#include "rtw/cli/cli.hpp"
 #include "rtw/condition/roughness.hpp"
 #include "rtw/error.hpp"
 

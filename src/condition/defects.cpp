@@ -8,7 +8,7 @@
 #include <numbers>
 #include <unsupported/Eigen/FFT>
 
-#include "rtw/csv.hpp"
+#include "rtw/convert/csv.hpp"
 #include "rtw/dsp/filter.hpp"
 #include "rtw/error.hpp"
 

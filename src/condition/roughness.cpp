@@ -7,9 +7,9 @@
 #include <numbers>
 #include <unsupported/Eigen/FFT>
 
-#include "rtw/csv.hpp"
+#include "rtw/convert/csv.hpp"
 #include "rtw/error.hpp"
-#include "rtw/synth.hpp"
+#include "rtw/synth/synth.hpp"
 
 namespace rtw::condition {
 

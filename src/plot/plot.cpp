@@ -1,4 +1,4 @@
-#include "rtw/plot.hpp"
+#include "rtw/plot/plot.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "rtw/csv.hpp"
+#include "rtw/convert/csv.hpp"
 #include "rtw/error.hpp"
 
 namespace rtw::plot {

@@ -9,7 +9,7 @@
 #include "rtw/condition/defects.hpp"
 #include "rtw/condition/roughness.hpp"
 #include "rtw/error.hpp"
-#include "rtw/synth.hpp"
+#include "rtw/synth/synth.hpp"
 
 namespace rtw::condition {
 namespace {

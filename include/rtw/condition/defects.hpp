@@ -8,8 +8,8 @@
 #include <vector>
 
 #include "rtw/condition/track.hpp"
-#include "rtw/io.hpp"
-#include "rtw/synth.hpp"
+#include "rtw/io/io.hpp"
+#include "rtw/synth/synth.hpp"
 
 namespace rtw::condition {
 

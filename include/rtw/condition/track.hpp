@@ -5,7 +5,7 @@
 #include <Eigen/Core>
 #include <string>
 
-#include "rtw/stream.hpp"
+#include "rtw/stream/stream.hpp"
 
 namespace rtw::condition {
 
