@@ -7,7 +7,8 @@ namespace {
 
 const char* kUsage =
     "Usage: rtw-plot -o FIG.png [--title T] [--range A B] SERIES... [--panel SERIES...]...\n"
-    "Draws each SERIES, FILE:CHANNEL[:label], as a line over time (s) or distance (m); profiles\n"
+    "Draws each SERIES, FILE:CHANNEL[:label] (FILE - is standard input, read once for all\n"
+    "its series), as a line over time (s) or distance (m); profiles\n"
     "(unit m) are shown in mm. --panel starts a new panel below, sharing the x axis. Long\n"
     "signals are drawn as their min/max envelope per pixel column, so short defects show.\n"
     "With --xy each SERIES is FILE.csv:XCOLUMN:YCOLUMN[:label], points joined in row order\n"
@@ -64,17 +65,19 @@ int main(int argc, char** argv) {
       for (const auto& s : o.series) specs.push_back(rtw::plot::parse_series(s));
     rtw::plot::Figure figure{o.title,        o.range, {{}},        o.width,
                              o.panel_height, o.log_x, o.reverse_x, o.x_label};
-    for (std::size_t i = 0; i < o.series.size(); ++i) {
+    std::vector<rtw::plot::Trace> traces;
+    if (o.xy)
+      for (const auto& s : o.series) {
+        traces.push_back(rtw::plot::load_xy_trace(s));
+        traces.back().unit = o.y_label;
+      }
+    else
+      traces = rtw::plot::load_traces(specs);
+    for (std::size_t i = 0; i < traces.size(); ++i) {
       if (std::find(o.panel_starts.begin(), o.panel_starts.end(), i) != o.panel_starts.end() &&
           !figure.panels.back().empty())
         figure.panels.emplace_back();
-      if (o.xy) {
-        auto t = rtw::plot::load_xy_trace(o.series[i]);
-        t.unit = o.y_label;
-        figure.panels.back().push_back(std::move(t));
-      } else {
-        figure.panels.back().push_back(rtw::plot::load_trace(specs[i]));
-      }
+      figure.panels.back().push_back(std::move(traces[i]));
     }
     rtw::Output out(o.output);
     rtw::plot::write_png(rtw::plot::render(figure), out);
