@@ -28,7 +28,7 @@ struct Options {
              "detection threshold in robust standard deviations (default 5)");
     p.option("min-depth", &d.detect.min_depth, "M", "smallest depth reported, m (default 0)");
     p.option("tolerance", &d.tolerance, "M",
-             "fusion distance of repeated journeys, m (default 0.3)");
+             "fusion distance of repeated journeys, m (default 0.5)");
     p.option("spacing", &d.track.spacing, "M",
              "space grid of a time-domain journey, m (default 0.002)");
     p.option("min-speed", &d.track.min_speed, "V",

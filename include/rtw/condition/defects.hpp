@@ -79,7 +79,9 @@ struct DefectsOptions {
   // Channels to search, each NAME or NAME:left / NAME:right (the rail; default from the name).
   // Empty: aba_left and aba_right where the stream has them.
   std::vector<std::string> channels;
-  double tolerance = 0.3;  // m, the fusion distance of repeated journeys
+  // m, the fusion distance of repeated journeys: one journey's positions scatter by up to
+  // +-0.3 m about the truth (the GNSS drift one alignment shift cannot remove).
+  double tolerance = 0.5;
 };
 
 // The defects of one journey on every channel asked for. Throws DataError without a source.
