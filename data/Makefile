@@ -232,8 +232,9 @@ summary: $(R)/summary.md
 	@echo "figures: $(abspath $(FIGURES))"
 # Not part of the demo (the demo runs exactly the workflow's per-journey steps, which
 # tests/programs/workflow.sh checks): run after it.
-.PHONY: condition
-condition: $(R)/condition.md
+.PHONY: condition condition-results
+condition: ; $(MAKE) RUN=demo MODELS=models condition-results
+condition-results: $(R)/condition.md
 	@cat $<
 	@echo "figures: $(abspath $(CFIGURES))"
 
