@@ -65,8 +65,8 @@ int main(int argc, char** argv) {
     std::vector<rtw::plot::SeriesSpec> specs;
     if (!o.xy)
       for (const auto& s : o.series) specs.push_back(rtw::plot::parse_series(s));
-    rtw::plot::Figure figure{o.title, o.range, {{}}, o.width, o.panel_height, o.x_label,
-                             o.log_x, o.reverse_x};
+    rtw::plot::Figure figure{o.title,        o.range,   {{}},    o.width,
+                             o.panel_height, o.x_label, o.log_x, o.reverse_x};
     std::vector<rtw::plot::Trace> traces;
     if (o.xy)
       for (const auto& s : o.series) {

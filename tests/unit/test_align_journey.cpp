@@ -241,8 +241,7 @@ TEST(Align, AStepTheSpeedCannotExplainIsRefused) {
     align(j.aba, "aba", j.reference, "ref", {}, r);
     ADD_FAILURE() << "accepted";
   } catch (const DataError& e) {
-    EXPECT_NE(std::string(e.what()).find("position jumps by 30.0"), std::string::npos)
-        << e.what();
+    EXPECT_NE(std::string(e.what()).find("position jumps by 30.0"), std::string::npos) << e.what();
   }
 }
 

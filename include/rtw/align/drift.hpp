@@ -17,7 +17,7 @@ struct DriftOptions {
   double search = 1;          // m: largest local shift searched about the rigid shift (first pass)
   double refine = 0.1;        // m: searched about the curve in the later passes
   double knots = 2;           // m: knot spacing of the piecewise-linear curve
-  double curvature = 0;  // 1/m: curvature scale the smoothness penalty allows; 0: by GCV
+  double curvature = 0;       // 1/m: curvature scale the smoothness penalty allows; 0: by GCV
   double min_peak = 0.3;      // windows whose correlation peak is lower are rejected
   double tolerance = 0.01;    // m: windows further from the curve (and 4 robust sigma) are rejected
   double min_accepted = 0.5;  // fraction of accepted windows below which the drift is unresolved
