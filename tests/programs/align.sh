@@ -44,8 +44,12 @@ grep -q '"mode": "rigid"' rigid.json || die "rigid report: $(cat rigid.json)"
 rtw-info rigid.rtw | grep -qx '  align_mode: rigid' || die "rigid align_mode"
 # One position sample off by 1e5 m or 1e3 m: bridged, counted, the shift right, quickly and in
 # little memory (it once took 9.8 GB, or dropped a third of the frames for a wrong shift).
+# (Under AddressSanitizer, whose shadow memory reserves terabytes of address space, only the
+# time is bounded.)
+vmem=1500000
+[ -n "${ASAN_OPTIONS:-}" ] && vmem=unlimited
 for g in glitch5 glitch3; do
-  ( ulimit -v 1500000; timeout 30 rtw-align --reference ref.rtw --report $g.json -i $g.rtw -o $g.out.rtw 2> $g.err ) \
+  ( ulimit -v $vmem; timeout 30 rtw-align --reference ref.rtw --report $g.json -i $g.rtw -o $g.out.rtw 2> $g.err ) \
     || die "$g: $(cat $g.err)"
   grep -q "1 position glitches bridged, the first at sample" $g.err || die "$g warning: $(cat $g.err)"
   /usr/bin/python3 -c '
