@@ -9,13 +9,13 @@ namespace {
 const char* kUsage =
     "Usage: rtw-synth --out DIR [--seed S] [--length M] [--journeys N] [--track low|high]\n"
     "                 [--rate HZ] [--roughness DB] [--format f32|f64] [--threads N]\n"
-    "                 [--ideal]\n"
+    "                 [--ideal] [--sensor iepe|ideal]\n"
     "Simulates journeys of a shunter locomotive over a track segment with a known rail profile\n"
     "and writes DIR/manifest.csv, DIR/journey_NN.rtw, DIR/reference.rtw and DIR/truth/.\n"
     "The same seed and options give byte-identical files.\n";
 
 struct Options {
-  std::string out, seed = "1", track = "low", format = "f32";
+  std::string out, seed = "1", track = "low", format = "f32", sensor = "iepe";
   rtw::synth::SynthOptions synth;
   void register_on(rtw::cli::Parser& p) {
     p.option("out", &out, "DIR", "the data set folder (required)");
@@ -30,6 +30,9 @@ struct Options {
     p.threads(&synth.threads);
     p.flag("ideal", &synth.ideal,
            "the paper's linear quarter car, rigid track, no noise: the same track truth");
+    p.option("sensor", &sensor, "MODEL",
+             "accelerometer: iepe (default; datasheet 1/f and white noise, analog high-passes) "
+             "or ideal (white noise, no high-pass: data sets made before, bit for bit)");
   }
   void finish() {
     if (out.empty()) throw rtw::UsageError("--out DIR is required");
@@ -39,6 +42,12 @@ struct Options {
       synth.track = rtw::synth::TrackClass::high;
     else
       throw rtw::UsageError("--track must be low or high, not '" + track + "'");
+    if (sensor == "iepe")
+      synth.sensor = rtw::synth::SensorModel::iepe;
+    else if (sensor == "ideal")
+      synth.sensor = rtw::synth::SensorModel::ideal;
+    else
+      throw rtw::UsageError("--sensor must be iepe or ideal, not '" + sensor + "'");
     const auto f = rtw::parse_format(format);
     if (!f) throw rtw::UsageError("--format must be f32 or f64, not '" + format + "'");
     synth.f64 = *f == rtw::SampleFormat::f64;

@@ -48,6 +48,7 @@ enum Stream : std::uint64_t {
   kTrolley = 7,
   kGroups = 8,
   kGroupOrder = 9,
+  kSensorFlicker = 20,  // + rail, per journey: the IEPE sensor's 1/f noise
   kJourney = 100
 };
 
@@ -157,11 +158,19 @@ struct JourneyTruth {
   double max_abs_aba[2] = {0, 0};
 };
 
+// The accelerometer as the files' headers record it.
+std::string sensor_text(const SynthOptions& o) {
+  if (o.sensor == SensorModel::iepe) return o.iepe.describe(o.rate);
+  return "ideal white=" + format_number(SensorParams{}.noise) +
+         "m/s^2 rms per sample, no high-pass, bias per sensor";
+}
+
 Header base_header(const Header& h0, const SynthOptions& o, const std::string& command_line) {
   Header h = h0;
   h.set("synth_version", kVersion);
   h.set("synth_seed", std::to_string(o.seed));
   h.set("synth_options", options_text(o));
+  h.set("synth_sensor", sensor_text(o));
   h.add_history(command_line);
   return h;
 }
@@ -222,7 +231,9 @@ JourneyTruth run_journey(const SynthOptions& o, const World& w, const Vehicle& v
   }
 
   // The sensor: a speed-dependent gear-mesh tone (phase integrated from the wheel speed), the
-  // sensor low-pass, a bias and white noise.
+  // sensor low-pass, then either the IEPE chain (high-passes, 1/f and white noise, clipping) or
+  // the ideal sensor (a bias and white noise). Both take the same n normals of the journey's
+  // stream per rail, so everything drawn after them (georeferencing) is the same for both.
   const auto& sp = veh.sensor;
   const double tone_phase0 = 2 * kPi * rng.uniform(), v_ref = 7.0;
   Eigen::VectorXd tone(n);
@@ -235,7 +246,13 @@ JourneyTruth run_journey(const SynthOptions& o, const World& w, const Vehicle& v
   const double cutoff = std::min(sp.lowpass, 0.4 * o.rate);
   for (int r = 0; r < 2; ++r) {
     Eigen::VectorXd a = sensor_lowpass(aba[r] + veh.tone_gain[r] * tone, cutoff, o.rate);
-    for (Eigen::Index i = 0; i < n; ++i) a[i] += veh.bias[r] + sp.noise * rng.normal();
+    if (o.sensor == SensorModel::ideal) {
+      for (Eigen::Index i = 0; i < n; ++i) a[i] += veh.bias[r] + sp.noise * rng.normal();
+    } else {
+      Rng flicker(o.seed, kSensorFlicker + static_cast<std::uint64_t>(r),
+                  static_cast<std::uint64_t>(j));
+      a = iepe_record(o.iepe, a, o.rate, rng, flicker);
+    }
     if (sp.enabled) aba[r] = std::move(a);
   }
 
@@ -406,7 +423,8 @@ std::string options_text(const SynthOptions& o) {
   return "length=" + format_number(o.length) + " journeys=" + std::to_string(o.journeys) +
          " track=" + (o.track == TrackClass::high ? "high" : "low") +
          " rate=" + format_number(o.rate) + " roughness=" + format_number(o.roughness_db) +
-         " format=" + (o.f64 ? "f64" : "f32") + (o.ideal ? " ideal" : "");
+         " format=" + (o.f64 ? "f64" : "f32") + (o.ideal ? " ideal" : "") +
+         " sensor=" + to_string(o.sensor);
 }
 
 std::string canonical_command(const SynthOptions& o) {
@@ -414,7 +432,7 @@ std::string canonical_command(const SynthOptions& o) {
          " --journeys " + std::to_string(o.journeys) + " --track " +
          (o.track == TrackClass::high ? "high" : "low") + " --rate " + format_number(o.rate) +
          " --roughness " + format_number(o.roughness_db) + " --format " + (o.f64 ? "f64" : "f32") +
-         (o.ideal ? " --ideal" : "");
+         (o.ideal ? " --ideal" : "") + " --sensor " + to_string(o.sensor);
 }
 
 std::vector<std::string> split_journeys(int journeys, std::uint64_t seed) {
@@ -582,6 +600,27 @@ void write_dataset(const SynthOptions& o, const std::string& dir_in,
     row("trolley_offset", trolley_offset, "m");
     row("trolley_spikes_per_metre", kSpikesPerMetre, "1/m");
     row("gnss_offset_sigma", kGnssOffsetSigma, "m");
+    // The accelerometer's parameters come last, so the rows above keep the layout of data sets
+    // made before the IEPE sensor.
+    csv_row(out, {"sensor_model", to_string(o.sensor), "-"});
+    if (o.sensor == SensorModel::iepe) {
+      const auto& q = o.iepe;
+      row("sensor_sensitivity", q.sensitivity, "V/g");
+      row("sensor_range", q.range, "g");
+      row("sensor_broadband_noise", q.broadband_noise, "g rms");
+      row("sensor_noise_band_low", q.noise_band_low, "Hz");
+      row("sensor_noise_band_high", q.noise_band_high, "Hz");
+      row("sensor_discharge_time_constant", q.discharge_time_constant, "s");
+      row("sensor_highpass", q.sensor_highpass(), "Hz");
+      row("sensor_white", q.sensor_white(), "(m/s^2)^2/Hz");
+      row("sensor_flicker_corner", q.flicker_corner, "Hz");
+      row("daq_noise_density", q.daq_noise_density, "V/sqrt(Hz)");
+      row("daq_white", q.daq_white(), "(m/s^2)^2/Hz");
+      row("daq_coupling", q.daq_coupling, "Hz");
+      row("flicker_lowest", q.flicker_lowest, "Hz");
+      row("flicker_top", q.flicker_top(o.rate), "Hz");
+      row("flicker_sections_per_decade", q.sections_per_decade, "-");
+    }
     out.commit();
   }
   {

@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "rtw/synth/sensor.hpp"
+
 namespace rtw::synth {
 
 // Deterministic random numbers (SplitMix64 seeding a xoshiro256**), identical on every platform
@@ -164,8 +166,10 @@ Motion plan_motion(const SpeedPlan& plan, double total_distance, double rate);
 double run_in_distance(const SpeedPlan& plan);
 double run_out_distance(const SpeedPlan& plan);
 
+// The parts of the sensor shared by both models; noise and bias are the ideal sensor's (the IEPE
+// sensor's noise is in IepeSensor, and its AC coupling removes any bias).
 struct SensorParams {
-  double noise = 0.2;            // m/s^2 rms, white
+  double noise = 0.2;            // m/s^2 rms, white (ideal sensor)
   double bias_sigma = 0.05;      // m/s^2, per sensor
   double lowpass = 5000;         // Hz, 2nd-order Butterworth (capped at 0.4 rate)
   double tone_amplitude = 0.4;   // m/s^2, drive-train gear mesh tone
@@ -194,6 +198,10 @@ struct SynthOptions {
   // out-of-roundness, no sensor effects, exact georeferencing and an exact trolley: the world in
   // which the quarter-car inversion must recover the profile. Same track truth as without it.
   bool ideal = false;
+  // The accelerometer (--sensor): the IEPE sensor of the datasheets, or the ideal sensor of the
+  // data sets made before it (white noise, no high-pass), reproduced bit for bit.
+  SensorModel sensor = SensorModel::iepe;
+  IepeSensor iepe;
 };
 // Throws UsageError for options out of range.
 void validate(const SynthOptions& o);
