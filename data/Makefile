@@ -3,6 +3,9 @@
 #   make -C data -j2 [demo]   the pipeline with the shipped models (no training): summary + figures
 #   make -C data -j2 study    the whole study, training both CNNs from scratch
 #   make -C data model        retrain the shipped default model (data/models/) from scratch
+#   make -C data alignment    rtw-align's residual position error, drift and rigid, every journey,
+#                             and the drift figure (results/fig_drift.png)
+#   make -C data -j2 condition  after the demo: the defect list and the roughness spectra, scored
 #
 # Every recipe is one line of rtw programs that can be copied into a pipeline of one's own.
 # Outputs go below $(OUT); nothing is rebuilt unless an input changed. Variables:
@@ -16,15 +19,14 @@ EPOCHS   ?= 200
 # on this data (rtw-train's defaults, lambda 1 and 48 ms of context, learn next to nothing here).
 ENCODER  ?= 16:9:1,16:9:2,16:9:4,16:9:8,16:9:16,16:9:32,16:9:64,16:9:128,1:9:1
 TRAIN    ?= --threads 1 --window 8192 --batch 8 --lambda 0.05 --patience 25 --encoder $(ENCODER)
-# The commands of the per-journey steps, shared with workflow/Snakefile (BAND, RATE).
+# The commands of the per-journey steps, shared with workflow/Snakefile (BAND, RATE, ALIGN).
 include steps.mk
 # Welch segment of the Wiener filter: 4 s (0.25 Hz bins), chosen on the validation journeys (left
 # and right rail of 14 and 17; never the test journeys): profile RMSE 0.079-0.122 mm at 2 s,
 # 0.078-0.117 mm at 4 s, 0.089-0.228 mm at 8 s. Longer segments resolve bins below 1 Hz whose
 # fitted gain (about 1/w^2) does not carry over to other journeys.
 WIENER_SEGMENT ?= 4
-# The oracle's segment: the Wiener filter's, so the bound is the limit at the same resolution
-# (over the ~94 segments of the test journeys the coherence is little biased).
+# The oracle's segment: the Wiener filter's (the same resolution).
 ORACLE_SEGMENT ?= 4
 export PATH := $(BIN):$(PATH)
 SHELL    := /bin/bash
@@ -43,9 +45,9 @@ $(OUT)/split.mk: $(S)/manifest.csv
 	awk -F, 'NR > 1 { s[$$6] = s[$$6] " " $$1 } END { print "TRAIN_J :=" s["train"]; print "VAL_J :=" s["val"]; print "TEST_J :=" s["test"] }' $< > $@
 -include $(OUT)/split.mk
 
-METHODS := dint qcar cnn_nophys cnn wiener
+METHODS := dint qcar cnn_nophys cnn wiener oracle
 # The forward direction, profile -> ABA, on the aligned span (the reference profile is the input).
-FORWARD := fwd_qcar fwd_wiener
+FORWARD := fwd_d2 fwd_qcar fwd_wiener
 FIRST_TEST  = $(firstword $(TEST_J))
 FIRST_TRAIN = $(firstword $(TRAIN_J))
 
@@ -101,18 +103,27 @@ $(OUT)/qcar.params: $(OUT)/aligned/$(FIRST_TRAIN).rtw
 # The Wiener filter ABA -> profile from Welch cross-spectra of the training journeys' right rail.
 $(OUT)/wiener.response: $(patsubst %,$(OUT)/aligned/%.rtw,$(TRAIN_J))
 	rtw-wiener fit $(TRAIN_FILES) --input aba_right --target profile_right --segment $(WIENER_SEGMENT) -o $@
-# The information limit (an oracle, not a method): the coherence bound of the test journeys'
-# own left rail, ABA against the aligned trolley profile, at the same resolution.
+# The information limit (an oracle, not a method): the Wiener filter fitted with hindsight on
+# the test journeys' own left rail (ABA against the aligned trolley profile, the same resolution),
+# applied to them like (e). The spectral coherence bound of that fit, sqrt(sum S_yy (1 - g2) df),
+# is in its header but is no bound here: 4 s segments cut the long impulse response of ABA ->
+# profile (about 1/w^2 down to 1 Hz), which biases the coherence low, and the filter (e), fitted
+# on other journeys, scores below it. The applied hindsight filter is a score like the others.
 $(OUT)/oracle.response: $(patsubst %,$(OUT)/aligned/%.rtw,$(TEST_J))
 	rtw-wiener fit $(patsubst %,--train $(OUT)/aligned/%.rtw,$(TEST_J)) --input aba_left --target profile_left --segment $(ORACLE_SEGMENT) -o $@
 
-# The forward direction: the Wiener filter profile -> ABA (same training data), and the quarter
-# car simulated with its fitted parameters; each appends its ABA as 'aba_predicted'.
+# The forward direction: the second time derivative of the profile, the Wiener filter profile ->
+# ABA (same training data), and the quarter car simulated with its fitted parameters; each
+# appends its ABA as 'aba_predicted'.
 $(OUT)/wiener_forward.response: $(patsubst %,$(OUT)/aligned/%.rtw,$(TRAIN_J))
 	rtw-wiener fit $(TRAIN_FILES) --input profile_right --target aba_right --segment $(WIENER_SEGMENT) -o $@
 $(V)/est/fwd_wiener/%.rtw: $(OUT)/aligned/%.rtw $(OUT)/wiener_forward.response
 	@mkdir -p $(@D)
 	rtw-wiener apply --response $(OUT)/wiener_forward.response --channel profile_left --name aba_predicted -i $< -o $@
+# The physics of eq. 9 alone: the ABA as the second time derivative of the profile.
+$(V)/est/fwd_d2/%.rtw: $(OUT)/aligned/%.rtw
+	@mkdir -p $(@D)
+	rtw-integrate --differentiate --times 2 --channel profile_left --name aba_predicted -i $< -o $@
 $(V)/est/fwd_qcar/%.rtw: $(OUT)/aligned/%.rtw $(OUT)/qcar.params
 	@mkdir -p $(@D)
 	rtw-qcar simulate --params $(OUT)/qcar.params --method exact --channel profile_left --name aba_predicted -i $< -o $@
@@ -132,6 +143,9 @@ $(V)/est/dint/%.rtw: $(OUT)/pre/%.rtw
 $(V)/est/qcar/%.rtw: $(OUT)/pre/%.rtw $(OUT)/qcar.params
 	@mkdir -p $(@D)
 	$(STEP_qcar)
+$(V)/est/oracle/%.rtw: $(OUT)/pre/%.rtw $(OUT)/oracle.response
+	@mkdir -p $(@D)
+	$(STEP_wiener)
 $(V)/est/wiener/%.rtw: $(OUT)/pre/%.rtw $(OUT)/wiener.response
 	@mkdir -p $(@D)
 	$(STEP_wiener)
@@ -206,13 +220,107 @@ $(R)/fig7_test_nophys.png: $(V)/est/cnn_nophys/$(FIRST_TEST).rtw $(OUT)/aligned/
 	$(call FIG,$<,Test journey $(FIRST_TEST)$(,) left rail$(,) CNN without the physics term,profile_left,aba_left,$(OUT)/aligned/$(FIRST_TEST).rtw)
 , := ,
 
-$(R)/summary.md: $(SCORES) $(BAND_SCORES) $(S)/manifest.csv $(FIGURES) study_summary.py $(OUT)/oracle.response
-	./study_summary.py --manifest $(S)/manifest.csv --scores $(V)/cmp --methods "$(METHODS)" --forward "$(FORWARD)" --oracle $(OUT)/oracle.response --bands "$(BANDS)" --bands-csv $(R)/bands.csv --csv $(R)/summary.csv -o $@
+# The drift curve rtw-align found for the first test journey, against the true position error.
+$(R)/fig_drift.png: $(OUT)/aligned/$(FIRST_TEST).rtw drift_curve.py
+	@mkdir -p $(@D)
+	./drift_curve.py --report $(OUT)/aligned/$(FIRST_TEST).json --aligned $< --truth-journey $(S)/truth/journey_$(FIRST_TEST).rtw --parameters $(S)/truth/parameters.csv | rtw-convert --from csv --axis distance --domain space --units 'mm mm mm - -' -o $(V)/drift_$(FIRST_TEST).rtw
+	rtw-plot -o $@ --title "Test journey $(FIRST_TEST): position correction about the rigid shift (mm)" $(V)/drift_$(FIRST_TEST).rtw:local_shift:local $(V)/drift_$(FIRST_TEST).rtw:fitted:fitted $(V)/drift_$(FIRST_TEST).rtw:true:true --panel $(V)/drift_$(FIRST_TEST).rtw:peak:"correlation peak" $(V)/drift_$(FIRST_TEST).rtw:accepted:accepted
 
-.PHONY: summary
+# rtw-align's residual position error, drift mode and --rigid, on every journey (a table of
+# results/alignment.md; the README shows it), and the drift figure: `make alignment` after the
+# demo (not part of it, so that the demo runs exactly the steps workflow/Snakefile runs).
+$(OUT)/aligned_rigid/%.rtw: $(OUT)/pre/%.rtw $(S)/reference.rtw
+	@mkdir -p $(@D)
+	$(STEP_align) --rigid
+ALL_J = $(TRAIN_J) $(VAL_J) $(TEST_J)
+$(R)/alignment.md: $(foreach j,$(ALL_J),$(OUT)/aligned/$(j).rtw $(OUT)/aligned_rigid/$(j).rtw $(OUT)/truth/$(j).rtw) ../tools/dev/align_accuracy.py
+	@mkdir -p $(@D)
+	../tools/dev/align_accuracy.py --synth $(S) --aligned $(OUT)/aligned --rigid $(OUT)/aligned_rigid --truth $(OUT)/truth --markdown $@ > /dev/null
+
+$(R)/summary.md: $(SCORES) $(BAND_SCORES) $(S)/manifest.csv $(FIGURES) study_summary.py
+	./study_summary.py --manifest $(S)/manifest.csv --scores $(V)/cmp --methods "$(METHODS)" --forward "$(FORWARD)" --bands "$(BANDS)" --bands-csv $(R)/bands.csv --csv $(R)/summary.csv -o $@
+
+# 7. Condition (rtw-defects, rtw-roughness): the defects of both rails from the ABA of each test
+#    journey, and of all of them fused; the left rail's defects and roughness from the CNN's profile,
+#    the aligned trolley reference and the true profile; scored against truth/defects.csv and the
+#    true profile's spectra (data/condition_score.py).
+C       := $(V)/condition
+CD      := $(OUT)/condition
+TEST_AL  = $(patsubst %,$(OUT)/aligned/%.rtw,$(TEST_J))
+TEST_CNN = $(patsubst %,$(V)/est/cnn/%.rtw,$(TEST_J))
+$(CD)/aba/fused.csv: $(TEST_AL)
+	@mkdir -p $(@D)
+	rtw-defects $^ -o $@
+$(CD)/aba/%.csv: $(OUT)/aligned/%.rtw
+	@mkdir -p $(@D)
+	rtw-defects $< --marks $(@:.csv=.marks.rtw) -o $@
+$(CD)/trolley/fused.csv: $(TEST_AL)
+	@mkdir -p $(@D)
+	rtw-defects --channel profile_left $^ -o $@
+$(CD)/trolley/%.csv: $(OUT)/aligned/%.rtw
+	@mkdir -p $(@D)
+	rtw-defects --channel profile_left $< -o $@
+$(CD)/truth.csv: $(S)/truth/profile.rtw
+	@mkdir -p $(@D)
+	rtw-defects --channel profile_left --channel profile_right $< -o $@
+$(C)/cnn/fused.csv: $(TEST_CNN)
+	@mkdir -p $(@D)
+	rtw-defects --channel profile:left $^ -o $@
+$(C)/cnn/%.csv: $(V)/est/cnn/%.rtw
+	@mkdir -p $(@D)
+	rtw-defects --channel profile:left $< -o $@
+# Roughness per 20 m section: the CNN's and the double integration's profile, the trolley, the truth.
+$(C)/rough_cnn/%.csv: $(V)/est/cnn/%.rtw
+	@mkdir -p $(@D)
+	rtw-roughness --channel profile -i $< -o $@
+$(C)/rough_dint/%.csv: $(V)/est/dint/%.rtw
+	@mkdir -p $(@D)
+	rtw-roughness --channel profile -i $< -o $@
+$(CD)/rough_trolley/%.csv: $(OUT)/aligned/%.rtw
+	@mkdir -p $(@D)
+	rtw-roughness --channel profile_left -i $< -o $@
+$(CD)/rough_truth.csv: $(S)/truth/profile.rtw
+	@mkdir -p $(@D)
+	rtw-roughness --channel profile_left -i $< -o $@
+CONDITION := $(CD)/aba/fused.csv $(CD)/trolley/fused.csv $(C)/cnn/fused.csv $(CD)/truth.csv $(CD)/rough_truth.csv \
+  $(foreach j,$(TEST_J),$(CD)/aba/$(j).csv $(CD)/trolley/$(j).csv $(C)/cnn/$(j).csv \
+    $(C)/rough_cnn/$(j).csv $(C)/rough_dint/$(j).csv $(CD)/rough_trolley/$(j).csv)
+CFIGURES := $(R)/defects_test.png $(R)/roughness_test.png
+$(R)/defects_test.png: $(CD)/aba/$(FIRST_TEST).csv
+	@mkdir -p $(@D)
+	rtw-plot -o $@ --title "Test journey $(FIRST_TEST): ABA and the defects rtw-defects marks (depth$(,) + a dip)" $(CD)/aba/$(FIRST_TEST).marks.rtw:aba_left:left --panel $(CD)/aba/$(FIRST_TEST).marks.rtw:defect_left:left --panel $(CD)/aba/$(FIRST_TEST).marks.rtw:aba_right:right --panel $(CD)/aba/$(FIRST_TEST).marks.rtw:defect_right:right
+$(R)/roughness_test.png: $(C)/rough_cnn/$(FIRST_TEST).csv $(C)/rough_dint/$(FIRST_TEST).csv $(CD)/rough_trolley/$(FIRST_TEST).csv $(CD)/rough_truth.csv
+	@mkdir -p $(@D)
+	rtw-plot --xy --log-x --reverse-x --xlabel "wavelength (m)" --ylabel "dB re 1 um" -o $@ --title "Left rail roughness$(,) section 20-40 m$(,) test journey $(FIRST_TEST)" $(C)/rough_cnn/$(FIRST_TEST).csv:wavelength:s20:CNN $(CD)/rough_truth.csv:wavelength:s20:truth $(C)/rough_dint/$(FIRST_TEST).csv:wavelength:s20:"double integration" $(CD)/rough_trolley/$(FIRST_TEST).csv:wavelength:s20:trolley $(CD)/rough_truth.csv:wavelength:limit:"ISO 3095 limit"
+$(R)/condition.md: $(CONDITION) $(CFIGURES) $(S)/manifest.csv condition_score.py
+	./condition_score.py --manifest $(S)/manifest.csv --truth $(S)/truth/defects.csv --aba $(CD)/aba --left CNN=$(C)/cnn --left trolley=$(CD)/trolley --left-once "true profile=$(CD)/truth.csv" --rough CNN=$(C)/rough_cnn --rough "double integration=$(C)/rough_dint" --rough trolley=$(CD)/rough_trolley --rough-truth $(CD)/rough_truth.csv --csv $(R)/defects.csv --roughness-csv $(R)/roughness.csv --readme $(R)/condition_readme.md -o $@
+
+
+# The error spectra of the profile methods against the trolley (Welch over the test journeys'
+# aligned spans; data/error_spectra.py) and their figure: `make spectra` after the demo.
+ESTIMATES = $(foreach m,$(METHODS),$(foreach j,$(TEST_J),$(V)/est/$(m)/$(j).rtw))
+$(R)/error_spectra.csv: $(ESTIMATES) $(patsubst %,$(OUT)/aligned/%.rtw,$(TEST_J)) error_spectra.py
+	@mkdir -p $(@D)
+	./error_spectra.py --manifest $(S)/manifest.csv --est $(V)/est --aligned $(OUT)/aligned --methods "$(METHODS)" -o $@
+$(R)/fig_error_spectra.png: $(R)/error_spectra.csv
+	rtw-plot --xy --log-x --xlabel "frequency (Hz)" --ylabel "dB re 1 mm^2/Hz" -o $@ --title "Error spectra against the trolley profile$(,) test journeys$(,) left rail" $(foreach c,trolley dint qcar cnn wiener oracle,$<:frequency:$(c):$(c))
+
+.PHONY: summary alignment spectra
+spectra: $(R)/fig_error_spectra.png
+	@echo "figure: $(abspath $<)"
+alignment: $(R)/alignment.md $(R)/fig_drift.png
+	@cat $<
+	@echo "figure: $(abspath $(R)/fig_drift.png)"
 summary: $(R)/summary.md
 	@cat $<
 	@echo "figures: $(abspath $(FIGURES))"
+# Not part of the demo (the demo runs exactly the workflow's per-journey steps, which
+# tests/programs/workflow.sh checks): run after it.
+.PHONY: condition condition-results
+condition: ; $(MAKE) RUN=demo MODELS=models condition-results
+condition-results: $(R)/condition.md
+	@cat $<
+	@echo "figures: $(abspath $(CFIGURES))"
 
 clean:
 	rm -rf $(OUT)
