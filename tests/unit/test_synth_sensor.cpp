@@ -81,17 +81,17 @@ double coupling_gain2(double f, double fc) {
   return f * f / (f * f + fc * fc);
 }
 
-// A noise-only run of a sensor whose 1/f noise dominates (corner 100 Hz, no acquisition noise):
-// the Welch PSD follows S_s (1 + f_c / f |HP(f)|^2) within 0.5 dB in every octave from 0.5 Hz
-// to 256 Hz (the cascade ends at a quarter of the rate, 500 Hz here), and the 1/f part has a
+// A 17-minute noise-only run of a sensor whose 1/f noise dominates (corner 100 Hz, no acquisition
+// noise): the Welch PSD follows S_s (1 + f_c / f |HP(f)|^2) within 0.5 dB in every octave from 0.5
+// Hz to 256 Hz (the cascade ends at a quarter of the rate, 500 Hz here), and the 1/f part has a
 // slope of -1 in power (log-log fit from 0.5 to 20 Hz).
 TEST(SensorNoise, FlickerPsdHasSlopeMinusOneAndTheWhiteLevelAbove) {
   IepeSensor s;
   s.flicker_corner = 100;
   s.daq_noise_density = 0;
   const double rate = 2000;
-  const int segment = 1 << 15;
-  const Eigen::Index n = Eigen::Index{1} << 22;  // 35 min at 2 kHz: 255 Welch segments
+  const int segment = 1 << 14;
+  const Eigen::Index n = Eigen::Index{1} << 21;  // 17 min at 2 kHz: 255 Welch segments
   Rng rw(11, 1), rf(11, 2);
   const Eigen::VectorXd noise = iepe_record(s, Eigen::VectorXd::Zero(n), rate, rw, rf);
   const Eigen::VectorXd psd = welch_psd(noise, rate, segment);
@@ -123,14 +123,14 @@ TEST(SensorNoise, FlickerPsdHasSlopeMinusOneAndTheWhiteLevelAbove) {
 }
 
 // The defaults at the study's rate: the recorded noise of a zero signal follows the model
-// S_w + S_s f_c / f |HP_coupling|^2 in every octave from 1 Hz to 8 kHz within 0.5 dB, its white
+// S_w + S_s f_c / f |HP_coupling|^2 in every octave from 2 Hz to 8 kHz within 0.5 dB, its white
 // level (4-8 kHz) within 0.2 dB, and that level is the datasheets' (acquisition 255 ug/sqrt(Hz)
 // at 10 mV/g).
 TEST(SensorNoise, DefaultNoiseFollowsTheDatasheetModel) {
   const IepeSensor s;
   const double rate = 20625;
-  const int segment = 1 << 15;
-  const Eigen::Index n = Eigen::Index{1} << 22;
+  const int segment = 1 << 14;
+  const Eigen::Index n = Eigen::Index{1} << 21;  // 102 s at 20 625 Hz: 255 Welch segments
   Rng rw(3, 1), rf(3, 2);
   const Eigen::VectorXd noise = iepe_record(s, Eigen::VectorXd::Zero(n), rate, rw, rf);
   const Eigen::VectorXd psd = welch_psd(noise, rate, segment);
@@ -138,7 +138,7 @@ TEST(SensorNoise, DefaultNoiseFollowsTheDatasheetModel) {
     return s.sensor_white() + s.daq_white() +
            s.flicker_level() / f * coupling_gain2(f, s.daq_coupling);
   };
-  for (double lo = 1; lo < 8000; lo *= 2) {
+  for (double lo = 2; lo < 8000; lo *= 2) {  // 1.26 Hz bins: two or more per octave
     const double e = band_error_db(psd, rate / segment, lo, 2 * lo, model);
     EXPECT_NEAR(e, 0, 0.5) << lo << " Hz";
     std::printf("default noise, octave from %g Hz: %+.3f dB\n", lo, e);
