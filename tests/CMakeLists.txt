@@ -38,7 +38,7 @@ rtw_add_program_test(man_pages)
 rtw_add_program_test(install)
 set_tests_properties(program.install PROPERTIES LABELS install)
 rtw_add_unit_test(test_align unit/test_align.cpp unit/test_align_journey.cpp
-                  unit/test_align_response.cpp)
+                  unit/test_align_response.cpp unit/test_align_segments.cpp)
 rtw_add_unit_test(test_plot unit/test_plot.cpp)
 rtw_add_program_test(plot)
 rtw_add_program_test(python_stream)

@@ -9,70 +9,30 @@
 namespace {
 
 const char* kUsage =
-    "Usage: rtw-align --reference REF [--channel ABA]... [--ref-channel NAME]... [options]\n"
+    "Usage: rtw-align --reference REF... [--channel ABA]... [--ref-channel NAME]... [options]\n"
     "                 < aba.rtw > aligned.rtw\n"
     "Estimates the vehicle's position error against the reference profile by cross-correlating\n"
     "the double-integrated ABA with the reference on the reference's distance grid: one shift,\n"
     "then (unless --rigid) a smooth drift curve through windowed local shifts. Adds the\n"
     "reference, sampled at every ABA frame's corrected position and band-passed like the ABA,\n"
-    "as new channels, trimmed to the span where both exist.\n";
+    "as new channels, trimmed to the span where both exist. With several --reference segments\n"
+    "(or --all-frames) every frame is written, the added channels NaN outside each segment\n"
+    "passed; the recording streams through, holding only the frames of the segment passed.\n";
 
 struct Options {
-  std::string reference, report;
+  std::vector<std::string> references;
+  std::string report;
   rtw::align::AlignOptions align;
   void register_on(rtw::cli::Parser& p) {
-    p.option("reference", &reference, "REF", "the reference profile (space domain), required");
-    p.option("channel", &align.channels, "ABA",
-             "ABA channel to align (repeatable; default aba_left and aba_right, or the first)");
-    p.option("ref-channel", &align.ref_channels, "NAME",
-             "reference channel for each --channel (default profile_SIDE, or the first)");
-    p.option("out-name", &align.out_names, "NAME",
-             "name of each added channel (default the reference channel's name)");
-    p.option("position", &align.position, "NAME", "position channel in m (default position)");
-    p.option("max-shift", &align.max_shift, "M", "largest shift searched, in m (default 5)");
-    p.option("wavelengths", 2, "MIN MAX",
-             "wavelength band (m) both are limited to for the correlation (default 0.1 3)",
-             [this](auto v) {
-               align.wavelength_min = rtw::cli::to_double("--wavelengths", v[0]);
-               align.wavelength_max = rtw::cli::to_double("--wavelengths", v[1]);
-             });
-    p.option("bandpass", 2, "LO HI",
-             "band-pass (Hz) of the aligned reference in the time domain (default 1 1000)",
-             [this](auto v) {
-               align.band_lo = rtw::cli::to_double("--bandpass", v[0]);
-               align.band_hi = rtw::cli::to_double("--bandpass", v[1]);
-             });
-    p.flag("per-channel", &align.per_channel, "estimate one shift (and curve) per channel pair");
-    p.flag("rigid", &align.rigid, "apply the single shift only (the paper's method), no drift");
-    p.option("drift-window", &align.drift.window, "M", "drift: correlation window (default 6)");
-    p.option("drift-hop", &align.drift.hop, "M", "drift: distance between windows (default 1)");
-    p.option("drift-search", &align.drift.search, "M",
-             "drift: local shift searched about the rigid shift (default 1)");
-    p.option("drift-refine", &align.drift.refine, "M",
-             "drift: local shift searched about the curve in later passes (default 0.1)");
-    p.option("delay", &align.delay, "S",
-             "the ABA's lag behind the rail under the axle, a vehicle calibration (default 0)");
-    p.option("phase-delay", 1, "F:S,...",
-             "the ABA's phase delay behind the rail per frequency (Hz:s pairs), a vehicle "
-             "calibration (instead of --delay)",
-             [this](auto v) { align.phase_delay = rtw::align::parse_phase_delay(v[0]); });
-    p.option("sleepers", &align.sleepers, "M",
-             "sleeper spacing whose passing lines are notched out of the correlation (default 0: "
-             "none)");
-    p.option("drift-knots", &align.drift.knots, "M",
-             "drift: knot spacing of the curve (default 2)");
-    p.option("drift-curvature", &align.drift.curvature, "PER_M",
-             "drift: curvature scale of the smoothness penalty (default 0: by cross-validation)");
-    p.option("max-jump", &align.max_jump, "M",
-             "position step beyond the speed's reach that marks a glitch (default 1)");
-    p.option("report", &report, "FILE", "write the shift, correlation and confidence as JSON");
+    p.option("reference", &references, "REF",
+             "a surveyed segment's reference profile (space domain); repeat for each segment, "
+             "required");
+    align.register_on(p);
+    p.option("report", &report, "FILE", "write each segment's shift, drift and confidence as JSON");
   }
   void validate() const {
-    if (reference.empty()) throw rtw::UsageError("--reference REF is required");
-    if (!(align.max_shift > 0)) throw rtw::UsageError("--max-shift must be positive");
-    if (!(align.band_hi > align.band_lo) || !(align.band_lo > 0))
-      throw rtw::UsageError("--bandpass LO HI needs 0 < LO < HI");
-    if (!align.rigid) rtw::align::validate(align.drift);  // before any input is read
+    if (references.empty()) throw rtw::UsageError("--reference REF is required");
+    rtw::align::validate(align);  // before any input is read
   }
 };
 
@@ -87,17 +47,36 @@ int main(int argc, char** argv) {
   tool.parser().output(&pipe.output);
   return tool.run([&] {
     o.validate();
-    rtw::align::AlignReport report;
+    rtw::align::SegmentsReport report;
     std::optional<rtw::Output> report_file;  // opened first: a bad path fails before the work
     if (!o.report.empty()) report_file.emplace(o.report);
     pipe.history = tool.command_line();
-    rtw::stage::run(*rtw::align::align_stage(o.reference, o.align, report), pipe);
+    rtw::stage::run(*rtw::align::align_stage(o.references, o.align, report), pipe);
     const std::string source = pipe.input == "-" ? "stdin" : pipe.input;
-    for (const auto& w : report.warnings)
-      std::cerr << "rtw-align: warning: " << source << ": " << w << "\n";
-    if (report.low_confidence)
-      std::cerr << "rtw-align: warning: " << source << ": low confidence in the shift ("
-                << report.pairs[0].shift.confidence << " < " << rtw::align::kLowConfidence << ")\n";
+    const bool one = o.references.size() == 1;
+    for (const auto& pass : report.passes) {
+      // One reference: its warnings as ever; several: each named by its segment and time.
+      const std::string where =
+          source + ": " +
+          (one && pass.written
+               ? ""
+               : pass.reference + " (pass at " + rtw::format_number(pass.time_first) + " s): ");
+      if (pass.status == "not passed") {
+        std::cerr << "rtw-align: warning: " << source << ": " << pass.reference
+                  << ": the recording does not pass this segment\n";
+        continue;
+      }
+      if (pass.status == "failed") {
+        std::cerr << "rtw-align: warning: " << where << "not aligned: " << pass.error << "\n";
+        continue;
+      }
+      for (const auto& w : pass.align.warnings)
+        std::cerr << "rtw-align: warning: " << where << w << "\n";
+      if (pass.align.low_confidence)
+        std::cerr << "rtw-align: warning: " << where << "low confidence in the shift ("
+                  << pass.align.pairs[0].shift.confidence << " < " << rtw::align::kLowConfidence
+                  << ")\n";
+    }
     if (report_file) {
       report_file->write(report.json());
       report_file->commit();

@@ -3,6 +3,8 @@
 // ABA frame and band-pass it like the ABA.
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <optional>
 #include <sstream>
 
 #include "rtw/align/align.hpp"
@@ -118,8 +120,9 @@ constexpr Eigen::Index kGlitchRun = 32;
 constexpr std::size_t kGlitchesListed = 100;
 
 Eigen::VectorXd clean_position(Eigen::VectorXd x, const Eigen::VectorXd* full_speed,
-                               Eigen::Index offset, double rate, double start, double max_jump,
-                               const std::string& src, AlignReport& report) {
+                               Eigen::Index offset, Eigen::Index report_offset, double rate,
+                               double start, double max_jump, const std::string& src,
+                               AlignReport& report) {
   const Eigen::Index n = x.size();
   const double dt = 1.0 / rate;
   start += static_cast<double>(offset) * dt;
@@ -153,7 +156,8 @@ Eigen::VectorXd clean_position(Eigen::VectorXd x, const Eigen::VectorXd* full_sp
     if (i < n && bad[static_cast<std::size_t>(i)]) {
       ++report.glitch_count;
       if (report.glitches.size() < kGlitchesListed)
-        report.glitches.push_back({offset + i, start + static_cast<double>(i) * dt, x[i]});
+        report.glitches.push_back(
+            {report_offset + offset + i, start + static_cast<double>(i) * dt, x[i]});
       continue;
     }
     if (i - last_good > 1) {  // bridge last_good+1 .. i-1
@@ -171,7 +175,7 @@ Eigen::VectorXd clean_position(Eigen::VectorXd x, const Eigen::VectorXd* full_sp
   for (Eigen::Index i = 1; i < n; ++i)
     if (is_jump(x, speed, dt, max_jump, i))
       throw DataError(src, "position jumps by " + format_number(x[i] - x[i - 1]) + " m at sample " +
-                               std::to_string(offset + i) + " (" +
+                               std::to_string(report_offset + offset + i) + " (" +
                                format_number(start + static_cast<double>(i) * dt) +
                                " s), more than the speed allows; not a glitch that can be bridged");
   return x;
@@ -220,9 +224,10 @@ Eigen::Index count_reversed(const Eigen::VectorXd& x) {
 
 }  // namespace
 
-Signal align(const Signal& aba, const std::string& aba_src, const Signal& ref,
-             const std::string& ref_src, const AlignOptions& o, AlignReport& report) {
-  // The options first (exit 2 whatever the data), then the data.
+void validate(const AlignOptions& o) {
+  if (!(o.max_shift > 0)) throw UsageError("--max-shift must be positive");
+  if (!(o.band_hi > o.band_lo) || !(o.band_lo > 0))
+    throw UsageError("--bandpass LO HI needs 0 < LO < HI");
   if (!o.rigid) validate(o.drift);
   if (!(o.max_jump > 0) || o.max_jump > 1e4) throw UsageError("--max-jump must lie in (0, 1e4] m");
   if (!(std::abs(o.delay) <= 1)) throw UsageError("--delay must lie in [-1, 1] s");
@@ -232,6 +237,17 @@ Signal align(const Signal& aba, const std::string& aba_src, const Signal& ref,
     throw UsageError("--sleepers must lie in [0, 100] m (0: none)");
   if (!(o.max_shift > 0) || o.max_shift > 1e4)
     throw UsageError("--max-shift must lie in (0, 1e4] m");
+}
+
+namespace {
+
+// align() on frames `offset` onwards of a recording (sample numbers are reported as the
+// recording's); report.first_frame is the first kept frame, counted in `aba`.
+Signal align_frames(const Signal& aba, const std::string& aba_src, const Signal& ref,
+                    const std::string& ref_src, const AlignOptions& o, AlignReport& report,
+                    Eigen::Index offset) {
+  // The options first (exit 2 whatever the data), then the data.
+  validate(o);
   check_inputs(aba, aba_src, ref, ref_src);
   const std::vector<Pair> pairs = choose_pairs(aba.header, aba_src, ref.header, ref_src, o);
   const int pos_channel = find_channel(aba.header, o.position, aba_src);
@@ -258,7 +274,7 @@ Signal align(const Signal& aba, const std::string& aba_src, const Signal& ref,
   const Eigen::Index near_n = near_last - near_first + 1;
   position.segment(near_first, near_n) =
       clean_position(position.segment(near_first, near_n), has_speed ? &speed : nullptr, near_first,
-                     rate, aba.header.start(), o.max_jump, aba_src, report);
+                     offset, rate, aba.header.start(), o.max_jump, aba_src, report);
   // The correlation pairs each ABA sample with the position it responds to; the output samples
   // the reference at each frame's own position.
   const Eigen::VectorXd responds_at = o.delay != 0 ? delayed(position, o.delay * rate) : position;
@@ -422,7 +438,15 @@ Signal align(const Signal& aba, const std::string& aba_src, const Signal& ref,
   report.time_end = aba.header.axis(last);
   report.overlap_start = std::min(position[first], position[last]);
   report.overlap_end = std::max(position[first], position[last]);
+  report.first_frame = first;
   return out;
+}
+
+}  // namespace
+
+Signal align(const Signal& aba, const std::string& aba_src, const Signal& ref,
+             const std::string& ref_src, const AlignOptions& o, AlignReport& report) {
+  return align_frames(aba, aba_src, ref, ref_src, o, report, 0);
 }
 
 namespace {
@@ -451,8 +475,7 @@ void write_drift(std::ostream& out, const DriftResult& d) {
 
 }  // namespace
 
-std::string AlignReport::json() const {
-  std::ostringstream out;
+void AlignReport::write_json(std::ostream& out) const {
   const PairReport& p0 = pairs.at(0);
   out << "{\"shift_m\": " << json::number(shift_m) << ", \"peak\": " << json::number(p0.shift.peak)
       << ", \"confidence\": " << json::number(p0.shift.confidence)
@@ -497,25 +520,309 @@ std::string AlignReport::json() const {
     }
     out << "}";
   }
+  out << "]";
+}
+
+std::string AlignReport::json() const {
+  std::ostringstream out;
+  write_json(out);
+  out << "}\n";
+  return out.str();
+}
+
+void AlignOptions::register_on(cli::Parser& p) {
+  p.option("channel", &channels, "ABA",
+           "ABA channel to align (repeatable; default aba_left and aba_right, or the first)");
+  p.option("ref-channel", &ref_channels, "NAME",
+           "reference channel for each --channel (default profile_SIDE, or the first)");
+  p.option("out-name", &out_names, "NAME",
+           "name of each added channel (default the reference channel's name)");
+  p.option("position", &position, "NAME", "position channel in m (default position)");
+  p.option("max-shift", &max_shift, "M", "largest shift searched, in m (default 5)");
+  // Two options of the same shape: a band as two numbers.
+  auto band = [&p](const std::string& name, double* lo, double* hi, const std::string& help) {
+    p.option(name, 2, "LO HI", help, [name, lo, hi](auto v) {
+      *lo = cli::to_double("--" + name, v[0]);
+      *hi = cli::to_double("--" + name, v[1]);
+    });
+  };
+  band("wavelengths", &wavelength_min, &wavelength_max,
+       "wavelength band (m) both are limited to for the correlation (default 0.1 3)");
+  band("bandpass", &band_lo, &band_hi,
+       "band-pass (Hz) of the aligned reference in the time domain (default 1 1000)");
+  p.flag("per-channel", &per_channel, "estimate one shift (and curve) per channel pair");
+  p.flag("rigid", &rigid, "apply the single shift only (the paper's method), no drift");
+  p.option("drift-window", &drift.window, "M", "drift: correlation window (default 6)");
+  p.option("drift-hop", &drift.hop, "M", "drift: distance between windows (default 1)");
+  p.option("drift-search", &drift.search, "M",
+           "drift: local shift searched about the rigid shift (default 1)");
+  p.option("drift-refine", &drift.refine, "M",
+           "drift: local shift searched about the curve in later passes (default 0.1)");
+  p.option("delay", &delay, "S",
+           "the ABA's lag behind the rail under the axle, a vehicle calibration (default 0)");
+  p.option("phase-delay", 1, "F:S,...",
+           "the ABA's phase delay behind the rail per frequency (Hz:s pairs), a vehicle "
+           "calibration (instead of --delay)",
+           [this](auto v) { phase_delay = parse_phase_delay(v[0]); });
+  p.option("sleepers", &sleepers, "M",
+           "sleeper spacing whose passing lines are notched out of the correlation (default 0: "
+           "none)");
+  p.option("drift-knots", &drift.knots, "M", "drift: knot spacing of the curve (default 2)");
+  p.option("drift-curvature", &drift.curvature, "PER_M",
+           "drift: curvature scale of the smoothness penalty (default 0: by cross-validation)");
+  p.option("max-jump", &max_jump, "M",
+           "position step beyond the speed's reach that marks a glitch (default 1)");
+  p.flag("all-frames", &all_frames,
+         "write every frame, the reference channels NaN outside the segments (the default with "
+         "several references)");
+}
+
+namespace {
+
+// Frames in recording order, the oldest numbered `base`: appended at the back, released at the
+// front. The storage grows to the most frames ever held, never to the recording's length.
+class HeldFrames {
+ public:
+  explicit HeldFrames(Eigen::Index cols = 0) : buf_(0, cols) {}
+  Eigen::Index base() const { return base_; }
+  Eigen::Index end() const { return base_ + size_; }
+  // Appends `in` (its columns first, NaN in the rest).
+  void append(const Frames& in) {
+    const Eigen::Index n = in.rows();
+    if (head_ + size_ + n > buf_.rows()) {
+      if (size_ > 0) buf_.topRows(size_) = buf_.middleRows(head_, size_).eval();
+      head_ = 0;
+      if (size_ + n > buf_.rows())
+        buf_.conservativeResize(std::max(2 * buf_.rows(), size_ + n), buf_.cols());
+    }
+    auto rows = buf_.middleRows(head_ + size_, n);
+    rows.leftCols(in.cols()) = in;
+    rows.rightCols(buf_.cols() - in.cols()).setConstant(std::nan(""));
+    size_ += n;
+  }
+  // Frames first .. first + count - 1 (recording numbers; they must be held).
+  auto rows(Eigen::Index first, Eigen::Index count) {
+    return buf_.middleRows(head_ + first - base_, count);
+  }
+  // Releases the frames before `upto`.
+  Frames release(Eigen::Index upto) {
+    const Eigen::Index n = std::clamp<Eigen::Index>(upto - base_, 0, size_);
+    Frames out = buf_.middleRows(head_, n);
+    head_ += n, size_ -= n, base_ += n;
+    return out;
+  }
+
+ private:
+  Frames buf_;
+  Eigen::Index head_ = 0, size_ = 0, base_ = 0;
+};
+
+// A pass needs this many frames near its segment: fewer are a position glitch into it.
+constexpr Eigen::Index kMinNearFrames = 2 * kGlitchRun;
+
+struct Segment {
+  std::string path, source;
+  Signal signal;
+  double lo = 0, hi = 0;  // m: positions of the reference's first and last sample
+  bool open = false;      // a pass is being held
+  Eigen::Index first = 0, last_near = 0, near = 0;
+  bool passed = false;
+};
+
+class SegmentStage : public stage::Stage {
+ public:
+  SegmentStage(std::vector<std::string> references, AlignOptions o, SegmentsReport& report)
+      : o_(std::move(o)), report_(report) {
+    for (auto& r : references) segments_.push_back({.path = std::move(r)});
+  }
+
+  Header header(const Header& in) override {
+    validate(o_);
+    if (segments_.empty()) throw UsageError("--reference REF is required");
+    if (in.domain() != Domain::time) throw DataError("the ABA stream must be in the time domain");
+    std::vector<std::string> names;
+    for (auto& s : segments_) {
+      Input rin(s.path);
+      StreamReader reader(rin);
+      s.source = reader.source();
+      s.signal = {reader.header(), with_source(s.source, [&] { return reader.read_all(); })};
+      if (s.signal.header.domain() != Domain::space)
+        throw DataError(s.source, "the reference must be in the space domain (a trolley profile)");
+      if (s.signal.frames.rows() < 16) throw DataError(s.source, "too few samples to align");
+      s.lo = s.signal.header.start();
+      s.hi = s.signal.header.axis(s.signal.frames.rows() - 1);
+      std::vector<std::string> these;
+      for (const auto& p : choose_pairs(in, "", s.signal.header, s.source, o_))
+        these.push_back(p.out_name);
+      if (names.empty()) names = these;
+      if (these != names)
+        throw DataError(s.source, "adds other channels than " + segments_[0].source +
+                                      " (give every reference the same channels)");
+    }
+    in_ = in;
+    pos_ = find_channel(in, o_.position, "");
+    context_ = static_cast<Eigen::Index>(std::ceil(kContext * in.rate()));
+    single_ = segments_.size() == 1 && !o_.all_frames;
+    report_ = {};
+    report_.references = segments_.size();
+    Header out = in;
+    for (const auto& n : names) out.add_channel(n, "m");
+    held_ = HeldFrames(out.channels());
+    return out;
+  }
+
+  Frames push(const Frames& in) override {
+    const Eigen::Index begin = held_.end();
+    held_.append(in);
+    const double margin = 2 * o_.max_shift;
+    for (Eigen::Index r = 0; r < in.rows(); ++r) {
+      const Eigen::Index i = begin + r;
+      const double x = in(r, pos_);
+      lowest_ = std::min(lowest_, x), highest_ = std::max(highest_, x);
+      for (auto& s : segments_) {
+        if (x >= s.lo - margin && x <= s.hi + margin) {
+          if (!s.open) s.open = true, s.first = std::max(i - context_, held_.base()), s.near = 0;
+          s.last_near = i, ++s.near;
+        } else if (s.open && i - s.last_near > context_) {
+          close(s, i - 1);
+        }
+      }
+    }
+    return release(held_.end() - context_);
+  }
+
+  Frames finish() override {
+    for (auto& s : segments_)
+      if (s.open) close(s, held_.end() - 1);
+    if (single_ && !written_) {
+      if (held_.end() < 16) throw DataError("too few samples to align");
+      throw DataError(segments_[0].source + ": does not overlap the journey's positions (" +
+                      format_number(lowest_) + " to " + format_number(highest_) + " m)");
+    }
+    std::stable_sort(
+        report_.passes.begin(), report_.passes.end(),
+        [](const SegmentPass& a, const SegmentPass& b) { return a.frame_first < b.frame_first; });
+    for (const auto& s : segments_)
+      if (!s.passed) report_.passes.push_back({.reference = s.path, .written = false});
+    return release(held_.end());
+  }
+
+  std::optional<Header> late_header() const override { return header_; }
+  bool writes_nonfinite() const override { return !single_; }
+
+ private:
+  // The pass of `s` over frames s.first .. last ends: it is aligned, and its kept span gets the
+  // reference channels.
+  void close(Segment& s, Eigen::Index last) {
+    s.open = false;
+    if (s.near < kMinNearFrames) return;
+    s.passed = true;
+    SegmentPass pass{.reference = s.path, .frame_first = s.first, .frame_last = last};
+    const Eigen::Index n = last - s.first + 1, cols = in_.channels();
+    Signal frames{in_, held_.rows(s.first, n).leftCols(cols)};
+    // (The start only where it moves, so that one short journey is aligned bit for bit as a
+    // whole one.)
+    if (s.first > 0) frames.header.set_start(in_.axis(s.first));
+    pass.time_first = in_.axis(s.first), pass.time_last = in_.axis(last);
+    try {
+      const Signal out = align_frames(frames, "", s.signal, s.source, o_, pass.align, s.first);
+      pass.status = "aligned";
+      const Eigen::Index kept_first = s.first + pass.align.first_frame, kept = out.frames.rows();
+      pass.written = !single_ || !written_;
+      if (pass.written) {
+        held_.rows(kept_first, kept).rightCols(out.frames.cols() - cols) =
+            out.frames.rightCols(out.frames.cols() - cols);
+      } else {
+        pass.align.warnings.push_back(
+            "a later pass over the reference, not written (one reference writes its first pass; "
+            "--all-frames writes every pass)");
+      }
+      if (single_ && !written_) {
+        header_ = out.header;
+        kept_first_ = kept_first, kept_last_ = kept_first + kept - 1;
+        written_ = true;
+      }
+    } catch (DataError& e) {
+      if (single_) throw;
+      pass.status = "failed";
+      pass.error = (e.source().empty() ? std::string() : e.source() + ": ") + e.what();
+      pass.written = false;
+    }
+    report_.passes.push_back(std::move(pass));
+  }
+
+  // The held frames that no pass can still need, up to `upto`: written (one reference: those
+  // of its kept span only) and let go.
+  Frames release(Eigen::Index upto) {
+    for (const auto& s : segments_)
+      if (s.open) upto = std::min(upto, s.first);
+    const Eigen::Index base = held_.base();
+    Frames f = held_.release(upto);
+    if (!single_) return f;
+    const Eigen::Index lo = std::clamp<Eigen::Index>(kept_first_ - base, 0, f.rows()),
+                       hi = std::clamp<Eigen::Index>(kept_last_ + 1 - base, 0, f.rows());
+    if (!written_ || hi <= lo) return Frames(0, f.cols());
+    return f.middleRows(lo, hi - lo);
+  }
+
+  AlignOptions o_;
+  SegmentsReport& report_;
+  std::vector<Segment> segments_;
+  Header in_;
+  std::optional<Header> header_;
+  HeldFrames held_;
+  int pos_ = 0;
+  Eigen::Index context_ = 0, kept_first_ = 0, kept_last_ = -1;
+  bool single_ = true, written_ = false;
+  double lowest_ = std::numeric_limits<double>::infinity(), highest_ = -lowest_;
+};
+
+void write_pass(std::ostream& out, const SegmentPass& p) {
+  out << "{\"reference\": " << json::quote(p.reference)
+      << ", \"status\": " << json::quote(p.status);
+  if (p.status != "not passed")
+    out << ", \"frame_first\": " << p.frame_first << ", \"frame_last\": " << p.frame_last
+        << ", \"time_first_s\": " << json::number(p.time_first)
+        << ", \"time_last_s\": " << json::number(p.time_last)
+        << ", \"written\": " << (p.written ? "true" : "false");
+  if (p.status == "failed") out << ", \"error\": " << json::quote(p.error);
+  if (p.status == "aligned") {
+    out << ", \"report\": ";
+    p.align.write_json(out);
+    out << "}";
+  }
+  out << "}";
+}
+
+}  // namespace
+
+std::string SegmentsReport::json() const {
+  std::ostringstream out;
+  const auto first = std::find_if(passes.begin(), passes.end(),
+                                  [](const SegmentPass& p) { return p.status == "aligned"; });
+  std::size_t aligned = 0, not_passed = 0;
+  for (const auto& p : passes)
+    aligned += p.status == "aligned", not_passed += p.status == "not passed";
+  if (references == 1 && first != passes.end()) {
+    first->align.write_json(out);
+    out << ", ";
+  } else {
+    out << "{";
+  }
+  out << "\"references\": " << references << ", \"passes_aligned\": " << aligned
+      << ", \"passes_failed\": " << passes.size() - aligned - not_passed
+      << ", \"references_not_passed\": " << not_passed << ", \"segments\": [";
+  for (std::size_t i = 0; i < passes.size(); ++i) {
+    out << (i ? ", " : "");
+    write_pass(out, passes[i]);
+  }
   out << "]}\n";
   return out.str();
 }
 
-std::unique_ptr<stage::Stage> align_stage(const std::string& reference, const AlignOptions& o,
-                                          AlignReport& report) {
-  auto ref = std::make_shared<Signal>();
-  auto ref_source = std::make_shared<std::string>();
-  auto header = [reference, ref, ref_source](const Header& in) {
-    Input rin(reference);
-    StreamReader reader(rin);
-    *ref_source = reader.source();
-    *ref = Signal{reader.header(), with_source(*ref_source, [&] { return reader.read_all(); })};
-    return in;
-  };
-  auto process = [o, ref, ref_source, &report](Signal aba) {
-    return align(aba, "", *ref, *ref_source, o, report);
-  };
-  return std::make_unique<stage::WholeSignalStage>(header, process);
+std::unique_ptr<stage::Stage> align_stage(const std::vector<std::string>& references,
+                                          const AlignOptions& o, SegmentsReport& report) {
+  return std::make_unique<SegmentStage>(references, o, report);
 }
 
 }  // namespace rtw::align

@@ -20,7 +20,9 @@ void run(Stage& stage, const Pipe& pipe) {
       if (!writer) {
         Header final = stage.late_header().value_or(h);
         final.add_history(pipe.history);
-        writer.emplace(out, final, StreamWriter::Options{pipe.read.allow_nonfinite});
+        writer.emplace(
+            out, final,
+            StreamWriter::Options{pipe.read.allow_nonfinite || stage.writes_nonfinite()});
       }
       if (f.rows()) writer->write(f);
     };

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <memory>
+#include <ostream>
 #include <string>
 
 #include "rtw/align/drift.hpp"
@@ -29,7 +30,13 @@ struct AlignOptions {
   double sleepers = 0;          // m: sleeper spacing whose lines are notched out (0: none)
   double max_jump = 1;          // m: a position step the speed channel cannot explain is a glitch
   std::string speed = "speed";  // speed channel (m/s) bounding each step, if the stream has it
+  bool all_frames = false;      // write every frame (NaN outside the segments), even for one
+  // Registers every option above on rtw-align's parser (each default written once, here).
+  void register_on(cli::Parser& p);
 };
+
+// UsageError naming the option when a value lies outside its documented range.
+void validate(const AlignOptions& o);
 
 // A position sample that jumps away from its neighbours, bridged by linear interpolation.
 struct Glitch {
@@ -63,7 +70,9 @@ struct AlignReport {
   PhaseDelay phase_delay;            // as given
   double sleepers = 0;               // m: as given
   Eigen::Index frames_reversed = 0;  // frames moving backwards, dropped from the mapping
+  Eigen::Index first_frame = 0;      // the first kept frame, counted in the aligned signal
   std::string json() const;
+  void write_json(std::ostream& out) const;  // json() without its closing brace
 };
 
 // Aligns the reference (space domain) to the ABA stream (time domain) by the steps of the
@@ -72,9 +81,40 @@ struct AlignReport {
 Signal align(const Signal& aba, const std::string& aba_source, const Signal& reference,
              const std::string& reference_source, const AlignOptions& options, AlignReport& report);
 
-// rtw-align as a stage: the reference (a path) is read when the stage starts, the whole ABA
-// stream is aligned at the end, and `report` is filled then.
-std::unique_ptr<stage::Stage> align_stage(const std::string& reference, const AlignOptions& options,
-                                          AlignReport& report);
+// One pass of a recording over one surveyed segment (a reference): the frames held for it (the
+// frames within 2 max_shift of the reference, kContext seconds more on each side) and, when
+// aligned, the report of align() on them.
+struct SegmentPass {
+  std::string reference;                          // the reference's path
+  std::string status = "not passed";              // "aligned", "failed" or "not passed"
+  std::string error;                              // why a pass failed (several references only)
+  Eigen::Index frame_first = 0, frame_last = -1;  // the frames held, counted in the recording
+  double time_first = 0, time_last = 0;           // s: their times
+  bool written = true;                            // its frames are in the output
+  AlignReport align;                              // status "aligned"
+};
+
+struct SegmentsReport {
+  std::vector<SegmentPass> passes;  // in the order of the recording; a reference not passed once
+  std::size_t references = 0;
+  // One reference: align()'s report of its first pass, with "segments" added; several: the
+  // passes (rtw-align(1) documents both).
+  std::string json() const;
+};
+
+// Seconds of recording held before and after the frames near a segment: the double
+// integration's drift high-pass (1 Hz, dsp::default_drift_cutoff) settles within them, so the
+// held frames integrate as the whole recording would; also how long the position must stay away
+// from a segment before its pass ends (a glitch does not end it).
+inline constexpr double kContext = 10;
+
+// rtw-align as a stage over a recording that passes the surveyed segments `references` (paths,
+// read when the stage starts): the recording streams through, only the frames of the segment
+// being passed are held, and each pass is aligned by align() as it ends. One reference (without
+// all_frames): the output is its first pass's kept span, exactly align()'s output; several:
+// every frame, the reference channels NaN outside each pass's kept span. `report` is complete
+// when the stage finishes.
+std::unique_ptr<stage::Stage> align_stage(const std::vector<std::string>& references,
+                                          const AlignOptions& options, SegmentsReport& report);
 
 }  // namespace rtw::align

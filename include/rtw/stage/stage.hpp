@@ -37,6 +37,8 @@ class Stage {
   // A stage whose output header depends on the data (the start of a trimmed span) returns the
   // final header here; the driver writes the header together with the first output frames.
   virtual std::optional<Header> late_header() const { return std::nullopt; }
+  // A stage that marks missing values NaN (rtw-align outside its segments) has them written.
+  virtual bool writes_nonfinite() const { return false; }
 };
 
 // Where the driver reads and writes, and what it records.
