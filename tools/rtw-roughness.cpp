@@ -53,16 +53,13 @@ int main(int argc, char** argv) {
   o.register_on(tool.parser());
   return tool.run([&] {
     o.validate();
-    const rtw::Signal s = rtw::read_signal(o.input);
-    rtw::condition::RoughnessSpectrum spectrum;
-    try {
-      const std::string channel = o.channel.empty() ? default_channel(s.header) : o.channel;
-      spectrum = rtw::condition::roughness_spectrum(
-          rtw::condition::track_profile(s, channel, o.track), o.rough);
-    } catch (rtw::DataError& e) {
-      if (e.source().empty()) e.set_source(o.input == "-" ? "stdin" : o.input);
-      throw;
-    }
+    rtw::Input in(o.input);
+    rtw::StreamReader reader(in);
+    // The stream read block by block: memory follows a few sections, not the journey.
+    const auto spectrum = rtw::with_source(reader.source(), [&] {
+      const std::string channel = o.channel.empty() ? default_channel(reader.header()) : o.channel;
+      return rtw::condition::roughness_stream(reader, channel, o.track, o.rough);
+    });
     rtw::Output out(o.output);
     out.write(rtw::condition::roughness_csv(spectrum));
     out.commit();

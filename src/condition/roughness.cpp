@@ -1,13 +1,16 @@
 #include "rtw/condition/roughness.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <complex>
 #include <cstdio>
 #include <limits>
+#include <map>
 #include <numbers>
 #include <unsupported/Eigen/FFT>
 
 #include "rtw/convert/csv.hpp"
+#include "rtw/dsp/domain.hpp"
 #include "rtw/error.hpp"
 #include "rtw/synth/synth.hpp"
 
@@ -25,8 +28,12 @@ std::vector<Band> roughness_bands() {
   return bands;
 }
 
-Eigen::VectorXd band_levels(const Eigen::Ref<const Eigen::VectorXd>& z, double spacing,
+Eigen::VectorXd band_levels(const Eigen::Ref<const Eigen::VectorXd>& stretch, double spacing,
                             double sample_distance) {
+  // A copy: Eigen's vectorised sums depend on where the stretch starts in memory (the scalar
+  // head before the first aligned packet), and a section must get the same levels whether it
+  // comes from a whole journey or from a stretch held while streaming.
+  const Eigen::VectorXd z = stretch;
   const auto bands = roughness_bands();
   const Eigen::Index n = z.size();
   Eigen::VectorXd out =
@@ -96,6 +103,194 @@ RoughnessSpectrum roughness_spectrum(const TrackProfile& p, const RoughnessOptio
   for (Eigen::Index b = 0; b < nb; ++b)
     if (count[b] > 0) s.all[b] = 10 * std::log10(power_sum[b] / count[b]);
   return s;
+}
+
+namespace {
+
+// The sections of a profile stretch z (grid start + i spacing) that lie entirely within
+// [lo, hi] (m) and are not in `done`: band levels at every band the stretch resolves (the
+// unmeasured short bands are judged at the end, by the whole journey's sample distance).
+// (z holds the samples from `base` on of the grid that starts at `start`.)
+void add_sections(const Eigen::VectorXd& z, double start, Eigen::Index base, double spacing,
+                  double lo, double hi, const RoughnessOptions& o,
+                  std::map<long long, Section>& done) {
+  const double per_d = std::round(o.section / spacing);
+  const auto per = static_cast<Eigen::Index>(std::min(per_d, 9e18));
+  const double eps = 1e-6 * spacing;
+  for (double k = std::ceil((std::max(start, lo) - eps) / o.section);; k += 1) {
+    const double a = k * o.section;
+    if (a + o.section > hi + eps) break;
+    const auto i0 = static_cast<Eigen::Index>(std::lround((a - start) / spacing)) - base;
+    if (i0 + per > z.size()) break;
+    const auto key = static_cast<long long>(k);
+    if (i0 < 0 || done.count(key)) continue;
+    done[key] = Section{a, a + o.section, band_levels(z.segment(i0, per), spacing, 0)};
+  }
+}
+
+// The spectrum of the sections found, as roughness_spectrum makes it: bands shorter than twice
+// the sample distance not resolved, the energy mean over the sections in order of position.
+RoughnessSpectrum assemble(std::map<long long, Section>& done, double sample_distance) {
+  RoughnessSpectrum s;
+  s.bands = roughness_bands();
+  const auto nb = static_cast<Eigen::Index>(s.bands.size());
+  Eigen::VectorXd power_sum = Eigen::VectorXd::Zero(nb), count = Eigen::VectorXd::Zero(nb);
+  for (auto& [k, sec] : done) {
+    for (Eigen::Index b = 0; b < nb; ++b) {
+      if (s.bands[static_cast<std::size_t>(b)].shortest < 2 * sample_distance)
+        sec.level[b] = std::nan("");
+      if (std::isfinite(sec.level[b]))
+        power_sum[b] += std::pow(10.0, sec.level[b] / 10), ++count[b];
+    }
+    s.sections.push_back(std::move(sec));
+  }
+  s.all = Eigen::VectorXd::Constant(nb, std::nan(""));
+  for (Eigen::Index b = 0; b < nb; ++b)
+    if (count[b] > 0) s.all[b] = 10 * std::log10(power_sum[b] / count[b]);
+  return s;
+}
+
+// The time-domain route: the moving frames (track position, profile) held over about
+// kRoughnessChunk metres at a time, mapped onto the grid by dsp::to_space as the whole journey
+// would be, and the sections inside the stretch (kRoughnessMargin metres from its ends that are
+// not the journey's) computed; the frames a later section needs are kept.
+RoughnessSpectrum roughness_of_journey(StreamReader& reader, int c, double spacing,
+                                       const TrackOptions& track, const RoughnessOptions& o,
+                                       std::map<long long, Section>& done) {
+  const Header& h = reader.header();
+  const int pos = h.channel_index(track.position);
+  double shift = 0;
+  if (auto v = h.get("align_shift")) {  // as track_position reads it
+    auto n = parse_number(*v);
+    if (!n || !std::isfinite(*n)) throw DataError("align_shift '" + *v + "' is not a number");
+    shift = *n;
+  }
+  const auto names = h.names();
+  const int speed = std::find(names.begin(), names.end(), track.speed) != names.end()
+                        ? h.channel_index(track.speed)
+                        : -1;
+  const double rate = h.rate(), margin = kRoughnessMargin;
+  const double chunk = 3 * o.section + 2 * margin;
+  std::vector<double> bx, bz;  // the moving frames held: track position, profile
+  double largest_step = 0, lowest = std::numeric_limits<double>::infinity(), highest = -lowest;
+  Eigen::Index moving = 0;
+  bool first_chunk = true;
+  double dir = 0;
+  // Maps the held frames and adds the sections they hold; `last`: the journey ends here.
+  auto process = [&](bool last) {
+    if (bx.size() < 2) return;
+    const Eigen::Map<const Eigen::VectorXd> x(bx.data(), static_cast<Eigen::Index>(bx.size())),
+        z(bz.data(), static_cast<Eigen::Index>(bz.size()));
+    const dsp::SpaceSignal sp = dsp::to_space(x, z, {.spacing = spacing, .drop_reversals = true});
+    if (dir == 0) dir = bx.back() >= bx.front() ? 1 : -1;
+    const double grid_lo = sp.start,
+                 grid_hi = sp.start + static_cast<double>(sp.values.rows() - 1) * spacing;
+    // The margins at the stretch's ends that are not the journey's (in the direction of travel:
+    // the start is the journey's in the first stretch, the end in the last).
+    const bool lo_is_end = dir > 0 ? first_chunk : last, hi_is_end = dir > 0 ? last : first_chunk;
+    add_sections(sp.values.col(0), sp.start, 0, spacing, grid_lo + (lo_is_end ? -1 : margin),
+                 grid_hi - (hi_is_end ? -1 : margin), o, done);
+    first_chunk = false;
+    // Keep the frames within a section and two margins of the leading end.
+    const double lead = bx.back();
+    std::size_t drop = 0;
+    while (drop < bx.size() && dir * (lead - bx[drop]) > o.section + 2 * margin) ++drop;
+    bx.erase(bx.begin(), bx.begin() + static_cast<std::ptrdiff_t>(drop));
+    bz.erase(bz.begin(), bz.begin() + static_cast<std::ptrdiff_t>(drop));
+  };
+  // The speed of frame i from its neighbours when the stream has no speed channel (central
+  // differences, one-sided at the ends, as track_profile): the frame before and after kept.
+  double prev_x = 0, cur_x = 0, cur_z = 0;
+  bool have_cur = false, have_prev = false;
+  auto admit = [&](double x, double z, double v) {
+    if (!(v >= track.min_speed)) return;
+    if (moving > 0) largest_step = std::max(largest_step, std::abs(x - bx.back()));
+    ++moving;
+    lowest = std::min(lowest, x), highest = std::max(highest, x);
+    bx.push_back(x), bz.push_back(z);
+    if (std::abs(bx.back() - bx.front()) >= chunk) process(false);
+  };
+  Frames block;
+  while (reader.read(block)) {
+    for (Eigen::Index r = 0; r < block.rows(); ++r) {
+      const double x = block(r, pos) - shift, z = block(r, c);
+      if (speed >= 0) {
+        admit(x, z, std::abs(block(r, speed)));
+        continue;
+      }
+      if (have_cur) {
+        const double v = have_prev ? std::abs(x - prev_x) * rate / 2 : std::abs(x - cur_x) * rate;
+        admit(cur_x, cur_z, v);
+        prev_x = cur_x, have_prev = true;
+      }
+      cur_x = x, cur_z = z, have_cur = true;
+    }
+  }
+  if (speed < 0 && have_cur) admit(cur_x, cur_z, have_prev ? std::abs(cur_x - prev_x) * rate : 0.0);
+  if (moving < 2)
+    throw DataError("fewer than two frames at or above the minimum speed of " +
+                    format_number(track.min_speed) + " m/s");
+  process(true);
+  if (done.empty()) {
+    const double k0 = std::ceil(lowest / spacing - 1e-9), k1 = std::floor(highest / spacing + 1e-9);
+    throw DataError("the profile (" + format_number(k0 * spacing) + " to " +
+                    format_number(k1 * spacing) + " m) covers no whole section of " +
+                    format_number(o.section) + " m");
+  }
+  return assemble(done, std::max(largest_step, spacing));
+}
+
+}  // namespace
+
+RoughnessSpectrum roughness_stream(StreamReader& reader, const std::string& channel,
+                                   const TrackOptions& track, const RoughnessOptions& o) {
+  if (!(o.section > 0)) throw UsageError("--section must be positive");
+  if (!(track.spacing > 0) || !(track.min_speed > 0) || !(track.drift_wavelength > 0))
+    throw UsageError("--spacing, --min-speed and --drift-wavelength must be positive");
+  const Header& h = reader.header();
+  const int c = h.channel_index(channel);
+  const std::string unit = h.units()[static_cast<std::size_t>(c)];
+  const bool space = h.domain() == Domain::space;
+  if (unit != "m") {
+    // An ABA (or a unit track_profile refuses, with its message): the whole journey.
+    const Signal s{h, reader.read_all()};
+    return roughness_spectrum(track_profile(s, channel, track), o);
+  }
+  const double spacing = space ? 1.0 / h.rate() : track.spacing;
+  const double per_d = std::round(o.section / spacing);
+  if (!(per_d >= 8))
+    throw UsageError("--section " + format_number(o.section) +
+                     " m is shorter than 8 samples of the profile (" + format_number(spacing) +
+                     " m apart)");
+  std::map<long long, Section> done;
+  Frames block;
+  auto no_section = [&](double first, double last) {
+    return DataError("the profile (" + format_number(first) + " to " + format_number(last) +
+                     " m) covers no whole section of " + format_number(o.section) + " m");
+  };
+  if (space) {  // the grid as it comes: each section once its last sample has arrived
+    Eigen::VectorXd held(0);
+    Eigen::Index base = 0, n = 0;
+    const double start = h.start();
+    while (reader.read(block)) {
+      Eigen::VectorXd grown(held.size() + block.rows());
+      grown << held, block.col(c);
+      held = std::move(grown);
+      n += block.rows();
+      // (Indices from the stream's start, as the whole route counts them.)
+      add_sections(held, start, base, spacing,
+                   start + static_cast<double>(base) * spacing - o.section,
+                   std::numeric_limits<double>::infinity(), o, done);
+      // Keep from the first sample a later section may need: one section back from the end.
+      const Eigen::Index keep =
+          std::min<Eigen::Index>(held.size(), static_cast<Eigen::Index>(per_d) + 1);
+      base += held.size() - keep;
+      held = Eigen::VectorXd(held.tail(keep));
+    }
+    if (done.empty()) throw no_section(start, start + static_cast<double>(n - 1) * spacing);
+    return assemble(done, spacing);
+  }
+  return roughness_of_journey(reader, c, spacing, track, o, done);
 }
 
 std::string roughness_csv(const RoughnessSpectrum& s) {

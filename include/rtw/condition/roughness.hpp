@@ -45,6 +45,18 @@ struct RoughnessSpectrum {
 // Throws DataError when the profile covers no whole section.
 RoughnessSpectrum roughness_spectrum(const TrackProfile& profile, const RoughnessOptions& o);
 
+// roughness_spectrum(track_profile(stream, channel, track), o) of the stream `reader` reads, in
+// bounded memory: the stream is read block by block and only about three sections of track
+// (kRoughnessChunk) are held, each section computed once from a stretch that holds it with
+// kRoughnessMargin metres to spare on each side. The same sections and levels, bit for bit, for
+// a profile channel (unit m) in the space domain or the time domain (where the position
+// advances overall in one direction and never goes back by more than the margin); an ABA
+// channel (m/s^2), whose double integration high-passes the whole journey, is read whole.
+// Throws DataError (without source) as track_profile and roughness_spectrum do.
+inline constexpr double kRoughnessMargin = 5;  // m
+RoughnessSpectrum roughness_stream(StreamReader& reader, const std::string& channel,
+                                   const TrackOptions& track, const RoughnessOptions& o);
+
 // CSV, one row per band: wavelength (m), limit (dB), then one column per section named
 // s<START> (its start in m on the track), `all`, and `exceed` (dB by which the worst section
 // exceeds the limit, negative: below it). "nan" where a band is not resolved.

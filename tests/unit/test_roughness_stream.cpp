@@ -1,0 +1,123 @@
+// rtw-roughness in bounded memory (roughness_stream): the stream read block by block gives the
+// sections and levels of the whole-journey route (roughness_spectrum of track_profile) bit for
+// bit, on journeys much longer than the stretch it holds.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "rtw/condition/roughness.hpp"
+#include "rtw/error.hpp"
+#include "test_util.hpp"
+
+namespace rtw::condition {
+namespace {
+
+// A rough profile: sines of 3 mm to 40 cm wavelength (amplitude about 1 um per band) and noise.
+double profile_at(double x) {
+  double z = 0;
+  for (int b = 0; b < 22; ++b) {
+    const double wavelength = std::pow(10.0, -(4.0 + b) / 10.0);
+    z += 1e-6 * std::sin(2 * M_PI * x / wavelength + b);
+  }
+  return z;
+}
+
+// A time-domain journey of `length` m at about 6 m/s (a slow fluctuation, dips to a crawl below
+// the minimum speed, and a roll back of 14 cm every 6 s), forwards or backwards, 2000 Hz.
+Signal journey(double length, bool backwards, bool with_speed) {
+  const double rate = 2000;
+  std::vector<double> xs, vs;
+  double x = 0, t = 0;
+  while (x < length) {
+    const double v = 6 + 5.5 * std::sin(2 * M_PI * t / 11) -
+                     (std::fmod(t, 6.0) < 0.01 ? 20 : 0);  // the roll back
+    x += v / rate, t += 1 / rate;
+    xs.push_back(x), vs.push_back(v);
+  }
+  const auto n = static_cast<Eigen::Index>(xs.size());
+  Signal s{Header::make(with_speed ? 3 : 2, Domain::time, rate), Frames(n, with_speed ? 3 : 2)};
+  if (with_speed)
+    s.header.set_channels({"profile", "position", "speed"}, {"m", "m", "m/s"});
+  else
+    s.header.set_channels({"profile", "position"}, {"m", "m"});
+  std::mt19937 rng(3);
+  std::normal_distribution<double> g(0, 1e-7);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double p =
+        backwards ? 1000 - xs[static_cast<std::size_t>(i)] : 300 + xs[static_cast<std::size_t>(i)];
+    s.frames(i, 0) = profile_at(p) + g(rng);
+    s.frames(i, 1) = p;
+    if (with_speed)
+      s.frames(i, 2) =
+          backwards ? -vs[static_cast<std::size_t>(i)] : vs[static_cast<std::size_t>(i)];
+  }
+  s.header.set("align_shift", "0.125");
+  return s;
+}
+
+void expect_same(const RoughnessSpectrum& a, const RoughnessSpectrum& b, const std::string& what) {
+  ASSERT_EQ(a.sections.size(), b.sections.size()) << what;
+  for (std::size_t k = 0; k < a.sections.size(); ++k) {
+    EXPECT_EQ(a.sections[k].start, b.sections[k].start) << what << " " << k;
+    for (Eigen::Index i = 0; i < a.sections[k].level.size(); ++i) {
+      const double u = a.sections[k].level[i], v = b.sections[k].level[i];
+      EXPECT_TRUE(u == v || (std::isnan(u) && std::isnan(v))) << what << " " << k << " " << i << " " << u << " " << v;
+    }
+  }
+  for (Eigen::Index i = 0; i < a.all.size(); ++i)
+    EXPECT_TRUE(a.all[i] == b.all[i] || (std::isnan(a.all[i]) && std::isnan(b.all[i]))) << what;
+  EXPECT_EQ(roughness_csv(a), roughness_csv(b)) << what;
+}
+
+RoughnessSpectrum streamed(const Signal& s, const TrackOptions& t, const RoughnessOptions& o) {
+  test::TempFile file;
+  test::write_stream(file.path(), s.header, s.frames);
+  Input in(file.path());
+  StreamReader reader(in);
+  return roughness_stream(reader, "profile", t, o);
+}
+
+TEST(RoughnessStream, TimeDomainJourneysAsTheWholeRoute) {
+  const TrackOptions t{.spacing = 0.001};
+  for (bool backwards : {false, true})
+    for (bool with_speed : {false, true}) {
+      const Signal s = journey(330, backwards, with_speed);
+      const RoughnessOptions o;
+      const auto whole = roughness_spectrum(track_profile(s, "profile", t), o);
+      const auto stream = streamed(s, t, o);
+      EXPECT_GE(whole.sections.size(), 15u);
+      expect_same(stream, whole,
+                  std::string(backwards ? "backwards" : "forwards") +
+                      (with_speed ? " speed" : " no speed"));
+    }
+}
+
+TEST(RoughnessStream, SpaceDomainProfileAsTheWholeRoute) {
+  const double rate = 1000;
+  const auto n = static_cast<Eigen::Index>(250 * rate);
+  Signal s{Header::make(1, Domain::space, rate), Frames(n, 1)};
+  s.header.set_start(12.3456);
+  s.header.set_channels({"profile"}, {"m"});
+  for (Eigen::Index i = 0; i < n; ++i)
+    s.frames(i, 0) = profile_at(12.3456 + static_cast<double>(i) / rate);
+  for (double section : {20.0, 7.5}) {
+    const RoughnessOptions o{.section = section};
+    const auto whole = roughness_spectrum(track_profile(s, "profile", {}), o);
+    expect_same(streamed(s, {}, o), whole, "space " + std::to_string(section));
+  }
+}
+
+TEST(RoughnessStream, NoWholeSectionIsTheSameError) {
+  const Signal s = journey(15, false, true);
+  try {
+    streamed(s, {.spacing = 0.001}, {});
+    ADD_FAILURE() << "accepted";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("covers no whole section of 20 m"), std::string::npos)
+        << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace rtw::condition
