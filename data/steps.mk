@@ -13,10 +13,11 @@ BAND ?= 1 1000
 RATE ?= 2667
 # rtw-align: the ABA lags the rail under the axle by the vehicle-track response, a phase delay
 # that depends on frequency (Hz:s; the sprung mass near 2.5 Hz, the wheel on the track near
-# 22 Hz), measured on the training and validation journeys against their truth (a calibration of
-# rtw-synth's vehicle: `make -C data calibration` prints it); the lines of the 0.6 m sleepers
+# 22 Hz; below 2 Hz the IEPE sensor's high-passes make it a lead, 64 ms at 1 Hz), measured on the
+# training and validation journeys against their truth (a calibration of rtw-synth's vehicle and
+# sensor: `make -C data calibration` prints it); the lines of the 0.6 m sleepers
 # are notched out of the correlation.
-ALIGN ?= --phase-delay 1:-0.00088,1.5:-0.00191,2:0.00574,2.5:0.01039,3:0.00770,3.5:0.00394,4:0.00211,5:0.00227,6:0.00049,7:0.00157,8:0.00168,10:0.00191,12:0.00356,14:0.00307,16:0.00535,18:0.00990,20:0.01483,22:0.01719,25:0.01652,30:0.01423,35:0.01211,40:0.01028,50:0.00738,60:0.00432,70:0.00235 --sleepers 0.6
+ALIGN ?= --phase-delay 1:-0.06400,1.5:-0.03242,2:-0.01117,2.5:-0.00072,3:0.00006,3.5:-0.00167,4:-0.00204,5:-0.00044,6:-0.00140,7:0.00014,8:0.00064,10:0.00124,12:0.00309,14:0.00273,16:0.00509,18:0.00970,20:0.01467,22:0.01706,25:0.01642,30:0.01415,35:0.01205,40:0.01024,50:0.00735,60:0.00430,70:0.00234 --sleepers 0.6
 
 # Pre-processing. Inputs: the recording. Band-pass 1-1000 Hz (2nd-order Butterworth, zero-phase),
 # resample to 2667 Hz.
