@@ -12,16 +12,8 @@
 namespace rtw {
 namespace {
 
+using test::error_of;
 using test::TempFile;
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "";
-}
 
 Signal import(const std::string& csv, CsvImportOptions o) {
   TempFile in_file(csv), out_file;

@@ -23,16 +23,8 @@
 namespace rtw {
 namespace {
 
+using test::error_of;
 using test::TempFile;
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "";
-}
 
 TEST(Hardening, WriterRefusesANonFiniteResultNamingChannelAndSample) {
   Header h = Header::make(2, Domain::time, 100);

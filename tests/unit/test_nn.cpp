@@ -52,6 +52,22 @@ void expect_close(double analytic, double numeric, double tol, const std::string
   EXPECT_NEAR(analytic, numeric, tol * std::max(1.0, std::abs(numeric))) << what;
 }
 
+// The gradient g of loss() with respect to net's parameters against finite differences.
+template <typename Loss>
+void expect_gradient(Network<double>& net, const std::vector<double>& g, Loss&& loss,
+                     const std::string& name) {
+  std::vector<double> p(net.parameter_count());
+  net.get_parameters(p.data());
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    auto f = [&] {
+      net.set_parameters(p.data());
+      return loss();
+    };
+    expect_close(g[i], fd(f, &p[i]), 1e-6, name + " parameter " + std::to_string(i));
+  }
+  net.set_parameters(p.data());
+}
+
 class LayerGradient : public ::testing::TestWithParam<Activation> {};
 
 TEST_P(LayerGradient, MatchesFiniteDifferences) {
@@ -162,20 +178,8 @@ TEST(Loss, WholeLossGradientWithAllThreeTerms) {
   EXPECT_GT(t.decoder, 0);
   EXPECT_GT(t.physics, 0);
   EXPECT_NEAR(t.total, t.profile + 0.7 * t.decoder + 0.3 * t.physics, 1e-12);
-  auto check = [&](Network<double>& net, const std::vector<double>& g, const std::string& name) {
-    std::vector<double> p(net.parameter_count());
-    net.get_parameters(p.data());
-    for (std::size_t i = 0; i < p.size(); ++i) {
-      auto f = [&] {
-        net.set_parameters(p.data());
-        return loss();
-      };
-      expect_close(g[i], fd(f, &p[i]), 1e-6, name + " parameter " + std::to_string(i));
-    }
-    net.set_parameters(p.data());
-  };
-  check(enc, ge, "encoder");
-  check(dec, gd, "decoder");
+  expect_gradient(enc, ge, loss, "encoder");
+  expect_gradient(dec, gd, loss, "decoder");
 }
 
 TEST(Loss, PhysicsTermIsTheSecondDerivative) {
@@ -271,20 +275,8 @@ TEST(Loss, GradientWithLinearPathsContextAndMask) {
   // The masked profile term is the mean over the window of the masked squared error.
   const Vec<double> uh = enc.forward_rows(Mat<double>(a), c, T).col(0);
   EXPECT_NEAR(t.profile, (uh - u).cwiseProduct(mask).squaredNorm() / T, 1e-12);
-  auto check = [&](Network<double>& net, const std::vector<double>& g, const std::string& name) {
-    std::vector<double> p(net.parameter_count());
-    net.get_parameters(p.data());
-    for (std::size_t i = 0; i < p.size(); ++i) {
-      auto f = [&] {
-        net.set_parameters(p.data());
-        return loss();
-      };
-      expect_close(g[i], fd(f, &p[i]), 1e-6, name + " parameter " + std::to_string(i));
-    }
-    net.set_parameters(p.data());
-  };
-  check(enc, ge, "encoder");
-  check(dec, gd, "decoder");
+  expect_gradient(enc, ge, loss, "encoder");
+  expect_gradient(dec, gd, loss, "decoder");
 }
 
 TEST(Network, ForwardRowsEqualTheWholeForward) {

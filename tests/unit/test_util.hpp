@@ -4,8 +4,10 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <exception>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <random>
 #include <sstream>
 #include <string>
@@ -52,6 +54,16 @@ inline Frames random_frames(Eigen::Index n, Eigen::Index channels, unsigned seed
   Frames f(n, channels);
   for (Eigen::Index i = 0; i < f.size(); ++i) f.data()[i] = normal(rng);
   return f;
+}
+
+// The message of what f throws; empty if it throws nothing.
+inline std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "";
 }
 
 }  // namespace rtw::test
