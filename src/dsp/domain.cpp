@@ -15,10 +15,8 @@ Interp parse_interp(const std::string& name) {
   throw UsageError("--interp must be linear or cubic, not '" + name + "'");
 }
 
-namespace {
+namespace detail {
 
-// Second derivatives of the not-a-knot cubic spline through (x, y) (as CubicSpline's default
-// boundary condition: the third derivative is continuous at x1 and x_{n-2}).
 Eigen::VectorXd spline_m(const Eigen::VectorXd& x, const Eigen::VectorXd& y) {
   const Eigen::Index n = x.size();
   Eigen::VectorXd m = Eigen::VectorXd::Zero(n);
@@ -63,7 +61,7 @@ Eigen::VectorXd spline_m(const Eigen::VectorXd& x, const Eigen::VectorXd& y) {
   return m;
 }
 
-}  // namespace
+}  // namespace detail
 
 Eigen::MatrixXd interpolate(Eigen::Ref<const Eigen::VectorXd> x,
                             Eigen::Ref<const Eigen::MatrixXd> y,
@@ -73,7 +71,7 @@ Eigen::MatrixXd interpolate(Eigen::Ref<const Eigen::VectorXd> x,
   Eigen::MatrixXd out(xq.size(), y.cols());
   std::vector<Eigen::VectorXd> m;
   if (interp == Interp::cubic)
-    for (Eigen::Index c = 0; c < y.cols(); ++c) m.push_back(spline_m(x, y.col(c)));
+    for (Eigen::Index c = 0; c < y.cols(); ++c) m.push_back(detail::spline_m(x, y.col(c)));
   Eigen::Index j = 0;
   for (Eigen::Index q = 0; q < xq.size(); ++q) {
     const double t = std::clamp(xq(q), x(0), x(n - 1));

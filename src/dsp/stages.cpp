@@ -233,6 +233,113 @@ void DomainOptions::register_on(cli::Parser& p) {
   p.option("fill", &fill, "V", "value for positions outside the space stream (default: error)");
 }
 
+namespace {
+
+// --to-space: the position channel drives a SpaceMapper over the other channels; the grid's
+// start is known with the first output rows (late_header).
+class ToSpaceStage : public stage::Stage {
+ public:
+  ToSpaceStage(std::string position, ToSpaceOptions o) : position_(std::move(position)), o_(o) {}
+  Header header(const Header& in) override {
+    if (in.domain() != Domain::time)
+      throw DataError(
+          "--to-space needs a time-domain stream; this one is already in the space domain");
+    pc_ = in.channel_index(position_);
+    if (in.channels() < 2) throw DataError("no channel besides the position");
+    o_.rate = o_.max_speed > 0 ? in.rate() : 0;
+    mapper_.emplace(o_, in.channels() - 1);
+    out_ = in;
+    out_.remove_channel(pc_);
+    out_.set_domain(Domain::space);
+    out_.set_rate(1.0 / o_.spacing);
+    return out_;
+  }
+  Frames push(const Frames& in) override {
+    Eigen::MatrixXd values(in.rows(), in.cols() - 1);
+    for (Eigen::Index c = 0, k = 0; c < in.cols(); ++c)
+      if (c != pc_) values.col(k++) = in.col(c);
+    return Frames(mapper_->push(in.col(pc_), values));
+  }
+  Frames finish() override {
+    Frames f(mapper_->finish());
+    if (mapper_->glitches())
+      std::cerr << "rtw-resample: warning: bridged " << mapper_->glitch_text() << "\n";
+    return f;
+  }
+  Frames drain() override { return Frames(mapper_->drain()); }
+  std::optional<Header> late_header() const override {
+    Header h = out_;
+    h.set_start(mapper_->start());
+    return h;
+  }
+
+ private:
+  std::string position_;
+  ToSpaceOptions o_;
+  int pc_ = 0;
+  Header out_;
+  std::optional<SpaceMapper> mapper_;
+};
+
+// --to-time: the reference stream's positions (read as they are needed, glitches bridged)
+// drive a TimeSampler over this space-domain stream.
+class ToTimeStage : public stage::Stage {
+ public:
+  ToTimeStage(DomainOptions o, Interp interp, std::optional<double> fill)
+      : o_(std::move(o)), interp_(interp), fill_(fill) {}
+  Header header(const Header& in) override {
+    if (in.domain() != Domain::space) throw DataError("--to-time needs a space-domain stream");
+    input_ = std::make_unique<Input>(o_.reference);
+    reader_ = std::make_unique<StreamReader>(*input_);
+    const Header& rh = reader_->header();
+    with_source(reader_->source(), [&] {
+      if (rh.domain() != Domain::time)
+        throw DataError("the --reference stream must be in the time domain");
+      pc_ = rh.channel_index(o_.position);
+    });
+    bridge_.emplace(rh.rate(), o_.to_space);
+    sampler_.emplace(in.start(), in.rate(), in.channels(), interp_, fill_,
+                     [this](std::vector<double>& out) { return positions(out); });
+    Header h = in;
+    h.set_domain(Domain::time);
+    h.set_rate(rh.rate());
+    h.set_start(rh.start());
+    return h;
+  }
+  Frames push(const Frames& in) override { return Frames(sampler_->push(in)); }
+  Frames finish() override { return Frames(sampler_->finish()); }
+  Frames drain() override { return Frames(sampler_->drain()); }
+
+ private:
+  // The next reference positions; false at the end of the reference.
+  bool positions(std::vector<double>& out) {
+    return with_source(reader_->source(), [&] {
+      for (;;) {
+        if (bridge_->pop(out, kBlockFrames)) return true;
+        if (ended_) return false;
+        if (reader_->read(block_) == 0) {
+          ended_ = true;
+          bridge_->finish();
+          continue;
+        }
+        bridge_->push(block_.col(pc_));
+      }
+    });
+  }
+  DomainOptions o_;
+  Interp interp_;
+  std::optional<double> fill_;
+  std::unique_ptr<Input> input_;
+  std::unique_ptr<StreamReader> reader_;
+  int pc_ = 0;
+  bool ended_ = false;
+  Frames block_;
+  std::optional<BridgedPositions> bridge_;
+  std::optional<TimeSampler> sampler_;
+};
+
+}  // namespace
+
 std::unique_ptr<stage::Stage> to_space_stage(const DomainOptions& o) {
   if (o.position.empty()) throw UsageError("--to-space and --to-time need --position NAME");
   if (!valid_rate(1.0 / o.to_space.spacing) || !(o.to_space.spacing > 0))
@@ -240,104 +347,16 @@ std::unique_ptr<stage::Stage> to_space_stage(const DomainOptions& o) {
                      format_number(o.to_space.spacing));
   ToSpaceOptions so = o.to_space;
   so.interp = parse_interp(o.interp);
-  const std::string position = o.position;
-  auto header = [position](const Header& in) {
-    if (in.domain() != Domain::time)
-      throw DataError(
-          "--to-space needs a time-domain stream; this one is already in the space domain");
-    in.channel_index(position);
-    if (in.channels() < 2) throw DataError("no channel besides the position");
-    return in;
-  };
   if (!(so.max_speed >= 0)) throw UsageError("--max-speed must be >= 0 (0: no check)");
-  auto process = [position, so](Signal s) mutable {
-    Header& h = s.header;
-    so.rate = so.max_speed > 0 ? h.rate() : 0;
-    const int pc = h.channel_index(position);
-    Eigen::VectorXd pos = s.frames.col(pc);
-    Eigen::MatrixXd values(s.frames.rows(), h.channels() - 1);
-    for (int c = 0, k = 0; c < h.channels(); ++c)
-      if (c != pc) values.col(k++) = s.frames.col(c);
-    s.frames.resize(0, 0);
-    const SpaceSignal space = dsp::to_space(pos, values, so);
-    h.remove_channel(pc);
-    h.set_domain(Domain::space);
-    h.set_rate(1.0 / so.spacing);
-    h.set_start(space.start);
-    if (space.glitches) {
-      // Counted and reported where they are: in the output header and on stderr.
-      h.set("position_glitches", std::to_string(space.glitches));
-      std::cerr << "rtw-resample: warning: bridged " << space.glitch_text << "\n";
-    }
-    return Signal{h, Frames(space.values)};
-  };
-  return std::make_unique<stage::WholeSignalStage>(header, process);
+  return std::make_unique<ToSpaceStage>(o.position, so);
 }
-
-namespace {
-
-// --to-time: glitches of the reference's positions are refused, or with --bridge replaced by
-// the straight line between the good samples around them.
-void bridge_glitches(Eigen::VectorXd& pos, double rate, const ToSpaceOptions& o) {
-  const Glitches g = find_glitches(pos, rate, o.max_speed, 0);
-  if (g.samples.empty()) return;
-  const std::string what = describe_glitches(g, pos, o.max_speed);
-  if (!o.bridge) throw DataError(what + "; --bridge skips them");
-  const Eigen::Index n = pos.size();
-  Eigen::Index prev = -1;
-  for (Eigen::Index i = 0; i < n; ++i) {
-    if (g.bad[static_cast<std::size_t>(i)]) continue;
-    for (Eigen::Index k = prev + 1; k < i; ++k)
-      pos(k) = prev < 0 ? pos(i)
-                        : pos(prev) + (pos(i) - pos(prev)) * static_cast<double>(k - prev) /
-                                          static_cast<double>(i - prev);
-    prev = i;
-  }
-  for (Eigen::Index k = prev + 1; k < n && prev >= 0; ++k) pos(k) = pos(prev);
-  if (prev < 0) throw DataError("every reference position is a glitch");
-  std::cerr << "rtw-resample: warning: bridged " << what << "\n";
-}
-
-}  // namespace
 
 std::unique_ptr<stage::Stage> to_time_stage(const DomainOptions& o) {
   if (o.position.empty()) throw UsageError("--to-space and --to-time need --position NAME");
   if (o.reference.empty()) throw UsageError("--to-time needs --reference FILE");
   std::optional<double> fill;
   if (!o.fill.empty()) fill = cli::to_double("--fill", o.fill);
-  const Interp interp = parse_interp(o.interp);
-  // The positions of the reference's frames, read when the stage starts.
-  auto positions = std::make_shared<Eigen::VectorXd>();
-  auto time = std::make_shared<Header>();
-  auto header = [o, positions, time](const Header& in) {
-    if (in.domain() != Domain::space) throw DataError("--to-time needs a space-domain stream");
-    Input rin(o.reference);
-    StreamReader reader(rin);
-    const Header& rh = reader.header();
-    with_source(reader.source(), [&] {
-      if (rh.domain() != Domain::time)
-        throw DataError("the --reference stream must be in the time domain");
-      const int pc = rh.channel_index(o.position);
-      *positions = reader.read_all().col(pc);
-      if (o.to_space.max_speed > 0) bridge_glitches(*positions, rh.rate(), o.to_space);
-    });
-    *time = rh;
-    Header h = in;
-    h.set_domain(Domain::time);
-    h.set_rate(rh.rate());
-    h.set_start(rh.start());
-    return h;
-  };
-  auto process = [positions, time, interp, fill](Signal s) {
-    Header& h = s.header;
-    Eigen::MatrixXd y =
-        dsp::to_time(h.start(), h.rate(), Eigen::MatrixXd(s.frames), *positions, interp, fill);
-    h.set_domain(Domain::time);
-    h.set_rate(time->rate());
-    h.set_start(time->start());
-    return Signal{h, Frames(y)};
-  };
-  return std::make_unique<stage::WholeSignalStage>(header, process);
+  return std::make_unique<ToTimeStage>(o, parse_interp(o.interp), fill);
 }
 
 }  // namespace rtw::dsp

@@ -264,4 +264,42 @@ void Output::commit() {
   unregister_temp(std::exchange(temp_slot_, -1));
 }
 
+SpillFile::SpillFile(std::size_t row_values) : row_values_(row_values) {
+  const char* dir = std::getenv("TMPDIR");
+  std::string path = std::string(dir && *dir ? dir : "/tmp") + "/rtwspill.XXXXXX";
+  fd_ = ::mkstemp(path.data());
+  if (fd_ < 0) throw DataError("cannot create a temporary file in " + path + ": " + errno_text());
+  ::unlink(path.c_str());
+}
+
+SpillFile::~SpillFile() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+void SpillFile::append(const double* rows, std::size_t n) {
+  const std::size_t bytes = n * row_values_ * sizeof(double);
+  const auto* p = reinterpret_cast<const char*>(rows);
+  auto at = static_cast<off_t>(rows_ * row_values_ * sizeof(double));
+  for (std::size_t done = 0; done < bytes;) {
+    const ssize_t w = ::pwrite(fd_, p + done, bytes - done, at + static_cast<off_t>(done));
+    if (w < 0 && errno == EINTR) continue;
+    if (w <= 0) throw DataError("cannot write the temporary file: " + errno_text());
+    done += static_cast<std::size_t>(w);
+  }
+  rows_ += n;
+}
+
+void SpillFile::read(std::size_t first, std::size_t n, double* dst) const {
+  if (first + n > rows_) throw DataError("internal: reading past the temporary file");
+  const std::size_t bytes = n * row_values_ * sizeof(double);
+  auto* p = reinterpret_cast<char*>(dst);
+  auto at = static_cast<off_t>(first * row_values_ * sizeof(double));
+  for (std::size_t done = 0; done < bytes;) {
+    const ssize_t r = ::pread(fd_, p + done, bytes - done, at + static_cast<off_t>(done));
+    if (r < 0 && errno == EINTR) continue;
+    if (r <= 0) throw DataError("cannot read the temporary file: " + errno_text());
+    done += static_cast<std::size_t>(r);
+  }
+}
+
 }  // namespace rtw

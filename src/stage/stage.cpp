@@ -30,6 +30,7 @@ void run(Stage& stage, const Pipe& pipe) {
       if (f.rows()) emit(f);
     }
     emit(stage.finish());
+    for (Frames f = stage.drain(); f.rows(); f = stage.drain()) emit(f);
     out.commit();
   });
 }

@@ -141,8 +141,9 @@ PY
 fails 1 'jump.rtw: 1 position sample jump faster than 100 m/s \(--max-speed\): sample 700 at 1000000.7 m; --bridge' rtw-resample --to-space --position position -i jump.rtw
 within 100000 1 rtw-resample --to-space --position position -i jump.rtw
 rtw-resample --to-space --position position --bridge -i jump.rtw -o bridged.rtw 2>bridge.err || die "bridge: $(cat bridge.err)"
-rtw-info bridged.rtw | grep -qx '  position_glitches: 1' || die "position_glitches key: $(rtw-info bridged.rtw)"
-grep -q 'warning' bridge.err || die "no warning for the bridged glitch"
+grep -q 'warning: bridged 1 position sample jump faster than 100 m/s (--max-speed): sample 700 at 1000000.7 m' bridge.err ||
+  die "no warning for the bridged glitch: $(cat bridge.err)"
+[ "$(rtw-info bridged.rtw | sed -n 's/.*frames \([0-9]*\),.*/\1/p')" = 1000 ] || die "bridged grid: $(rtw-info bridged.rtw)"
 fails 1 'far.rtw: .*2\^25' rtw-resample --to-space --position position --max-speed 1e9 -i far.rtw
 within 100000 1 rtw-resample --to-space --position position --max-speed 1e9 -i far.rtw
 

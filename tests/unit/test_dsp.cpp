@@ -332,6 +332,257 @@ TEST(DspDomain, ToTimeSamplesAtPositions) {
   EXPECT_EQ(to_time(5.0, 2.0, prof, pos, Interp::linear, 0.0)(1, 0), 0.0);
 }
 
+// The streamed mapping (SpaceMapper), pushed in blocks of every size: equal to to_space (linear
+// bit for bit, cubic to rounding) and so to SciPy's golden vectors, in both directions.
+Eigen::MatrixXd stream_to_space(const VectorXd& p, const Eigen::MatrixXd& x,
+                                const ToSpaceOptions& o, Index block, double* start) {
+  SpaceMapper m(o, static_cast<int>(x.cols()));
+  std::vector<Eigen::MatrixXd> parts;
+  for (Index i = 0; i < p.size(); i += block) {
+    const Index n = std::min(block, p.size() - i);
+    parts.push_back(m.push(p.segment(i, n), x.middleRows(i, n)));
+  }
+  parts.push_back(m.finish());
+  for (Eigen::MatrixXd d = m.drain(); d.rows(); d = m.drain()) parts.push_back(d);
+  Index rows = 0;
+  for (const auto& q : parts) rows += q.rows();
+  Eigen::MatrixXd all(rows, x.cols());
+  for (Index at = 0; const auto& q : parts) all.middleRows(at, q.rows()) = q, at += q.rows();
+  *start = m.start();
+  return all;
+}
+
+TEST(DspDomain, StreamedToSpaceEqualsWholeSignalForAnyBlock) {
+  auto cs = cases("space");
+  ASSERT_GE(cs.size(), 4u);
+  for (const auto& w : cs) {
+    const Index n = std::stol(w[2]);
+    const double rate = std::stod(w[3]), v = std::stod(w[4]);
+    const bool decreasing = w[6] == "1";
+    VectorXd p(n);
+    for (Index i = 0; i < n; ++i) {
+      const double t = static_cast<double>(i) / rate;
+      p(i) = decreasing ? 200.0 - (v * t + 0.3 * std::sin(0.7 * t))
+                        : 100.0 + v * t + 0.3 * std::sin(0.7 * t);
+    }
+    Eigen::MatrixXd x(n, 2);
+    x.col(0) = splitmix(std::stoull(w[7]), n);
+    x.col(1) = -2 * x.col(0);
+    ToSpaceOptions o;
+    o.spacing = std::stod(w[5]);
+    o.interp = parse_interp(w[1]);
+    o.rate = rate;  // the glitch check on (none here)
+    const SpaceSignal whole = to_space(p, x, o);
+    const VectorXd golden = read_f64(w[9]);
+    for (Index block : {Index{1}, Index{7}, Index{1000}, n}) {
+      SCOPED_TRACE(w[1] + " decreasing " + w[6] + " block " + std::to_string(block));
+      double start = 0;
+      const Eigen::MatrixXd s = stream_to_space(p, x, o, block, &start);
+      EXPECT_EQ(start, whole.start);
+      ASSERT_EQ(s.rows(), whole.values.rows());
+      const double err = (s - whole.values).cwiseAbs().maxCoeff();
+      if (o.interp == Interp::linear)
+        EXPECT_EQ(err, 0.0);
+      else
+        EXPECT_LE(err, 1e-12 * peak(golden));
+      EXPECT_LE(max_err(s.col(0), golden), 1e-9 * peak(golden));
+    }
+  }
+}
+
+// A sine in space, sin(2 pi x / 0.5 m), recorded at 2 kHz under a known speed law (from 2 m/s,
+// accelerating at 1.5 m/s^2 to 5 m/s, braking to a stop of 0.5 s, then on at 1 m/s): mapped at
+// 2 mm it is the sine at the grid points within the interpolation error bound of the samples'
+// spacing (at most 2.5 mm: linear h^2/8 k^2, cubic 5 h^4/384 k^4), in both directions of
+// travel, on the grid the positions cover; the stop's duplicates are dropped.
+TEST(DspDomain, StreamedToSpaceOfASineUnderASpeedLaw) {
+  const double rate = 2000, k = 2 * M_PI / 0.5;
+  std::vector<double> pos;
+  double x = 0, v = 2;
+  bool stopped = false;
+  for (int i = 0; i < 12000; ++i) {
+    const double t = i / rate;
+    pos.push_back(x);
+    const double a = t < 2 ? 1.5 : t < 2.6 ? -5 / 0.6 : 0;
+    v = std::max(0.0, v + a / rate);
+    if (v == 0) stopped = true;
+    if (stopped && t >= 3.1) v = 1;  // the stop ends after 0.5 s
+    x += v / rate;
+  }
+  const Index n = static_cast<Index>(pos.size());
+  for (bool decreasing : {false, true}) {
+    for (Interp interp : {Interp::linear, Interp::cubic}) {
+      VectorXd p(n);
+      Eigen::MatrixXd y(n, 1);
+      for (Index i = 0; i < n; ++i) {
+        p(i) = decreasing ? 50 - pos[i] : 50 + pos[i];
+        y(i, 0) = std::sin(k * p(i));
+      }
+      ToSpaceOptions o;
+      o.interp = interp;
+      o.rate = rate;
+      double start = 0;
+      const Eigen::MatrixXd s = stream_to_space(p, y, o, 333, &start);
+      const double h = 2.5e-3;
+      const double bound =
+          interp == Interp::linear ? h * h / 8 * k * k : 5 * std::pow(h, 4) / 384 * std::pow(k, 4);
+      double worst = 0;
+      for (Index i = 0; i < s.rows(); ++i)
+        worst = std::max(worst, std::abs(s(i, 0) - std::sin(k * (start + 0.002 * i))));
+      SCOPED_TRACE(std::string(decreasing ? "decreasing " : "increasing ") +
+                   (interp == Interp::linear ? "linear" : "cubic"));
+      EXPECT_LE(worst, bound);
+      const double lo = decreasing ? 50 - pos.back() : 50, hi = decreasing ? 50 : 50 + pos.back();
+      EXPECT_NEAR(start, std::ceil(lo / 0.002 - 1e-9) * 0.002, 1e-12);
+      EXPECT_EQ(
+          s.rows(),
+          static_cast<Index>(std::floor(hi / 0.002 + 1e-9) - std::ceil(lo / 0.002 - 1e-9)) + 1);
+    }
+  }
+}
+
+// A stop keeps the first sample (increasing) or the last (decreasing) and a backward step is
+// refused naming it, or dropped: the rules of to_space.
+TEST(DspDomain, StreamedToSpaceStopsAndBackwardSteps) {
+  VectorXd p(6);
+  p << 0.0, 0.001, 0.001, 0.003, 0.005, 0.010;
+  Eigen::MatrixXd x(6, 1);
+  x << 0, 1, 99, 3, 5, 10;
+  ToSpaceOptions o;
+  double start = 0;
+  Eigen::MatrixXd s = stream_to_space(p, x, o, 2, &start);
+  ASSERT_EQ(s.rows(), 6);
+  for (Index i = 0; i < 6; ++i) EXPECT_NEAR(s(i, 0), 2.0 * i, 1e-12);
+  // Driven backwards: of the stop at 1 mm (99, then 1 in time) the last in time stays.
+  const VectorXd pr = p.reverse();
+  const Eigen::MatrixXd xr = x.colwise().reverse();
+  s = stream_to_space(pr, xr, o, 1, &start);
+  const SpaceSignal whole = to_space(pr, xr, o);
+  ASSERT_EQ(s.rows(), whole.values.rows());
+  EXPECT_EQ((s - whole.values).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_NEAR(s(1, 0), 2, 1e-12);  // 2 mm: between 1 (at 1 mm) and 3 (at 3 mm)
+  p(3) = 0.0005;                   // moves back
+  try {
+    stream_to_space(p, x, o, 4, &start);
+    ADD_FAILURE() << "no error";
+  } catch (const rtw::DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("sample 3 at 5e-04 m goes back past 0.001 m"),
+              std::string::npos)
+        << e.what();
+  }
+  o.drop_reversals = true;
+  s = stream_to_space(p, x, o, 4, &start);
+  const SpaceSignal dropped = to_space(p, x, o);
+  ASSERT_EQ(s.rows(), dropped.values.rows());
+  EXPECT_EQ((s - dropped.values).cwiseAbs().maxCoeff(), 0.0);
+}
+
+// The streamed sampler (TimeSampler), positions and space stream in blocks of every size, in
+// increasing, decreasing and random order: equal to to_time (linear bit for bit, cubic to
+// rounding), with --fill outside; a position outside without fill names its frame.
+TEST(DspDomain, StreamedToTimeEqualsWholeSignalForAnyBlock) {
+  using Rows = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  const Index m = 9000;  // grid samples: several cubic windows
+  const double start = 3.0, rate = 500;
+  Eigen::MatrixXd prof(m, 2);
+  prof.col(0) = splitmix(5, m);
+  for (Index i = 0; i < m; ++i) prof(i, 1) = std::sin(0.01 * static_cast<double>(i));
+  const Rows rows = prof;
+  const double lo = start, hi = start + static_cast<double>(m - 1) / rate;
+  for (int order = 0; order < 3; ++order) {
+    // (In random order every frame may need another window: fewer frames.)
+    const Index n = order == 2 ? 701 : 13011;
+    const VectorXd r = splitmix(9, n);
+    VectorXd pos(n);
+    for (Index i = 0; i < n; ++i) {
+      const double f = static_cast<double>(i) / static_cast<double>(n - 1);
+      pos(i) = order == 0   ? lo - 0.01 + f * (hi - lo + 0.02)
+               : order == 1 ? hi + 0.01 - f * (hi - lo + 0.02)
+                            : lo + (0.5 + 0.5 * r(i)) * (hi - lo);
+    }
+    for (Interp interp : {Interp::linear, Interp::cubic}) {
+      const Eigen::MatrixXd whole = to_time(start, rate, prof, pos, interp, -7.0);
+      for (Index block : {Index{1}, Index{333}, Index{100000}}) {
+        SCOPED_TRACE("order " + std::to_string(order) + " block " + std::to_string(block) +
+                     (interp == Interp::cubic ? " cubic" : " linear"));
+        Index given = 0;
+        TimeSampler ts(start, rate, 2, interp, -7.0, [&](std::vector<double>& out) {
+          const Index k = std::min<Index>(block, n - given);
+          for (Index i = 0; i < k; ++i) out.push_back(pos(given + i));
+          given += k;
+          return k > 0;
+        });
+        std::vector<Eigen::MatrixXd> parts;
+        for (Index i = 0; i < m; i += block)
+          parts.push_back(ts.push(rows.middleRows(i, std::min(block, m - i))));
+        parts.push_back(ts.finish());
+        for (Eigen::MatrixXd d = ts.drain(); d.rows(); d = ts.drain()) parts.push_back(d);
+        Index total = 0;
+        for (const auto& q : parts) total += q.rows();
+        ASSERT_EQ(total, n);
+        Eigen::MatrixXd all(n, 2);
+        for (Index at = 0; const auto& q : parts) all.middleRows(at, q.rows()) = q, at += q.rows();
+        const double err = (all - whole).cwiseAbs().maxCoeff();
+        if (interp == Interp::linear)
+          EXPECT_EQ(err, 0.0);
+        else
+          EXPECT_LE(err, 1e-12);
+      }
+    }
+  }
+  VectorXd pos(3);
+  pos << 4.0, 50.0, 5.0;
+  Index given = 0;
+  TimeSampler ts(start, rate, 2, Interp::linear, std::nullopt, [&](std::vector<double>& out) {
+    if (given == 3) return false;
+    out.push_back(pos(given++));
+    return true;
+  });
+  EXPECT_EQ(ts.push(rows).rows(), 1);  // frame 0 at once; frame 1 waits for the end
+  try {
+    ts.finish();
+    ADD_FAILURE() << "no error";
+  } catch (const rtw::DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("position 50 m of frame 1 is outside"), std::string::npos)
+        << e.what();
+  }
+}
+
+// Reference positions with a glitch run are bridged by the straight line between the good
+// samples around it (a line stays that line), a trailing run by the last good one; without
+// bridge, finish() names the count and the first samples.
+TEST(DspDomain, BridgedPositionsStream) {
+  const double rate = 100;
+  ToSpaceOptions o;
+  o.bridge = true;
+  VectorXd p(300);
+  for (Index i = 0; i < 300; ++i) p(i) = 10 + 0.05 * static_cast<double>(i);  // 5 m/s
+  VectorXd g = p;
+  g.segment(100, 7).setConstant(1e6);
+  g(299) = -1e6;
+  BridgedPositions b(rate, o);
+  for (Index i = 0; i < 300; i += 17) b.push(g.segment(i, std::min<Index>(17, 300 - i)));
+  b.finish();
+  std::vector<double> out;
+  b.pop(out, 1000);
+  ASSERT_EQ(out.size(), 300u);
+  for (Index i = 0; i < 299; ++i) EXPECT_NEAR(out[i], p(i), 1e-9) << i;
+  EXPECT_EQ(out[299], p(298));
+  EXPECT_EQ(b.glitches(), 8);
+  o.bridge = false;
+  BridgedPositions strict(rate, o);
+  strict.push(g);
+  try {
+    strict.finish();
+    ADD_FAILURE() << "no error";
+  } catch (const rtw::DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("8 position samples jump faster than 100 m/s "
+                                         "(--max-speed): sample 100 at 1e+06 m"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 // The central difference: exact on polynomials of degree times + 1 inside, the odd reflection's
 // one-sided difference at the ends, the analytic discrete response on a sine, any block size.
 TEST(DspDifferentiate, CentralDifferenceIsExactAndStreams) {

@@ -68,4 +68,27 @@ class Output {
   std::size_t used_ = 0;
 };
 
+// Rows of doubles a stage must hand back in another order than it made them (a journey in the
+// decreasing direction mapped onto an increasing grid) or read again (a space stream sampled at
+// the positions of a reference): kept in an unnamed file in $TMPDIR (default /tmp), unlinked at
+// once, so nothing is left behind however the program ends. Memory stays one block; the disk
+// holds what the stage spills.
+class SpillFile {
+ public:
+  explicit SpillFile(std::size_t row_values);
+  ~SpillFile();
+  SpillFile(const SpillFile&) = delete;
+  SpillFile& operator=(const SpillFile&) = delete;
+
+  std::size_t rows() const { return rows_; }
+  // Appends n rows of row_values doubles each (row-major).
+  void append(const double* rows, std::size_t n);
+  // Reads rows [first, first + n) into dst (row-major); they must exist.
+  void read(std::size_t first, std::size_t n, double* dst) const;
+
+ private:
+  int fd_ = -1;
+  std::size_t row_values_, rows_ = 0;
+};
+
 }  // namespace rtw

@@ -34,6 +34,10 @@ class Stage {
   virtual Frames push(const Frames& in) = 0;
   // The end of the input: the remaining output frames.
   virtual Frames finish() = 0;
+  // After finish the driver calls drain until it returns no frames: a stage whose output at
+  // the end is longer than a block hands it over block by block (a journey in the decreasing
+  // direction, mapped onto an increasing grid, comes out only at the end).
+  virtual Frames drain() { return Frames(); }
   // A stage whose output header depends on the data (the start of a trimmed span) returns the
   // final header here; the driver writes the header together with the first output frames.
   virtual std::optional<Header> late_header() const { return std::nullopt; }
@@ -46,8 +50,8 @@ struct Pipe {
   StreamReader::Options read;             // e.g. allow_nonfinite
 };
 
-// reader -> stage.header -> history -> output -> push loop -> finish -> commit. Every DataError
-// without a source is attributed to the input; the output is committed only on success.
+// reader -> stage.header -> history -> output -> push loop -> finish -> drain -> commit. Every
+// DataError without a source is attributed to the input; the output is committed only on success.
 void run(Stage& stage, const Pipe& pipe);
 
 // The whole main of a streaming program whose stage is made from its options alone:
