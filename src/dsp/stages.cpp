@@ -269,7 +269,7 @@ class ToSpaceStage : public stage::Stage {
   Frames drain() override { return Frames(mapper_->drain()); }
   std::optional<Header> late_header() const override {
     Header h = out_;
-    h.set_start(mapper_->start());
+    h.set_start(mapper_->start() + 0.0);  // -0 (a grid from 0) as 0
     return h;
   }
 
