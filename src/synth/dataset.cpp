@@ -386,23 +386,6 @@ void csv_row(Output& out, const std::vector<std::string>& fields) {
 
 }  // namespace
 
-// Second-order Butterworth low-pass (bilinear transform, prewarped), run forwards only: a sensor
-// is causal.
-Eigen::VectorXd sensor_lowpass(const Eigen::VectorXd& x, double cutoff, double rate) {
-  const double k = std::tan(kPi * cutoff / rate), q = std::sqrt(0.5);
-  const double norm = 1 / (1 + k / q + k * k);
-  const double b0 = k * k * norm, b1 = 2 * b0, b2 = b0;
-  const double a1 = 2 * (k * k - 1) * norm, a2 = (1 - k / q + k * k) * norm;
-  Eigen::VectorXd y(x.size());
-  double x1 = x.size() ? x[0] : 0, x2 = x1, y1 = x1, y2 = x1;  // start settled
-  for (Eigen::Index i = 0; i < x.size(); ++i) {
-    const double v = b0 * x[i] + b1 * x1 + b2 * x2 - a1 * y1 - a2 * y2;
-    x2 = x1, x1 = x[i], y2 = y1, y1 = v;
-    y[i] = v;
-  }
-  return y;
-}
-
 void validate(const SynthOptions& o) {
   if (!(o.length > 0) || !std::isfinite(o.length))
     throw UsageError("--length must be a positive number of metres, not " +

@@ -16,19 +16,7 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-// One first-order pole-zero section (1 + s / wz) / (1 + s / wp), bilinear, prewarped at both
-// corners: unit gain at DC, wp / wz at high frequencies.
-struct Section {
-  double b0, b1, a1;
-  double x1 = 0, y1 = 0;
-  double step(double x) {
-    const double y = b0 * x + b1 * x1 - a1 * y1;
-    x1 = x, y1 = y;
-    return y;
-  }
-};
-
-Section make_section(double f_zero, double f_pole, double rate) {
+PoleZeroSection make_section(double f_zero, double f_pole, double rate) {
   const double kz = 1 / std::tan(kPi * f_zero / rate), kp = 1 / std::tan(kPi * f_pole / rate);
   return {(1 + kz) / (1 + kp), (1 - kz) / (1 + kp), (1 - kp) / (1 + kp)};
 }
@@ -137,48 +125,82 @@ double flicker_cascade_psd(const IepeSensor& s, double f, double rate) {
   const std::complex<double> z1 = std::polar(1.0, -2 * kPi * f / rate);  // z^-1
   double g = input_density(s, c);
   for (std::size_t k = 0; k < c.poles.size(); ++k) {
-    const Section q = make_section(c.zeros[k], c.poles[k], rate);
+    const PoleZeroSection q = make_section(c.zeros[k], c.poles[k], rate);
     g *= std::norm((q.b0 + q.b1 * z1) / (1.0 + q.a1 * z1));
   }
   return g;
 }
 
-Eigen::VectorXd flicker_noise(const IepeSensor& s, Eigen::Index n, double rate, Rng& rng) {
+FlickerNoise::FlickerNoise(const IepeSensor& s, double rate, Rng& rng)
+    : rng_(rng), coupling_(s.daq_coupling, rate) {
   const Corners c = corners(s, rate);
-  std::vector<Section> cascade;
   for (std::size_t k = 0; k < c.poles.size(); ++k)
-    cascade.push_back(make_section(c.zeros[k], c.poles[k], rate));
+    cascade_.push_back(make_section(c.zeros[k], c.poles[k], rate));
   // White input of one-sided density S_in: variance S_in rate / 2 per sample.
-  const double sigma = std::sqrt(input_density(s, c) * rate / 2);
-  FirstOrderHighPass coupling(s.daq_coupling, rate);
+  sigma_ = std::sqrt(input_density(s, c) * rate / 2);
   const double tau = 1 / (2 * kPi * std::min(s.flicker_lowest, s.daq_coupling));
   const auto warm = static_cast<Eigen::Index>(std::ceil(5 * tau * rate));
+  for (Eigen::Index i = 0; i < warm; ++i) next();
+}
+
+double FlickerNoise::next() {
+  double v = sigma_ * rng_.normal();
+  for (auto& q : cascade_) v = q.step(v);
+  return coupling_.step(v);
+}
+
+Eigen::VectorXd flicker_noise(const IepeSensor& s, Eigen::Index n, double rate, Rng& rng) {
+  FlickerNoise noise(s, rate, rng);
   Eigen::VectorXd out(n);
-  for (Eigen::Index i = 0; i < warm + n; ++i) {
-    double v = sigma * rng.normal();
-    for (auto& q : cascade) v = q.step(v);
-    v = coupling.step(v);
-    if (i >= warm) out[i - warm] = v;
-  }
+  for (Eigen::Index i = 0; i < n; ++i) out[i] = noise.next();
   return out;
+}
+
+IepeRecorder::IepeRecorder(const IepeSensor& s, double rate, Rng& rng_white, Rng& rng_flicker)
+    : flicker_(s, rate, rng_flicker),
+      sensor_(s.sensor_highpass(), rate),
+      coupling_(s.daq_coupling, rate),
+      rng_white_(rng_white),
+      // The sensor's white noise is added after the coupling together with the acquisition's:
+      // its share below 0.1 Hz is 1e-5 of the white power, not worth a second warm-up.
+      sigma_(std::sqrt((s.sensor_white() + s.daq_white()) * rate / 2)),
+      clip_(s.range_ms2()) {}
+
+double IepeRecorder::step(double signal) {
+  if (first_) sensor_.settle(signal), first_ = false;
+  const double v =
+      coupling_.step(sensor_.step(signal)) + flicker_.next() + sigma_ * rng_white_.normal();
+  return std::clamp(v, -clip_, clip_);
 }
 
 Eigen::VectorXd iepe_record(const IepeSensor& s, const Eigen::VectorXd& signal, double rate,
                             Rng& rng_white, Rng& rng_flicker) {
-  const Eigen::Index n = signal.size();
-  const Eigen::VectorXd flicker = flicker_noise(s, n, rate, rng_flicker);
-  FirstOrderHighPass sensor(s.sensor_highpass(), rate), coupling(s.daq_coupling, rate);
-  if (n) sensor.settle(signal[0]);
-  // The sensor's white noise is added after the coupling together with the acquisition's: its
-  // share below 0.1 Hz is 1e-5 of the white power, not worth a second warm-up.
-  const double sigma = std::sqrt((s.sensor_white() + s.daq_white()) * rate / 2);
-  const double clip = s.range_ms2();
-  Eigen::VectorXd y(n);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const double v =
-        coupling.step(sensor.step(signal[i])) + flicker[i] + sigma * rng_white.normal();
-    y[i] = std::clamp(v, -clip, clip);
-  }
+  IepeRecorder rec(s, rate, rng_white, rng_flicker);
+  Eigen::VectorXd y(signal.size());
+  for (Eigen::Index i = 0; i < signal.size(); ++i) y[i] = rec.step(signal[i]);
+  return y;
+}
+
+SensorLowpass::SensorLowpass(double cutoff, double rate) {
+  const double k = std::tan(kPi * cutoff / rate), q = std::sqrt(0.5);
+  const double norm = 1 / (1 + k / q + k * k);
+  b0_ = k * k * norm, b1_ = 2 * b0_, b2_ = b0_;
+  a1_ = 2 * (k * k - 1) * norm, a2_ = (1 - k / q + k * k) * norm;
+}
+
+double SensorLowpass::step(double x) {
+  if (first_) x1_ = x2_ = y1_ = y2_ = x, first_ = false;  // start settled
+  const double v = b0_ * x + b1_ * x1_ + b2_ * x2_ - a1_ * y1_ - a2_ * y2_;
+  x2_ = x1_, x1_ = x, y2_ = y1_, y1_ = v;
+  return v;
+}
+
+// Second-order Butterworth low-pass (bilinear transform, prewarped), run forwards only: a sensor
+// is causal.
+Eigen::VectorXd sensor_lowpass(const Eigen::VectorXd& x, double cutoff, double rate) {
+  SensorLowpass lp(cutoff, rate);
+  Eigen::VectorXd y(x.size());
+  for (Eigen::Index i = 0; i < x.size(); ++i) y[i] = lp.step(x[i]);
   return y;
 }
 

@@ -1,7 +1,9 @@
 // The vehicle-track model of one wheel, integrated with CVODE (BDF, dense analytic Jacobian).
 #include <sunmatrix/sunmatrix_dense.h>
 
+#include <algorithm>
 #include <cmath>
+#include <memory>
 #include <numbers>
 #include <string>
 
@@ -24,18 +26,29 @@ namespace {
 struct Model {
   const VehicleTrackParams& p;
   double rate;
-  const Eigen::VectorXd& position;
-  const std::function<double(double, double)>& input;
+  const PositionWindow& position;
+  std::function<double(double, double)> input;
   double w, d0, s0, b0, klin;
+  mutable long missed = 0;
 
+  // The contact position at time t, linear between samples and constant beyond the ends. A
+  // request outside the window (never, with the lookahead the caller keeps) is clamped to it
+  // and counted, so the caller can refuse the result.
+  double pos(Eigen::Index i) const {
+    if (i < position.first || i >= position.first + position.size) {
+      ++missed;
+      i = std::clamp(i, position.first, position.first + position.size - 1);
+    }
+    return position.data[i - position.first];
+  }
   double x_at(double t) const {
     const double s = t * rate;
-    const Eigen::Index n = position.size();
-    if (!(s > 0)) return position[0];
+    const Eigen::Index n = position.total;
+    if (!(s > 0)) return pos(0);
     auto i = static_cast<Eigen::Index>(s);
-    if (i >= n - 1) return position[n - 1];
+    if (i >= n - 1) return pos(n - 1);
     const double f = s - static_cast<double>(i);
-    return position[i] + f * (position[i + 1] - position[i]);
+    return pos(i) + f * (pos(i + 1) - pos(i));
   }
   // Pad stiffness under the wheel: stiffest above a sleeper, softest mid-bay.
   double k_pad(double x) const {
@@ -116,29 +129,27 @@ int jac(sunrealtype t, N_Vector yv, N_Vector, SUNMatrix j, void* data, N_Vector,
 
 }  // namespace
 
-SimulationResult simulate_wheel(const VehicleTrackParams& p, const IntegratorSettings& s,
-                                double rate, const Eigen::VectorXd& position,
-                                const std::function<double(double x, double t)>& input) {
-  const Eigen::Index n = position.size();
-  SimulationResult r;
-  r.aba.resize(n);
-  r.contact_force.resize(n);
-  if (n == 0) return r;
-  Model m{p,
-          rate,
-          position,
-          input,
-          p.static_load(),
-          p.static_deflection(),
-          p.static_load() / p.k_pad,
-          p.static_load() / p.k_b,
-          p.k_lin()};
+struct WheelSimulator::Impl {
+  Impl(Model model, const IntegratorSettings& settings) : m(std::move(model)), s(settings) {}
+  Model m;
+  IntegratorSettings s;
+  ode::Cvode cv{8};
+  Eigen::Index next = 0;
+};
 
-  ode::Cvode cv(8);
+WheelSimulator::WheelSimulator(const VehicleTrackParams& p, const IntegratorSettings& s,
+                               double rate, const PositionWindow& position,
+                               std::function<double(double x, double t)> input)
+    : impl_(std::make_unique<Impl>(
+          Model{p, rate, position, std::move(input), p.static_load(), p.static_deflection(),
+                p.static_load() / p.k_pad, p.static_load() / p.k_b, p.k_lin()},
+          s)) {
+  Model& m = impl_->m;
+  ode::Cvode& cv = impl_->cv;
   double* y = N_VGetArrayPointer(cv.y());
   // Start in the static equilibrium at the first position: the pad carries W at its local
   // stiffness and the contact overlap is the static deflection.
-  const double x0 = position[0], u0 = input(x0, 0.0);
+  const double x0 = m.pos(0), u0 = m.input(x0, 0.0);
   y[3] = 0;
   y[2] = p.flexible_track ? m.s0 - m.w / m.k_pad(x0) : 0.0;
   y[1] = y[2] + u0;
@@ -157,24 +168,54 @@ SimulationResult simulate_wheel(const VehicleTrackParams& p, const IntegratorSet
   cv.check(CVodeSetMaxNumSteps(mem, 1000000), "max steps");
   // A bounded step, so a short defect under a quiet wheel is never stepped over.
   cv.check(CVodeSetMaxStep(mem, s.max_step_samples / rate), "max step");
+}
 
-  double a[4], f;
-  m.accel(0.0, y, a, f);
-  r.aba[0] = a[1];
-  r.contact_force[0] = f;
-  for (Eigen::Index i = 1; i < n; ++i) {
-    const double tout = static_cast<double>(i) / rate;
+WheelSimulator::~WheelSimulator() = default;
+
+WheelSimulator::Sample WheelSimulator::next() {
+  Impl& q = *impl_;
+  double* y = N_VGetArrayPointer(q.cv.y());
+  const Eigen::Index i = q.next++;
+  const double tout = static_cast<double>(i) / q.m.rate;
+  if (i > 0) {
+    // CV_NORMAL steps past tout and interpolates back, so the path does not depend on where a
+    // caller's blocks end.
     double t = 0;
-    const int flag = CVode(mem, tout, cv.y(), &t, CV_NORMAL);
-    if (flag < 0) cv.check(flag, "at t = " + format_number(tout) + " s");
-    m.accel(tout, y, a, f);
-    r.aba[i] = a[1];
-    r.contact_force[i] = f;
-    if (f <= 0) ++r.lost_contact_samples;
+    const int flag = CVode(q.cv.mem(), tout, q.cv.y(), &t, CV_NORMAL);
+    if (flag < 0) q.cv.check(flag, "at t = " + format_number(tout) + " s");
   }
+  double a[4], f;
+  q.m.accel(i > 0 ? tout : 0.0, y, a, f);
+  return {a[1], f};
+}
+
+long WheelSimulator::steps() const {
   long steps = 0;
-  CVodeGetNumSteps(mem, &steps);
-  r.steps = steps;
+  CVodeGetNumSteps(impl_->cv.mem(), &steps);
+  return steps;
+}
+
+long WheelSimulator::missed() const {
+  return impl_->m.missed;
+}
+
+SimulationResult simulate_wheel(const VehicleTrackParams& p, const IntegratorSettings& s,
+                                double rate, const Eigen::VectorXd& position,
+                                const std::function<double(double x, double t)>& input) {
+  const Eigen::Index n = position.size();
+  SimulationResult r;
+  r.aba.resize(n);
+  r.contact_force.resize(n);
+  if (n == 0) return r;
+  const PositionWindow window{position.data(), 0, n, n};
+  WheelSimulator sim(p, s, rate, window, input);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const auto [aba, force] = sim.next();
+    r.aba[i] = aba;
+    r.contact_force[i] = force;
+    if (i > 0 && force <= 0) ++r.lost_contact_samples;
+  }
+  r.steps = sim.steps();
   return r;
 }
 

@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 #include <string>
+#include <vector>
 
 namespace rtw::synth {
 
@@ -69,6 +70,32 @@ class FirstOrderHighPass {
 };
 Eigen::VectorXd highpass_first_order(const Eigen::VectorXd& x, double cutoff, double rate);
 
+// One first-order pole-zero section (1 + s / wz) / (1 + s / wp), bilinear, prewarped at both
+// corners: unit gain at DC, wp / wz at high frequencies.
+struct PoleZeroSection {
+  double b0, b1, a1;
+  double x1 = 0, y1 = 0;
+  double step(double x) {
+    const double y = b0 * x + b1 * x1 - a1 * y1;
+    x1 = x, y1 = y;
+    return y;
+  }
+};
+
+// flicker_noise one sample at a time (the warm-up is run by the constructor); draws from rng,
+// which must outlive it.
+class FlickerNoise {
+ public:
+  FlickerNoise(const IepeSensor& s, double rate, Rng& rng);
+  double next();
+
+ private:
+  Rng& rng_;
+  std::vector<PoleZeroSection> cascade_;
+  FirstOrderHighPass coupling_;
+  double sigma_ = 0;
+};
+
 // The sensor's 1/f noise as recorded: white N(0, 1) draws of `rng` shaped by the pole-zero
 // cascade of IepeSensor (density flicker_level() / f from a few times flicker_lowest to below
 // flicker_top_factor * flicker_corner), then through the acquisition's AC coupling; run through
@@ -87,5 +114,32 @@ double flicker_cascade_psd(const IepeSensor& s, double f, double rate);
 // own stream rng_flicker.
 Eigen::VectorXd iepe_record(const IepeSensor& s, const Eigen::VectorXd& signal, double rate,
                             Rng& rng_white, Rng& rng_flicker);
+
+// iepe_record one sample at a time, its filters' states carried (settled at the first sample):
+// the same samples whatever the blocks. Both generators must outlive it.
+class IepeRecorder {
+ public:
+  IepeRecorder(const IepeSensor& s, double rate, Rng& rng_white, Rng& rng_flicker);
+  double step(double signal);
+
+ private:
+  FlickerNoise flicker_;
+  FirstOrderHighPass sensor_, coupling_;
+  Rng& rng_white_;
+  double sigma_, clip_;
+  bool first_ = true;
+};
+
+// The sensor's second-order Butterworth low-pass (bilinear, prewarped) one sample at a time,
+// started settled at the first sample.
+class SensorLowpass {
+ public:
+  SensorLowpass(double cutoff, double rate);
+  double step(double x);
+
+ private:
+  double b0_, b1_, b2_, a1_, a2_, x1_ = 0, x2_ = 0, y1_ = 0, y2_ = 0;
+  bool first_ = true;
+};
 
 }  // namespace rtw::synth

@@ -8,6 +8,8 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <functional>
+#include <limits>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -143,6 +145,36 @@ struct SimulationResult {
   long steps = 0;
   long lost_contact_samples = 0;
 };
+// A journey's contact positions by sample index for the integrator: the whole journey, or the
+// window [first, first + size) of a long one that slides forward as it is generated.
+struct PositionWindow {
+  const double* data = nullptr;
+  Eigen::Index first = 0, size = 0;
+  Eigen::Index total = std::numeric_limits<Eigen::Index>::max();  // samples, once known
+};
+
+// simulate_wheel one sample at a time, with the integrator's state carried: the same samples
+// whatever the blocks the caller takes them in. The window must hold sample 0 at construction
+// and, at each next(), the samples from the previous one to a few past the current one
+// (CVODE evaluates up to one step, at most max_step_samples, ahead).
+class WheelSimulator {
+ public:
+  struct Sample {
+    double aba, contact_force;
+  };
+  WheelSimulator(const VehicleTrackParams& p, const IntegratorSettings& s, double rate,
+                 const PositionWindow& position, std::function<double(double x, double t)> input);
+  ~WheelSimulator();
+  WheelSimulator(const WheelSimulator&) = delete;
+  WheelSimulator& operator=(const WheelSimulator&) = delete;
+  Sample next();  // sample 0 (the static state), 1, 2, ...
+  long steps() const;
+  long missed() const;  // position requests outside the window (a caller's bug if not 0)
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 SimulationResult simulate_wheel(const VehicleTrackParams& p, const IntegratorSettings& s,
                                 double rate, const Eigen::VectorXd& position,
                                 const std::function<double(double x, double t)>& input);
@@ -156,6 +188,20 @@ struct SpeedPlan {
   double fluctuation_period = 20;  // s
   double phase = 0;                // rad
   double standstill = 0.5;         // s at rest before and after
+};
+// The driver of plan_motion, one sample at a time: from rest, follows the plan's fluctuating
+// target with limited acceleration and jerk, and brakes at plan.decel so as to stop at `total`.
+class Driver {
+ public:
+  Driver(const SpeedPlan& plan, double total, double rate);
+  bool step();  // advances one sample; false once it has braked to rest
+  double distance() const { return dist_; }
+  double speed() const { return speed_; }
+
+ private:
+  SpeedPlan plan_;
+  double total_, dt_, dist_ = 0, speed_ = 0, acc_ = 0, t_ = 0;
+  bool braking_ = false;
 };
 // Distance-time history sampled at `rate`: distance travelled (m, monotonic) and speed (m/s).
 struct Motion {
