@@ -21,36 +21,9 @@
 #include "rtw/synth/synth.hpp"
 #include "rtw/version.hpp"
 
-namespace rtw::synth {
+#include "common.hpp"
 
-namespace fs = std::filesystem;
-
-namespace {
-
-constexpr double kPi = std::numbers::pi;
-constexpr double kTruthSpacing = 5e-4;        // m, truth profile grid
-constexpr double kContactLength = 0.012;      // m, contact patch filter (running mean)
-constexpr double kCoherenceWavelength = 3.0;  // m, left-right coherence exp(-(W/w0)^2)
-constexpr double kIrregularityMin = 0.5;      // m, shortest irregularity wavelength
-constexpr double kTrolleySpacing = 0.002;     // m
-constexpr double kTrolleyNoise = 5e-6;        // m rms
-constexpr double kTrolleyOffsetSigma = 0.03;  // m
-constexpr double kSpikesPerMetre = 0.5;
-constexpr double kGnssOffsetSigma = 1.5;           // m
-constexpr double kSpeedClasses[3] = {25, 17, 12};  // km/h
-constexpr int kOorTable = 4096;
-
-enum Stream : std::uint64_t {
-  kIrregularity = 1,
-  kRoughness = 2,
-  kDefects = 4,
-  kVehicle = 6,
-  kTrolley = 7,
-  kGroups = 8,
-  kGroupOrder = 9,
-  kSensorFlicker = 20,  // + rail, per journey: the IEPE sensor's 1/f noise
-  kJourney = 100
-};
+namespace rtw::synth::detail {
 
 std::string two_digits(int id) {
   char buf[16];
@@ -63,14 +36,6 @@ struct World {
   double margin = 0;
   Eigen::VectorXd irr[2], rough[2], defects[2], profile[2], effective[2];
   std::vector<Defect> defect_list;
-};
-
-// The shared vehicle: the same wheels and sensors in every journey.
-struct Vehicle {
-  VehicleTrackParams track;
-  SensorParams sensor;
-  Eigen::VectorXd oor[2];  // wheel radius deviation over one revolution, kOorTable samples
-  double bias[2] = {0, 0}, tone_gain[2] = {1, 1};
 };
 
 SpeedPlan fastest_plan() {
@@ -310,62 +275,46 @@ JourneyTruth run_journey(const SynthOptions& o, const World& w, const Vehicle& v
   return jt;
 }
 
-void write_reference(const SynthOptions& o, const World& w, const std::string& tmp,
-                     const std::string& command_line, double& offset) {
-  Rng rng(o.seed, kTrolley);
-  offset = kTrolleyOffsetSigma * rng.normal();
-  if (o.ideal) offset = 0;
-  const Eigen::Index n =
-      static_cast<Eigen::Index>(std::floor(o.length / kTrolleySpacing + 1e-9)) + 1;
-  Eigen::VectorXd ref[2];
+Trolley trolley(const Grid& grid, const Eigen::VectorXd (&profile)[2], double start, double length,
+                bool ideal, Rng& rng) {
+  Trolley t;
+  t.offset = kTrolleyOffsetSigma * rng.normal();
+  if (ideal) t.offset = 0;
+  const Eigen::Index n = static_cast<Eigen::Index>(std::floor(length / kTrolleySpacing + 1e-9)) + 1;
   for (int r = 0; r < 2; ++r) {
-    ref[r].resize(n);
+    Eigen::VectorXd& ref = t.profile[r];
+    ref.resize(n);
     for (Eigen::Index k = 0; k < n; ++k) {
       // The trolley's reading averages the rail over its 2 mm step.
-      const double x = static_cast<double>(k) * kTrolleySpacing + offset;
+      const double x = (start + static_cast<double>(k) * kTrolleySpacing) + t.offset;
       double s = 0;
       for (double f : {-0.375, -0.125, 0.125, 0.375})
-        s += interpolate(w.grid, w.profile[r], x + f * kTrolleySpacing);
+        s += interpolate(grid, profile[r], x + f * kTrolleySpacing);
       const double noise = kTrolleyNoise * rng.normal();
-      ref[r][k] = o.ideal ? interpolate(w.grid, w.profile[r], x) : 0.25 * s + noise;
+      ref[k] = ideal ? interpolate(grid, profile[r], x) : 0.25 * s + noise;
     }
     // Dirt on the rail head: short sharp upward spikes the locomotive pushes away.
-    const int spikes = rng.poisson_like(kSpikesPerMetre * o.length);
+    const int spikes = rng.poisson_like(kSpikesPerMetre * length);
     for (int i = 0; i < spikes; ++i) {
       const auto k0 = static_cast<Eigen::Index>(rng.uniform(0, static_cast<double>(n)));
       const int width = 1 + static_cast<int>(rng.uniform(0, 3));
       const double height = rng.uniform(0.05e-3, 0.3e-3);
-      for (int q = 0; q < width && k0 + q < n && !o.ideal; ++q) ref[r][k0 + q] += height;
+      for (int q = 0; q < width && k0 + q < n && !ideal; ++q) ref[k0 + q] += height;
     }
   }
+  return t;
+}
+
+void write_reference(const SynthOptions& o, const World& w, const std::string& tmp,
+                     const std::string& command_line, double& offset) {
+  Rng rng(o.seed, kTrolley);
+  const Trolley t = trolley(w.grid, w.profile, 0.0, o.length, o.ideal, rng);
+  offset = t.offset;
   Header h = Header::make(2, Domain::space, 1 / kTrolleySpacing, SampleFormat::f64);
   h.set_channels({"profile_left", "profile_right"}, {"m", "m"});
   h = base_header(h, o, command_line);
-  write_frames(tmp + "/reference.rtw", h, {&ref[0], &ref[1]});
+  write_frames(tmp + "/reference.rtw", h, {&t.profile[0], &t.profile[1]});
 }
-
-// A temporary folder that is removed unless released.
-class TempDir {
- public:
-  explicit TempDir(const std::string& target) {
-    std::string tmpl = target + ".tmp.XXXXXX";
-    if (!::mkdtemp(tmpl.data()))
-      throw DataError(target,
-                      std::string("cannot create the output folder: ") + std::strerror(errno));
-    path_ = tmpl;
-  }
-  ~TempDir() {
-    if (!path_.empty()) {
-      std::error_code ec;
-      fs::remove_all(path_, ec);
-    }
-  }
-  const std::string& path() const { return path_; }
-  void release() { path_.clear(); }
-
- private:
-  std::string path_;
-};
 
 bool is_dataset(const fs::path& p) {
   return fs::is_regular_file(p / "manifest.csv") && fs::is_directory(p / "truth");
@@ -384,7 +333,32 @@ void csv_row(Output& out, const std::vector<std::string>& fields) {
   out.write(csv_line(fields));
 }
 
-}  // namespace
+void publish(TempDir& tmp, const std::string& dir) {
+  // Present the data set only now, complete: mkdtemp made the folder 0700.
+  const mode_t mask = ::umask(0);
+  ::umask(mask);
+  ::chmod(tmp.path().c_str(), 0777 & ~mask);
+  ::chmod((tmp.path() + "/truth").c_str(), 0777 & ~mask);
+  check_target(dir);
+  std::error_code ec;
+  std::string old;
+  if (fs::exists(dir, ec)) {
+    old = dir + ".old.XXXXXX";
+    if (!::mkdtemp(old.data()) || ::rename(dir.c_str(), old.c_str()) != 0)
+      throw DataError(dir,
+                      std::string("cannot move the old data set aside: ") + std::strerror(errno));
+  }
+  if (::rename(tmp.path().c_str(), dir.c_str()) != 0)
+    throw DataError(dir, std::string("cannot rename into place: ") + std::strerror(errno));
+  tmp.release();
+  if (!old.empty()) fs::remove_all(old, ec);
+}
+
+}  // namespace rtw::synth::detail
+
+namespace rtw::synth {
+
+using namespace detail;
 
 void validate(const SynthOptions& o) {
   if (!(o.length > 0) || !std::isfinite(o.length))
@@ -617,24 +591,7 @@ void write_dataset(const SynthOptions& o, const std::string& dir_in,
     out.commit();
   }
 
-  // Present the data set only now, complete: mkdtemp made the folder 0700.
-  const mode_t mask = ::umask(0);
-  ::umask(mask);
-  ::chmod(tmp.path().c_str(), 0777 & ~mask);
-  ::chmod((tmp.path() + "/truth").c_str(), 0777 & ~mask);
-  check_target(dir);
-  std::error_code ec;
-  std::string old;
-  if (fs::exists(dir, ec)) {
-    old = dir + ".old.XXXXXX";
-    if (!::mkdtemp(old.data()) || ::rename(dir.c_str(), old.c_str()) != 0)
-      throw DataError(dir,
-                      std::string("cannot move the old data set aside: ") + std::strerror(errno));
-  }
-  if (::rename(tmp.path().c_str(), dir.c_str()) != 0)
-    throw DataError(dir, std::string("cannot rename into place: ") + std::strerror(errno));
-  tmp.release();
-  if (!old.empty()) fs::remove_all(old, ec);
+  publish(tmp, dir);
 }
 
 }  // namespace rtw::synth
