@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <functional>
 #include <numbers>
 #include <string>
 #include <vector>
@@ -102,6 +103,11 @@ class TempDir {
 
 void check_target(const std::string& dir);
 void csv_row(Output& out, const std::vector<std::string>& fields);
+// The rows of truth/parameters.csv that describe the vehicle (m_s .. oor_harmonics) and the
+// accelerometer (sensor_model and the IEPE figures).
+using Row = std::function<void(const std::string& name, double value, const std::string& unit)>;
+void vehicle_rows(const Row& row, const Vehicle& vehicle, const SynthOptions& o);
+void sensor_rows(Output& out, const SynthOptions& o);
 // Renames the complete data set in tmp to dir (an earlier data set there is replaced).
 void publish(TempDir& tmp, const std::string& dir);
 

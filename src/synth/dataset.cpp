@@ -333,6 +333,63 @@ void csv_row(Output& out, const std::vector<std::string>& fields) {
   out.write(csv_line(fields));
 }
 
+void vehicle_rows(const Row& row, const Vehicle& vehicle, const SynthOptions& o) {
+  const auto& p = vehicle.track;
+  const auto& s = vehicle.sensor;
+  row("m_s", p.m_s, "kg");
+  row("m_w", p.m_w, "kg");
+  row("k_p", p.k_p, "N/m");
+  row("c_p", p.c_p, "N s/m");
+  row("c_h", p.c_h, "N/m^1.5");
+  row("k_lin", p.k_lin(), "N/m");
+  row("static_load", p.static_load(), "N");
+  row("static_deflection", p.static_deflection(), "m");
+  row("m_r", p.m_r, "kg");
+  row("k_pad", p.k_pad, "N/m");
+  row("c_pad", p.c_pad, "N s/m");
+  row("m_sl", p.m_sl, "kg");
+  row("k_b", p.k_b, "N/m");
+  row("c_b", p.c_b, "N s/m");
+  row("sleeper_spacing", p.sleeper_spacing, "m");
+  row("support_variation", p.support_variation, "-");
+  row("sensor_noise", s.noise, "m/s^2");
+  row("sensor_lowpass", std::min(s.lowpass, 0.4 * o.rate), "Hz");
+  row("sensor_bias_left", vehicle.bias[0], "m/s^2");
+  row("sensor_bias_right", vehicle.bias[1], "m/s^2");
+  row("tone_amplitude", s.tone_amplitude, "m/s^2 at 7 m/s");
+  row("tone_gain_left", vehicle.tone_gain[0], "-");
+  row("tone_gain_right", vehicle.tone_gain[1], "-");
+  row("gear_teeth", s.gear_teeth, "-");
+  row("wheel_radius", s.wheel_radius, "m");
+  row("oor_amplitude", s.oor_amplitude, "m");
+  row("oor_harmonics", s.oor_harmonics, "-");
+}
+
+void sensor_rows(Output& out, const SynthOptions& o) {
+  auto row = [&](const std::string& k, double v, const std::string& u) {
+    csv_row(out, {k, format_number(v), u});
+  };
+  csv_row(out, {"sensor_model", to_string(o.sensor), "-"});
+  if (o.sensor == SensorModel::iepe) {
+    const auto& q = o.iepe;
+    row("sensor_sensitivity", q.sensitivity, "V/g");
+    row("sensor_range", q.range, "g");
+    row("sensor_broadband_noise", q.broadband_noise, "g rms");
+    row("sensor_noise_band_low", q.noise_band_low, "Hz");
+    row("sensor_noise_band_high", q.noise_band_high, "Hz");
+    row("sensor_discharge_time_constant", q.discharge_time_constant, "s");
+    row("sensor_highpass", q.sensor_highpass(), "Hz");
+    row("sensor_white", q.sensor_white(), "(m/s^2)^2/Hz");
+    row("sensor_flicker_corner", q.flicker_corner, "Hz");
+    row("daq_noise_density", q.daq_noise_density, "V/sqrt(Hz)");
+    row("daq_white", q.daq_white(), "(m/s^2)^2/Hz");
+    row("daq_coupling", q.daq_coupling, "Hz");
+    row("flicker_lowest", q.flicker_lowest, "Hz");
+    row("flicker_top", q.flicker_top(o.rate), "Hz");
+    row("flicker_sections_per_decade", q.sections_per_decade, "-");
+  }
+}
+
 void publish(TempDir& tmp, const std::string& dir) {
   // Present the data set only now, complete: mkdtemp made the folder 0700.
   const mode_t mask = ::umask(0);
@@ -504,8 +561,6 @@ void write_dataset(const SynthOptions& o, const std::string& dir_in,
     out.commit();
   }
   {
-    const auto& p = vehicle.track;
-    const auto& s = vehicle.sensor;
     Output out(tmp.path() + "/truth/parameters.csv");
     csv_row(out, {"name", "value", "unit"});
     auto row = [&](const std::string& k, double v, const std::string& u) {
@@ -525,33 +580,7 @@ void write_dataset(const SynthOptions& o, const std::string& dir_in,
     row("truth_spacing", kTruthSpacing, "m");
     row("truth_start", world.grid.x0, "m");
     row("contact_filter_length", kContactLength, "m");
-    row("m_s", p.m_s, "kg");
-    row("m_w", p.m_w, "kg");
-    row("k_p", p.k_p, "N/m");
-    row("c_p", p.c_p, "N s/m");
-    row("c_h", p.c_h, "N/m^1.5");
-    row("k_lin", p.k_lin(), "N/m");
-    row("static_load", p.static_load(), "N");
-    row("static_deflection", p.static_deflection(), "m");
-    row("m_r", p.m_r, "kg");
-    row("k_pad", p.k_pad, "N/m");
-    row("c_pad", p.c_pad, "N s/m");
-    row("m_sl", p.m_sl, "kg");
-    row("k_b", p.k_b, "N/m");
-    row("c_b", p.c_b, "N s/m");
-    row("sleeper_spacing", p.sleeper_spacing, "m");
-    row("support_variation", p.support_variation, "-");
-    row("sensor_noise", s.noise, "m/s^2");
-    row("sensor_lowpass", std::min(s.lowpass, 0.4 * o.rate), "Hz");
-    row("sensor_bias_left", vehicle.bias[0], "m/s^2");
-    row("sensor_bias_right", vehicle.bias[1], "m/s^2");
-    row("tone_amplitude", s.tone_amplitude, "m/s^2 at 7 m/s");
-    row("tone_gain_left", vehicle.tone_gain[0], "-");
-    row("tone_gain_right", vehicle.tone_gain[1], "-");
-    row("gear_teeth", s.gear_teeth, "-");
-    row("wheel_radius", s.wheel_radius, "m");
-    row("oor_amplitude", s.oor_amplitude, "m");
-    row("oor_harmonics", s.oor_harmonics, "-");
+    vehicle_rows(row, vehicle, o);
     row("trolley_spacing", kTrolleySpacing, "m");
     row("trolley_noise", kTrolleyNoise, "m");
     row("trolley_offset", trolley_offset, "m");
@@ -559,25 +588,7 @@ void write_dataset(const SynthOptions& o, const std::string& dir_in,
     row("gnss_offset_sigma", kGnssOffsetSigma, "m");
     // The accelerometer's parameters come last, so the rows above keep the layout of data sets
     // made before the IEPE sensor.
-    csv_row(out, {"sensor_model", to_string(o.sensor), "-"});
-    if (o.sensor == SensorModel::iepe) {
-      const auto& q = o.iepe;
-      row("sensor_sensitivity", q.sensitivity, "V/g");
-      row("sensor_range", q.range, "g");
-      row("sensor_broadband_noise", q.broadband_noise, "g rms");
-      row("sensor_noise_band_low", q.noise_band_low, "Hz");
-      row("sensor_noise_band_high", q.noise_band_high, "Hz");
-      row("sensor_discharge_time_constant", q.discharge_time_constant, "s");
-      row("sensor_highpass", q.sensor_highpass(), "Hz");
-      row("sensor_white", q.sensor_white(), "(m/s^2)^2/Hz");
-      row("sensor_flicker_corner", q.flicker_corner, "Hz");
-      row("daq_noise_density", q.daq_noise_density, "V/sqrt(Hz)");
-      row("daq_white", q.daq_white(), "(m/s^2)^2/Hz");
-      row("daq_coupling", q.daq_coupling, "Hz");
-      row("flicker_lowest", q.flicker_lowest, "Hz");
-      row("flicker_top", q.flicker_top(o.rate), "Hz");
-      row("flicker_sections_per_decade", q.sections_per_decade, "-");
-    }
+    sensor_rows(out, o);
     out.commit();
   }
   {
