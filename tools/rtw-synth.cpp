@@ -2,6 +2,7 @@
 #include "rtw/cli/cli.hpp"
 #include "rtw/error.hpp"
 #include "rtw/stream/stream.hpp"
+#include "rtw/synth/line.hpp"
 #include "rtw/synth/synth.hpp"
 
 namespace {
@@ -10,8 +11,11 @@ const char* kUsage =
     "Usage: rtw-synth --out DIR [--seed S] [--length M] [--journeys N] [--track low|high]\n"
     "                 [--rate HZ] [--roughness DB] [--format f32|f64] [--threads N]\n"
     "                 [--ideal] [--sensor iepe|ideal]\n"
+    "       rtw-synth --out DIR --line KM [--seed S] [--track ..] [--rate HZ] [--block N] ...\n"
     "Simulates journeys of a shunter locomotive over a track segment with a known rail profile\n"
     "and writes DIR/manifest.csv, DIR/journey_NN.rtw, DIR/reference.rtw and DIR/truth/.\n"
+    "With --line: one journey along a line of KM km with stops, the trolley on a few surveyed\n"
+    "segments (DIR/segments.csv, DIR/reference_NN.rtw), in memory independent of its length.\n"
     "The same seed and options give byte-identical files.\n";
 
 struct Options {
@@ -30,6 +34,11 @@ struct Options {
     p.threads(&synth.threads);
     p.flag("ideal", &synth.ideal,
            "the paper's linear quarter car, rigid track, no noise: the same track truth");
+    p.option("line", &synth.line, "KM",
+             "one long journey along a line of KM km (0.2 to 1000; about 2.6 min per km) with "
+             "stops and surveyed segments, instead of journeys over one segment");
+    p.option("block", &synth.block, "N",
+             "frames per block with --line (default 65536; does not change the output)");
     p.option("sensor", &sensor, "MODEL",
              "accelerometer: iepe (default; datasheet 1/f and white noise, analog high-passes) "
              "or ideal (white noise, no high-pass: data sets made before, bit for bit)");
@@ -68,6 +77,10 @@ int main(int argc, char** argv) {
   return tool.run([&] {
     o.finish();
     // The history records the canonical command (without --out): see rtw-synth(1).
-    rtw::synth::write_dataset(o.synth, o.out, rtw::synth::canonical_command(o.synth));
+    const std::string history = rtw::synth::canonical_command(o.synth);
+    if (o.synth.line > 0)
+      rtw::synth::write_line(o.synth, o.out, history);
+    else
+      rtw::synth::write_dataset(o.synth, o.out, history);
   });
 }

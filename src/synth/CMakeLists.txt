@@ -1,2 +1,2 @@
-target_sources(rtw PRIVATE profile.cpp vehicle.cpp journey.cpp dataset.cpp sensor.cpp)
+target_sources(rtw PRIVATE profile.cpp vehicle.cpp journey.cpp dataset.cpp sensor.cpp line.cpp)
 target_link_libraries(rtw PUBLIC ${RTW_SUNDIALS_TARGETS})

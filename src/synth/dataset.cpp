@@ -431,9 +431,23 @@ void validate(const SynthOptions& o) {
   if (!std::isfinite(o.roughness_db) || std::abs(o.roughness_db) > 60)
     throw UsageError("--roughness must be a level offset between -60 and 60 dB");
   if (o.threads < 0) throw UsageError("--threads must not be negative");
+  if (o.line != 0) {
+    if (!(o.line >= 0.2) || !(o.line <= 1000))
+      throw UsageError("--line must be between 0.2 and 1000 km, not " + format_number(o.line));
+    if (o.length != SynthOptions{}.length || o.journeys != SynthOptions{}.journeys)
+      throw UsageError("--length and --journeys do not apply to --line (one journey)");
+  }
+  if (o.block < 1024 || o.block > (1 << 22))
+    throw UsageError("--block must be between 1024 and 4194304 frames");
 }
 
 std::string options_text(const SynthOptions& o) {
+  if (o.line != 0)
+    return "line=" + format_number(o.line) +
+           " track=" + (o.track == TrackClass::high ? "high" : "low") +
+           " rate=" + format_number(o.rate) + " roughness=" + format_number(o.roughness_db) +
+           " format=" + (o.f64 ? "f64" : "f32") + (o.ideal ? " ideal" : "") +
+           " sensor=" + to_string(o.sensor);
   return "length=" + format_number(o.length) + " journeys=" + std::to_string(o.journeys) +
          " track=" + (o.track == TrackClass::high ? "high" : "low") +
          " rate=" + format_number(o.rate) + " roughness=" + format_number(o.roughness_db) +
@@ -442,6 +456,12 @@ std::string options_text(const SynthOptions& o) {
 }
 
 std::string canonical_command(const SynthOptions& o) {
+  if (o.line != 0)
+    return "rtw-synth --seed " + std::to_string(o.seed) + " --line " + format_number(o.line) +
+           " --track " + (o.track == TrackClass::high ? "high" : "low") + " --rate " +
+           format_number(o.rate) + " --roughness " + format_number(o.roughness_db) + " --format " +
+           (o.f64 ? "f64" : "f32") + (o.ideal ? " --ideal" : "") + " --sensor " +
+           to_string(o.sensor);
   return "rtw-synth --seed " + std::to_string(o.seed) + " --length " + format_number(o.length) +
          " --journeys " + std::to_string(o.journeys) + " --track " +
          (o.track == TrackClass::high ? "high" : "low") + " --rate " + format_number(o.rate) +

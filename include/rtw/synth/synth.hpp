@@ -248,6 +248,10 @@ struct SynthOptions {
   // data sets made before it (white noise, no high-pass), reproduced bit for bit.
   SensorModel sensor = SensorModel::iepe;
   IepeSensor iepe;
+  // --line KM: one long journey along a line of KM km instead of journeys over one segment
+  // (line.hpp); 0: the segment data set. block: frames per block there (no effect on the bytes).
+  double line = 0;
+  int block = 65536;
 };
 // Throws UsageError for options out of range.
 void validate(const SynthOptions& o);
