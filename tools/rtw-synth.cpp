@@ -35,7 +35,7 @@ struct Options {
     p.flag("ideal", &synth.ideal,
            "the paper's linear quarter car, rigid track, no noise: the same track truth");
     p.option("line", &synth.line, "KM",
-             "one long journey along a line of KM km (0.2 to 1000; about 2.6 min per km) with "
+             "one long journey along a line of KM km (0.2 to 1000; about 2.8 min per km) with "
              "stops and surveyed segments, instead of journeys over one segment");
     p.option("block", &synth.block, "N",
              "frames per block with --line (default 65536; does not change the output)");

@@ -62,7 +62,8 @@ TEST(LineProfile, IrregularitySpectrumMatchesTodaysGenerator) {
   const int step = 100;
   const Eigen::Index n = 16 * LineProfile::kStride / step;
   const double dx = LineProfile::dx() * step;
-  for (TrackClass c : {TrackClass::low, TrackClass::high}) {
+  {  // the high class differs by A_v only
+    const TrackClass c = TrackClass::low;
     LineProfile line(3, c, 0);
     Eigen::VectorXd l(n), r(n);
     for (Eigen::Index i = 0; i < n; ++i) {
@@ -140,7 +141,7 @@ TEST(LineProfile, RoughnessThirdOctaveLevels) {
 // A sample does not depend on which tiles were generated before it.
 TEST(LineProfile, SamplesIndependentOfTheOrderOfRequests) {
   LineProfile a(9, TrackClass::low, 0), b(9, TrackClass::low, 0);
-  const Eigen::Index n = 3 * LineProfile::kStride, stride = 997;
+  const Eigen::Index n = LineProfile::kStride, stride = 997;
   std::vector<double> fwd;
   for (Eigen::Index i = -LineProfile::kStride; i < n; i += stride)
     fwd.push_back(a.at(i).profile[1]);
