@@ -3,7 +3,7 @@
 # with --line KM the long journey; the real-time factor is the seconds of journeys recorded
 # (manifest.csv's durations) per second of wall time.
 # Usage: bench/synth.sh [BUILD_DIR] [extra rtw-synth options...]   e.g. bench/synth.sh build --threads 2
-#        bench/synth.sh build --line 21.2 --threads 2      # the hour-long journey
+#        bench/synth.sh build --line 21.3 --threads 2      # the hour-long journey
 set -euo pipefail
 build=${1:-build}
 shift || true
