@@ -21,36 +21,9 @@
 #include "rtw/synth/synth.hpp"
 #include "rtw/version.hpp"
 
-namespace rtw::synth {
+#include "common.hpp"
 
-namespace fs = std::filesystem;
-
-namespace {
-
-constexpr double kPi = std::numbers::pi;
-constexpr double kTruthSpacing = 5e-4;        // m, truth profile grid
-constexpr double kContactLength = 0.012;      // m, contact patch filter (running mean)
-constexpr double kCoherenceWavelength = 3.0;  // m, left-right coherence exp(-(W/w0)^2)
-constexpr double kIrregularityMin = 0.5;      // m, shortest irregularity wavelength
-constexpr double kTrolleySpacing = 0.002;     // m
-constexpr double kTrolleyNoise = 5e-6;        // m rms
-constexpr double kTrolleyOffsetSigma = 0.03;  // m
-constexpr double kSpikesPerMetre = 0.5;
-constexpr double kGnssOffsetSigma = 1.5;           // m
-constexpr double kSpeedClasses[3] = {25, 17, 12};  // km/h
-constexpr int kOorTable = 4096;
-
-enum Stream : std::uint64_t {
-  kIrregularity = 1,
-  kRoughness = 2,
-  kDefects = 4,
-  kVehicle = 6,
-  kTrolley = 7,
-  kGroups = 8,
-  kGroupOrder = 9,
-  kSensorFlicker = 20,  // + rail, per journey: the IEPE sensor's 1/f noise
-  kJourney = 100
-};
+namespace rtw::synth::detail {
 
 std::string two_digits(int id) {
   char buf[16];
@@ -63,14 +36,6 @@ struct World {
   double margin = 0;
   Eigen::VectorXd irr[2], rough[2], defects[2], profile[2], effective[2];
   std::vector<Defect> defect_list;
-};
-
-// The shared vehicle: the same wheels and sensors in every journey.
-struct Vehicle {
-  VehicleTrackParams track;
-  SensorParams sensor;
-  Eigen::VectorXd oor[2];  // wheel radius deviation over one revolution, kOorTable samples
-  double bias[2] = {0, 0}, tone_gain[2] = {1, 1};
 };
 
 SpeedPlan fastest_plan() {
@@ -310,62 +275,46 @@ JourneyTruth run_journey(const SynthOptions& o, const World& w, const Vehicle& v
   return jt;
 }
 
-void write_reference(const SynthOptions& o, const World& w, const std::string& tmp,
-                     const std::string& command_line, double& offset) {
-  Rng rng(o.seed, kTrolley);
-  offset = kTrolleyOffsetSigma * rng.normal();
-  if (o.ideal) offset = 0;
-  const Eigen::Index n =
-      static_cast<Eigen::Index>(std::floor(o.length / kTrolleySpacing + 1e-9)) + 1;
-  Eigen::VectorXd ref[2];
+Trolley trolley(const Grid& grid, const Eigen::VectorXd (&profile)[2], double start, double length,
+                bool ideal, Rng& rng) {
+  Trolley t;
+  t.offset = kTrolleyOffsetSigma * rng.normal();
+  if (ideal) t.offset = 0;
+  const Eigen::Index n = static_cast<Eigen::Index>(std::floor(length / kTrolleySpacing + 1e-9)) + 1;
   for (int r = 0; r < 2; ++r) {
-    ref[r].resize(n);
+    Eigen::VectorXd& ref = t.profile[r];
+    ref.resize(n);
     for (Eigen::Index k = 0; k < n; ++k) {
       // The trolley's reading averages the rail over its 2 mm step.
-      const double x = static_cast<double>(k) * kTrolleySpacing + offset;
+      const double x = (start + static_cast<double>(k) * kTrolleySpacing) + t.offset;
       double s = 0;
       for (double f : {-0.375, -0.125, 0.125, 0.375})
-        s += interpolate(w.grid, w.profile[r], x + f * kTrolleySpacing);
+        s += interpolate(grid, profile[r], x + f * kTrolleySpacing);
       const double noise = kTrolleyNoise * rng.normal();
-      ref[r][k] = o.ideal ? interpolate(w.grid, w.profile[r], x) : 0.25 * s + noise;
+      ref[k] = ideal ? interpolate(grid, profile[r], x) : 0.25 * s + noise;
     }
     // Dirt on the rail head: short sharp upward spikes the locomotive pushes away.
-    const int spikes = rng.poisson_like(kSpikesPerMetre * o.length);
+    const int spikes = rng.poisson_like(kSpikesPerMetre * length);
     for (int i = 0; i < spikes; ++i) {
       const auto k0 = static_cast<Eigen::Index>(rng.uniform(0, static_cast<double>(n)));
       const int width = 1 + static_cast<int>(rng.uniform(0, 3));
       const double height = rng.uniform(0.05e-3, 0.3e-3);
-      for (int q = 0; q < width && k0 + q < n && !o.ideal; ++q) ref[r][k0 + q] += height;
+      for (int q = 0; q < width && k0 + q < n && !ideal; ++q) ref[k0 + q] += height;
     }
   }
+  return t;
+}
+
+void write_reference(const SynthOptions& o, const World& w, const std::string& tmp,
+                     const std::string& command_line, double& offset) {
+  Rng rng(o.seed, kTrolley);
+  const Trolley t = trolley(w.grid, w.profile, 0.0, o.length, o.ideal, rng);
+  offset = t.offset;
   Header h = Header::make(2, Domain::space, 1 / kTrolleySpacing, SampleFormat::f64);
   h.set_channels({"profile_left", "profile_right"}, {"m", "m"});
   h = base_header(h, o, command_line);
-  write_frames(tmp + "/reference.rtw", h, {&ref[0], &ref[1]});
+  write_frames(tmp + "/reference.rtw", h, {&t.profile[0], &t.profile[1]});
 }
-
-// A temporary folder that is removed unless released.
-class TempDir {
- public:
-  explicit TempDir(const std::string& target) {
-    std::string tmpl = target + ".tmp.XXXXXX";
-    if (!::mkdtemp(tmpl.data()))
-      throw DataError(target,
-                      std::string("cannot create the output folder: ") + std::strerror(errno));
-    path_ = tmpl;
-  }
-  ~TempDir() {
-    if (!path_.empty()) {
-      std::error_code ec;
-      fs::remove_all(path_, ec);
-    }
-  }
-  const std::string& path() const { return path_; }
-  void release() { path_.clear(); }
-
- private:
-  std::string path_;
-};
 
 bool is_dataset(const fs::path& p) {
   return fs::is_regular_file(p / "manifest.csv") && fs::is_directory(p / "truth");
@@ -384,24 +333,89 @@ void csv_row(Output& out, const std::vector<std::string>& fields) {
   out.write(csv_line(fields));
 }
 
-}  // namespace
-
-// Second-order Butterworth low-pass (bilinear transform, prewarped), run forwards only: a sensor
-// is causal.
-Eigen::VectorXd sensor_lowpass(const Eigen::VectorXd& x, double cutoff, double rate) {
-  const double k = std::tan(kPi * cutoff / rate), q = std::sqrt(0.5);
-  const double norm = 1 / (1 + k / q + k * k);
-  const double b0 = k * k * norm, b1 = 2 * b0, b2 = b0;
-  const double a1 = 2 * (k * k - 1) * norm, a2 = (1 - k / q + k * k) * norm;
-  Eigen::VectorXd y(x.size());
-  double x1 = x.size() ? x[0] : 0, x2 = x1, y1 = x1, y2 = x1;  // start settled
-  for (Eigen::Index i = 0; i < x.size(); ++i) {
-    const double v = b0 * x[i] + b1 * x1 + b2 * x2 - a1 * y1 - a2 * y2;
-    x2 = x1, x1 = x[i], y2 = y1, y1 = v;
-    y[i] = v;
-  }
-  return y;
+void vehicle_rows(const Row& row, const Vehicle& vehicle, const SynthOptions& o) {
+  const auto& p = vehicle.track;
+  const auto& s = vehicle.sensor;
+  row("m_s", p.m_s, "kg");
+  row("m_w", p.m_w, "kg");
+  row("k_p", p.k_p, "N/m");
+  row("c_p", p.c_p, "N s/m");
+  row("c_h", p.c_h, "N/m^1.5");
+  row("k_lin", p.k_lin(), "N/m");
+  row("static_load", p.static_load(), "N");
+  row("static_deflection", p.static_deflection(), "m");
+  row("m_r", p.m_r, "kg");
+  row("k_pad", p.k_pad, "N/m");
+  row("c_pad", p.c_pad, "N s/m");
+  row("m_sl", p.m_sl, "kg");
+  row("k_b", p.k_b, "N/m");
+  row("c_b", p.c_b, "N s/m");
+  row("sleeper_spacing", p.sleeper_spacing, "m");
+  row("support_variation", p.support_variation, "-");
+  row("sensor_noise", s.noise, "m/s^2");
+  row("sensor_lowpass", std::min(s.lowpass, 0.4 * o.rate), "Hz");
+  row("sensor_bias_left", vehicle.bias[0], "m/s^2");
+  row("sensor_bias_right", vehicle.bias[1], "m/s^2");
+  row("tone_amplitude", s.tone_amplitude, "m/s^2 at 7 m/s");
+  row("tone_gain_left", vehicle.tone_gain[0], "-");
+  row("tone_gain_right", vehicle.tone_gain[1], "-");
+  row("gear_teeth", s.gear_teeth, "-");
+  row("wheel_radius", s.wheel_radius, "m");
+  row("oor_amplitude", s.oor_amplitude, "m");
+  row("oor_harmonics", s.oor_harmonics, "-");
 }
+
+void sensor_rows(Output& out, const SynthOptions& o) {
+  auto row = [&](const std::string& k, double v, const std::string& u) {
+    csv_row(out, {k, format_number(v), u});
+  };
+  csv_row(out, {"sensor_model", to_string(o.sensor), "-"});
+  if (o.sensor == SensorModel::iepe) {
+    const auto& q = o.iepe;
+    row("sensor_sensitivity", q.sensitivity, "V/g");
+    row("sensor_range", q.range, "g");
+    row("sensor_broadband_noise", q.broadband_noise, "g rms");
+    row("sensor_noise_band_low", q.noise_band_low, "Hz");
+    row("sensor_noise_band_high", q.noise_band_high, "Hz");
+    row("sensor_discharge_time_constant", q.discharge_time_constant, "s");
+    row("sensor_highpass", q.sensor_highpass(), "Hz");
+    row("sensor_white", q.sensor_white(), "(m/s^2)^2/Hz");
+    row("sensor_flicker_corner", q.flicker_corner, "Hz");
+    row("daq_noise_density", q.daq_noise_density, "V/sqrt(Hz)");
+    row("daq_white", q.daq_white(), "(m/s^2)^2/Hz");
+    row("daq_coupling", q.daq_coupling, "Hz");
+    row("flicker_lowest", q.flicker_lowest, "Hz");
+    row("flicker_top", q.flicker_top(o.rate), "Hz");
+    row("flicker_sections_per_decade", q.sections_per_decade, "-");
+  }
+}
+
+void publish(TempDir& tmp, const std::string& dir) {
+  // Present the data set only now, complete: mkdtemp made the folder 0700.
+  const mode_t mask = ::umask(0);
+  ::umask(mask);
+  ::chmod(tmp.path().c_str(), 0777 & ~mask);
+  ::chmod((tmp.path() + "/truth").c_str(), 0777 & ~mask);
+  check_target(dir);
+  std::error_code ec;
+  std::string old;
+  if (fs::exists(dir, ec)) {
+    old = dir + ".old.XXXXXX";
+    if (!::mkdtemp(old.data()) || ::rename(dir.c_str(), old.c_str()) != 0)
+      throw DataError(dir,
+                      std::string("cannot move the old data set aside: ") + std::strerror(errno));
+  }
+  if (::rename(tmp.path().c_str(), dir.c_str()) != 0)
+    throw DataError(dir, std::string("cannot rename into place: ") + std::strerror(errno));
+  tmp.release();
+  if (!old.empty()) fs::remove_all(old, ec);
+}
+
+}  // namespace rtw::synth::detail
+
+namespace rtw::synth {
+
+using namespace detail;
 
 void validate(const SynthOptions& o) {
   if (!(o.length > 0) || !std::isfinite(o.length))
@@ -417,9 +431,23 @@ void validate(const SynthOptions& o) {
   if (!std::isfinite(o.roughness_db) || std::abs(o.roughness_db) > 60)
     throw UsageError("--roughness must be a level offset between -60 and 60 dB");
   if (o.threads < 0) throw UsageError("--threads must not be negative");
+  if (o.line != 0) {
+    if (!(o.line >= 0.2) || !(o.line <= 1000))
+      throw UsageError("--line must be between 0.2 and 1000 km, not " + format_number(o.line));
+    if (o.length != SynthOptions{}.length || o.journeys != SynthOptions{}.journeys)
+      throw UsageError("--length and --journeys do not apply to --line (one journey)");
+  }
+  if (o.block < 1024 || o.block > (1 << 22))
+    throw UsageError("--block must be between 1024 and 4194304 frames");
 }
 
 std::string options_text(const SynthOptions& o) {
+  if (o.line != 0)
+    return "line=" + format_number(o.line) +
+           " track=" + (o.track == TrackClass::high ? "high" : "low") +
+           " rate=" + format_number(o.rate) + " roughness=" + format_number(o.roughness_db) +
+           " format=" + (o.f64 ? "f64" : "f32") + (o.ideal ? " ideal" : "") +
+           " sensor=" + to_string(o.sensor);
   return "length=" + format_number(o.length) + " journeys=" + std::to_string(o.journeys) +
          " track=" + (o.track == TrackClass::high ? "high" : "low") +
          " rate=" + format_number(o.rate) + " roughness=" + format_number(o.roughness_db) +
@@ -428,6 +456,12 @@ std::string options_text(const SynthOptions& o) {
 }
 
 std::string canonical_command(const SynthOptions& o) {
+  if (o.line != 0)
+    return "rtw-synth --seed " + std::to_string(o.seed) + " --line " + format_number(o.line) +
+           " --track " + (o.track == TrackClass::high ? "high" : "low") + " --rate " +
+           format_number(o.rate) + " --roughness " + format_number(o.roughness_db) + " --format " +
+           (o.f64 ? "f64" : "f32") + (o.ideal ? " --ideal" : "") + " --sensor " +
+           to_string(o.sensor);
   return "rtw-synth --seed " + std::to_string(o.seed) + " --length " + format_number(o.length) +
          " --journeys " + std::to_string(o.journeys) + " --track " +
          (o.track == TrackClass::high ? "high" : "low") + " --rate " + format_number(o.rate) +
@@ -547,8 +581,6 @@ void write_dataset(const SynthOptions& o, const std::string& dir_in,
     out.commit();
   }
   {
-    const auto& p = vehicle.track;
-    const auto& s = vehicle.sensor;
     Output out(tmp.path() + "/truth/parameters.csv");
     csv_row(out, {"name", "value", "unit"});
     auto row = [&](const std::string& k, double v, const std::string& u) {
@@ -568,33 +600,7 @@ void write_dataset(const SynthOptions& o, const std::string& dir_in,
     row("truth_spacing", kTruthSpacing, "m");
     row("truth_start", world.grid.x0, "m");
     row("contact_filter_length", kContactLength, "m");
-    row("m_s", p.m_s, "kg");
-    row("m_w", p.m_w, "kg");
-    row("k_p", p.k_p, "N/m");
-    row("c_p", p.c_p, "N s/m");
-    row("c_h", p.c_h, "N/m^1.5");
-    row("k_lin", p.k_lin(), "N/m");
-    row("static_load", p.static_load(), "N");
-    row("static_deflection", p.static_deflection(), "m");
-    row("m_r", p.m_r, "kg");
-    row("k_pad", p.k_pad, "N/m");
-    row("c_pad", p.c_pad, "N s/m");
-    row("m_sl", p.m_sl, "kg");
-    row("k_b", p.k_b, "N/m");
-    row("c_b", p.c_b, "N s/m");
-    row("sleeper_spacing", p.sleeper_spacing, "m");
-    row("support_variation", p.support_variation, "-");
-    row("sensor_noise", s.noise, "m/s^2");
-    row("sensor_lowpass", std::min(s.lowpass, 0.4 * o.rate), "Hz");
-    row("sensor_bias_left", vehicle.bias[0], "m/s^2");
-    row("sensor_bias_right", vehicle.bias[1], "m/s^2");
-    row("tone_amplitude", s.tone_amplitude, "m/s^2 at 7 m/s");
-    row("tone_gain_left", vehicle.tone_gain[0], "-");
-    row("tone_gain_right", vehicle.tone_gain[1], "-");
-    row("gear_teeth", s.gear_teeth, "-");
-    row("wheel_radius", s.wheel_radius, "m");
-    row("oor_amplitude", s.oor_amplitude, "m");
-    row("oor_harmonics", s.oor_harmonics, "-");
+    vehicle_rows(row, vehicle, o);
     row("trolley_spacing", kTrolleySpacing, "m");
     row("trolley_noise", kTrolleyNoise, "m");
     row("trolley_offset", trolley_offset, "m");
@@ -602,25 +608,7 @@ void write_dataset(const SynthOptions& o, const std::string& dir_in,
     row("gnss_offset_sigma", kGnssOffsetSigma, "m");
     // The accelerometer's parameters come last, so the rows above keep the layout of data sets
     // made before the IEPE sensor.
-    csv_row(out, {"sensor_model", to_string(o.sensor), "-"});
-    if (o.sensor == SensorModel::iepe) {
-      const auto& q = o.iepe;
-      row("sensor_sensitivity", q.sensitivity, "V/g");
-      row("sensor_range", q.range, "g");
-      row("sensor_broadband_noise", q.broadband_noise, "g rms");
-      row("sensor_noise_band_low", q.noise_band_low, "Hz");
-      row("sensor_noise_band_high", q.noise_band_high, "Hz");
-      row("sensor_discharge_time_constant", q.discharge_time_constant, "s");
-      row("sensor_highpass", q.sensor_highpass(), "Hz");
-      row("sensor_white", q.sensor_white(), "(m/s^2)^2/Hz");
-      row("sensor_flicker_corner", q.flicker_corner, "Hz");
-      row("daq_noise_density", q.daq_noise_density, "V/sqrt(Hz)");
-      row("daq_white", q.daq_white(), "(m/s^2)^2/Hz");
-      row("daq_coupling", q.daq_coupling, "Hz");
-      row("flicker_lowest", q.flicker_lowest, "Hz");
-      row("flicker_top", q.flicker_top(o.rate), "Hz");
-      row("flicker_sections_per_decade", q.sections_per_decade, "-");
-    }
+    sensor_rows(out, o);
     out.commit();
   }
   {
@@ -634,24 +622,7 @@ void write_dataset(const SynthOptions& o, const std::string& dir_in,
     out.commit();
   }
 
-  // Present the data set only now, complete: mkdtemp made the folder 0700.
-  const mode_t mask = ::umask(0);
-  ::umask(mask);
-  ::chmod(tmp.path().c_str(), 0777 & ~mask);
-  ::chmod((tmp.path() + "/truth").c_str(), 0777 & ~mask);
-  check_target(dir);
-  std::error_code ec;
-  std::string old;
-  if (fs::exists(dir, ec)) {
-    old = dir + ".old.XXXXXX";
-    if (!::mkdtemp(old.data()) || ::rename(dir.c_str(), old.c_str()) != 0)
-      throw DataError(dir,
-                      std::string("cannot move the old data set aside: ") + std::strerror(errno));
-  }
-  if (::rename(tmp.path().c_str(), dir.c_str()) != 0)
-    throw DataError(dir, std::string("cannot rename into place: ") + std::strerror(errno));
-  tmp.release();
-  if (!old.empty()) fs::remove_all(old, ec);
+  publish(tmp, dir);
 }
 
 }  // namespace rtw::synth
