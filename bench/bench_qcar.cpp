@@ -92,8 +92,12 @@ long cvode_steps(int m, const Eigen::VectorXd& u, double rate, const q::Integrat
     dx << -f.suspension / p.m_s, (f.suspension + f.contact) / p.m_us, x[0], x[1];
   };
   problem.scale = q::detail::state_scale(p);
-  q::detail::OdeStream s(problem, Eigen::Vector4d(0, 0, u[0], u[0]), rate, o);
-  auto none = [](Eigen::Index, double, const Eigen::Vector4d&) {};
+  problem.rest = Eigen::Vector4d(0, 0, 1, 1);
+  q::detail::OdeStream s(problem, rate, o);
+  struct : q::detail::Sink {
+    void begin(Eigen::Index) override {}
+    void take(const q::detail::States&) override {}
+  } none;
   s.push(u, none);
   s.finish(none);
   return s.steps();

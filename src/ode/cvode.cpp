@@ -14,6 +14,9 @@ namespace rtw::ode {
 Cvode::Cvode(int n, Options o) {
   if (SUNContext_Create(nullptr, &ctx_) != 0) throw DataError("cannot create a SUNDIALS context");
   y_ = N_VNew_Serial(n, ctx_);
+  // Fused vector operations: one loop per linear combination instead of a call per term (the
+  // dense output and the step's updates); every vector CVODE clones from y inherits them.
+  if (y_) N_VEnableFusedOps_Serial(y_, SUNTRUE);
   const bool band = o.matrix == Matrix::band;
   a_ = band ? SUNBandMatrix(n, o.upper, o.lower, ctx_) : SUNDenseMatrix(n, n, ctx_);
   mem_ = CVodeCreate(o.method == Method::bdf ? CV_BDF : CV_ADAMS, ctx_);

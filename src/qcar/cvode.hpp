@@ -32,24 +32,68 @@ struct OdeProblem {
   // The states' scales for the absolute tolerance, x = [x_s', x_us', x_s, x_us]: atol_i =
   // atol * scale_i (velocities are positions times a frequency of the model).
   Eigen::Vector4d scale = Eigen::Vector4d::Ones();
+  // The initial state is rest * w[0] (at rest in the static equilibrium on the first sample).
+  Eigen::Vector4d rest = Eigen::Vector4d::Zero();
 };
 
-// Called with the sample index k, the input sample w[k] and the state at sample k, in order,
-// k = 0, 1, ...
-using Visit = std::function<void(Eigen::Index, double w, const Eigen::Vector4d&)>;
+// Consecutive samples of an input and their states: sample first + i has the input w(i) and the
+// state x.col(i). The pointers stay valid during the call that receives them.
+struct States {
+  Eigen::Index first = 0, n = 0;
+  const double* x_data = nullptr;  // 4 n, column by column
+  const double* w_data = nullptr;
+  Eigen::Map<const Eigen::Matrix<double, 4, Eigen::Dynamic>> x() const { return {x_data, 4, n}; }
+  Eigen::Map<const Eigen::VectorXd> w() const { return {w_data, n}; }
+  // f(i, w(i), x.col(i)) for every sample.
+  template <class F>
+  void each(F f) const {
+    for (Eigen::Index i = 0; i < n; ++i)
+      f(i, w_data[i], Eigen::Vector4d(Eigen::Map<const Eigen::Vector4d>(x_data + 4 * i)));
+  }
+};
+
+// Receives the samples a call makes known: first how many, then their states, in order, in
+// chunks of at most kChunk samples (the buffers stay small and are reused: no fresh pages per
+// block).
+inline constexpr Eigen::Index kChunk = 4096;
+class Sink {
+ public:
+  virtual ~Sink() = default;
+  virtual void begin(Eigen::Index n) = 0;
+  virtual void take(const States& s) = 0;
+};
+
+// Collects chunks of states and hands them to a Sink.
+class ChunkBuffer {
+ public:
+  void add(const Eigen::Vector4d& x, double w) {
+    x_.insert(x_.end(), x.data(), x.data() + 4);
+    w_.push_back(w);
+  }
+  Eigen::Index size() const { return static_cast<Eigen::Index>(w_.size()); }
+  // Hands the chunk (samples from first on) to the sink and empties it.
+  void flush(Eigen::Index first, Sink& sink) {
+    if (w_.empty()) return;
+    sink.take({first, size(), x_.data(), w_.data()});
+    x_.clear();
+    w_.clear();
+  }
+
+ private:
+  std::vector<double> x_, w_;
+};
 
 class OdeStream {
  public:
-  OdeStream(OdeProblem problem, const Eigen::Vector4d& x0, double rate,
-            const IntegratorOptions& opt);
+  OdeStream(OdeProblem problem, double rate, const IntegratorOptions& opt);
   ~OdeStream();
   OdeStream(const OdeStream&) = delete;
   OdeStream& operator=(const OdeStream&) = delete;
 
-  // The next input samples; visits every sample whose state is now known.
-  void push(const Eigen::Ref<const Eigen::VectorXd>& w, const Visit& at);
-  // The end of the input: visits the remaining samples.
-  void finish(const Visit& at);
+  // The next input samples; gives the sink every sample whose state is now known.
+  void push(const Eigen::Ref<const Eigen::VectorXd>& w, Sink& sink);
+  // The end of the input: the remaining samples.
+  void finish(Sink& sink);
   // CVODE's internal steps so far, and the samples visited.
   long steps() const;
   Eigen::Index visited() const { return next_; }
@@ -61,9 +105,10 @@ class OdeStream {
 
  private:
   void start();
-  void advance(Eigen::Index last, const Visit& at);     // integrates to sample `last`
-  void advance_to(Eigen::Index last, const Visit& at);  // ... with no stop before it
-  void visit(Eigen::Index k, const Eigen::Vector4d& x, const Visit& at);
+  void advance(Eigen::Index last);            // integrates to sample `last`
+  void advance_to(Eigen::Index last);         // ... with no stop before it
+  void run(Eigen::Index target, Sink& sink);  // visits the samples up to `target`
+  void visit(Eigen::Index k, const Eigen::Vector4d& x);
   double time(Eigen::Index k) const { return static_cast<double>(k) / rate_; }
   double sample(Eigen::Index k) const;  // w[k], extended linearly beyond both ends
 
@@ -76,11 +121,19 @@ class OdeStream {
   std::vector<double> w_;                            // input samples from index base_
   Eigen::Index base_ = 0, received_ = 0, next_ = 0;  // next_: the next sample to visit
   bool ended_ = false;
+  ChunkBuffer chunk_;  // the visited samples from chunk_first_ on, not yet given to sink_
+  Eigen::Index chunk_first_ = 0;
+  Sink* sink_ = nullptr;                 // during push and finish
   std::vector<Eigen::Vector4d> taylor_;  // the last step's Nordsieck polynomial about t_n
   double tn_ = 0;
   struct Scratch;
   std::unique_ptr<Scratch> scratch_;  // a SUNDIALS vector for the dense output
 };
+
+// The quarter car's ODE with its Jacobian and state scales. Forward (eqs. 1-6): the profile w
+// drives the contact. Inverse (eq. 8): the wheel's acceleration is the input (x_us'' = w) and the
+// sprung mass follows through the suspension; the contact law does not enter. rest is zero.
+OdeProblem quarter_car_problem(const QuarterCarParams& p, bool inverse);
 
 // Forces of eq. 1 about the static equilibrium, state x = [x_s', x_us', x_s, x_us], profile u.
 struct Forces {

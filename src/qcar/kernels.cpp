@@ -15,112 +15,117 @@ namespace rtw::qcar {
 
 namespace {
 
-// Output rows collected from the per-sample visits of a block.
-class Rows {
+// The state at every sample, block by block, from rest * w[0]: the exact discretisation's
+// recursion x[k+1] = P x[k] + Q0 w[k] + Q1 w[k+1], or CVODE (OdeStream).
+class StateSource {
  public:
-  explicit Rows(Eigen::Index cols) : cols_(cols) {}
-  double* next() {
-    if (n_ == m_.rows()) m_.conservativeResize(std::max<Eigen::Index>(2 * n_, 64), cols_);
-    return &m_.coeffRef(n_++, 0);  // row-major storage: one row is contiguous
+  struct Recursion {
+    Eigen::Matrix4d P;
+    Eigen::Vector4d Q0, Q1;
+  };
+  StateSource(const Recursion& r, const Eigen::Vector4d& rest) : exact_(r), rest_(rest) {}
+  StateSource(detail::OdeProblem problem, double rate, const IntegratorOptions& opt)
+      : ode_(std::make_unique<detail::OdeStream>(std::move(problem), rate, opt)) {}
+
+  void push(const Eigen::Ref<const Eigen::VectorXd>& w, detail::Sink& sink) {
+    if (ode_) return ode_->push(w, sink);
+    sink.begin(w.size());
+    Eigen::Index first = received_;
+    for (Eigen::Index i = 0; i < w.size(); ++i) {
+      const Recursion& r = *exact_;
+      x_ = received_ == 0 ? Eigen::Vector4d(rest_ * w[i])
+                          : Eigen::Vector4d(r.P * x_ + r.Q0 * last_ + r.Q1 * w[i]);
+      last_ = w[i];
+      ++received_;
+      chunk_.add(x_, w[i]);
+      if (chunk_.size() == detail::kChunk) {
+        chunk_.flush(first, sink);
+        first = received_;
+      }
+    }
+    chunk_.flush(first, sink);
   }
-  Eigen::MatrixXd take() {
-    Eigen::MatrixXd out = m_.topRows(n_);
-    n_ = 0;
-    return out;
+  void finish(detail::Sink& sink) {
+    if (ode_) return ode_->finish(sink);
+    sink.begin(0);
   }
+  long steps() const { return ode_ ? ode_->steps() : 0; }
 
  private:
-  Eigen::Index cols_, n_ = 0;
-  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> m_;
+  std::optional<Recursion> exact_;
+  Eigen::Vector4d rest_ = Eigen::Vector4d::Zero();
+  Eigen::Vector4d x_ = Eigen::Vector4d::Zero();
+  double last_ = 0;
+  Eigen::Index received_ = 0;
+  detail::ChunkBuffer chunk_;
+  std::unique_ptr<detail::OdeStream> ode_;
+};
+
+// A kernel of one channel whose output at a sample is a function of the input and the state
+// there (write), the states coming from a StateSource.
+class StateKernel : public stage::Kernel, private detail::Sink {
+ public:
+  explicit StateKernel(Eigen::Index cols) : cols_(cols) {}
+  Eigen::MatrixXd push(const Eigen::Ref<const Eigen::MatrixXd>& x) override {
+    source_->push(x.col(0), *this);
+    return std::move(out_);
+  }
+  Eigen::MatrixXd finish() override {
+    source_->finish(*this);
+    return std::move(out_);
+  }
+  long steps() const { return source_->steps(); }
+
+ protected:
+  // Rows `at` to at + s.n of `out` from the states.
+  virtual void write(const detail::States& s, Eigen::Index at, Eigen::MatrixXd& out) const = 0;
+  std::optional<StateSource> source_;
+
+ private:
+  void begin(Eigen::Index n) override {
+    out_.resize(n, cols_);
+    at_ = 0;
+  }
+  void take(const detail::States& s) override {
+    write(s, at_, out_);
+    at_ += s.n;
+  }
+  Eigen::Index cols_, at_ = 0;
+  Eigen::MatrixXd out_;
 };
 
 // The forward model of eqs. 1-6: profile in, ABA (and the states) out.
-class SimulateKernel : public stage::Kernel {
+class SimulateKernel : public StateKernel {
  public:
   SimulateKernel(const QuarterCarParams& p, double rate, const IntegratorOptions& opt, bool states,
                  Hold hold)
-      : p_(p), d0_(p.hertz_compression()), states_(states), rows_(states ? 6 : 1) {
+      : StateKernel(states ? 6 : 1), p_(p), d0_(p.hertz_compression()), states_(states) {
+    const Eigen::Vector4d rest(0, 0, 1, 1);  // at rest in the static equilibrium on u[0]
     if (opt.method == Method::exact) {
       if (!p.linear())
         throw DataError("--method exact needs the LTI model: c_h, f_c and k_3 must be 0");
-      exact_ = discretise(state_space(p), 1.0 / rate, hold);
+      const Discrete d = discretise(state_space(p), 1.0 / rate, hold);
+      source_.emplace(StateSource::Recursion{d.Phi, d.G0, d.G1}, rest);
       return;
     }
-    detail::OdeProblem problem;
-    problem.rhs = [p, d0 = d0_](double w, const Eigen::Vector4d& x, Eigen::Vector4d& dx) {
-      const detail::Forces f = detail::forces(p, d0, w, x);
-      dx << -f.suspension / p.m_s, (f.suspension + f.contact) / p.m_us, x[0], x[1];
-    };
-    problem.jacobian = [p, d0 = d0_](double w, const Eigen::Vector4d& x, Eigen::Matrix4d& J) {
-      const Eigen::Matrix<double, 2, 4> F = detail::force_jacobian(p, d0, w, x);
-      J.row(0) = -F.row(0) / p.m_s;
-      J.row(1) = (F.row(0) + F.row(1)) / p.m_us;
-      J.row(2) << 1, 0, 0, 0;
-      J.row(3) << 0, 1, 0, 0;
-    };
-    problem.scale = detail::state_scale(p);
-    rate_ = rate;
-    opt_ = opt;
-    problem_ = std::move(problem);
-  }
-
-  Eigen::MatrixXd push(const Eigen::Ref<const Eigen::MatrixXd>& x) override {
-    const auto u = x.col(0);
-    if (exact_) {
-      for (Eigen::Index i = 0; i < u.size(); ++i) step_exact(u[i]);
-    } else {
-      if (!ode_) {
-        if (u.size() == 0) return rows_.take();
-        ode_ = std::make_unique<detail::OdeStream>(problem_, Eigen::Vector4d(0, 0, u[0], u[0]),
-                                                   rate_, opt_);
-      }
-      ode_->push(u, visit());
-    }
-    return rows_.take();
-  }
-
-  Eigen::MatrixXd finish() override {
-    if (ode_) ode_->finish(visit());
-    return rows_.take();
+    detail::OdeProblem problem = detail::quarter_car_problem(p, false);
+    problem.rest = rest;
+    source_.emplace(std::move(problem), rate, opt);
   }
 
  private:
-  detail::Visit visit() {
-    return [this](Eigen::Index, double w, const Eigen::Vector4d& x) {
+  // The wheel's acceleration from the forces of eq. 1 (for the LTI model C x + D u).
+  void write(const detail::States& s, Eigen::Index at, Eigen::MatrixXd& out) const override {
+    s.each([&](Eigen::Index i, double w, const Eigen::Vector4d& x) {
       const detail::Forces f = detail::forces(p_, d0_, w, x);
-      write(x, (f.suspension + f.contact) / p_.m_us, f.contact);
-    };
-  }
-  void write(const Eigen::Vector4d& x, double aba, double contact) {
-    double* r = rows_.next();
-    r[0] = aba;
-    if (states_) r[1] = x[2], r[2] = x[3], r[3] = x[0], r[4] = x[1], r[5] = contact;
-  }
-  // x[k+1] = Phi x[k] + G0 u[k] + G1 u[k+1]: sample k's output is ready when it arrives.
-  void step_exact(double u) {
-    const Discrete& d = *exact_;
-    if (!started_) {
-      x_ = Eigen::Vector4d(0, 0, u, u);  // at rest in the static equilibrium on u[0]
-      started_ = true;
-    } else {
-      x_ = d.Phi * x_ + d.G0 * last_ + d.G1 * u;
-    }
-    last_ = u;
-    write(x_, d.C * x_ + d.D * u, p_.k_us * (u - x_[3]));
+      out(at + i, 0) = (f.suspension + f.contact) / p_.m_us;
+      if (states_) out.row(at + i).tail<5>() << x[2], x[3], x[0], x[1], f.contact;
+    });
   }
 
   QuarterCarParams p_;
   double d0_;
   bool states_;
-  Rows rows_;
-  std::optional<Discrete> exact_;
-  Eigen::Vector4d x_ = Eigen::Vector4d::Zero();
-  double last_ = 0;
-  bool started_ = false;
-  detail::OdeProblem problem_;
-  double rate_ = 0;
-  IntegratorOptions opt_;
-  std::unique_ptr<detail::OdeStream> ode_;
 };
 
 // The zero-phase high-pass of the drift suppression, streamed: the ZeroPhaseFilter of rtw-filter
@@ -168,102 +173,40 @@ class DriftKernel : public stage::Kernel {
   std::unique_ptr<dsp::ZeroPhaseFilter> filter_;
 };
 
-// The inverse of eqs. 7-8: ABA in, the profile before the drift suppression out.
-class InverseKernel : public stage::Kernel {
+// The inverse of eqs. 7-8: ABA in, the profile before the drift suppression out. The wheel's
+// acceleration is the input (x_us'' = y), the sprung mass follows through the suspension, and the
+// contact law inverted gives the profile: u = x_us + contact_inverse(m_us y - F_suspension) (for
+// the LTI model the inverse system of eq. 7, u = C* x + D* y).
+class InverseKernel : public StateKernel {
  public:
   InverseKernel(const QuarterCarParams& p, double rate, const IntegratorOptions& opt)
-      : p_(p), d0_(p.hertz_compression()), inv_(inverse(state_space(p))), rows_(1) {
+      : StateKernel(1), p_(p), d0_(p.hertz_compression()) {
     if (opt.method == Method::exact) {
       // Invert the exact discretisation of the forward model: with u[k] = (y[k] - C x[k]) / D,
       // x[k+1] = Phi x[k] + G0 u[k] + G1 u[k+1] becomes an implicit recursion in x[k+1].
       const Discrete d = discretise(state_space(p), 1.0 / rate, Hold::linear);
       const Eigen::Matrix4d M = (Eigen::Matrix4d::Identity() + d.G1 * d.C / d.D).inverse();
-      Exact e{M * (d.Phi - d.G0 * d.C / d.D), M * d.G0 / d.D, M * d.G1 / d.D, d.C, d.D};
-      exact_ = e;
+      source_.emplace(
+          StateSource::Recursion{M * (d.Phi - d.G0 * d.C / d.D), M * d.G0 / d.D, M * d.G1 / d.D},
+          Eigen::Vector4d::Zero());
       return;
     }
-    detail::OdeProblem problem;
-    problem.scale = detail::state_scale(p);
-    if (!p.linear()) {
-      // The nonlinear inverse: the wheel's acceleration is the input (x_us'' = y), the sprung
-      // mass follows through the suspension, and the contact law inverted gives the profile:
-      // u = x_us + contact_inverse(m_us y - F_suspension).
-      problem.rhs = [p, d0 = d0_](double w, const Eigen::Vector4d& x, Eigen::Vector4d& dx) {
-        const double fs = detail::forces(p, d0, 0.0, x).suspension;
-        dx << -fs / p.m_s, w, x[0], x[1];
-      };
-      problem.jacobian = [p, d0 = d0_](double, const Eigen::Vector4d& x, Eigen::Matrix4d& J) {
-        const Eigen::Matrix<double, 2, 4> F = detail::force_jacobian(p, d0, 0.0, x);
-        J.row(0) = -F.row(0) / p.m_s;
-        J.row(1).setZero();
-        J.row(2) << 1, 0, 0, 0;
-        J.row(3) << 0, 1, 0, 0;
-      };
-    } else {
-      problem.rhs = [inv = inv_](double w, const Eigen::Vector4d& x, Eigen::Vector4d& dx) {
-        dx.noalias() = inv.A * x + inv.B * w;  // eq. 8
-      };
-      problem.jacobian = [A = inv_.A](double, const Eigen::Vector4d&, Eigen::Matrix4d& J) {
-        J = A;
-      };
-    }
+    detail::OdeProblem problem = detail::quarter_car_problem(p, true);
     // At rest at zero: the unknown initial position and velocity of the wheel appear as a
     // constant and a ramp in the result, which the drift suppression removes.
-    ode_ =
-        std::make_unique<detail::OdeStream>(std::move(problem), Eigen::Vector4d::Zero(), rate, opt);
-  }
-
-  Eigen::MatrixXd push(const Eigen::Ref<const Eigen::MatrixXd>& x) override {
-    const auto y = x.col(0);
-    if (exact_) {
-      for (Eigen::Index i = 0; i < y.size(); ++i) step_exact(y[i]);
-    } else {
-      ode_->push(y, visit());
-    }
-    return rows_.take();
-  }
-
-  Eigen::MatrixXd finish() override {
-    if (ode_) ode_->finish(visit());
-    return rows_.take();
+    source_.emplace(std::move(problem), rate, opt);
   }
 
  private:
-  struct Exact {
-    Eigen::Matrix4d P;
-    Eigen::Vector4d Q0, Q1;
-    Eigen::RowVector4d C;
-    double D;
-  };
-  detail::Visit visit() {
-    return [this](Eigen::Index, double w, const Eigen::Vector4d& x) {
-      double u;
-      if (p_.linear()) {
-        u = inv_.C * x + inv_.D * w;
-      } else {
-        const double fs = detail::forces(p_, d0_, 0.0, x).suspension;
-        u = x[3] + detail::contact_inverse(p_, d0_, p_.m_us * w - fs);
-      }
-      *rows_.next() = u;
-    };
-  }
-  void step_exact(double y) {
-    const Exact& e = *exact_;
-    if (started_) x_ = e.P * x_ + e.Q0 * last_ + e.Q1 * y;
-    started_ = true;
-    last_ = y;
-    *rows_.next() = (y - e.C * x_) / e.D;
+  void write(const detail::States& s, Eigen::Index at, Eigen::MatrixXd& out) const override {
+    s.each([&](Eigen::Index i, double w, const Eigen::Vector4d& x) {
+      const double fs = detail::forces(p_, d0_, 0.0, x).suspension;
+      out(at + i, 0) = x[3] + detail::contact_inverse(p_, d0_, p_.m_us * w - fs);
+    });
   }
 
   QuarterCarParams p_;
   double d0_;
-  StateSpace inv_;
-  Rows rows_;
-  std::optional<Exact> exact_;
-  Eigen::Vector4d x_ = Eigen::Vector4d::Zero();
-  double last_ = 0;
-  bool started_ = false;
-  std::unique_ptr<detail::OdeStream> ode_;
 };
 
 // One kernel after the other.
@@ -274,6 +217,7 @@ class Chain : public stage::Kernel {
   Eigen::MatrixXd push(const Eigen::Ref<const Eigen::MatrixXd>& x) override {
     return b_->push(a_->push(x));
   }
+  const stage::Kernel& first() const { return *a_; }
   Eigen::MatrixXd finish() override {
     Eigen::MatrixXd head = b_->push(a_->finish());
     Eigen::MatrixXd tail = b_->finish();
@@ -305,6 +249,13 @@ std::unique_ptr<stage::Kernel> invert_kernel(const QuarterCarParams& p, double r
   auto inverse = std::make_unique<InverseKernel>(p, rate, opt.integrator);
   if (opt.highpass <= 0) return inverse;
   return std::make_unique<Chain>(std::move(inverse), drift_kernel(rate, opt.highpass, threads));
+}
+
+long integrator_steps(const stage::Kernel& k) {
+  if (const auto* chain = dynamic_cast<const Chain*>(&k)) return integrator_steps(chain->first());
+  const auto* s = dynamic_cast<const StateKernel*>(&k);
+  if (!s) throw std::logic_error("integrator_steps: not a quarter-car kernel");
+  return s->steps();
 }
 
 Simulation simulate(const QuarterCarParams& p, const Eigen::VectorXd& u, double rate,

@@ -58,13 +58,11 @@ ode::Cvode::Options cvode_options(const IntegratorOptions& o) {
 
 }  // namespace
 
-OdeStream::OdeStream(OdeProblem problem, const Eigen::Vector4d& x0, double rate,
-                     const IntegratorOptions& opt)
+OdeStream::OdeStream(OdeProblem problem, double rate, const IntegratorOptions& opt)
     : problem_(std::move(problem)),
       rate_(rate),
       opt_(opt),
       cv_(std::make_unique<ode::Cvode>(4, cvode_options(opt))),
-      x0_(x0),
       scratch_(std::make_unique<Scratch>()) {
   scratch_->v = N_VClone(cv_->y());
   if (!scratch_->v) throw DataError("cannot allocate the CVODE integrator");
@@ -126,21 +124,38 @@ void OdeStream::start() {
   started_ = true;
 }
 
-void OdeStream::visit(Eigen::Index k, const Eigen::Vector4d& x, const Visit& at) {
-  at(k, sample(k), x);
+void OdeStream::visit(Eigen::Index k, const Eigen::Vector4d& x) {
+  chunk_.add(x, sample(k));
   next_ = k + 1;
+  if (chunk_.size() == kChunk) {
+    chunk_.flush(chunk_first_, *sink_);
+    chunk_first_ = next_;
+  }
 }
 
-void OdeStream::push(const Eigen::Ref<const Eigen::VectorXd>& w, const Visit& at) {
+void OdeStream::run(Eigen::Index target, Sink& sink) {
+  sink.begin(std::max<Eigen::Index>(target - next_ + 1, 0));
+  sink_ = &sink;
+  chunk_first_ = next_;
+  if (target >= 0 && next_ == 0) {
+    x0_ = problem_.rest * w_[0];
+    visit(0, x0_);
+  }
+  if (target > 0) advance(target);
+  chunk_.flush(chunk_first_, sink);
+  sink_ = nullptr;
+}
+
+void OdeStream::push(const Eigen::Ref<const Eigen::VectorXd>& w, Sink& sink) {
   if (ended_) throw std::logic_error("OdeStream::push after finish");
   w_.insert(w_.end(), w.data(), w.data() + w.size());
   received_ += w.size();
-  if (received_ > 0 && next_ == 0) visit(0, x0_, at);
   // Integrate up to the last multiple of kStopGrid samples the input defines: CVODE stops there,
   // never at a block's end, so the result does not depend on how the input is split in blocks.
   const Eigen::Index ahead = opt_.interpolant == Interpolant::linear ? 1 : 2;
-  const Eigen::Index last = (received_ - 1 - ahead) / kStopGrid * kStopGrid;
-  if (last > 0) advance(last, at);
+  const Eigen::Index last =
+      std::max<Eigen::Index>((received_ - 1 - ahead) / kStopGrid, 0) * kStopGrid;
+  run(received_ > 0 ? std::max(last, next_ - 1) : -1, sink);
   // Keep the samples the interpolant still needs (from the current step's interval on) and the
   // ones not yet visited.
   const Eigen::Index keep = std::min(next_, static_cast<Eigen::Index>(std::floor(tn_ * rate_)) - 2);
@@ -150,12 +165,12 @@ void OdeStream::push(const Eigen::Ref<const Eigen::VectorXd>& w, const Visit& at
   }
 }
 
-void OdeStream::finish(const Visit& at) {
+void OdeStream::finish(Sink& sink) {
   ended_ = true;
-  if (received_ > 1) advance(received_ - 1, at);
+  run(received_ - 1, sink);
 }
 
-void OdeStream::advance(Eigen::Index last, const Visit& at) {
+void OdeStream::advance(Eigen::Index last) {
   if (last < next_) return;
   if (!started_) start();
   void* mem = cv_->mem();
@@ -170,17 +185,17 @@ void OdeStream::advance(Eigen::Index last, const Visit& at) {
       if (flag < 0)
         cv_->check(flag, "at t = " + format_number(t) + " s (try looser --rtol/--atol)");
       tn_ = t1;
-      visit(k, Eigen::Map<const Eigen::Vector4d>(N_VGetArrayPointer(y)), at);
+      visit(k, Eigen::Map<const Eigen::Vector4d>(N_VGetArrayPointer(y)));
     }
     return;
   }
   // Stop at every grid point on the way (and at `last`), whatever the blocks were.
   for (Eigen::Index stop = (next_ + kStopGrid - 1) / kStopGrid * kStopGrid; next_ <= last;
        stop += kStopGrid)
-    advance_to(std::min(stop, last), at);
+    advance_to(std::min(stop, last));
 }
 
-void OdeStream::advance_to(Eigen::Index last, const Visit& at) {
+void OdeStream::advance_to(Eigen::Index last) {
   void* mem = cv_->mem();
   N_Vector y = cv_->y();
   const double t_stop = time(last);
@@ -199,7 +214,11 @@ void OdeStream::advance_to(Eigen::Index last, const Visit& at) {
     // c_j = y^(j)(t_n) / j! (CVODE's Nordsieck array, valid over the last step).
     taylor_.resize(static_cast<std::size_t>(q) + 1);
     double fact = 1;
-    for (int j = 0; j <= q; ++j) {
+    // The step's end value is the one CVODE returned (when it returned t_n itself): the longest
+    // of the q + 1 sums CVodeGetDky would form is saved.
+    const bool at_tn = t == tn_;
+    if (at_tn) taylor_[0] = Eigen::Map<const Eigen::Vector4d>(N_VGetArrayPointer(y));
+    for (int j = at_tn ? 1 : 0; j <= q; ++j) {
       if (j > 0) fact *= j;
       cv_->check(CVodeGetDky(mem, tn_, j, scratch_->v), "dense output");
       taylor_[static_cast<std::size_t>(j)] =
@@ -209,9 +228,30 @@ void OdeStream::advance_to(Eigen::Index last, const Visit& at) {
       const double d = time(next_) - tn_;
       Eigen::Vector4d x = taylor_[static_cast<std::size_t>(q)];
       for (int j = q - 1; j >= 0; --j) x = x * d + taylor_[static_cast<std::size_t>(j)];
-      visit(next_, x, at);
+      visit(next_, x);
     }
   }
+}
+
+OdeProblem quarter_car_problem(const QuarterCarParams& p, bool inverse) {
+  const double d0 = p.hertz_compression();
+  OdeProblem problem;
+  problem.rhs = [p, d0, inverse](double w, const Eigen::Vector4d& x, Eigen::Vector4d& dx) {
+    const Forces f = forces(p, d0, inverse ? 0.0 : w, x);
+    dx << -f.suspension / p.m_s, inverse ? w : (f.suspension + f.contact) / p.m_us, x[0], x[1];
+  };
+  problem.jacobian = [p, d0, inverse](double w, const Eigen::Vector4d& x, Eigen::Matrix4d& J) {
+    const Eigen::Matrix<double, 2, 4> F = force_jacobian(p, d0, inverse ? 0.0 : w, x);
+    J.row(0) = -F.row(0) / p.m_s;
+    if (inverse)
+      J.row(1).setZero();
+    else
+      J.row(1) = (F.row(0) + F.row(1)) / p.m_us;
+    J.row(2) << 1, 0, 0, 0;
+    J.row(3) << 0, 1, 0, 0;
+  };
+  problem.scale = state_scale(p);
+  return problem;
 }
 
 Forces forces(const QuarterCarParams& p, double d0, double u, const Eigen::Vector4d& x) {
@@ -255,7 +295,9 @@ double contact_inverse(const QuarterCarParams& p, double d0, double contact) {
   // Hertz: d = ((F + W) / c_h)^(2/3). Out of contact (F + W <= 0) the rail is only known to be
   // at least d0 below the wheel: that bound is returned.
   const double total = contact + p.load();
-  return (total > 0 ? std::pow(total / p.c_h, 2.0 / 3.0) : 0.0) - d0;
+  if (total <= 0) return -d0;
+  const double r = std::cbrt(total / p.c_h);  // cbrt squared: a third of pow's cost
+  return r * r - d0;
 }
 
 Eigen::Vector4d state_scale(const QuarterCarParams& p) {

@@ -45,13 +45,29 @@ inline double rel_rms_middle(const Eigen::VectorXd& a, const Eigen::VectorXd& re
   return rel_rms(a.segment(s, n), ref.segment(s, n));
 }
 
-// The exact response of the LTI quarter car to the C1 cubic (Catmull-Rom) interpolant of u that
-// CVODE integrates (ends extended along their secants), independent of the CVODE code: on each
-// interval the input is a cubic, so the state and the input's derivatives (orders 0-3) form one
-// linear system z' = [[A, B e1^T], [0, N]] z (N the shift), stepped by its matrix exponential.
-inline Eigen::VectorXd exact_cubic_response(const QuarterCarParams& p, const Eigen::VectorXd& u,
-                                            double rate) {
-  const StateSpace s = state_space(p);
+// A red random profile (rail-like): 200 sines from 1 to 1000 Hz, amplitude 1 um (10 Hz/f)^2.5,
+// random phases: 0.5 mm RMS and an ABA of about 0.3 m/s^2 RMS, the order of rtw-synth's journeys
+// (0.65-1 m/s^2 at 25 km/h); the Hertz wheel stays on the rail.
+inline Eigen::VectorXd red_profile(Eigen::Index n, double rate, unsigned seed = 1) {
+  std::mt19937 gen(seed);
+  std::uniform_real_distribution<double> phase(0, 2 * M_PI);
+  Eigen::VectorXd u = Eigen::VectorXd::Zero(n);
+  for (int j = 0; j < 200; ++j) {
+    const double f = std::pow(1000.0, j / 199.0), a = 1e-6 * std::pow(10 / f, 2.5);
+    const double ph = phase(gen);
+    if (f >= rate / 2) continue;
+    for (Eigen::Index i = 0; i < n; ++i) u[i] += a * std::sin(2 * M_PI * f * i / rate + ph);
+  }
+  return u;
+}
+
+// The exact response of an LTI system (x' = A x + B w, y = C x + D w, from x0) to the C1 cubic
+// (Catmull-Rom) interpolant of w that CVODE integrates (ends extended along their secants),
+// independent of the CVODE code: on each interval the input is a cubic, so the state and the
+// input's derivatives (orders 0-3) form one linear system z' = [[A, B e1^T], [0, N]] z (N the
+// shift), stepped by its matrix exponential.
+inline Eigen::VectorXd exact_cubic_response(const StateSpace& s, const Eigen::VectorXd& u,
+                                            double rate, Eigen::Vector4d x) {
   const Eigen::Index n = u.size();
   Eigen::Matrix<double, 8, 8> M = Eigen::Matrix<double, 8, 8>::Zero();
   M.topLeftCorner<4, 4>() = s.A;
@@ -64,7 +80,6 @@ inline Eigen::VectorXd exact_cubic_response(const QuarterCarParams& p, const Eig
     return u[k];
   };
   Eigen::VectorXd y(n);
-  Eigen::Vector4d x(0, 0, u[0], u[0]);
   for (Eigen::Index k = 0; k < n; ++k) {
     y[k] = s.C * x + s.D * u[k];
     if (k + 1 == n) break;
@@ -77,6 +92,16 @@ inline Eigen::VectorXd exact_cubic_response(const QuarterCarParams& p, const Eig
     x = (E * z).head<4>();
   }
   return y;
+}
+// The LTI quarter car's ABA, from rest in the static equilibrium on u[0].
+inline Eigen::VectorXd exact_cubic_response(const QuarterCarParams& p, const Eigen::VectorXd& u,
+                                            double rate) {
+  return exact_cubic_response(state_space(p), u, rate, Eigen::Vector4d(0, 0, u[0], u[0]));
+}
+// The LTI inverse (eq. 7) of the ABA y, from rest at zero, before the drift suppression.
+inline Eigen::VectorXd exact_cubic_inverse(const QuarterCarParams& p, const Eigen::VectorXd& y,
+                                           double rate) {
+  return exact_cubic_response(inverse(state_space(p)), y, rate, Eigen::Vector4d::Zero());
 }
 
 // invert(simulate(u)) against u passed through the same drift suppression.

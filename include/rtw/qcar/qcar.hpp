@@ -176,6 +176,9 @@ std::unique_ptr<stage::Kernel> simulate_kernel(const QuarterCarParams& p, double
 // plus the ZeroPhaseFilter's blocks; `threads` for its blocks (0 one per core).
 std::unique_ptr<stage::Kernel> invert_kernel(const QuarterCarParams& p, double rate,
                                              const InvertOptions& opt, int threads = 0);
+// CVODE's internal steps so far in a kernel of simulate_kernel or invert_kernel (0 with --method
+// exact): steps per sample are the integrator's cost.
+long integrator_steps(const stage::Kernel& k);
 // drift_kernel: suppress_drift streamed (rtw-filter's ZeroPhaseFilter); equal to it to ~1e-12.
 std::unique_ptr<stage::Kernel> drift_kernel(double rate, double cutoff, int threads = 0);
 

@@ -1,0 +1,85 @@
+// The accuracy rtw-qcar's CVODE reaches at its default tolerances, per model, against a
+// reference solution of the same problem (the C1 cubic interpolant of the input between
+// samples), on a rail-like red profile at the ABA rate of 20 625 Hz: for the LTI model the exact
+// response to that interpolant (matrix exponentials, tests/unit/qcar_test_util.hpp), for the
+// nonlinear models a CVODE solve at tight tolerances that is shown to have converged. docs/qcar.md
+// states these bounds.
+#include <gtest/gtest.h>
+
+#include "qcar_test_util.hpp"
+#include "rtw/qcar/qcar.hpp"
+
+namespace rtw::qcar {
+namespace {
+
+constexpr double kRate = 20625;
+const Eigen::Index kN = static_cast<Eigen::Index>(0.5 * kRate);
+
+IntegratorOptions tight(double rtol = 1e-11, double atol = 1e-16) {
+  IntegratorOptions o;
+  o.rtol = rtol;
+  o.atol = atol;
+  return o;
+}
+
+// The raw inverse (no drift suppression): the integrator's error alone.
+Eigen::VectorXd raw_inverse(const QuarterCarParams& p, const Eigen::VectorXd& y,
+                            const IntegratorOptions& o) {
+  InvertOptions io;
+  io.integrator = o;
+  io.highpass = 0;
+  return invert(p, y, kRate, io);
+}
+
+TEST(Accuracy, LinearModelAgainstTheExactCubicResponse) {
+  const QuarterCarParams p = example();
+  const Eigen::VectorXd u = red_profile(kN, kRate);
+  const Eigen::VectorXd y = exact_cubic_response(p, u, kRate);
+  const double e_sim = rel_rms(simulate(p, u, kRate).aba, y);
+  const double e_inv = rel_rms(raw_inverse(p, y, {}), exact_cubic_inverse(p, y, kRate));
+  RecordProperty("simulate", std::to_string(e_sim));
+  RecordProperty("invert", std::to_string(e_inv));
+  EXPECT_LT(e_sim, 5e-4);  // measured 2.8e-4
+  EXPECT_LT(e_inv, 2e-4);  // measured 1.1e-4
+}
+
+// The nonlinear options at the strength of bench/bench_qcar.cpp, with the bounds of the
+// relative RMS error of the ABA (simulate) and of the raw profile (invert), about twice the
+// measured values. The ABA's error is CVODE's relative error of the wheel's position divided by
+// the contact deflection (ABA m_us / k): the Hertz contact's tangent stiffness (1.2e9 N/m against
+// k_us = 1e8) makes that deflection ten times smaller, and the error ten times larger.
+struct Model {
+  const char* name;
+  QuarterCarParams p;
+  double simulate, invert;
+};
+std::vector<Model> nonlinear() {
+  QuarterCarParams h = example(), f = example(), k = example(), all = example();
+  h.c_h = all.c_h = 1e11;
+  f.f_c = all.f_c = 200;
+  k.k_3 = all.k_3 = 1e12;
+  return {{"hertz", h, 5e-3, 2e-4},     // measured 2.8e-3, 9.0e-5
+          {"friction", f, 3e-4, 2e-4},  // 1.3e-4, 8.7e-5
+          {"cubic", k, 8e-4, 3e-5},     // 3.9e-4, 1.2e-5
+          {"all", all, 2e-3, 3e-4}};    // 1.1e-3, 1.3e-4
+}
+
+TEST(Accuracy, NonlinearModelsAgainstATightSolve) {
+  const Eigen::VectorXd u = red_profile(kN, kRate);
+  for (const Model& m : nonlinear()) {
+    const Eigen::VectorXd ref = simulate(m.p, u, kRate, tight()).aba;
+    // The reference has converged: ten times tighter changes it by far less than the bound.
+    const double e_ref = rel_rms(simulate(m.p, u, kRate, tight(1e-12, 1e-17)).aba, ref);
+    const double e_sim = rel_rms(simulate(m.p, u, kRate).aba, ref);
+    const Eigen::VectorXd inv_ref = raw_inverse(m.p, ref, tight());
+    const double e_inv = rel_rms(raw_inverse(m.p, ref, {}), inv_ref);
+    RecordProperty(std::string(m.name) + "_simulate", std::to_string(e_sim));
+    RecordProperty(std::string(m.name) + "_invert", std::to_string(e_inv));
+    EXPECT_LT(e_ref, 1e-6) << m.name;
+    EXPECT_LT(e_sim, m.simulate) << m.name;
+    EXPECT_LT(e_inv, m.invert) << m.name;
+  }
+}
+
+}  // namespace
+}  // namespace rtw::qcar
