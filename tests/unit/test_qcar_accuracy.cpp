@@ -13,7 +13,13 @@ namespace rtw::qcar {
 namespace {
 
 constexpr double kRate = 20625;
-const Eigen::Index kN = static_cast<Eigen::Index>(0.5 * kRate);
+const Eigen::Index kN = static_cast<Eigen::Index>(1.0 * kRate);
+// The error is measured after the first 0.25 s: the start from rest is a large transient of the
+// ABA that would flatter a relative error.
+const Eigen::Index kSkip = static_cast<Eigen::Index>(0.25 * kRate);
+double err(const Eigen::VectorXd& a, const Eigen::VectorXd& ref) {
+  return rel_rms(a.tail(kN - kSkip), ref.tail(kN - kSkip));
+}
 
 IntegratorOptions tight(double rtol = 1e-11, double atol = 1e-16) {
   IntegratorOptions o;
@@ -35,12 +41,12 @@ TEST(Accuracy, LinearModelAgainstTheExactCubicResponse) {
   const QuarterCarParams p = example();
   const Eigen::VectorXd u = red_profile(kN, kRate);
   const Eigen::VectorXd y = exact_cubic_response(p, u, kRate);
-  const double e_sim = rel_rms(simulate(p, u, kRate).aba, y);
-  const double e_inv = rel_rms(raw_inverse(p, y, {}), exact_cubic_inverse(p, y, kRate));
+  const double e_sim = err(simulate(p, u, kRate).aba, y);
+  const double e_inv = err(raw_inverse(p, y, {}), exact_cubic_inverse(p, y, kRate));
   RecordProperty("simulate", std::to_string(e_sim));
   RecordProperty("invert", std::to_string(e_inv));
-  EXPECT_LT(e_sim, 5e-4);  // measured 2.8e-4
-  EXPECT_LT(e_inv, 2e-4);  // measured 1.1e-4
+  EXPECT_LT(e_sim, 3e-4);  // measured 1.5e-4
+  EXPECT_LT(e_inv, 6e-5);  // measured 3.0e-5
 }
 
 // The nonlinear options at the strength of bench/bench_qcar.cpp, with the bounds of the
@@ -69,10 +75,10 @@ TEST(Accuracy, NonlinearModelsAgainstATightSolve) {
   for (const Model& m : nonlinear()) {
     const Eigen::VectorXd ref = simulate(m.p, u, kRate, tight()).aba;
     // The reference has converged: ten times tighter changes it by far less than the bound.
-    const double e_ref = rel_rms(simulate(m.p, u, kRate, tight(1e-12, 1e-17)).aba, ref);
-    const double e_sim = rel_rms(simulate(m.p, u, kRate).aba, ref);
+    const double e_ref = err(simulate(m.p, u, kRate, tight(1e-12, 1e-17)).aba, ref);
+    const double e_sim = err(simulate(m.p, u, kRate).aba, ref);
     const Eigen::VectorXd inv_ref = raw_inverse(m.p, ref, tight());
-    const double e_inv = rel_rms(raw_inverse(m.p, ref, {}), inv_ref);
+    const double e_inv = err(raw_inverse(m.p, ref, {}), inv_ref);
     RecordProperty(std::string(m.name) + "_simulate", std::to_string(e_sim));
     RecordProperty(std::string(m.name) + "_invert", std::to_string(e_inv));
     EXPECT_LT(e_ref, 1e-6) << m.name;

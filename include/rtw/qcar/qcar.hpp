@@ -110,11 +110,14 @@ struct IntegratorOptions {
   Multistep multistep = Multistep::adams;
   LinearSolver solver = LinearSolver::fixed_point;
   Interpolant interpolant = Interpolant::cubic;
-  double rtol = 1e-6;
-  // On positions (m); on velocities times the wheel-on-track mode's angular frequency. The ABA
-  // is the small contact deflection u - x_us times k_us / m_us, so the positions need an
-  // absolute tolerance far below the profile's own size.
-  double atol = 1e-11;
+  // The ABA is the small contact deflection u - x_us times k / m_us, so the wheel's position
+  // needs an error far below the profile's own size: at rtol 1e-6, atol 1e-11 the Hertz
+  // contact's ABA was 2.5 % off (its deflection is ten times smaller than the LTI model's); these
+  // keep it within 0.3 % and the other models within 0.1 % (tests/unit/test_qcar_accuracy.cpp),
+  // for 1.4-1.8 times the steps.
+  double rtol = 1e-7;
+  // On positions (m); on velocities times the wheel-on-track mode's angular frequency.
+  double atol = 1e-12;
   long max_steps = 100000;  // per output sample
 };
 
