@@ -40,10 +40,14 @@ q::QuarterCarParams model(int m) {
 
 // The methods: CVODE's defaults (Adams, fixed-point iteration), the exact discretisation (LTI
 // only), and the alternatives of CVODE's multistep method, iteration and tolerance.
-enum Variant { defaults, exact, bdf_dense, bdf_band, adams_dense, rtol_7, rtol_5 };
-const char* const kVariantNames[] = {
-    "cvode",           "exact",          "cvode_bdf_dense", "cvode_bdf_band", "cvode_adams_dense",
-    "cvode_rtol_1e-7", "cvode_rtol_1e-5"};
+enum Variant { defaults, exact, bdf_dense, bdf_band, adams_dense, loose, tight_tol };
+const char* const kVariantNames[] = {"cvode",
+                                     "exact",
+                                     "cvode_bdf_dense",
+                                     "cvode_bdf_band",
+                                     "cvode_adams_dense",
+                                     "cvode_rtol_1e-6_atol_1e-11",
+                                     "cvode_rtol_1e-8_atol_1e-13"};
 
 q::IntegratorOptions options(int v) {
   q::IntegratorOptions o;
@@ -51,8 +55,8 @@ q::IntegratorOptions options(int v) {
   if (v == bdf_dense || v == bdf_band) o.multistep = q::Multistep::bdf;
   if (v == bdf_dense || v == adams_dense) o.solver = q::LinearSolver::dense;
   if (v == bdf_band) o.solver = q::LinearSolver::band;
-  if (v == rtol_7) o.rtol = 1e-7;
-  if (v == rtol_5) o.rtol = 1e-5;
+  if (v == loose) o.rtol = 1e-6, o.atol = 1e-11;  // the defaults before (2.5 % on the Hertz ABA)
+  if (v == tight_tol) o.rtol = 1e-8, o.atol = 1e-13;
   return o;
 }
 
@@ -156,7 +160,7 @@ void methods(benchmark::internal::Benchmark* b) {
 void alternatives(benchmark::internal::Benchmark* b) {
   b->ArgNames({"model", "method"});
   for (int m : {int{linear}, int{hertz}})
-    for (int v = bdf_dense; v <= rtol_5; ++v) b->Args({m, v});
+    for (int v = bdf_dense; v <= tight_tol; ++v) b->Args({m, v});
 }
 
 BENCHMARK(Simulate)->Apply(methods)->Unit(benchmark::kMillisecond);
