@@ -110,11 +110,14 @@ struct IntegratorOptions {
   Multistep multistep = Multistep::adams;
   LinearSolver solver = LinearSolver::fixed_point;
   Interpolant interpolant = Interpolant::cubic;
-  double rtol = 1e-6;
-  // On positions (m); on velocities times the wheel-on-track mode's angular frequency. The ABA
-  // is the small contact deflection u - x_us times k_us / m_us, so the positions need an
-  // absolute tolerance far below the profile's own size.
-  double atol = 1e-11;
+  // The ABA is the small contact deflection u - x_us times k / m_us, so the wheel's position
+  // needs an error far below the profile's own size: at rtol 1e-6, atol 1e-11 the Hertz
+  // contact's ABA was 2.5 % off (its deflection is ten times smaller than the LTI model's); these
+  // keep it within 0.3 % and the other models within 0.1 % (tests/unit/test_qcar_accuracy.cpp),
+  // for 1.4-1.8 times the steps.
+  double rtol = 1e-7;
+  // On positions (m); on velocities times the wheel-on-track mode's angular frequency.
+  double atol = 1e-12;
   long max_steps = 100000;  // per output sample
 };
 
@@ -176,6 +179,9 @@ std::unique_ptr<stage::Kernel> simulate_kernel(const QuarterCarParams& p, double
 // plus the ZeroPhaseFilter's blocks; `threads` for its blocks (0 one per core).
 std::unique_ptr<stage::Kernel> invert_kernel(const QuarterCarParams& p, double rate,
                                              const InvertOptions& opt, int threads = 0);
+// CVODE's internal steps so far in a kernel of simulate_kernel or invert_kernel (0 with --method
+// exact): steps per sample are the integrator's cost.
+long integrator_steps(const stage::Kernel& k);
 // drift_kernel: suppress_drift streamed (rtw-filter's ZeroPhaseFilter); equal to it to ~1e-12.
 std::unique_ptr<stage::Kernel> drift_kernel(double rate, double cutoff, int threads = 0);
 
