@@ -5,8 +5,10 @@
 # time, and / CPU time, user + system) and its peak resident memory (GNU time's %M).
 # INPUT: a time-domain recording with aba_left, aba_right and position at 20 625 Hz (e.g.
 # rtw-synth's long journey); default: one hour made by tools/dev/long_recording.py. Not timed:
-# rtw-align (no reference for the generated recording), rtw-defects, rtw-roughness.
-# Usage: bench/pipeline.sh [BUILD_DIR] [INPUT]     (temporary files in $TMPDIR, about 6 GB)
+# rtw-align without references, rtw-defects, rtw-roughness.
+# REFERENCE...: the surveyed segments' trolley references (rtw-synth --line: DIR/reference_*.rtw);
+# with them rtw-align is timed too, on the pre-processed recording.
+# Usage: bench/pipeline.sh [BUILD_DIR] [INPUT [REFERENCE...]]   (temporary files in $TMPDIR, 6 GB)
 set -euo pipefail
 src=$(cd "$(dirname "$0")/.." && pwd)
 bin=$(cd "${1:-build}/tools" && pwd)
@@ -14,6 +16,8 @@ export PATH="$bin:$PATH"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 input=${2:-}
+references=()
+for r in "${@:3}"; do references+=(--reference "$r"); done
 if [ -z "$input" ]; then
   input=$tmp/journey.rtw
   python3 "$src/tools/dev/long_recording.py" 3600 20625 "$input"
@@ -40,6 +44,10 @@ stage 'rtw-filter --bandpass 1 1000' "$tmp/f.rtw" \
   rtw-filter --bandpass 1 1000 --channel aba_left --channel aba_right -i "$input"
 stage 'rtw-resample --rate 2667' "$tmp/p.rtw" rtw-resample --rate 2667 -i "$tmp/f.rtw"
 rm "$tmp/f.rtw"
+if [ ${#references[@]} -gt 0 ]; then
+  stage "rtw-align ($(($# - 2)) segments)" /dev/null \
+    rtw-align "${references[@]}" --bandpass 1 1000 --sleepers 0.6 --report "$tmp/align.json" -i "$tmp/p.rtw"
+fi
 stage 'rtw-resample --to-space' "$tmp/s.rtw" rtw-resample --to-space --position position -i "$input"
 stage 'rtw-resample --to-time (20 625 Hz)' /dev/null \
   rtw-resample --to-time --position position --reference "$input" --fill 0 -i "$tmp/s.rtw"
