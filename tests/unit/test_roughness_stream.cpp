@@ -62,7 +62,8 @@ void expect_same(const RoughnessSpectrum& a, const RoughnessSpectrum& b, const s
     EXPECT_EQ(a.sections[k].start, b.sections[k].start) << what << " " << k;
     for (Eigen::Index i = 0; i < a.sections[k].level.size(); ++i) {
       const double u = a.sections[k].level[i], v = b.sections[k].level[i];
-      EXPECT_TRUE(u == v || (std::isnan(u) && std::isnan(v))) << what << " " << k << " " << i << " " << u << " " << v;
+      EXPECT_TRUE(u == v || (std::isnan(u) && std::isnan(v)))
+          << what << " " << k << " " << i << " " << u << " " << v;
     }
   }
   for (Eigen::Index i = 0; i < a.all.size(); ++i)
