@@ -30,7 +30,7 @@ test-sanitize: test-deps
 	  -DRTW_BUILD_BENCHMARKS=OFF -DCMAKE_CXX_FLAGS=-O1
 	cmake --build $(BUILD)-sanitize -j $(JOBS)
 	cd $(BUILD)-sanitize && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
-	  ctest --output-on-failure -j $(JOBS) -LE "slow|install"
+	  ctest --output-on-failure -j $(JOBS) -LE "slow|install|memory"
 
 fuzz: test-deps
 	scripts/fuzz $(BUILD)-fuzz

@@ -45,6 +45,7 @@ rtw_add_program_test(python_stream)
 rtw_add_unit_test(test_dsp unit/test_dsp.cpp)
 rtw_add_program_test(align)
 rtw_add_program_test(align_segments)
+set_tests_properties(program.align_segments PROPERTIES LABELS memory)
 rtw_add_program_test(filter)
 rtw_add_program_test(resample)
 rtw_add_program_test(integrate)
@@ -90,3 +91,6 @@ rtw_add_unit_test(test_condition unit/test_condition.cpp unit/test_roughness_str
 rtw_add_program_test(defects)
 rtw_add_program_test(roughness)
 rtw_add_program_test(roughness_memory)
+# Peak-memory ratios mean nothing under AddressSanitizer (its quarantine holds freed blocks):
+# label `memory` keeps these out of `make test-sanitize`; their logic has unit tests there.
+set_tests_properties(program.roughness_memory PROPERTIES LABELS memory)
