@@ -46,9 +46,10 @@ Response fit_streams(const FitOptions& o, const std::string& history) {
   std::optional<CrossSpectra> spectra;
   Response shape;
   for (const auto& path : o.train) {
-    const Signal s = read_signal(path);
+    Input in(path);
+    StreamReader reader(in);
     with_source(path, [&] {
-      const Header& h = s.header;
+      const Header& h = reader.header();
       const int x = h.channel_index(o.input), y = h.channel_index(o.target);
       if (!spectra) {
         WelchOptions w;
@@ -66,7 +67,10 @@ Response fit_streams(const FitOptions& o, const std::string& history) {
         if (h.units()[x] != shape.input_unit || h.units()[y] != shape.target_unit)
           throw DataError("units differ from the first training stream's");
       }
-      spectra->add(s.frames.col(x), s.frames.col(y));
+      // Block by block: memory is a segment and a block, whatever the stream's length.
+      Frames block;
+      while (reader.read(block) > 0) spectra->push(block.col(x), block.col(y));
+      spectra->end_signal();
     });
   }
   Regularisation r = o.regularisation;

@@ -52,23 +52,48 @@ CrossSpectra::CrossSpectra(WelchOptions o, double rate) : o_(o), rate_(rate) {
 
 void CrossSpectra::add(const Eigen::Ref<const Eigen::VectorXd>& x,
                        const Eigen::Ref<const Eigen::VectorXd>& y) {
+  push(x, y);
+  end_signal();
+}
+
+void CrossSpectra::add_segment(const double* x, const double* y) {
+  // detrend="constant": each segment loses its mean before the window. (The copies are fresh,
+  // aligned vectors, so the sums are the same whichever block a segment came from.)
+  const Eigen::Index n = o_.segment;
+  Eigen::VectorXd a = Eigen::Map<const Eigen::VectorXd>(x, n),
+                  b = Eigen::Map<const Eigen::VectorXd>(y, n);
+  a = (a.array() - a.mean()) * window_.array();
+  b = (b.array() - b.mean()) * window_.array();
+  const Eigen::VectorXcd fa = rfft(a), fb = rfft(b);
+  sxx_ += fa.cwiseAbs2();
+  syy_ += fb.cwiseAbs2();
+  sxy_ += (fa.conjugate().array() * fb.array()).matrix();
+  ++segments_;
+}
+
+void CrossSpectra::push(const Eigen::Ref<const Eigen::VectorXd>& x,
+                        const Eigen::Ref<const Eigen::VectorXd>& y) {
   if (x.size() != y.size()) throw DataError("input and target differ in length");
-  const Eigen::Index n = o_.segment, step = o_.segment - o_.overlap;
-  if (x.size() < n)
-    throw DataError("the signal (" + std::to_string(x.size()) +
-                    " samples) is shorter than one segment (" + std::to_string(n) + ")");
-  const Eigen::Index count = (x.size() - o_.overlap) / step;
-  for (Eigen::Index s = 0; s < count; ++s) {
-    // detrend="constant": each segment loses its mean before the window.
-    Eigen::VectorXd a = x.segment(s * step, n), b = y.segment(s * step, n);
-    a = (a.array() - a.mean()) * window_.array();
-    b = (b.array() - b.mean()) * window_.array();
-    const Eigen::VectorXcd fa = rfft(a), fb = rfft(b);
-    sxx_ += fa.cwiseAbs2();
-    syy_ += fb.cwiseAbs2();
-    sxy_ += (fa.conjugate().array() * fb.array()).matrix();
-  }
-  segments_ += count;
+  const auto n = static_cast<std::size_t>(o_.segment);
+  const auto step = static_cast<std::size_t>(o_.segment - o_.overlap);
+  pending_x_.insert(pending_x_.end(), x.data(), x.data() + x.size());
+  pending_y_.insert(pending_y_.end(), y.data(), y.data() + y.size());
+  length_ += x.size();
+  std::size_t at = 0;  // segments start every `step` samples from the pair's first
+  for (; at + n <= pending_x_.size(); at += step) add_segment(&pending_x_[at], &pending_y_[at]);
+  at = std::min(at, pending_x_.size());
+  pending_x_.erase(pending_x_.begin(), pending_x_.begin() + static_cast<std::ptrdiff_t>(at));
+  pending_y_.erase(pending_y_.begin(), pending_y_.begin() + static_cast<std::ptrdiff_t>(at));
+}
+
+void CrossSpectra::end_signal() {
+  const Eigen::Index length = length_;
+  pending_x_.clear();
+  pending_y_.clear();
+  length_ = 0;
+  if (length < o_.segment)
+    throw DataError("the signal (" + std::to_string(length) +
+                    " samples) is shorter than one segment (" + std::to_string(o_.segment) + ")");
 }
 
 namespace {

@@ -34,7 +34,8 @@ for len in 2 10; do
   peak info $len rtw-info j.rtw
   rm j.rtw
   gen $((len * 60)) 2667 p.rtw
-  [ $len = 2 ] && check rtw-wiener fit --train p.rtw --input aba_left --target aba_right -o w.resp
+  peak wiener_fit $len rtw-wiener fit --train p.rtw --input aba_left --target aba_right -o w$len.resp
+  [ $len = 2 ] && mv w2.resp w.resp
   check rtw-resample --to-space --position position -i p.rtw -o s.rtw
   peak to_time $len rtw-resample --to-time --position position --reference p.rtw --fill 0 -i s.rtw
   check rtw-integrate --times 2 --channel aba_left --name profile -i p.rtw -o e.rtw
@@ -59,7 +60,7 @@ done
 
 bad=""
 for name in filter resample_rate to_space to_time integrate qcar_invert qcar_simulate \
-  wiener_apply cnn compare info convert; do
+  wiener_fit wiener_apply cnn compare info convert; do
   case $name in
     filter) a=10 b=20 ;;
     integrate | qcar_invert) a=20 b=40 ;;

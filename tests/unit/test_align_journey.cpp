@@ -7,6 +7,7 @@
 #include <memory>
 #include <random>
 
+#include "drift_laws.hpp"
 #include "rtw/align/align.hpp"
 #include "rtw/error.hpp"
 #include "sine_rail.hpp"
@@ -24,13 +25,10 @@ struct Journey {
   std::vector<double> true_position;
 };
 
-// The reported position's error at true position x, distance s travelled.
-using Drift = std::function<double(double x, double s)>;
-
 // A journey at about `speed` m/s over [x0, x0 +- length], with a slow speed fluctuation, whose
 // reported position is the true one plus `shift` plus `drift`.
 Journey make_journey(double shift, bool decreasing, double noise, unsigned seed,
-                     const Drift& drift = nullptr, double length = 50) {
+                     const test::DriftLaw& drift = nullptr, double length = 50) {
   Rail left(seed), right(seed + 100);
   const double rate = 2667, speed = 4.7, x0 = 150;
   const double duration = length / speed;
@@ -51,7 +49,7 @@ Journey make_journey(double shift, bool decreasing, double noise, unsigned seed,
     int c = 0;
     for (const Rail* r : {&left, &right})
       j.aba.frames(i, c++) = r->height(x, 2) * v * v + r->height(x, 1) * acc + noise * g(rng);
-    j.aba.frames(i, 2) = x + shift + (drift ? drift(x, std::abs(x - x0)) : 0.0);
+    j.aba.frames(i, 2) = x + shift + (drift ? drift(std::abs(x - x0)) : 0.0);
   }
   const double ref_start = 10.0007, spacing = 0.002;  // the trolley's grid is off the k*h grid
   const auto m = static_cast<Eigen::Index>(400 / spacing);
@@ -129,43 +127,12 @@ Residual residual(const Journey& j, const Signal& out, const AlignReport& r) {
   return {std::sqrt(sum / static_cast<double>(out.frames.rows())), worst};
 }
 
-struct DriftCase {
-  const char* name;
-  Drift drift;
-  double rms_bound, max_bound;  // m
-};
-
-// A random walk of the position error: steps of 1 cm per metre, interpolated linearly.
-Drift random_walk(unsigned seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> g(0, 0.01);
-  auto nodes = std::make_shared<std::vector<double>>(1, 0.0);
-  for (int i = 0; i < 200; ++i) nodes->push_back(nodes->back() + g(rng));
-  return [nodes](double, double s) {
-    const auto k = std::min<std::size_t>(static_cast<std::size_t>(s), nodes->size() - 2);
-    const double f = s - static_cast<double>(k);
-    return (1 - f) * (*nodes)[k] + f * (*nodes)[k + 1];
-  };
-}
-
-const DriftCase kDrifts[] = {
-    {"scale", [](double, double s) { return 0.005 * s; }, 0.006, 0.02},
-    {"sine", [](double, double s) { return 0.2 * std::sin(2 * M_PI * s / 50); }, 0.02, 0.05},
-    {"walk", random_walk(11), 0.012, 0.06},
-    {"mix",
-     [](double x, double s) {
-       static const Drift walk = random_walk(12);
-       return 0.005 * s + 0.1 * std::sin(2 * M_PI * s / 60) + walk(x, s);
-     },
-     0.015, 0.05},
-};
-
 class KnownDrift : public ::testing::TestWithParam<std::tuple<int, bool>> {};
 
 TEST_P(KnownDrift, FollowedWithinTheStatedBoundsWhereRigidCannot) {
   const auto [index, decreasing] = GetParam();
-  const DriftCase& c = kDrifts[index];
-  Journey j = make_journey(1.3, decreasing, 0.5, 20 + static_cast<unsigned>(index), c.drift, 80);
+  const test::DriftCase& c = test::drift_cases()[static_cast<std::size_t>(index)];
+  Journey j = make_journey(1.3, decreasing, 0.5, 20 + static_cast<unsigned>(index), c.error, 80);
   AlignReport drift_report, rigid_report;
   Signal drift_out = align(j.aba, "aba", j.reference, "ref", {}, drift_report);
   Signal rigid_out = align(j.aba, "aba", j.reference, "ref", {.rigid = true}, rigid_report);

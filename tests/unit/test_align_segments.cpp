@@ -8,6 +8,7 @@
 #include <memory>
 #include <random>
 
+#include "drift_laws.hpp"
 #include "rtw/align/align.hpp"
 #include "rtw/error.hpp"
 #include "sine_rail.hpp"
@@ -17,33 +18,22 @@ namespace rtw::align {
 namespace {
 
 // A surveyed segment [lo, hi] of the line and the position error the vehicle reports over it,
-// as a function of the distance s from lo (the drift cases of test_align_journey.cpp).
+// as a function of the distance s from lo (the drift cases of drift_laws.hpp).
 struct Surveyed {
   double lo, hi;
   std::function<double(double s)> error;
-  double rms_bound, max_bound;  // m: the bounds test_align_journey.cpp's KnownDrift asserts
+  double rms_bound, max_bound;  // m: the drift case's bounds
 };
-
-// A random walk of the position error: steps of 1 cm per metre, interpolated linearly.
-std::function<double(double)> random_walk(unsigned seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> g(0, 0.01);
-  auto nodes = std::make_shared<std::vector<double>>(1, 0.0);
-  for (int i = 0; i < 200; ++i) nodes->push_back(nodes->back() + g(rng));
-  return [nodes](double s) {
-    s = std::clamp(s, 0.0, static_cast<double>(nodes->size() - 1));
-    const auto k = std::min<std::size_t>(static_cast<std::size_t>(s), nodes->size() - 2);
-    const double f = s - static_cast<double>(k);
-    return (1 - f) * (*nodes)[k] + f * (*nodes)[k + 1];
-  };
-}
 
 // Three segments of 80 m along a 1.2 km line, each with its own shift and drift; a fourth
 // reference lies beyond the line's end.
 std::vector<Surveyed> segments() {
-  return {{150, 230, [](double s) { return 1.3 + 0.005 * s; }, 0.006, 0.02},
-          {520, 600, [](double s) { return -0.8 + 0.2 * std::sin(2 * M_PI * s / 50); }, 0.02, 0.05},
-          {900, 980, [w = random_walk(11)](double s) { return 2.1 + w(s); }, 0.012, 0.06}};
+  const auto& c = test::drift_cases();
+  auto seg = [](double lo, const test::DriftCase& d, double shift) {
+    return Surveyed{lo, lo + 80, [e = d.error, shift](double s) { return shift + e(s); },
+                    d.rms_bound, d.max_bound};
+  };
+  return {seg(150, c[0], 1.3), seg(520, c[1], -0.8), seg(900, c[2], 2.1)};
 }
 
 // The reported position's error at true position x: each segment's error over its segment and

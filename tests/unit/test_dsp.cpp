@@ -277,20 +277,28 @@ TEST(DspIntegrate, Units) {
   EXPECT_EQ(integrated_unit("1/m", "m"), "1");
 }
 
+// The positions of a "space" golden case (tools/dev/make_golden_dsp.py draws the same law):
+// w[2] samples at w[3] Hz, w[4] m/s with a 0.3 m sway, decreasing from 200 m if w[6] is 1.
+VectorXd golden_positions(const std::vector<std::string>& w) {
+  const Index n = std::stol(w[2]);
+  const double rate = std::stod(w[3]), v = std::stod(w[4]);
+  const bool decreasing = w[6] == "1";
+  VectorXd p(n);
+  for (Index i = 0; i < n; ++i) {
+    const double t = static_cast<double>(i) / rate;
+    p(i) = decreasing ? 200.0 - (v * t + 0.3 * std::sin(0.7 * t))
+                      : 100.0 + v * t + 0.3 * std::sin(0.7 * t);
+  }
+  return p;
+}
+
 TEST(DspDomain, ToSpaceMatchesNumpyInterpAndCubicSpline) {
   auto cs = cases("space");
   ASSERT_GE(cs.size(), 4u);
   for (const auto& w : cs) {
     SCOPED_TRACE(w[1] + " decreasing " + w[6]);
-    const Index n = std::stol(w[2]);
-    const double rate = std::stod(w[3]), v = std::stod(w[4]);
-    const bool decreasing = w[6] == "1";
-    VectorXd p(n);
-    for (Index i = 0; i < n; ++i) {
-      const double t = static_cast<double>(i) / rate;
-      p(i) = decreasing ? 200.0 - (v * t + 0.3 * std::sin(0.7 * t))
-                        : 100.0 + v * t + 0.3 * std::sin(0.7 * t);
-    }
+    const VectorXd p = golden_positions(w);
+    const Index n = p.size();
     const VectorXd x = splitmix(std::stoull(w[7]), n);
     ToSpaceOptions o;
     o.spacing = std::stod(w[5]);
@@ -356,15 +364,9 @@ TEST(DspDomain, StreamedToSpaceEqualsWholeSignalForAnyBlock) {
   auto cs = cases("space");
   ASSERT_GE(cs.size(), 4u);
   for (const auto& w : cs) {
-    const Index n = std::stol(w[2]);
-    const double rate = std::stod(w[3]), v = std::stod(w[4]);
-    const bool decreasing = w[6] == "1";
-    VectorXd p(n);
-    for (Index i = 0; i < n; ++i) {
-      const double t = static_cast<double>(i) / rate;
-      p(i) = decreasing ? 200.0 - (v * t + 0.3 * std::sin(0.7 * t))
-                        : 100.0 + v * t + 0.3 * std::sin(0.7 * t);
-    }
+    const VectorXd p = golden_positions(w);
+    const Index n = p.size();
+    const double rate = std::stod(w[3]);
     Eigen::MatrixXd x(n, 2);
     x.col(0) = splitmix(std::stoull(w[7]), n);
     x.col(1) = -2 * x.col(0);

@@ -89,6 +89,47 @@ TEST(Wiener, NoiseFreeFirIsRecovered) {
   }
 }
 
+// rtw-wiener fit streams: the pairs pushed block by block give the spectra of add() on the
+// whole signals (which tests/programs/wiener.sh holds to SciPy's csd) bit for bit, for any
+// block size, with the segments of each pair counted here and none spanning two pairs; a pair
+// shorter than a segment is refused at its end.
+TEST(Wiener, StreamedSpectraEqualTheWholeSignalsSegmentsInAnyBlocks) {
+  const int n = 256, overlap = 96, step = n - overlap;
+  const Eigen::VectorXd x1 = normal(5000, 11), y1 = fir(kSystem, x1), x2 = normal(777, 12),
+                        y2 = normal(777, 13);
+  w::CrossSpectra want({n, overlap}, 100);
+  long segments = 0;
+  for (const auto* p : {&x1, &x2})
+    for (Eigen::Index at = 0; at + n <= p->size(); at += step) ++segments;
+  ASSERT_EQ(segments, (5000 - overlap) / step + (777 - overlap) / step);
+  want.add(x1, y1);
+  want.add(x2, y2);
+  ASSERT_EQ(want.segments(), segments);
+  for (Eigen::Index block : {1, 7, 160, 1000, 5000}) {
+    w::CrossSpectra s({n, overlap}, 100);
+    for (const auto& [x, y] : {std::pair{&x1, &y1}, std::pair{&x2, &y2}}) {
+      for (Eigen::Index i = 0; i < x->size(); i += block) {
+        const Eigen::Index k = std::min(block, x->size() - i);
+        s.push(x->segment(i, k), y->segment(i, k));
+      }
+      s.end_signal();
+    }
+    EXPECT_EQ(s.segments(), segments) << block;
+    EXPECT_EQ((s.sxx() - want.sxx()).cwiseAbs().maxCoeff(), 0.0) << block;
+    EXPECT_EQ((s.syy() - want.syy()).cwiseAbs().maxCoeff(), 0.0) << block;
+    EXPECT_EQ((s.sxy() - want.sxy()).cwiseAbs().maxCoeff(), 0.0) << block;
+  }
+  // The segments are those of each whole signal: one pair split in two is a different sum.
+  w::CrossSpectra whole({n, overlap}, 100), split({n, overlap}, 100);
+  whole.add(x1, y1);
+  split.add(x1.head(2500), y1.head(2500));
+  split.add(x1.tail(2500), y1.tail(2500));
+  EXPECT_GT((split.sxx() - whole.sxx()).cwiseAbs().maxCoeff(), 0.0);
+  w::CrossSpectra s({n, overlap}, 100);
+  s.push(x1.head(200), y1.head(200));
+  EXPECT_THROW(s.end_signal(), rtw::DataError);
+}
+
 TEST(Wiener, OverlapSaveEqualsDirectSumInAnyBlocks) {
   const Eigen::VectorXd taps = normal(300, 7);
   const int lead = 150;

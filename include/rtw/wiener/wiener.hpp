@@ -28,6 +28,11 @@ class CrossSpectra {
   explicit CrossSpectra(WelchOptions o, double rate);
   // Adds the segments of one pair of equally long signals (DataError if shorter than a segment).
   void add(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& y);
+  // The same, block by block: push the pair's samples as they come, then end_signal(). The
+  // spectra are add()'s bit for bit; memory is one segment and a block, whatever the length.
+  void push(const Eigen::Ref<const Eigen::VectorXd>& x,
+            const Eigen::Ref<const Eigen::VectorXd>& y);
+  void end_signal();
   int bins() const { return o_.segment / 2 + 1; }
   long segments() const { return segments_; }
   double rate() const { return rate_; }
@@ -43,6 +48,10 @@ class CrossSpectra {
   Eigen::VectorXd window_, sxx_, syy_;
   Eigen::VectorXcd sxy_;
   long segments_ = 0;
+  void add_segment(const double* x, const double* y);
+  // The samples of the current pair not yet past every segment that needs them.
+  std::vector<double> pending_x_, pending_y_;
+  Eigen::Index length_ = 0;  // samples of the current pair so far
 };
 
 // How the response is regularised where the coherence is low.
