@@ -41,6 +41,8 @@ rtw_add_unit_test(test_align unit/test_align.cpp unit/test_align_journey.cpp
                   unit/test_align_response.cpp unit/test_align_segments.cpp)
 rtw_add_unit_test(test_plot unit/test_plot.cpp)
 rtw_add_program_test(plot)
+rtw_add_program_test(plot_memory)
+set_tests_properties(program.plot_memory PROPERTIES LABELS memory)
 rtw_add_program_test(python_stream)
 rtw_add_unit_test(test_dsp unit/test_dsp.cpp)
 rtw_add_program_test(align)

@@ -11,7 +11,8 @@ const char* kUsage =
     "Draws each SERIES, FILE:CHANNEL[:label] (FILE - is standard input, read once for all\n"
     "its series), as a line over time (s) or distance (m); profiles\n"
     "(unit m) are shown in mm. --panel starts a new panel below, sharing the x axis. Long\n"
-    "signals are drawn as their min/max envelope per pixel column, so short defects show.\n"
+    "signals are drawn as their min/max envelope per pixel column, so short defects show;\n"
+    "they are reduced to it as they are read, so memory does not grow with their length.\n"
     "With --xy each SERIES is FILE.csv:XCOLUMN:YCOLUMN[:label], points joined in row order\n"
     "(spectra: --xy --log-x --reverse-x for wavelengths, long ones on the left).\n";
 
@@ -74,7 +75,7 @@ int main(int argc, char** argv) {
         traces.back().unit = o.y_label;
       }
     else
-      traces = rtw::plot::load_traces(specs);
+      traces = rtw::plot::reduce_traces(specs, rtw::plot::plot_columns(o.width), o.range);
     for (std::size_t i = 0; i < traces.size(); ++i) {
       if (std::find(o.panel_starts.begin(), o.panel_starts.end(), i) != o.panel_starts.end() &&
           !figure.panels.back().empty())

@@ -3,7 +3,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <limits>
+#include <memory>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -257,6 +259,99 @@ std::vector<Trace> load_traces(const std::vector<SeriesSpec>& specs) {
   return traces;
 }
 
+int plot_columns(int width) {
+  return width - kLeft - kRight;
+}
+
+std::vector<Trace> reduce_traces(const std::vector<SeriesSpec>& specs, int columns,
+                                 const std::optional<std::pair<double, double>>& range) {
+  // Every file opened and its header read first: its series, and the span of its samples if
+  // that is known before they are read (a regular file: its size less the header).
+  struct Source {
+    std::unique_ptr<Input> in;
+    std::unique_ptr<StreamReader> reader;
+    std::vector<std::size_t> series;
+    std::vector<int> channel;
+    std::optional<std::int64_t> frames;  // from the file's size
+  };
+  std::vector<Source> sources;
+  std::vector<std::size_t> source_of(specs.size());
+  for (std::size_t k = 0; k < specs.size(); ++k) {
+    std::size_t s = 0;
+    while (s < sources.size() && specs[sources[s].series[0]].file != specs[k].file) ++s;
+    if (s == sources.size()) {
+      Source src;
+      src.in = std::make_unique<Input>(specs[k].file);
+      src.reader = std::make_unique<StreamReader>(*src.in);
+      std::error_code ec;
+      const std::filesystem::path path(specs[k].file);
+      if (specs[k].file != "-" && std::filesystem::is_regular_file(path, ec)) {
+        const auto bytes = std::filesystem::file_size(path, ec);
+        const auto frame = src.reader->header().frame_bytes();
+        if (!ec && bytes >= src.in->offset() && (bytes - src.in->offset()) % frame == 0)
+          src.frames = static_cast<std::int64_t>((bytes - src.in->offset()) / frame);
+      }
+      sources.push_back(std::move(src));
+    }
+    Source& src = sources[s];
+    src.series.push_back(k);
+    src.channel.push_back(with_source(
+        src.in->name(), [&] { return src.reader->header().channel_index(specs[k].channel); }));
+    source_of[k] = s;
+  }
+  // The x axis as x_span() will find it from the traces, if it is known now.
+  std::optional<std::pair<double, double>> axis = range;
+  if (!axis && std::all_of(sources.begin(), sources.end(), [](auto& s) { return s.frames; })) {
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (const auto& src : sources) {
+      const Header& h = src.reader->header();
+      if (*src.frames == 0) throw DataError(src.in->name(), "no samples");
+      lo = std::min(lo, h.start());
+      hi = std::max(hi, h.start() + static_cast<double>(*src.frames) / h.rate());
+    }
+    if (hi > lo) axis = {{lo, hi}};
+  }
+  const bool from_sizes = axis && !range;
+  std::vector<Trace> traces(specs.size());
+  for (auto& src : sources) {
+    const Header& h = src.reader->header();
+    std::vector<Reducer> reducers;
+    for (std::size_t m = 0; m < src.series.size(); ++m)
+      reducers.push_back(
+          axis ? Reducer::on_columns(axis->first, axis->second, columns, h.start(), h.rate())
+               : Reducer::on_grid(static_cast<std::size_t>(kGridPerColumn) * columns));
+    Frames block;
+    while (Eigen::Index n = src.reader->read(block))
+      for (std::size_t m = 0; m < src.series.size(); ++m) {
+        Reducer& r = reducers[m];
+        const int c = src.channel[m];
+        for (Eigen::Index i = 0; i < n; ++i) r.push(block(i, c));
+      }
+    if (src.reader->frames_read() == 0) throw DataError(src.in->name(), "no samples");
+    if (from_sizes && src.reader->frames_read() != *src.frames)
+      throw DataError(src.in->name(), "changed while it was read");
+    for (std::size_t m = 0; m < src.series.size(); ++m) {
+      Bins b = reducers[m].take();
+      auto [unit, factor] = display_unit(h.units()[src.channel[m]]);
+      // Shown in mm only where that stays finite (finite data are drawn finite).
+      if (b.peak * factor > std::numeric_limits<double>::max()) {
+        unit = h.units()[src.channel[m]];
+        factor = 1;
+      }
+      // x -> x * factor keeps the order of doubles: the bins of the scaled samples.
+      for (std::size_t k = 0; k < b.size(); ++k) b.lo[k] *= factor, b.hi[k] *= factor;
+      Trace& t = traces[src.series[m]];
+      t.bins = std::move(b);
+      t.start = h.start();
+      t.rate = h.rate();
+      t.domain = h.domain();
+      t.label = specs[src.series[m]].label;
+      t.unit = unit;
+    }
+  }
+  return traces;
+}
+
 Trace load_xy_trace(const std::string& spec) {
   std::vector<std::string> part;
   for (std::size_t a = 0;;) {
@@ -286,23 +381,109 @@ Trace load_xy_trace(const std::string& spec) {
   return t;
 }
 
+namespace {
+
+// v into the envelope [lo, hi]: NaN (empty) takes v, otherwise a NaN v changes nothing.
+void widen(double& lo, double& hi, double v_lo, double v_hi) {
+  if (std::isnan(lo))
+    lo = v_lo, hi = v_hi;
+  else
+    lo = std::min(lo, v_lo), hi = std::max(hi, v_hi);
+}
+
+// The first sample index at or after x0 (within 1e-9 of a sample), as envelope() visits them.
+std::int64_t first_index(double x0, double start, double rate) {
+  return static_cast<std::int64_t>(std::max(0.0, std::ceil((x0 - start) * rate - 1e-9)));
+}
+
+}  // namespace
+
 Envelope envelope(const Trace& t, double x0, double x1, int columns) {
   Envelope e{std::vector<double>(columns, kNaN), std::vector<double>(columns, kNaN)};
   const double per_column = (x1 - x0) / columns;
   // Only the samples inside [x0, x1) are visited.
-  auto first = static_cast<Eigen::Index>(std::max(0.0, std::ceil((x0 - t.start) * t.rate - 1e-9)));
+  const std::int64_t first = first_index(x0, t.start, t.rate);
+  auto x_of = [&](std::int64_t i) { return t.start + static_cast<double>(i) / t.rate; };
+  if (t.bins) {
+    const Bins& b = *t.bins;
+    for (std::size_t k = 0; k < b.size(); ++k) {
+      if (b.last[k] < first) continue;
+      const double xa = x_of(std::max(first, b.first[k])), xb = x_of(b.last[k]);
+      if (xa >= x1) break;
+      const int cb = xb >= x1 ? columns - 1 : static_cast<int>((xb - x0) / per_column);
+      if (cb < 0) continue;
+      const int ca = std::max(0, std::min(columns - 1, static_cast<int>((xa - x0) / per_column)));
+      for (int c = ca; c <= std::min(columns - 1, cb); ++c)
+        widen(e.lo[c], e.hi[c], b.lo[k], b.hi[k]);
+    }
+    return e;
+  }
   for (Eigen::Index i = first; i < t.y.size(); ++i) {
-    const double x = t.start + static_cast<double>(i) / t.rate;
+    const double x = x_of(i);
     if (x >= x1) break;
     const int c = std::min(columns - 1, static_cast<int>((x - x0) / per_column));
     if (c < 0) continue;
-    const double v = t.y[i];
-    if (std::isnan(e.lo[c]))
-      e.lo[c] = e.hi[c] = v;
-    else
-      e.lo[c] = std::min(e.lo[c], v), e.hi[c] = std::max(e.hi[c], v);
+    widen(e.lo[c], e.hi[c], t.y[i], t.y[i]);
   }
   return e;
+}
+
+Reducer Reducer::on_columns(double x0, double x1, int columns, double start, double rate) {
+  Reducer r;
+  r.columns_ = true;
+  r.x0_ = x0, r.x1_ = x1, r.n_columns_ = columns, r.per_column_ = (x1 - x0) / columns;
+  r.start_ = start, r.rate_ = rate;
+  r.skip_ = first_index(x0, start, rate);
+  return r;
+}
+
+Reducer Reducer::on_grid(std::size_t capacity) {
+  Reducer r;
+  r.capacity_ = std::max<std::size_t>(2, capacity + capacity % 2);
+  return r;
+}
+
+void Reducer::open(double v, std::int64_t i) {
+  bins_.lo.push_back(v), bins_.hi.push_back(v);
+  bins_.first.push_back(i), bins_.last.push_back(i);
+}
+
+void Reducer::add(double v, std::int64_t i) {
+  widen(bins_.lo.back(), bins_.hi.back(), v, v);
+  bins_.last.back() = i;
+}
+
+void Reducer::push(double v) {
+  const std::int64_t i = bins_.samples++;
+  bins_.peak = std::max(bins_.peak, std::abs(v));
+  if (columns_) {  // envelope()'s own steps, sample by sample
+    if (i < skip_) return;
+    const double x = start_ + static_cast<double>(i) / rate_;
+    if (x >= x1_) return;
+    const int c = std::min(n_columns_ - 1, static_cast<int>((x - x0_) / per_column_));
+    if (c < 0) return;
+    if (c == column_)
+      add(v, i);
+    else
+      open(v, i), column_ = c;
+    return;
+  }
+  if (fill_ > 0 && fill_ < width_) {
+    add(v, i), ++fill_;
+    return;
+  }
+  if (bins_.size() == capacity_) {  // full: pairs merge, the bins double in width
+    const std::size_t half = capacity_ / 2;
+    for (std::size_t k = 0; k < half; ++k) {
+      double lo = bins_.lo[2 * k], hi = bins_.hi[2 * k];
+      widen(lo, hi, bins_.lo[2 * k + 1], bins_.hi[2 * k + 1]);
+      bins_.lo[k] = lo, bins_.hi[k] = hi;
+      bins_.first[k] = bins_.first[2 * k], bins_.last[k] = bins_.last[2 * k + 1];
+    }
+    bins_.lo.resize(half), bins_.hi.resize(half), bins_.first.resize(half), bins_.last.resize(half);
+    width_ *= 2;
+  }
+  open(v, i), fill_ = 1;
 }
 
 std::vector<double> nice_ticks(double lo, double hi, int target) {

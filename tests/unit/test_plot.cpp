@@ -2,7 +2,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <opencv2/imgcodecs.hpp>
+#include <random>
 
 #include "rtw/error.hpp"
 #include "rtw/plot/plot.hpp"
@@ -10,6 +12,8 @@
 
 namespace rtw::plot {
 namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 Trace trace(Eigen::VectorXd y, double rate, Domain d = Domain::space) {
   Trace t;
@@ -181,6 +185,214 @@ TEST(Series, ProfilesAreShownInMillimetres) {
   EXPECT_DOUBLE_EQ(t.y[1], -2.0);
   EXPECT_EQ(t.unit, "mm");
   EXPECT_THROW(load_trace({file.path(), "aba", "p"}), DataError);
+}
+
+// Reducing as the samples stream (rtw-plot's way, bounded memory) against the whole series
+// (load_traces, the way before).
+
+// The series t reduced by r, sample by sample.
+Trace reduced(const Trace& t, Reducer r) {
+  for (Eigen::Index i = 0; i < t.y.size(); ++i) r.push(t.y[i]);
+  Trace out = t;
+  out.bins = r.take();
+  out.y.resize(0);
+  return out;
+}
+
+// Uniform noise in [-1, 1] with `spikes` one-sample spikes of 3 to 10 (either sign); their
+// indices in *at.
+Eigen::VectorXd spiky(Eigen::Index n, int spikes, unsigned seed, std::vector<Eigen::Index>* at) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1, 1), size(3, 10);
+  std::uniform_int_distribution<Eigen::Index> where(0, n - 1);
+  Eigen::VectorXd y(n);
+  for (Eigen::Index i = 0; i < n; ++i) y[i] = u(rng);
+  for (int k = 0; k < spikes; ++k) {
+    const Eigen::Index i = where(rng);
+    y[i] = u(rng) < 0 ? -size(rng) : size(rng);
+    if (at) at->push_back(i);
+  }
+  return y;
+}
+
+// NaN-aware equality of envelopes (an empty column is NaN in both).
+void expect_same(const Envelope& a, const Envelope& b, const std::string& what) {
+  ASSERT_EQ(a.lo.size(), b.lo.size());
+  int differ = 0;
+  for (std::size_t c = 0; c < a.lo.size(); ++c) {
+    const bool same_lo = (std::isnan(a.lo[c]) && std::isnan(b.lo[c])) || a.lo[c] == b.lo[c];
+    const bool same_hi = (std::isnan(a.hi[c]) && std::isnan(b.hi[c])) || a.hi[c] == b.hi[c];
+    if (!same_lo || !same_hi) ++differ;
+  }
+  EXPECT_EQ(differ, 0) << what;
+}
+
+TEST(Reduce, OnTheColumnsTheEnvelopeIsExactAtAnyLength) {
+  Trace whole = trace(spiky(300007, 300, 1, nullptr), 500);  // 600 m from 12.5 m
+  whole.start = 12.5;
+  const int columns = plot_columns(1400);
+  // The whole span, a range inside it (--range) and one beyond it on both sides.
+  for (auto [x0, x1] : std::vector<std::pair<double, double>>{
+           {12.5, whole.x_end()}, {100.3, 250.7}, {-50, 700}, {612.0, 800}}) {
+    const Trace r = reduced(whole, Reducer::on_columns(x0, x1, columns, whole.start, whole.rate));
+    EXPECT_LE(r.bins->size(), static_cast<std::size_t>(columns));
+    expect_same(envelope(r, x0, x1, columns), envelope(whole, x0, x1, columns),
+                std::to_string(x0) + ".." + std::to_string(x1));
+  }
+}
+
+TEST(Reduce, OnTheGridASeriesOfAtMostCapacitySamplesIsItsSamples) {
+  const std::size_t capacity = 32 * 1260;
+  for (Eigen::Index n : {Eigen::Index{1}, Eigen::Index{5000}, Eigen::Index(capacity)}) {
+    Trace whole = trace(spiky(n, 5, 2, nullptr), 500);
+    const Trace r = reduced(whole, Reducer::on_grid(capacity));
+    ASSERT_EQ(r.bins->size(), static_cast<std::size_t>(n));
+    for (auto [x0, x1] : std::vector<std::pair<double, double>>{
+             {0, whole.x_end()}, {0.3 * whole.x_end(), 0.6 * whole.x_end()}, {-1, 100}})
+      expect_same(envelope(r, x0, x1, 1260), envelope(whole, x0, x1, 1260), std::to_string(n));
+  }
+}
+
+// The bound of the grid: each column's envelope holds the exact one (its own samples) and lies
+// within that of the samples less than one bin from its edges; every one-sample spike shows in
+// its own column, and in no column further than the next.
+TEST(Reduce, OnTheGridALongSeriesIsWithinOneBinOfTheExactEnvelope) {
+  const int columns = 1260;
+  const std::size_t capacity = kGridPerColumn * columns;
+  for (auto [n, axis_factor] : std::vector<std::pair<Eigen::Index, double>>{
+           {1000003, 1.0}, {(Eigen::Index{1} << 21) + 1, 1.0}, {777777, 2.5}}) {
+    std::vector<Eigen::Index> spikes;
+    Trace whole = trace(spiky(n, 400, static_cast<unsigned>(n), &spikes), 2000);
+    whole.start = -3.25;
+    const double x0 = whole.start, x1 = whole.start + axis_factor * (whole.x_end() - whole.start);
+    const Trace r = reduced(whole, Reducer::on_grid(capacity));
+    const Bins& b = *r.bins;
+    ASSERT_LE(b.size(), capacity);
+    ASSERT_GE(b.size(), capacity / 2);
+    std::int64_t width = 0;
+    for (std::size_t k = 0; k < b.size(); ++k) width = std::max(width, b.last[k] - b.first[k] + 1);
+    const double per_column = (x1 - x0) / columns, bin = static_cast<double>(width) / whole.rate;
+    EXPECT_LE(bin, per_column / 16) << n;
+    const Envelope drawn = envelope(r, x0, x1, columns), exact = envelope(whole, x0, x1, columns);
+    // The samples within one bin of each column's edges.
+    Envelope near{std::vector<double>(columns, kNaN), std::vector<double>(columns, kNaN)};
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double x = whole.start + static_cast<double>(i) / whole.rate;
+      const int from = std::max(0, static_cast<int>(std::floor((x - x0 - bin) / per_column)));
+      const int to =
+          std::min(columns - 1, static_cast<int>(std::floor((x - x0 + bin) / per_column)));
+      for (int c = from; c <= to; ++c) {
+        near.lo[c] = std::isnan(near.lo[c]) ? whole.y[i] : std::min(near.lo[c], whole.y[i]);
+        near.hi[c] = std::isnan(near.hi[c]) ? whole.y[i] : std::max(near.hi[c], whole.y[i]);
+      }
+    }
+    int outside = 0;
+    for (int c = 0; c < columns; ++c) {
+      if (std::isnan(exact.lo[c])) {
+        EXPECT_TRUE(std::isnan(drawn.lo[c])) << c;
+        continue;
+      }
+      ASSERT_FALSE(std::isnan(drawn.lo[c])) << c;
+      if (!(drawn.lo[c] <= exact.lo[c] && drawn.hi[c] >= exact.hi[c])) ++outside;
+      if (!(drawn.lo[c] >= near.lo[c] && drawn.hi[c] <= near.hi[c])) ++outside;
+    }
+    EXPECT_EQ(outside, 0) << n;
+    // Each spike in its own column; a column reaches beyond the noise only next to a spike's.
+    std::vector<bool> spike_near(columns, false);
+    for (Eigen::Index i : spikes) {
+      const double x = whole.start + static_cast<double>(i) / whole.rate;
+      const int c = std::min(columns - 1, static_cast<int>((x - x0) / per_column));
+      if (whole.y[i] > 0)
+        EXPECT_GE(drawn.hi[c], whole.y[i]) << i;
+      else
+        EXPECT_LE(drawn.lo[c], whole.y[i]) << i;
+      for (int d = -1; d <= 1; ++d)
+        if (c + d >= 0 && c + d < columns) spike_near[c + d] = true;
+    }
+    for (int c = 0; c < columns; ++c)
+      if (!spike_near[c] && !std::isnan(drawn.lo[c])) {
+        EXPECT_LE(drawn.hi[c], 1.0) << c;
+        EXPECT_GE(drawn.lo[c], -1.0) << c;
+      }
+  }
+}
+
+// The study's figure (data/Makefile's FIG: a profile in m over a reference profile from another
+// file, two ABA panels; space domain) from reduce_traces is the one load_traces gave, pixel for
+// pixel: on the columns (regular files, with and without --range) at a length of 250 000
+// samples, and on the grid (a short series).
+TEST(Reduce, TheStudysFigureIsPixelIdentical) {
+  const Eigen::Index n = 250000;
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> noise(0, 1);
+  Frames est(n, 5), ref(n - 4321, 1);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double x = static_cast<double>(i) / 1000;
+    est(i, 0) = 1e-4 * std::sin(x / 3) + 2e-6 * noise(rng);       // profile (m)
+    est(i, 1) = 1e-4 * std::sin(x / 3 + 0.01);                    // profile_left (m)
+    est(i, 2) = 3 * std::sin(x * 40) + 0.5 * noise(rng);          // aba_decoder
+    est(i, 3) = 3 * std::sin(x * 40) + 0.5 * noise(rng);          // aba_left
+    est(i, 4) = 2.5 * std::sin(x * 40 + 0.1) + 0.3 * noise(rng);  // aba_physics
+    if (i == 123457) est(i, 3) += 40;                             // a dip's peak
+  }
+  for (Eigen::Index i = 0; i < ref.rows(); ++i)
+    ref(i, 0) = 1e-4 * std::sin((static_cast<double>(i) / 1000 + 2.5) / 3);
+  Header he = Header::make(5, Domain::space, 1000);
+  he.set_channels({"profile", "profile_left", "aba_decoder", "aba_left", "aba_physics"},
+                  {"m", "m", "m/s^2", "m/s^2", "m/s^2"});
+  Header hr = Header::make(1, Domain::space, 1000);
+  hr.set_start(2.5);
+  hr.set_channels({"profile_left"}, {"m"});
+  test::TempFile est_file, ref_file;
+  test::write_stream(est_file.path(), he, est);
+  test::write_stream(ref_file.path(), hr, ref);
+  const std::vector<SeriesSpec> specs = {
+      {est_file.path(), "profile", "predicted"},     {ref_file.path(), "profile_left", "true"},
+      {est_file.path(), "aba_decoder", "predicted"}, {est_file.path(), "aba_left", "measured"},
+      {est_file.path(), "aba_physics", "predicted"}, {est_file.path(), "aba_left", "measured"}};
+  auto figure = [](std::vector<Trace> t, std::optional<std::pair<double, double>> range) {
+    Figure f;
+    f.title = "Test journey 12, left rail, physics-informed CNN";
+    f.range = range;
+    f.panels = {{t[0], t[1]}, {t[2], t[3]}, {t[4], t[5]}};
+    return render(f);
+  };
+  for (auto range : std::vector<std::optional<std::pair<double, double>>>{
+           std::nullopt, std::pair<double, double>{40.2, 61.7}}) {
+    const std::vector<Trace> reduced_traces = reduce_traces(specs, plot_columns(1400), range);
+    for (const auto& t : reduced_traces) EXPECT_LE(t.bins->size(), 1260u);
+    const cv::Mat before = figure(load_traces(specs), range), now = figure(reduced_traces, range);
+    EXPECT_EQ(cv::norm(before, now, cv::NORM_INF), 0) << (range ? "range" : "whole");
+  }
+  // On the grid (standard input's way): the first 30 000 samples, fewer than its bins.
+  std::vector<Trace> whole = load_traces(specs), grid;
+  for (auto& t : whole) {
+    t.y.conservativeResize(30000);
+    grid.push_back(reduced(t, Reducer::on_grid(kGridPerColumn * plot_columns(1400))));
+  }
+  EXPECT_EQ(cv::norm(figure(whole, std::nullopt), figure(grid, std::nullopt), cv::NORM_INF), 0);
+}
+
+TEST(Reduce, FilesAreCheckedAsLoadTracesChecksThem) {
+  test::TempFile file, empty;
+  Header h = Header::make(1, Domain::time, 100);
+  h.set_channels({"a"}, {"m"});
+  test::write_stream(file.path(), h, Frames::Ones(10, 1));
+  test::write_stream(empty.path(), h, Frames(0, 1));
+  EXPECT_NE(test::error_of([&] {
+              reduce_traces({{file.path(), "b", "b"}}, 100, {});
+            }).find("no channel 'b'"),
+            std::string::npos);
+  EXPECT_NE(test::error_of([&] {
+              reduce_traces({{empty.path(), "a", "a"}}, 100, {});
+            }).find("no samples"),
+            std::string::npos);
+  const auto t = reduce_traces({{file.path(), "a", "a"}, {file.path(), "a", "b"}}, 100, {});
+  ASSERT_EQ(t.size(), 2u);
+  EXPECT_EQ(t[1].label, "b");
+  EXPECT_EQ(t[0].unit, "mm");
+  EXPECT_EQ(t[0].bins->hi[0], 1000.0);
+  EXPECT_EQ(t[0].size(), 10);
 }
 
 }  // namespace

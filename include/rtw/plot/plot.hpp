@@ -4,6 +4,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <opencv2/core.hpp>
 #include <optional>
 #include <string>
@@ -21,15 +22,61 @@ struct SeriesSpec {
 };
 SeriesSpec parse_series(const std::string& spec);
 
+// A stream series reduced as it was read, so that its memory does not depend on its length:
+// the minimum and maximum of its samples over runs of consecutive samples ("bins", in order),
+// each run's first and last sample index. NaN lo and hi where every sample of a run is NaN.
+struct Bins {
+  std::vector<double> lo, hi;
+  std::vector<std::int64_t> first, last;
+  std::int64_t samples = 0;  // samples in the whole series (those outside the bins too)
+  double peak = 0;           // the largest |sample| of the whole series
+  std::size_t size() const { return lo.size(); }
+};
+
+// Reduces a series sample by sample into Bins, in one of two ways:
+// - on_columns: the bins are the pixel columns of [x0, x1) split into `columns`, each sample
+//   (at start + i / rate) in the column envelope() would put it in: from these bins envelope()
+//   gives exactly what it gives from the whole series, at any length. Used when the x range is
+//   known before the samples are read (--range, or every series from a regular file).
+// - on_grid: bins of 2^k consecutive samples (k = 0 at first: the samples themselves), at most
+//   `capacity` of them: when a sample would start one more, neighbouring pairs merge and the
+//   bins double in width. A series of at most `capacity` samples is held exactly; a longer one
+//   as between capacity / 2 and capacity bins, each at most 2 n / capacity samples long.
+class Reducer {
+ public:
+  static Reducer on_columns(double x0, double x1, int columns, double start, double rate);
+  static Reducer on_grid(std::size_t capacity);
+  void push(double v);
+  const Bins& bins() const { return bins_; }
+  Bins take() { return std::move(bins_); }
+
+ private:
+  Reducer() = default;
+  void add(double v, std::int64_t i);   // into the last bin
+  void open(double v, std::int64_t i);  // a new bin
+  bool columns_ = false;
+  // on_columns
+  double x0_ = 0, x1_ = 1, per_column_ = 1, start_ = 0, rate_ = 1;
+  int n_columns_ = 1, column_ = -1;
+  std::int64_t skip_ = 0;
+  // on_grid
+  std::size_t capacity_ = 2;
+  std::int64_t width_ = 1, fill_ = 0;
+  Bins bins_;
+};
+
 // One channel in display units: profiles (m) are shown in mm.
 struct Trace {
   Eigen::VectorXd y;
   Eigen::VectorXd
       x;  // an x-y trace (from CSV): points (x_i, y_i) joined by lines; empty: start + i / rate
+  // A stream series reduced as it was read (reduce_traces): drawn from these, y is empty.
+  std::optional<Bins> bins;
   double start = 0, rate = 1;
   Domain domain = Domain::time;
   std::string label, unit;  // unit as displayed
-  double x_end() const { return start + static_cast<double>(y.size()) / rate; }
+  std::int64_t size() const { return bins ? bins->samples : static_cast<std::int64_t>(y.size()); }
+  double x_end() const { return start + static_cast<double>(size()) / rate; }
   bool is_xy() const { return x.size() > 0; }
 };
 // An x-y series FILE.csv:XCOLUMN:YCOLUMN[:label] read with CsvReader ("nan" y values leave a
@@ -41,6 +88,18 @@ Trace load_trace(const SeriesSpec& spec);
 // The traces of all specs, each file read once (so several series can come from "-", standard
 // input), only the channels asked for kept in memory.
 std::vector<Trace> load_traces(const std::vector<SeriesSpec>& specs);
+// The traces of all specs reduced as each file is read block by block (each file once, so
+// several series can come from "-"), memory bounded whatever their length: on the pixel columns
+// (Reducer::on_columns, the exact envelope) when `range` is given or every file is a regular
+// file (the x span then follows from the headers and the file sizes), else on a grid of
+// kGridPerColumn x `columns` bins. `columns`: plot_columns(width).
+std::vector<Trace> reduce_traces(const std::vector<SeriesSpec>& specs, int columns,
+                                 const std::optional<std::pair<double, double>>& range);
+// Bins per pixel column of the grid reduction: each bin of a series that spans the x axis is at
+// most 2 / kGridPerColumn of a column (1/16) after the last merge.
+inline constexpr int kGridPerColumn = 32;
+// The pixel columns of the panels of a figure `width` pixels wide.
+int plot_columns(int width);
 // Display unit and factor for a stream unit: m -> mm (x1000); others unchanged.
 std::pair<std::string, double> display_unit(const std::string& unit);
 
@@ -58,6 +117,10 @@ struct Figure {
 };
 
 // Per pixel column over [x0, x1): the min and max of the samples falling in it (NaN where none).
+// From a reduced trace (Trace::bins), each bin counts in every column from that of its first
+// sample to that of its last: a column's envelope holds that of its own samples and at most
+// those of the samples within one bin of its edges (on the grid: 1/16 column); on the columns
+// (Reducer::on_columns, the same x0, x1, columns) it is the exact one.
 struct Envelope {
   std::vector<double> lo, hi;
 };
