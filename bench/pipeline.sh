@@ -53,6 +53,12 @@ stage 'rtw-resample --to-time (20 625 Hz)' /dev/null \
   rtw-resample --to-time --position position --reference "$input" --fill 0 -i "$tmp/s.rtw"
 rm "$tmp/s.rtw"
 stage 'rtw-info' /dev/null rtw-info "$input"
+# rtw-plot draws three series of the recording (data/Makefile's figures), reducing them as it
+# reads: from the file (on the pixel columns) and from standard input (on the grid of bins).
+stage 'rtw-plot (3 series, file)' /dev/null rtw-plot -o "$tmp/fig.png" "$input:aba_left:left" \
+  "$input:aba_right:right" --panel "$input:position"
+stage 'rtw-plot (3 series, stdin)' /dev/null sh -c 'rtw-plot -o "$1" -:aba_left:left \
+  -:aba_right:right --panel -:position < "$2"' sh "$tmp/fig.png" "$input"
 stage 'rtw-integrate --times 2' "$tmp/e.rtw" \
   rtw-integrate --times 2 --channel aba_left --name profile -i "$tmp/p.rtw"
 stage 'rtw-qcar invert --method exact' /dev/null \

@@ -2,7 +2,8 @@
 # 10 minutes of a 20 625 Hz recording (tools/dev/long_recording.py: aba_left, aba_right,
 # position, speed; 2.5 M and 12.4 M frames), two channels drawn, from a file (the exact column
 # envelope: the x span is known from the file's size), from standard input (the grid of bins that
-# doubles) and with --range. A plot that held the series would need 5 times the memory.
+# doubles) and with --range. Most of the peak (about 63 MB) is the libraries (OpenCV); the
+# series held whole, as before, took 165 MB and 629 MB.
 source "$(dirname "$0")/lib.sh"
 
 declare -A kb
