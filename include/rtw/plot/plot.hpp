@@ -86,7 +86,8 @@ Trace load_xy_trace(const std::string& spec);
 // Reads the channel of a spec (only that channel is kept in memory).
 Trace load_trace(const SeriesSpec& spec);
 // The traces of all specs, each file read once (so several series can come from "-", standard
-// input), only the channels asked for kept in memory.
+// input), only the channels asked for kept in memory, but those whole (Trace::y): the reference
+// that reduce_traces is tested against; rtw-plot uses reduce_traces.
 std::vector<Trace> load_traces(const std::vector<SeriesSpec>& specs);
 // The traces of all specs reduced as each file is read block by block (each file once, so
 // several series can come from "-"), memory bounded whatever their length: on the pixel columns
