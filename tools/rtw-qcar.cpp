@@ -12,7 +12,7 @@ const char* kUsage =
     "       rtw-qcar invert --params P [--channel NAME] [--method cvode|exact] [--regularize]\n"
     "                       [--name NAME | --replace]\n"
     "       rtw-qcar fit -i both.rtw [--u NAME] [--a NAME] [--params P] [--fix KEY]...\n"
-    "                    [--free-scale] [-o FITTED]\n"
+    "                    [--free-scale] [--fit-span S] [-o FITTED]\n"
     "       rtw-qcar fit -i u.rtw --measured a.rtw [--params P] [-o FITTED]\n"
     "The quarter-car model of the vehicle-track interaction. simulate: profile (m) in, the\n"
     "axle-box acceleration (m/s^2) appended as 'aba'. invert: acceleration in, the profile\n"

@@ -55,6 +55,9 @@ void QcarOptions::register_on(cli::Parser& p) {
            });
   p.flag("free-scale", &fit.free_scale, "fit: fix nothing, report the four identifiable ratios");
   p.option("bounds", &bounds, "KEY=LO:HI", "fit: search range of KEY (repeatable)");
+  p.option("fit-span", &fit_span, "S",
+           "fit: fit on the first S seconds of the streams, skip the rest (default " +
+               format_number(fit_span) + ")");
   p.option(
       "global-evals", &fit.global_evals, "N",
       "fit: evaluations of the global search (default " + std::to_string(fit.global_evals) + ")");
@@ -207,15 +210,41 @@ std::unique_ptr<stage::Stage> invert_stage(const QuarterCarParams& p, const Qcar
       });
 }
 
+namespace {
+
+// The first `seconds` of a stream (all of a shorter one); the rest is read and skipped, so that
+// a pipe is drained, and counted in `skipped`.
+Signal read_span(const std::string& path, double seconds, Eigen::Index& skipped) {
+  Input in(path);
+  StreamReader reader(in);
+  const auto keep = static_cast<Eigen::Index>(std::floor(seconds * reader.header().rate()));
+  std::vector<Frames> parts;
+  Eigen::Index kept = 0;
+  Frames block;
+  while (const Eigen::Index n = reader.read(block)) {
+    const Eigen::Index take = std::min(n, keep - kept);
+    if (take > 0) parts.push_back(block.topRows(take)), kept += take;
+    skipped += n - std::max<Eigen::Index>(take, 0);
+  }
+  Signal s{reader.header(), Frames(kept, reader.header().channels())};
+  for (Eigen::Index at = 0; const auto& p : parts)
+    s.frames.middleRows(at, p.rows()) = p, at += p.rows();
+  return s;
+}
+
+}  // namespace
+
 std::string fit_streams(const std::string& input, const QcarOptions& o) {
   const FitOptions fo0 = o.fit_options();
   FitOptions fo = fo0;
   QuarterCarParams start = o.params.empty() ? example() : read_params(o.params);
   for (const auto& k : fo.fixed) param(start, k);  // UsageError on an unknown key
-  const Signal su = read_signal(input);
+  if (!(o.fit_span > 0)) throw UsageError("--fit-span must be positive");
+  Eigen::Index skipped = 0, skipped_a = 0;
+  const Signal su = read_span(input, o.fit_span, skipped);
   const std::string src_u = input == "-" ? "stdin" : input;
   const bool two = !o.measured.empty();
-  const Signal sa = two ? read_signal(o.measured) : su;
+  const Signal sa = two ? read_span(o.measured, o.fit_span, skipped_a) : su;
   const std::string src_a = two ? o.measured : src_u;
   if (!two && su.header.channels() < 2)
     throw DataError(src_u,
@@ -227,9 +256,11 @@ std::string fit_streams(const std::string& input, const QcarOptions& o) {
   if (su.header.rate() != sa.header.rate())
     throw DataError(src_a, "rate " + format_number(sa.header.rate()) + " differs from " +
                                format_number(su.header.rate()) + " of " + src_u);
-  if (su.frames.rows() != sa.frames.rows())
-    throw DataError(src_a, std::to_string(sa.frames.rows()) + " samples, but " + src_u + " has " +
-                               std::to_string(su.frames.rows()));
+  const Eigen::Index nu = su.frames.rows() + skipped,
+                     na = sa.frames.rows() + (two ? skipped_a : skipped);
+  if (nu != na)
+    throw DataError(src_a,
+                    std::to_string(na) + " samples, but " + src_u + " has " + std::to_string(nu));
   if (!o.quiet && cli::stderr_is_terminal())
     fo.progress = [](const std::string& s) {
       std::cerr << "rtw-qcar: " << s << "\r" << std::flush;
@@ -255,7 +286,16 @@ std::string fit_streams(const std::string& input, const QcarOptions& o) {
   if (o.strict && !r.warnings.empty())
     throw DataError(src_a, "fit: " + r.warnings.front() + " (--strict; " +
                                std::to_string(r.warnings.size()) + " warning(s))");
-  std::string text = "# rtw-qcar fit: RMSE " + format_number(r.rmse) + " m/s^2";
+  // A fit on part of the streams says so, in the file and (the data not used) on stderr.
+  std::string span;
+  if (skipped > 0) {
+    const double rate = su.header.rate();
+    span = " on the first " + format_number(static_cast<double>(su.frames.rows()) / rate) +
+           " s of " + format_number(static_cast<double>(su.frames.rows() + skipped) / rate) +
+           " s (--fit-span)";
+    std::cerr << "rtw-qcar: fit" << span << "\n";
+  }
+  std::string text = "# rtw-qcar fit" + span + ": RMSE " + format_number(r.rmse) + " m/s^2";
   text += "; predicting zero: RMSE " + format_number(r.zero_rmse) + " m/s^2";
   text += fo.free_scale ? "; --free-scale: only the ratios are determined\n" : "\n";
   for (const auto& w : r.warnings) text += "# warning: " + w + "\n";

@@ -39,6 +39,7 @@ for len in 2 10; do
   check rtw-resample --to-space --position position -i p.rtw -o s.rtw
   peak to_time $len rtw-resample --to-time --position position --reference p.rtw --fill 0 -i s.rtw
   check rtw-integrate --times 2 --channel aba_left --name profile -i p.rtw -o e.rtw
+  peak qcar_fit $len rtw-qcar fit -i e.rtw --u profile --a aba_left --quiet --fit-span 20
   peak qcar_simulate $len rtw-qcar simulate --params car.params --method exact --channel profile -i e.rtw
   peak wiener_apply $len rtw-wiener apply --response w.resp --channel aba_left --name profile -i p.rtw
   peak cnn $len rtw-cnn --model "$M" --both --channel aba_left -i p.rtw
@@ -59,7 +60,7 @@ for len in 10 20; do
 done
 
 bad=""
-for name in filter resample_rate to_space to_time integrate qcar_invert qcar_simulate \
+for name in filter resample_rate to_space to_time integrate qcar_invert qcar_fit qcar_simulate \
   wiener_fit wiener_apply cnn compare info convert; do
   case $name in
     filter) a=10 b=20 ;;

@@ -115,6 +115,18 @@ done
 # with -o like every other program's output.
 check rtw-qcar fit -i ae.rtw --u profile --a aba --params start.txt --quiet -o fitted2.txt
 same fitted.txt fitted2.txt
+# --fit-span: the fit on the first 2 s of the 4 s stream is the fit on a stream of those 2 s
+# (cut through CSV, which round-trips f64 exactly), and says on what it was fitted.
+rtw-convert --to csv -i ae.rtw | head -n 5335 > ae2.csv
+check rtw-convert --from csv --rate 2667 --units 'm m/s^2' -i ae2.csv -o ae2.rtw
+check rtw-qcar fit -i ae2.rtw --u profile --a aba --params start.txt --quiet -o fit2s.txt
+rtw-qcar fit -i ae.rtw --u profile --a aba --params start.txt --quiet --fit-span 2 \
+  -o fitspan.txt 2> span.txt || die "fit --fit-span failed: $(cat span.txt)"
+same <(grep -v '^#' fit2s.txt) <(grep -v '^#' fitspan.txt)
+grep -q 'on the first 2 s of 4 s (--fit-span)' fitspan.txt || die "no span in: $(head -1 fitspan.txt)"
+grep -q 'rtw-qcar: fit on the first 2 s of 4 s' span.txt || die "no span on stderr: $(cat span.txt)"
+grep -q 'fit-span' fit2s.txt && die "a whole-stream fit mentions --fit-span"
+fails 2 "--fit-span must be positive" rtw-qcar fit -i ae.rtw --u profile --a aba --fit-span 0
 fails 1 "nothere.rtw: cannot open" rtw-qcar fit -i nothere.rtw --params start.txt -o fitted3.txt
 no_file fitted3.txt
 # The fitted file is a params file.

@@ -26,6 +26,9 @@ struct QcarOptions {
   FitOptions fit;
   std::string u = "profile", a = "aba", measured;  // fit: channels; a second stream
   std::vector<std::string> bounds;                 // fit: KEY=LO:HI
+  // fit: seconds of the streams fitted on, from their start; the rest is read and skipped, so
+  // memory (about 300 bytes a frame) follows the span, not the recording's length.
+  double fit_span = 60;
   stage::OutputChannels output;
   void register_on(cli::Parser& p);
   // The validated integrator, inverse and fit options (UsageError).
