@@ -87,10 +87,13 @@ rtw_add_program_test(workflow_slurm)
 set_tests_properties(program.workflow_slurm PROPERTIES SKIP_RETURN_CODE 77 LABELS slow TIMEOUT 600)
 rtw_add_program_test(demo)
 set_tests_properties(program.demo PROPERTIES LABELS slow TIMEOUT 1500)
-rtw_add_unit_test(test_condition unit/test_condition.cpp unit/test_roughness_stream.cpp)
+rtw_add_unit_test(test_condition unit/test_condition.cpp unit/test_roughness_stream.cpp
+                  unit/test_defects_stream.cpp)
 rtw_add_program_test(defects)
 rtw_add_program_test(roughness)
 rtw_add_program_test(roughness_memory)
+rtw_add_program_test(defects_memory)
 # Peak-memory ratios mean nothing under AddressSanitizer (its quarantine holds freed blocks):
 # label `memory` keeps these out of `make test-sanitize`; their logic has unit tests there.
 set_tests_properties(program.roughness_memory PROPERTIES LABELS memory)
+set_tests_properties(program.defects_memory PROPERTIES LABELS "memory;slow")

@@ -2,6 +2,10 @@
 #include "rtw/cli/cli.hpp"
 #include "rtw/condition/defects.hpp"
 #include "rtw/error.hpp"
+#include "rtw/io/io.hpp"
+#include "rtw/stream/stream.hpp"
+
+#include <memory>
 
 namespace {
 
@@ -19,6 +23,7 @@ const char* kUsage =
 struct Options {
   std::vector<std::string> journeys;
   std::string output = "-", marks;
+  bool whole = false;
   rtw::condition::DefectsOptions d;
   void register_on(rtw::cli::Parser& p) {
     p.option("channel", &d.channels, "NAME[:RAIL]",
@@ -39,6 +44,8 @@ struct Options {
     p.option("speed", &d.track.speed, "NAME", "speed channel (default speed; else from position)");
     p.option("marks", &marks, "OUT.rtw",
              "also write the journey with defect_left/defect_right channels (one JOURNEY only)");
+    p.flag("whole", &whole,
+           "read each journey whole (the reference route: memory grows with the journey)");
     p.output(&output);
     p.positional(&journeys, "JOURNEY");
   }
@@ -65,26 +72,47 @@ int main(int argc, char** argv) {
   return tool.run([&] {
     o.validate();
     namespace c = rtw::condition;
+    // Each journey read block by block (memory independent of its length, docs/long.md); with
+    // --marks from standard input its frames are kept in a temporary file to be read again.
     std::vector<c::JourneyDefects> found;
-    rtw::Signal first;
-    for (const auto& path : o.journeys) {
-      rtw::Signal s = rtw::read_signal(path);
-      try {
-        found.push_back(c::find_defects(s, o.d));
-      } catch (rtw::DataError& e) {
-        if (e.source().empty()) e.set_source(path == "-" ? "stdin" : path);
-        throw;
+    std::unique_ptr<rtw::SpillFile> kept;
+    rtw::Header first;
+    if (o.whole) {  // today's route: every journey in memory (the reference of the stream)
+      rtw::Signal first;
+      for (const auto& path : o.journeys) {
+        rtw::Signal s = rtw::read_signal(path);
+        found.push_back(rtw::with_source(path == "-" ? "stdin" : path,
+                                         [&] { return c::find_defects(s, o.d); }));
+        if (!o.marks.empty()) first = std::move(s);
       }
-      if (!o.marks.empty()) first = std::move(s);
+      const auto defects = c::fuse(found, o.d.tolerance);
+      if (!o.marks.empty()) {
+        rtw::Signal m = c::with_marks(first, defects, o.d);
+        m.header.add_history(tool.command_line());
+        rtw::Output mo(o.marks);
+        rtw::StreamWriter(mo, m.header).write(m.frames);
+        mo.commit();
+      }
+      rtw::Output out(o.output);
+      out.write(c::defects_csv(defects));
+      out.commit();
+      return;
+    }
+    for (const auto& path : o.journeys) {
+      rtw::Input in(path);
+      rtw::StreamReader reader(in);
+      if (!o.marks.empty() && path == "-")
+        kept = std::make_unique<rtw::SpillFile>(reader.header().channels());
+      if (found.empty()) first = reader.header();
+      found.push_back(rtw::with_source(
+          reader.source(), [&] { return c::find_defects_stream(reader, o.d, {}, kept.get()); }));
     }
     const auto defects = c::fuse(found, o.d.tolerance);
-    if (!o.marks.empty()) {
-      rtw::Signal m = c::with_marks(first, defects, o.d);
-      m.header.add_history(tool.command_line());
-      rtw::Output mo(o.marks);
-      rtw::StreamWriter(mo, m.header).write(m.frames);
-      mo.commit();
-    }
+    if (!o.marks.empty())
+      rtw::with_source(o.journeys[0] == "-" ? "stdin" : o.journeys[0], [&] {
+        c::write_marks(o.journeys[0], first, kept.get(), defects, o.d, tool.command_line(),
+                       o.marks);
+      });
     rtw::Output out(o.output);
     out.write(c::defects_csv(defects));
     out.commit();

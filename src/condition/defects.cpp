@@ -8,15 +8,17 @@
 #include <numbers>
 #include <unsupported/Eigen/FFT>
 
+#include "defects_detail.hpp"
 #include "rtw/convert/csv.hpp"
 #include "rtw/dsp/filter.hpp"
 #include "rtw/error.hpp"
 
 namespace rtw::condition {
+namespace detail {
+
 namespace {
 
 constexpr double kPi = std::numbers::pi;
-enum class Shape { raised_cosine, cusp };
 
 // The unit-depth dip of a shape (positive downwards), as rtw-synth's Defect::height draws it.
 double dip(Shape s, double xi) {
@@ -25,17 +27,6 @@ double dip(Shape s, double xi) {
   const double r = 1 - 2 * std::abs(xi);
   return r * r;
 }
-
-// A template over [-L, L]: the dip with the part a local level and a local curvature explain
-// (span{1, u^2}) projected out, so that the long waves of the track do not look like a defect.
-// Then z = -d dip + a + b u^2 + noise has the least-squares depth d = -<t, z> / <t, t>.
-struct Template {
-  Shape shape;
-  double length;
-  Eigen::Index half;  // samples each side
-  Eigen::VectorXd t;  // 2 half + 1
-  double norm2 = 0;   // <t, t>
-};
 
 Eigen::VectorXd project_out_level_and_curvature(Eigen::VectorXd v, Eigen::Index half,
                                                 double spacing) {
@@ -60,218 +51,25 @@ Template make_template(Shape shape, double length, double spacing) {
   return m;
 }
 
-// c[i] = sum_j t[j] z[i + j - half] for the interior (NaN where the window leaves the signal),
-// by FFT: the templates are up to 1100 samples long.
-class Correlator {
- public:
-  explicit Correlator(const Eigen::VectorXd& z) : n_(z.size()) {
-    nfft_ = 1;
-    while (nfft_ < static_cast<std::size_t>(n_) + 4096) nfft_ <<= 1;
-    std::vector<double> x(nfft_, 0.0);
-    for (Eigen::Index i = 0; i < n_; ++i) x[static_cast<std::size_t>(i)] = z[i];
-    fft_.fwd(zf_, x);
-  }
-  Eigen::VectorXd operator()(const Template& m) {
-    std::vector<double> k(nfft_, 0.0), out;
-    // The template reversed (it is symmetric) at 0..2 half: a convolution delayed by `half`.
-    for (Eigen::Index j = 0; j < m.t.size(); ++j) k[static_cast<std::size_t>(j)] = m.t[j];
-    std::vector<std::complex<double>> kf;
-    fft_.fwd(kf, k);
-    for (std::size_t i = 0; i < kf.size(); ++i) kf[i] *= zf_[i];
-    fft_.inv(out, kf);
-    Eigen::VectorXd c = Eigen::VectorXd::Constant(n_, std::nan(""));
-    for (Eigen::Index i = m.half; i + m.half < n_; ++i)
-      c[i] = out[static_cast<std::size_t>(i + m.half)];
-    return c;
-  }
-
- private:
-  Eigen::Index n_;
-  std::size_t nfft_;
-  Eigen::FFT<double> fft_;
-  std::vector<std::complex<double>> zf_;
-};
-
-double median(std::vector<double> v) {
-  if (v.empty()) return std::nan("");
-  auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  return *mid;
-}
-
-// 1.4826 MAD of the finite values: the standard deviation of Gaussian noise, blind to the few
-// samples a defect occupies.
-double robust_sigma(const Eigen::VectorXd& v) {
-  std::vector<double> x;
-  for (double e : v)
-    if (std::isfinite(e)) x.push_back(e);
-  const double m = median(x);
-  for (double& e : x) e = std::abs(e - m);
-  return 1.4826 * median(x);
-}
-
-double confidence(double score, double threshold) {
-  return score * score / (score * score + threshold * threshold);
-}
-
 // The energy a template takes out of the profile around sample i when fitted, with a level and
 // a curvature, over a common window of `half` samples each side (the longest template's): the
 // generalised likelihood ratio of "this defect here" in white noise, comparable across lengths
-// and shapes because every template is judged on the same stretch of profile.
-double explained_energy(const Template& m, const Eigen::VectorXd& z, Eigen::Index i,
+// and shapes because every template is judged on the same stretch of profile. `window`: the
+// profile over [i - half, i + half].
+double explained_energy(const Template& m, const Eigen::Ref<const Eigen::VectorXd>& window,
                         Eigen::Index half, double spacing) {
-  if (i - half < 0 || i + half >= z.size()) return 0;
   Eigen::VectorXd v = Eigen::VectorXd::Zero(2 * half + 1);
   for (Eigen::Index j = -m.half; j <= m.half; ++j)
     v[half + j] = dip(m.shape, spacing * static_cast<double>(j) / m.length);
   v = project_out_level_and_curvature(v, half, spacing);
-  const double vv = v.squaredNorm(), c = v.dot(z.segment(i - half, 2 * half + 1));
+  const double vv = v.squaredNorm(), c = v.dot(window);
   return vv > 0 ? c * c / vv : 0;
 }
-
-struct Response {
-  Eigen::VectorXd depth, snr;
-};
 
 DefectKind kind_of(Shape s, double length, double depth, const DetectOptions& o) {
   if (s == Shape::cusp && length >= 0.5 && depth > 0) return DefectKind::dipped_joint;
   if (length <= o.squat_length) return DefectKind::squat;  // the ABA of an impact: either sign
   return DefectKind::weld;
-}
-
-std::vector<Detection> isolated(const TrackProfile& p, int rail, const DetectOptions& o) {
-  std::vector<Template> bank;
-  for (Shape s : {Shape::raised_cosine, Shape::cusp})
-    for (double l : o.lengths)
-      if (l >= 4 * p.spacing && 2 * l < p.spacing * static_cast<double>(p.z.size()))
-        bank.push_back(make_template(s, l, p.spacing));
-  if (bank.empty()) return {};
-  Correlator corr(p.z);
-  std::vector<Response> resp;
-  for (const auto& m : bank) {
-    Eigen::VectorXd d = -corr(m) / m.norm2;
-    const double sigma = std::max(robust_sigma(d), 1e-15);
-    resp.push_back({d, d / sigma});
-  }
-  // The best template at every point, among those deep enough.
-  const Eigen::Index n = p.z.size();
-  Eigen::VectorXd score = Eigen::VectorXd::Zero(n);
-  for (std::size_t k = 0; k < bank.size(); ++k)
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const double s = std::abs(resp[k].snr[i]);
-      if (std::isfinite(s) && std::abs(resp[k].depth[i]) >= o.min_depth && s > score[i])
-        score[i] = s;
-    }
-  // Candidates: local maxima of the score above the threshold (within 2 cm).
-  const Eigen::Index r = std::max<Eigen::Index>(1, std::lround(0.02 / p.spacing));
-  std::vector<Eigen::Index> cand;
-  for (Eigen::Index i = 0; i < n; ++i) {
-    if (score[i] < o.threshold) continue;
-    const Eigen::Index a = std::max<Eigen::Index>(0, i - r), b = std::min(n - 1, i + r);
-    if (score.segment(a, b - a + 1).maxCoeff() == score[i]) cand.push_back(i);
-  }
-  std::sort(cand.begin(), cand.end(), [&](auto a, auto b) { return score[a] > score[b]; });
-  Eigen::Index common = 0;
-  for (const auto& m : bank) common = std::max(common, m.half);
-  std::vector<Detection> out;
-  for (Eigen::Index i : cand) {
-    // Shape and length: the template that takes the most energy out of the profile over the
-    // longest template's window (the least-squares fit with a level and a curvature), among
-    // those that detect it at their best position within a quarter of their length.
-    struct Fit {
-      std::size_t k;
-      Eigen::Index at;
-      double energy;
-    };
-    std::vector<Fit> fits;
-    for (std::size_t k = 0; k < bank.size(); ++k) {
-      const Eigen::Index q = std::max<Eigen::Index>(1, bank[k].half / 4);
-      Eigen::Index best = -1;
-      for (Eigen::Index j = std::max<Eigen::Index>(0, i - q); j <= std::min(n - 1, i + q); ++j)
-        if (std::isfinite(resp[k].snr[j]) &&
-            (best < 0 || std::abs(resp[k].snr[j]) > std::abs(resp[k].snr[best])))
-          best = j;
-      if (best < 0 || std::abs(resp[k].snr[best]) < o.threshold ||
-          std::abs(resp[k].depth[best]) < o.min_depth)
-        continue;
-      fits.push_back({k, best, explained_energy(bank[k], p.z, best, common, p.spacing)});
-    }
-    const Fit* chosen = nullptr;
-    for (const auto& f : fits)
-      if (!chosen || f.energy > chosen->energy) chosen = &f;
-    if (!chosen) continue;
-    const Template& m = bank[chosen->k];
-    Detection d;
-    d.rail = rail;
-    d.position = p.x(chosen->at);
-    d.length = m.length;
-    d.depth = resp[chosen->k].depth[chosen->at];
-    d.kind = kind_of(m.shape, m.length, d.depth, o);
-    d.score = score[i];
-    d.confidence = confidence(d.score, o.threshold);
-    // One defect per place: a stronger one already found here takes it.
-    // Within 2 lengths (the template window is +-length; the high-pass undershoots beyond it)
-    // a much weaker one is a side lobe.
-    const bool taken = std::any_of(out.begin(), out.end(), [&](const Detection& e) {
-      const double gap = std::abs(e.position - d.position);
-      return gap < 0.5 * (e.length + d.length) ||
-             (gap < 2 * std::max(e.length, d.length) && d.score < 0.5 * e.score);
-    });
-    if (!taken) out.push_back(d);
-  }
-  return out;
-}
-
-std::vector<Detection> corrugation(const TrackProfile& p, int rail, const DetectOptions& o) {
-  const double rate = 1.0 / p.spacing;
-  if (!(1.0 / o.corrugation_lo < 0.45 * rate)) return {};  // the grid cannot hold the band
-  const auto sos = dsp::design_butterworth(2, dsp::BandType::bandpass,
-                                           {1.0 / o.corrugation_hi, 1.0 / o.corrugation_lo}, rate);
-  const Eigen::Index n = p.z.size();
-  const Eigen::Index w = std::max<Eigen::Index>(2, std::lround(o.corrugation_window / p.spacing));
-  if (n <= 2 * w || n <= dsp::effective_padlen(sos, {})) return {};
-  const Eigen::VectorXd b = dsp::filtfilt(sos, p.z);
-  // Moving RMS over the window centred on each point.
-  Eigen::VectorXd cum(n + 1);
-  cum[0] = 0;
-  for (Eigen::Index i = 0; i < n; ++i) cum[i + 1] = cum[i] + b[i] * b[i];
-  Eigen::VectorXd rms = Eigen::VectorXd::Zero(n);
-  std::vector<double> inner;
-  for (Eigen::Index i = w / 2; i + w / 2 < n; ++i) {
-    rms[i] =
-        std::sqrt((cum[i + w / 2 + 1] - cum[i - w / 2]) / static_cast<double>(2 * (w / 2) + 1));
-    inner.push_back(rms[i]);
-  }
-  const double base = median(inner),
-               level = std::max(o.corrugation_ratio * base, o.corrugation_min_rms);
-  std::vector<Detection> out;
-  const Eigen::Index min_run = std::lround(o.corrugation_min_length / p.spacing);
-  for (Eigen::Index i = 0; i < n;) {
-    if (!(rms[i] > level)) {
-      ++i;
-      continue;
-    }
-    Eigen::Index j = i;
-    while (j < n && rms[j] > level) ++j;
-    if (j - i >= min_run) {
-      std::vector<double> run(rms.data() + i, rms.data() + j);
-      int crossings = 0;
-      for (Eigen::Index k = i + 1; k < j; ++k) crossings += (b[k - 1] < 0) != (b[k] < 0);
-      Detection d;
-      d.rail = rail;
-      d.kind = DefectKind::corrugation;
-      d.position = 0.5 * (p.x(i) + p.x(j - 1));
-      d.length = p.x(j - 1) - p.x(i);
-      const double r = median(run);
-      d.depth = std::sqrt(2.0) * r;  // the amplitude of a sine of that RMS
-      d.wavelength = crossings > 0 ? 2 * d.length / crossings : 0;
-      d.score = base > 0 ? r / base : o.corrugation_ratio * 10;
-      d.confidence = confidence(d.score, o.corrugation_ratio);
-      out.push_back(d);
-    }
-    i = j;
-  }
-  return out;
 }
 
 // A run of short dips close together is a corrugation patch the band RMS missed (at low speed
@@ -310,28 +108,289 @@ std::vector<Detection> merge_short_runs(const std::vector<Detection>& sorted,
 
 }  // namespace
 
-std::vector<Detection> detect(const TrackProfile& input, int rail, const DetectOptions& o) {
-  if (!(o.threshold > 0) || !(o.min_depth >= 0) || o.lengths.empty())
-    throw UsageError("--threshold must be positive and --min-depth not negative");
-  TrackProfile profile = input;
-  if (o.highpass_wavelength > 0) {
-    const auto hp = dsp::design_butterworth(2, dsp::BandType::highpass,
-                                            {1.0 / o.highpass_wavelength}, 1.0 / input.spacing);
-    if (input.z.size() > dsp::effective_padlen(hp, {})) profile.z = dsp::filtfilt(hp, input.z);
+std::vector<Template> template_bank(double spacing, Eigen::Index n, const DetectOptions& o) {
+  std::vector<Template> bank;
+  for (Shape s : {Shape::raised_cosine, Shape::cusp})
+    for (double l : o.lengths)
+      if (l >= 4 * spacing && 2 * l < spacing * static_cast<double>(n))
+        bank.push_back(make_template(s, l, spacing));
+  return bank;
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return std::nan("");
+  auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+double confidence(double score, double threshold) {
+  return score * score / (score * score + threshold * threshold);
+}
+
+dsp::Sos search_highpass(double spacing, const DetectOptions& o) {
+  if (!(o.highpass_wavelength > 0)) return {};
+  return dsp::design_butterworth(2, dsp::BandType::highpass, {1.0 / o.highpass_wavelength},
+                                 1.0 / spacing);
+}
+
+dsp::Sos corrugation_bandpass(double spacing, const DetectOptions& o) {
+  const double rate = 1.0 / spacing;
+  if (!(1.0 / o.corrugation_lo < 0.45 * rate)) return {};  // the grid cannot hold the band
+  return dsp::design_butterworth(2, dsp::BandType::bandpass,
+                                 {1.0 / o.corrugation_hi, 1.0 / o.corrugation_lo}, rate);
+}
+
+Eigen::Index corrugation_window(double spacing, const DetectOptions& o) {
+  return std::max<Eigen::Index>(2, std::lround(o.corrugation_window / spacing));
+}
+
+Eigen::Index longest_half(const std::vector<Template>& bank) {
+  Eigen::Index common = 0;
+  for (const auto& m : bank) common = std::max(common, m.half);
+  return common;
+}
+
+Eigen::Index candidate_reach(const std::vector<Template>& bank, double spacing) {
+  const Eigen::Index r = std::max<Eigen::Index>(1, std::lround(0.02 / spacing));
+  return r + std::max<Eigen::Index>(1, longest_half(bank) / 4) + 1;
+}
+
+bool is_candidate(const ResponseView& v, Eigen::Index i, const DetectOptions& o) {
+  const double s = v.score[i - v.lo];
+  if (s < o.threshold) return false;
+  const Eigen::Index r = std::max<Eigen::Index>(1, std::lround(0.02 / v.spacing));
+  const Eigen::Index a = std::max<Eigen::Index>(0, i - r), b = std::min(v.n - 1, i + r);
+  return Eigen::Map<const Eigen::VectorXd>(v.score + (a - v.lo), b - a + 1).maxCoeff() == s;
+}
+
+Candidate judge(const std::vector<Template>& bank, const ResponseView& v, Eigen::Index i, int rail,
+                const DetectOptions& o) {
+  Candidate c{i, v.score[i - v.lo], std::nullopt};
+  const Eigen::Index common = longest_half(bank), n = v.n;
+  // Shape and length: the template that takes the most energy out of the profile over the
+  // longest template's window (the least-squares fit with a level and a curvature), among
+  // those that detect it at their best position within a quarter of their length.
+  struct Fit {
+    std::size_t k;
+    Eigen::Index at;
+    double energy;
+  };
+  std::vector<Fit> fits;
+  for (std::size_t k = 0; k < bank.size(); ++k) {
+    const double* snr = v.snr[k] - v.lo;  // indexed by grid point
+    const double* depth = v.depth[k] - v.lo;
+    const Eigen::Index q = std::max<Eigen::Index>(1, bank[k].half / 4);
+    Eigen::Index best = -1;
+    for (Eigen::Index j = std::max<Eigen::Index>(0, i - q); j <= std::min(n - 1, i + q); ++j)
+      if (std::isfinite(snr[j]) && (best < 0 || std::abs(snr[j]) > std::abs(snr[best]))) best = j;
+    if (best < 0 || std::abs(snr[best]) < o.threshold || std::abs(depth[best]) < o.min_depth)
+      continue;
+    double energy = 0;
+    if (best - common >= 0 && best + common < n)
+      energy = explained_energy(
+          bank[k], Eigen::Map<const Eigen::VectorXd>(v.z + (best - common - v.zlo), 2 * common + 1),
+          common, v.spacing);
+    fits.push_back({k, best, energy});
   }
-  std::vector<Detection> out = corrugation(profile, rail, o);
+  const Fit* chosen = nullptr;
+  for (const auto& f : fits)
+    if (!chosen || f.energy > chosen->energy) chosen = &f;
+  if (!chosen) return c;
+  const Template& m = bank[chosen->k];
+  Detection d;
+  d.rail = rail;
+  d.position = v.start + v.spacing * static_cast<double>(chosen->at);
+  d.length = m.length;
+  d.depth = v.depth[chosen->k][chosen->at - v.lo];
+  d.kind = kind_of(m.shape, m.length, d.depth, o);
+  d.score = c.score;
+  d.confidence = confidence(d.score, o.threshold);
+  c.d = d;
+  return c;
+}
+
+std::vector<Detection> place(std::vector<Candidate> cand) {
+  std::sort(cand.begin(), cand.end(), [](auto& a, auto& b) { return a.score > b.score; });
+  std::vector<Detection> out;
+  for (const auto& c : cand) {
+    if (!c.d) continue;
+    const Detection& d = *c.d;
+    // One defect per place: a stronger one already found here takes it.
+    // Within 2 lengths (the template window is +-length; the high-pass undershoots beyond it)
+    // a much weaker one is a side lobe.
+    const bool taken = std::any_of(out.begin(), out.end(), [&](const Detection& e) {
+      const double gap = std::abs(e.position - d.position);
+      return gap < 0.5 * (e.length + d.length) ||
+             (gap < 2 * std::max(e.length, d.length) && d.score < 0.5 * e.score);
+    });
+    if (!taken) out.push_back(d);
+  }
+  return out;
+}
+
+Detection corrugation_patch(int rail, double x_first, double x_last, std::vector<double> run,
+                            int crossings, double base, const DetectOptions& o) {
+  Detection d;
+  d.rail = rail;
+  d.kind = DefectKind::corrugation;
+  d.position = 0.5 * (x_first + x_last);
+  d.length = x_last - x_first;
+  const double r = median(std::move(run));
+  d.depth = std::sqrt(2.0) * r;  // the amplitude of a sine of that RMS
+  d.wavelength = crossings > 0 ? 2 * d.length / crossings : 0;
+  d.score = base > 0 ? r / base : o.corrugation_ratio * 10;
+  d.confidence = confidence(d.score, o.corrugation_ratio);
+  return d;
+}
+
+std::vector<Detection> assemble(std::vector<Detection> out, const std::vector<Detection>& isolated,
+                                const DetectOptions& o) {
   // Inside a corrugation patch every trough looks like a short dip, and its ends like shallow
   // ones: those are the patch.
-  for (const auto& d : isolated(profile, rail, o)) {
-    const bool in_patch = std::any_of(out.begin(), out.end(), [&](auto& c) {
-      return c.kind == DefectKind::corrugation &&
-             std::abs(d.position - c.position) <= 0.5 * c.length &&
-             (d.length <= 0.1 || std::abs(d.depth) < 3 * c.depth);
-    });
+  const std::size_t patches = out.size();
+  for (const auto& d : isolated) {
+    const bool in_patch =
+        std::any_of(out.begin(), out.begin() + static_cast<std::ptrdiff_t>(patches), [&](auto& c) {
+          return c.kind == DefectKind::corrugation &&
+                 std::abs(d.position - c.position) <= 0.5 * c.length &&
+                 (d.length <= 0.1 || std::abs(d.depth) < 3 * c.depth);
+        });
     if (!in_patch) out.push_back(d);
   }
   std::sort(out.begin(), out.end(), [](auto& a, auto& b) { return a.position < b.position; });
   return merge_short_runs(out, o);
+}
+
+}  // namespace detail
+
+namespace {
+
+using namespace detail;
+
+// c[i] = sum_j t[j] z[i + j - half] for the interior (NaN where the window leaves the signal),
+// by FFT: the templates are up to 1100 samples long.
+class Correlator {
+ public:
+  explicit Correlator(const Eigen::VectorXd& z) : n_(z.size()) {
+    nfft_ = 1;
+    while (nfft_ < static_cast<std::size_t>(n_) + 4096) nfft_ <<= 1;
+    std::vector<double> x(nfft_, 0.0);
+    for (Eigen::Index i = 0; i < n_; ++i) x[static_cast<std::size_t>(i)] = z[i];
+    fft_.fwd(zf_, x);
+  }
+  Eigen::VectorXd operator()(const Template& m) {
+    std::vector<double> k(nfft_, 0.0), out;
+    // The template reversed (it is symmetric) at 0..2 half: a convolution delayed by `half`.
+    for (Eigen::Index j = 0; j < m.t.size(); ++j) k[static_cast<std::size_t>(j)] = m.t[j];
+    std::vector<std::complex<double>> kf;
+    fft_.fwd(kf, k);
+    for (std::size_t i = 0; i < kf.size(); ++i) kf[i] *= zf_[i];
+    fft_.inv(out, kf);
+    Eigen::VectorXd c = Eigen::VectorXd::Constant(n_, std::nan(""));
+    for (Eigen::Index i = m.half; i + m.half < n_; ++i)
+      c[i] = out[static_cast<std::size_t>(i + m.half)];
+    return c;
+  }
+
+ private:
+  Eigen::Index n_;
+  std::size_t nfft_;
+  Eigen::FFT<double> fft_;
+  std::vector<std::complex<double>> zf_;
+};
+
+// 1.4826 MAD of the finite values: the standard deviation of Gaussian noise, blind to the few
+// samples a defect occupies.
+double robust_sigma(const Eigen::VectorXd& v) {
+  std::vector<double> x;
+  for (double e : v)
+    if (std::isfinite(e)) x.push_back(e);
+  const double m = median(x);
+  for (double& e : x) e = std::abs(e - m);
+  return 1.4826 * median(x);
+}
+
+std::vector<Detection> isolated(const TrackProfile& p, int rail, const DetectOptions& o) {
+  const std::vector<Template> bank = template_bank(p.spacing, p.z.size(), o);
+  if (bank.empty()) return {};
+  Correlator corr(p.z);
+  const Eigen::Index n = p.z.size();
+  std::vector<Eigen::VectorXd> depth, snr;
+  for (const auto& m : bank) {
+    Eigen::VectorXd d = -corr(m) / m.norm2;
+    const double sigma = std::max(robust_sigma(d), 1e-15);
+    snr.push_back(d / sigma);
+    depth.push_back(std::move(d));
+  }
+  // The best template at every point, among those deep enough.
+  Eigen::VectorXd score = Eigen::VectorXd::Zero(n);
+  for (std::size_t k = 0; k < bank.size(); ++k)
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double s = std::abs(snr[k][i]);
+      if (std::isfinite(s) && std::abs(depth[k][i]) >= o.min_depth && s > score[i]) score[i] = s;
+    }
+  ResponseView v{n, 0, n, {}, {}, score.data(), p.z.data(), 0, n, p.start, p.spacing};
+  for (std::size_t k = 0; k < bank.size(); ++k)
+    v.depth.push_back(depth[k].data()), v.snr.push_back(snr[k].data());
+  // Candidates: local maxima of the score above the threshold (within 2 cm).
+  std::vector<Candidate> cand;
+  for (Eigen::Index i = 0; i < n; ++i)
+    if (is_candidate(v, i, o)) cand.push_back(judge(bank, v, i, rail, o));
+  return place(std::move(cand));
+}
+
+std::vector<Detection> corrugation(const TrackProfile& p, int rail, const DetectOptions& o) {
+  const auto sos = corrugation_bandpass(p.spacing, o);
+  if (sos.rows() == 0) return {};
+  const Eigen::Index n = p.z.size();
+  const Eigen::Index w = corrugation_window(p.spacing, o);
+  if (n <= 2 * w || n <= dsp::effective_padlen(sos, {})) return {};
+  const Eigen::VectorXd b = dsp::filtfilt(sos, p.z);
+  // Moving RMS over the window centred on each point.
+  Eigen::VectorXd cum(n + 1);
+  cum[0] = 0;
+  for (Eigen::Index i = 0; i < n; ++i) cum[i + 1] = cum[i] + b[i] * b[i];
+  Eigen::VectorXd rms = Eigen::VectorXd::Zero(n);
+  std::vector<double> inner;
+  for (Eigen::Index i = w / 2; i + w / 2 < n; ++i) {
+    rms[i] =
+        std::sqrt((cum[i + w / 2 + 1] - cum[i - w / 2]) / static_cast<double>(2 * (w / 2) + 1));
+    inner.push_back(rms[i]);
+  }
+  const double base = median(inner),
+               level = std::max(o.corrugation_ratio * base, o.corrugation_min_rms);
+  std::vector<Detection> out;
+  const Eigen::Index min_run = std::lround(o.corrugation_min_length / p.spacing);
+  for (Eigen::Index i = 0; i < n;) {
+    if (!(rms[i] > level)) {
+      ++i;
+      continue;
+    }
+    Eigen::Index j = i;
+    while (j < n && rms[j] > level) ++j;
+    if (j - i >= min_run) {
+      int crossings = 0;
+      for (Eigen::Index k = i + 1; k < j; ++k) crossings += (b[k - 1] < 0) != (b[k] < 0);
+      out.push_back(corrugation_patch(rail, p.x(i), p.x(j - 1),
+                                      std::vector<double>(rms.data() + i, rms.data() + j),
+                                      crossings, base, o));
+    }
+    i = j;
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<Detection> detect(const TrackProfile& input, int rail, const DetectOptions& o) {
+  if (!(o.threshold > 0) || !(o.min_depth >= 0) || o.lengths.empty())
+    throw UsageError("--threshold must be positive and --min-depth not negative");
+  TrackProfile profile = input;
+  const auto hp = search_highpass(input.spacing, o);
+  if (hp.rows() > 0 && input.z.size() > dsp::effective_padlen(hp, {}))
+    profile.z = dsp::filtfilt(hp, input.z);
+  return assemble(corrugation(profile, rail, o), isolated(profile, rail, o), o);
 }
 
 std::vector<Detection> fuse(const std::vector<JourneyDefects>& journeys, double tolerance) {
@@ -389,42 +448,37 @@ std::vector<Detection> fuse(const std::vector<JourneyDefects>& journeys, double 
   return out;
 }
 
-namespace {
-struct ChannelRail {
-  std::string name;
-  int rail;
-};
-std::vector<ChannelRail> channel_rails(const Header& h, const std::vector<std::string>& asked) {
-  std::vector<ChannelRail> out;
+std::vector<std::pair<std::string, int>> defect_channels(const Header& h,
+                                                         const std::vector<std::string>& asked) {
+  std::vector<std::pair<std::string, int>> out;
   if (asked.empty()) {
     const auto names = h.names();
     for (const char* n : {"aba_left", "aba_right"})
-      if (std::find(names.begin(), names.end(), n) != names.end()) out.push_back({n, rail_of(n)});
+      if (std::find(names.begin(), names.end(), n) != names.end()) out.emplace_back(n, rail_of(n));
     if (out.empty()) throw DataError("no aba_left or aba_right channel: name one with --channel");
     return out;
   }
   for (const auto& a : asked) {
     const auto colon = a.rfind(':');
     if (colon == std::string::npos) {
-      out.push_back({a, rail_of(a)});
+      out.emplace_back(a, rail_of(a));
       continue;
     }
     const std::string rail = a.substr(colon + 1);
     if (rail != "left" && rail != "right")
       throw UsageError("--channel " + a + ": the rail after ':' must be left or right");
-    out.push_back({a.substr(0, colon), rail == "right" ? 1 : 0});
+    out.emplace_back(a.substr(0, colon), rail == "right" ? 1 : 0);
   }
   return out;
 }
-}  // namespace
 
 JourneyDefects find_defects(const Signal& journey, const DefectsOptions& o) {
   JourneyDefects j;
-  for (const auto& c : channel_rails(journey.header, o.channels)) {
-    const TrackProfile p = track_profile(journey, c.name, o.track);
-    auto found = detect(p, c.rail, o.detect);
+  for (const auto& [name, rail] : defect_channels(journey.header, o.channels)) {
+    const TrackProfile p = track_profile(journey, name, o.track);
+    auto found = detect(p, rail, o.detect);
     j.defects.insert(j.defects.end(), found.begin(), found.end());
-    j.lo[c.rail] = p.start, j.hi[c.rail] = p.end();
+    j.lo[rail] = p.start, j.hi[rail] = p.end();
   }
   return j;
 }
@@ -433,14 +487,13 @@ Signal with_marks(const Signal& journey, const std::vector<Detection>& defects,
                   const DefectsOptions& o) {
   const Eigen::VectorXd x = track_position(journey, o.track.position);
   Signal s{journey.header, {}};
-  const auto rails = channel_rails(journey.header, o.channels);
   std::vector<int> done;
   std::vector<Eigen::VectorXd> marks;
-  for (const auto& c : rails) {
-    if (std::find(done.begin(), done.end(), c.rail) != done.end()) continue;
-    done.push_back(c.rail);
-    marks.push_back(defect_marks(x, defects, c.rail));
-    s.header.add_channel(c.rail == 0 ? "defect_left" : "defect_right", "m");
+  for (const auto& [name, rail] : defect_channels(journey.header, o.channels)) {
+    if (std::find(done.begin(), done.end(), rail) != done.end()) continue;
+    done.push_back(rail);
+    marks.push_back(defect_marks(x, defects, rail));
+    s.header.add_channel(rail == 0 ? "defect_left" : "defect_right", "m");
   }
   s.frames.resize(journey.frames.rows(),
                   journey.frames.cols() + static_cast<Eigen::Index>(marks.size()));

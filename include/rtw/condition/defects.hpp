@@ -5,10 +5,13 @@
 
 #include <Eigen/Core>
 #include <string>
+#include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include "rtw/condition/track.hpp"
 #include "rtw/io/io.hpp"
+#include "rtw/stream/stream.hpp"
 #include "rtw/synth/synth.hpp"
 
 namespace rtw::condition {
@@ -86,6 +89,58 @@ struct DefectsOptions {
 
 // The defects of one journey on every channel asked for. Throws DataError without a source.
 JourneyDefects find_defects(const Signal& journey, const DefectsOptions& o);
+
+// The channels searched and their rails (0 left, 1 right): `asked` (NAME or NAME:left /
+// NAME:right, the rail otherwise from the name), or aba_left and aba_right where the stream has
+// them.
+std::vector<std::pair<std::string, int>> defect_channels(const Header& h,
+                                                         const std::vector<std::string>& asked);
+
+// find_defects of the journey `reader` reads, in memory independent of the journey's length
+// (docs/long.md). The journey is read once: each channel's profile along the track is made as it
+// streams (dsp::SpaceMapper, the ABA's double integration by dsp::Integrator) into an unlinked
+// temporary file, high-passed and band-passed by dsp::ZeroPhaseFilter into two more; the
+// templates' depth series are computed in blocks of `block` points (FFTs, overlapping by the
+// longest template and what a candidate looks at), their whole-journey medians and MADs and the
+// band RMS's median taken exactly by stats::exact_medians over passes of those blocks, then a
+// last pass judges the candidates. The same detections as find_defects of the whole journey:
+// the decisions are the same functions of the same numbers, which differ only by the block
+// filters' and block FFTs' rounding (~1e-15 of the peak; tests/unit/test_defects_stream.cpp).
+// `frames`, if given (one column per channel), receives every frame read (for --marks from
+// standard input). Temporary disk: 8 bytes x grid points x (channels + 2).
+struct DefectsStreamOptions {
+  Eigen::Index block = 65536;  // FFT length of the correlation blocks (a power of 2)
+  std::size_t collect = std::size_t{1} << 16;  // stats::exact_medians' gathering bound
+};
+JourneyDefects find_defects_stream(StreamReader& reader, const DefectsOptions& o,
+                                   const DefectsStreamOptions& so = {},
+                                   SpillFile* frames = nullptr);
+
+// with_marks() a block at a time: the header of the journey with the marks' channels, then
+// each block of frames with them appended (the same values as defect_marks).
+class MarksWriter {
+ public:
+  MarksWriter(const Header& journey, const std::vector<Detection>& defects,
+              const DefectsOptions& o);
+  const Header& header() const { return header_; }
+  Frames operator()(const Frames& journey_frames) const;
+
+ private:
+  static constexpr double kBucket = 0.5;  // m
+  Header header_;
+  std::vector<Detection> defects_;
+  std::vector<int> rails_;
+  int position_ = 0;
+  double shift_ = 0;
+  std::unordered_map<long long, std::vector<std::size_t>> buckets_;  // 2 bucket + rail
+};
+
+// Writes the journey with the marks' channels to `output` (committed at the end), a block at a
+// time, with the `history` line: the journey read again from the file `path`, or, if `kept` is
+// given, from the frames find_defects_stream kept there (standard input), under `header`.
+void write_marks(const std::string& path, const Header& header, const SpillFile* kept,
+                 const std::vector<Detection>& defects, const DefectsOptions& o,
+                 const std::string& history, const std::string& output);
 
 // The rail of a channel: 1 if its name contains "right", otherwise 0.
 int rail_of(const std::string& channel);

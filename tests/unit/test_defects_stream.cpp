@@ -1,0 +1,314 @@
+// rtw-defects in bounded memory: stats::exact_medians against std::nth_element, and
+// find_defects_stream (the journey read block by block, statistics by passes over spilled
+// blocks) against find_defects of the whole journey: the same detections for several block
+// sizes, in the time and space domains, from an ABA and from a profile channel, forwards and
+// backwards, with and without a speed channel; MarksWriter and write_marks against with_marks.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <iostream>
+#include <random>
+
+#include "rtw/condition/defects.hpp"
+#include "rtw/error.hpp"
+#include "rtw/stats/select.hpp"
+#include "rtw/synth/synth.hpp"
+#include "test_util.hpp"
+
+namespace rtw {
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// exact_medians
+
+// The median as the condition tools take it: nth_element at n / 2 of the finite values.
+double reference_median(std::vector<double> v) {
+  std::erase_if(v, [](double e) { return !std::isfinite(e); });
+  if (v.empty()) return std::nan("");
+  auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+std::vector<double> streamed_medians(const std::vector<std::vector<double>>& series,
+                                     std::size_t collect, std::size_t stretch) {
+  return stats::exact_medians(
+      series.size(),
+      [&](const stats::SelectVisit& visit) {
+        // The series interleaved in stretches, as the blocks of rtw-defects give them.
+        for (std::size_t at = 0;; at += stretch) {
+          bool any = false;
+          for (std::size_t k = 0; k < series.size(); ++k)
+            if (at < series[k].size()) {
+              any = true;
+              visit(k, series[k].data() + at, std::min(stretch, series[k].size() - at));
+            }
+          if (!any) break;
+        }
+      },
+      collect);
+}
+
+TEST(ExactMedians, AsNthElementWithTiesNaNAndInfinities) {
+  std::mt19937_64 rng(17);
+  std::normal_distribution<double> normal(0, 1);
+  std::uniform_int_distribution<int> small(-3, 3);
+  std::vector<std::vector<double>> series;
+  for (std::size_t n : {0, 1, 2, 3, 10, 1000, 100001, 250000}) {
+    std::vector<double> gauss(n), ties(n), mixed(n), tiny(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      gauss[i] = 1e-5 * normal(rng);
+      ties[i] = small(rng);  // a few values, each many times: the median is a tie
+      mixed[i] = i % 7 == 0 ? std::nan("") : i % 11 == 0 ? HUGE_VAL : normal(rng) * 1e3;
+      // Signed zeros, subnormals and the extremes.
+      const double pick[] = {0.0, -0.0, 4.9e-324, -4.9e-324, 1e308, -1e308, -HUGE_VAL};
+      tiny[i] = pick[i % 7] * (i % 3 == 0 ? 1 : -1);
+    }
+    for (auto* v : {&gauss, &ties, &mixed, &tiny}) series.push_back(*v);
+  }
+  series.push_back(std::vector<double>(5000, std::nan("")));  // no finite value: NaN
+  series.push_back(std::vector<double>(70000, 0.25));         // one value, all 64 bits fixed
+  // collect 0: every level of 16 bits counted (the bin of one key); 16: gathered early;
+  // the default.
+  for (std::size_t collect : {std::size_t{0}, std::size_t{16}, std::size_t{1} << 16})
+    for (std::size_t stretch : {std::size_t{1000}, std::size_t{65536}}) {
+      const auto got = streamed_medians(series, collect, stretch);
+      ASSERT_EQ(got.size(), series.size());
+      for (std::size_t k = 0; k < series.size(); ++k) {
+        const double want = reference_median(series[k]);
+        EXPECT_TRUE(got[k] == want || (std::isnan(got[k]) && std::isnan(want)))
+            << "series " << k << " (" << series[k].size() << " values) collect " << collect << ": "
+            << got[k] << " != " << want;
+      }
+      EXPECT_LE(stats::exact_medians_passes(), 5);
+      if (collect == 0) {
+        EXPECT_EQ(stats::exact_medians_passes(), 4);
+      }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// find_defects_stream
+
+using condition::DefectKind;
+using condition::Detection;
+using synth::Defect;
+
+// Welds, a dipped joint, squats, a corrugation patch and a run of short dips (merged into a
+// patch) on the left rail; the right rail the same shifted by 3 m.
+std::vector<Defect> defects_of(int rail) {
+  const double s = rail == 0 ? 0 : 3;
+  std::vector<Defect> d = {{rail, DefectKind::weld, 20 + s, 0.4, 0.3e-3},
+                           {rail, DefectKind::weld, 45 + s, 0.6, -0.2e-3},
+                           {rail, DefectKind::dipped_joint, 70 + s, 1.0, 2e-3},
+                           {rail, DefectKind::squat, 90 + s, 0.03, 0.2e-3},
+                           {rail, DefectKind::corrugation, 110 + s, 3, 30e-6, 0.05}};
+  for (int k = 0; k < 6; ++k)
+    d.push_back({rail, DefectKind::squat, 128 + s + 0.5 * k, 0.03, 0.15e-3});
+  return d;
+}
+
+double height(const std::vector<Defect>& ds, double x) {
+  double z = 0;
+  for (const auto& d : ds) z += d.height(x);
+  return z;
+}
+
+// A time-domain journey over 160 m of track at 2000 Hz and 7-13 m/s: aba_left (m/s^2, v^2 z''
+// of the left rail, plus noise), profile_right (m, the right rail plus noise), position (from
+// 250 m, or backwards from 410 m), speed (optional), align_shift 0.125 m.
+Signal time_journey(bool backwards, bool with_speed) {
+  const double rate = 2000, length = 160, h = 1e-3;
+  const auto left = defects_of(0), right = defects_of(1);
+  std::mt19937 rng(7);
+  std::normal_distribution<double> g(0, 1);
+  std::vector<double> xs, vs;
+  for (double x = 0, t = 0; x < length; t += 1 / rate) {
+    const double v = 10 + 3 * std::sin(2 * M_PI * t / 7);
+    x += v / rate;
+    xs.push_back(x), vs.push_back(v);
+  }
+  const auto n = static_cast<Eigen::Index>(xs.size());
+  const int nc = with_speed ? 4 : 3;
+  Signal s{Header::make(nc, Domain::time, rate), Frames(n, nc)};
+  if (with_speed)
+    s.header.set_channels({"aba_left", "profile_right", "position", "speed"},
+                          {"m/s^2", "m", "m", "m/s"});
+  else
+    s.header.set_channels({"aba_left", "profile_right", "position"}, {"m/s^2", "m", "m"});
+  s.header.set("align_shift", "0.125");
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double x = xs[static_cast<std::size_t>(i)], v = vs[static_cast<std::size_t>(i)];
+    const double z2 = (height(left, x + h) - 2 * height(left, x) + height(left, x - h)) / (h * h);
+    s.frames(i, 0) = v * v * z2 + 0.02 * g(rng);
+    s.frames(i, 1) = height(right, x) + 2e-6 * g(rng);
+    s.frames(i, 2) = (backwards ? 410 - x : 250 + x) + 0.125;
+    if (with_speed) s.frames(i, 3) = backwards ? -v : v;
+  }
+  return s;
+}
+
+// A space-domain profile (left rail) over 140 m, 2 mm, from 12.3456 m.
+Signal space_journey() {
+  const double rate = 500, start = 12.3456;
+  const auto n = static_cast<Eigen::Index>(140 * rate);
+  std::mt19937 rng(8);
+  std::normal_distribution<double> g(0, 2e-6);
+  const auto left = defects_of(0);
+  Signal s{Header::make(1, Domain::space, rate), Frames(n, 1)};
+  s.header.set_start(start);
+  s.header.set_channels({"profile"}, {"m"});
+  for (Eigen::Index i = 0; i < n; ++i)
+    s.frames(i, 0) = height(left, static_cast<double>(i) / rate) + g(rng);
+  return s;
+}
+
+condition::JourneyDefects streamed(const Signal& s, const condition::DefectsOptions& o,
+                                   const condition::DefectsStreamOptions& so) {
+  test::TempFile file;
+  test::write_stream(file.path(), s.header, s.frames);
+  Input in(file.path());
+  StreamReader reader(in);
+  return condition::find_defects_stream(reader, o, so);
+}
+
+// The largest relative difference of a depth or a score seen so far.
+double worst_depth = 0, worst_score = 0;
+
+// The same detections: count, rail, kind, position and length exactly (grid points), the
+// measured values to 1e-8 of themselves (the block filters and FFTs round differently from the
+// whole-signal ones; the largest differences seen are printed), and the same CSV.
+void expect_same(const condition::JourneyDefects& a, const condition::JourneyDefects& b,
+                 const std::string& what) {
+  ASSERT_EQ(a.defects.size(), b.defects.size()) << what;
+  for (std::size_t k = 0; k < a.defects.size(); ++k) {
+    const Detection &u = a.defects[k], &v = b.defects[k];
+    SCOPED_TRACE(what + " defect " + std::to_string(k));
+    EXPECT_EQ(u.rail, v.rail);
+    EXPECT_EQ(u.kind, v.kind);
+    EXPECT_EQ(u.position, v.position);
+    EXPECT_EQ(u.length, v.length);
+    EXPECT_NEAR(u.depth, v.depth, 1e-8 * std::abs(v.depth));
+    EXPECT_NEAR(u.score, v.score, 1e-8 * std::abs(v.score));
+    EXPECT_NEAR(u.confidence, v.confidence, 1e-8);
+    worst_depth = std::max(worst_depth, std::abs(u.depth - v.depth) / std::abs(v.depth));
+    worst_score = std::max(worst_score, std::abs(u.score - v.score) / std::abs(v.score));
+    EXPECT_NEAR(u.wavelength, v.wavelength, 1e-12);
+  }
+  for (int r = 0; r < 2; ++r) {
+    EXPECT_EQ(a.lo[r], b.lo[r]) << what;
+    EXPECT_EQ(a.hi[r], b.hi[r]) << what;
+  }
+  EXPECT_EQ(condition::defects_csv(a.defects), condition::defects_csv(b.defects)) << what;
+}
+
+bool has_kind(const condition::JourneyDefects& j, DefectKind k) {
+  return std::any_of(j.defects.begin(), j.defects.end(), [&](auto& d) { return d.kind == k; });
+}
+
+TEST(DefectsStream, TimeDomainAbaAndProfileAsTheWholeJourney) {
+  condition::DefectsOptions o;
+  o.channels = {"aba_left", "profile_right"};
+  worst_depth = worst_score = 0;
+  for (bool backwards : {false, true}) {
+    const bool with_speed = !backwards;
+    {
+      const Signal s = time_journey(backwards, with_speed);
+      const auto whole = condition::find_defects(s, o);
+      const std::string what =
+          std::string(backwards ? "backwards" : "forwards") + (with_speed ? "" : " no speed");
+      // Both rails found their defects (the test would be idle without).
+      EXPECT_GE(whole.defects.size(), 8u) << what;
+      EXPECT_TRUE(has_kind(whole, DefectKind::corrugation)) << what;
+      EXPECT_TRUE(has_kind(whole, DefectKind::dipped_joint)) << what;
+      for (Eigen::Index block : {4096, 16384, 65536})
+        expect_same(streamed(s, o,
+                             {.block = block,
+                              .collect = block == 4096 ? std::size_t{64} : std::size_t{65536}}),
+                    whole, what + " block " + std::to_string(block));
+    }
+  }
+  std::cout << "largest relative difference to the whole journey: depth " << worst_depth
+            << ", score " << worst_score << "\n";
+}
+
+TEST(DefectsStream, SpaceDomainProfileAsTheWholeJourney) {
+  const Signal s = space_journey();
+  condition::DefectsOptions o;
+  o.channels = {"profile:left"};
+  const auto whole = condition::find_defects(s, o);
+  EXPECT_GE(whole.defects.size(), 5u);
+  EXPECT_TRUE(has_kind(whole, DefectKind::corrugation));
+  worst_depth = worst_score = 0;
+  for (Eigen::Index block : {4096, 8192, 65536})
+    expect_same(streamed(s, o, {.block = block}), whole, "space block " + std::to_string(block));
+  // Without the search high-pass and with a threshold that lets noise through (many
+  // candidates, the ordering of placement matters).
+  o.detect.highpass_wavelength = 0;
+  o.detect.threshold = 3;
+  const auto noisy = condition::find_defects(s, o);
+  EXPECT_GT(noisy.defects.size(), whole.defects.size());
+  expect_same(streamed(s, o, {.block = 4096}), noisy, "space threshold 3");
+  std::cout << "largest relative difference to the whole journey: depth " << worst_depth
+            << ", score " << worst_score << "\n";
+}
+
+TEST(DefectsStream, ErrorsAsTheWholeJourney) {
+  Signal s = time_journey(false, true);
+  condition::DefectsOptions o;
+  o.channels = {"profile_right"};
+  s.frames.col(3).setConstant(0.5);  // below the minimum speed everywhere
+  const auto whole = test::error_of([&] { condition::find_defects(s, o); });
+  const auto stream = test::error_of([&] { streamed(s, o, {}); });
+  EXPECT_NE(whole.find("fewer than two frames at or above the minimum speed"), std::string::npos)
+      << whole;
+  EXPECT_EQ(stream, whole);
+  s.header.set_channels({"aba_left", "profile_right", "position", "speed"},
+                        {"m/s^2", "V", "m", "m/s"});
+  EXPECT_EQ(test::error_of([&] { streamed(s, o, {}); }),
+            test::error_of([&] { condition::find_defects(s, o); }));
+}
+
+TEST(DefectsStream, MarksAsWithMarks) {
+  const Signal s = time_journey(true, true);
+  condition::DefectsOptions o;
+  o.channels = {"aba_left", "profile_right"};
+  const auto found = condition::find_defects(s, o);
+  ASSERT_FALSE(found.defects.empty());
+  const Signal want = condition::with_marks(s, found.defects, o);
+  // In blocks, whatever their size.
+  const condition::MarksWriter marks(s.header, found.defects, o);
+  EXPECT_EQ(marks.header().names(), want.header.names());
+  EXPECT_EQ(marks.header().units(), want.header.units());
+  for (Eigen::Index block : {1, 777, 100000}) {
+    Frames got(0, want.frames.cols());
+    for (Eigen::Index at = 0; at < s.frames.rows(); at += block) {
+      const Eigen::Index m = std::min(block, s.frames.rows() - at);
+      const Frames part = marks(s.frames.middleRows(at, m));
+      got.conservativeResize(got.rows() + m, Eigen::NoChange);
+      got.bottomRows(m) = part;
+    }
+    EXPECT_TRUE(got == want.frames) << "block " << block;
+  }
+  EXPECT_GT((want.frames.rightCols(2).array() != 0).count(), 1000);
+  // write_marks: from the file read again, and from the frames kept while streaming.
+  test::TempFile in, out_file, out_kept;
+  test::write_stream(in.path(), s.header, s.frames);
+  condition::write_marks(in.path(), s.header, nullptr, found.defects, o, "test", out_file.path());
+  SpillFile kept(static_cast<std::size_t>(s.header.channels()));
+  {
+    Input input(in.path());
+    StreamReader reader(input);
+    condition::find_defects_stream(reader, o, {}, &kept);
+  }
+  EXPECT_EQ(kept.rows(), static_cast<std::size_t>(s.frames.rows()));
+  condition::write_marks("-", s.header, &kept, found.defects, o, "test", out_kept.path());
+  for (const auto* f : {&out_file, &out_kept}) {
+    const Signal got = read_signal(f->path());
+    EXPECT_EQ(got.header.names(), want.header.names());
+    EXPECT_TRUE(got.frames == want.frames);
+  }
+}
+
+}  // namespace
+}  // namespace rtw
