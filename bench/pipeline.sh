@@ -5,7 +5,7 @@
 # time, and / CPU time, user + system) and its peak resident memory (GNU time's %M).
 # INPUT: a time-domain recording with aba_left, aba_right and position at 20 625 Hz (e.g.
 # rtw-synth's long journey); default: one hour made by tools/dev/long_recording.py. Not timed:
-# rtw-align without references, rtw-defects, rtw-roughness.
+# rtw-align without references, rtw-roughness (bench/defects.sh times rtw-defects alone).
 # REFERENCE...: the surveyed segments' trolley references (rtw-synth --line: DIR/reference_*.rtw);
 # with them rtw-align is timed too, on the pre-processed recording.
 # Usage: bench/pipeline.sh [BUILD_DIR] [INPUT [REFERENCE...]]   (temporary files in $TMPDIR, 6 GB)
@@ -62,6 +62,7 @@ stage 'rtw-wiener apply' /dev/null \
 stage 'rtw-cnn --both' /dev/null rtw-cnn --model "$M" --both --channel aba_left -i "$tmp/p.rtw"
 stage 'rtw-compare' /dev/null \
   rtw-compare "$tmp/e.rtw" "$tmp/p.rtw" --channels profile aba_left --within "$tmp/p.rtw" --json
+stage 'rtw-defects (both rails)' /dev/null rtw-defects "$tmp/p.rtw"
 stage 'rtw-convert --to csv' /dev/null rtw-convert --to csv --axis time -i "$tmp/p.rtw"
 echo "(stages after rtw-resample --rate read its 2 667 Hz output; x real and x CPU: the" \
   "recording's duration over the wall time and over the CPU time)"

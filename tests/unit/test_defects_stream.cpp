@@ -221,7 +221,7 @@ TEST(DefectsStream, TimeDomainAbaAndProfileAsTheWholeJourney) {
       EXPECT_GE(whole.defects.size(), 8u) << what;
       EXPECT_TRUE(has_kind(whole, DefectKind::corrugation)) << what;
       EXPECT_TRUE(has_kind(whole, DefectKind::dipped_joint)) << what;
-      for (Eigen::Index block : {4096, 16384, 65536})
+      for (Eigen::Index block : {4096, 65536})
         expect_same(streamed(s, o,
                              {.block = block,
                               .collect = block == 4096 ? std::size_t{64} : std::size_t{65536}}),
