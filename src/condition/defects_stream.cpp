@@ -28,16 +28,6 @@ constexpr Eigen::Index kChunk = 65536;  // grid points read from a spill file at
 // 5 m high-passes on the 2 mm grid) instead of four per core, a small part of the run time.
 constexpr int kFilterThreads = 1;
 
-double align_shift(const Header& h) {
-  double shift = 0;
-  if (auto v = h.get("align_shift")) {  // as track_position reads it
-    auto n = parse_number(*v);
-    if (!n || !std::isfinite(*n)) throw DataError("align_shift '" + *v + "' is not a number");
-    shift = *n;
-  }
-  return shift;
-}
-
 // One channel's profile along the track on the grid start + i spacing, in a spill file.
 struct SpilledProfile {
   double start = 0, spacing = 0;
@@ -105,11 +95,6 @@ std::vector<SpilledProfile> track_profiles(StreamReader& reader, const std::vect
   }
   // The time domain: the frames at or above the minimum speed (as track_profile's
   // moving_frames), mapped onto the grid with the speed as the last column.
-  const int pos = h.channel_index(o.position);
-  const double shift = align_shift(h), rate = h.rate();
-  const auto names = h.names();
-  const int speed =
-      std::find(names.begin(), names.end(), o.speed) != names.end() ? h.channel_index(o.speed) : -1;
   dsp::SpaceMapper mapper({.spacing = o.spacing, .drop_reversals = true}, static_cast<int>(nc) + 1);
   std::vector<std::unique_ptr<dsp::Integrator>> integrators(nc);
   dsp::IntegrateOptions io;
@@ -119,7 +104,7 @@ std::vector<SpilledProfile> track_profiles(StreamReader& reader, const std::vect
     if (aba[k])
       integrators[k] =
           std::make_unique<dsp::Integrator>(1.0 / o.spacing, Domain::space, 1, io, kFilterThreads);
-  Eigen::Index grid = 0, moving = 0;
+  Eigen::Index grid = 0;
   auto spill = [](SpillFile& f, const Eigen::MatrixXd& m) {
     if (m.rows() > 0) f.append(m.data(), static_cast<std::size_t>(m.rows()));
   };
@@ -149,42 +134,17 @@ std::vector<SpilledProfile> track_profiles(StreamReader& reader, const std::vect
     on_grid(mapper.push(x, Eigen::MatrixXd(v)));
     px.clear(), pv.clear();
   };
-  std::vector<double> cur_row(nc);
-  auto admit = [&](double x, const double* row, double v) {
-    if (!(v >= o.min_speed)) return;
-    ++moving;
+  MovingFrames moving(h, o, [&](double x, const double* frame, double v) {
     px.push_back(x);
-    pv.insert(pv.end(), row, row + nc);
+    for (std::size_t k = 0; k < nc; ++k) pv.push_back(frame[channels[k]]);
     pv.push_back(v);
     if (px.size() >= 4096) flush();
-  };
-  // Without a speed channel, the speed of frame i from its neighbours (central differences,
-  // one-sided at the ends, as track_profile): the frame before and after are kept.
-  double prev_x = 0, cur_x = 0;
-  bool have_cur = false, have_prev = false;
-  std::vector<double> row(nc);
+  });
   while (reader.read(block)) {
     keep_frames();
-    for (Eigen::Index r = 0; r < block.rows(); ++r) {
-      const double x = block(r, pos) - shift;
-      for (std::size_t k = 0; k < nc; ++k) row[k] = block(r, channels[k]);
-      if (speed >= 0) {
-        admit(x, row.data(), std::abs(block(r, speed)));
-        continue;
-      }
-      if (have_cur) {
-        const double v = have_prev ? std::abs(x - prev_x) * rate / 2 : std::abs(x - cur_x) * rate;
-        admit(cur_x, cur_row.data(), v);
-        prev_x = cur_x, have_prev = true;
-      }
-      cur_x = x, cur_row = row, have_cur = true;
-    }
+    moving.push(block);
   }
-  if (speed < 0 && have_cur)
-    admit(cur_x, cur_row.data(), have_prev ? std::abs(cur_x - prev_x) * rate : 0.0);
-  if (moving < 2)
-    throw DataError("fewer than two frames at or above the minimum speed of " +
-                    format_number(o.min_speed) + " m/s");
+  moving.finish();
   flush();
   on_grid(mapper.finish());
   for (Eigen::MatrixXd g = mapper.drain(); g.rows() > 0; g = mapper.drain()) on_grid(g);

@@ -158,18 +158,7 @@ RoughnessSpectrum roughness_of_journey(StreamReader& reader, int c, double spaci
                                        const TrackOptions& track, const RoughnessOptions& o,
                                        std::map<long long, Section>& done) {
   const Header& h = reader.header();
-  const int pos = h.channel_index(track.position);
-  double shift = 0;
-  if (auto v = h.get("align_shift")) {  // as track_position reads it
-    auto n = parse_number(*v);
-    if (!n || !std::isfinite(*n)) throw DataError("align_shift '" + *v + "' is not a number");
-    shift = *n;
-  }
-  const auto names = h.names();
-  const int speed = std::find(names.begin(), names.end(), track.speed) != names.end()
-                        ? h.channel_index(track.speed)
-                        : -1;
-  const double rate = h.rate(), margin = kRoughnessMargin;
+  const double margin = kRoughnessMargin;
   const double chunk = 3 * o.section + 2 * margin;
   std::vector<double> bx, bz;  // the moving frames held: track position, profile
   double largest_step = 0, lowest = std::numeric_limits<double>::infinity(), highest = -lowest;
@@ -198,38 +187,16 @@ RoughnessSpectrum roughness_of_journey(StreamReader& reader, int c, double spaci
     bx.erase(bx.begin(), bx.begin() + static_cast<std::ptrdiff_t>(drop));
     bz.erase(bz.begin(), bz.begin() + static_cast<std::ptrdiff_t>(drop));
   };
-  // The speed of frame i from its neighbours when the stream has no speed channel (central
-  // differences, one-sided at the ends, as track_profile): the frame before and after kept.
-  double prev_x = 0, cur_x = 0, cur_z = 0;
-  bool have_cur = false, have_prev = false;
-  auto admit = [&](double x, double z, double v) {
-    if (!(v >= track.min_speed)) return;
+  MovingFrames frames(h, track, [&](double x, const double* frame, double) {
     if (moving > 0) largest_step = std::max(largest_step, std::abs(x - bx.back()));
     ++moving;
     lowest = std::min(lowest, x), highest = std::max(highest, x);
-    bx.push_back(x), bz.push_back(z);
+    bx.push_back(x), bz.push_back(frame[c]);
     if (std::abs(bx.back() - bx.front()) >= chunk) process(false);
-  };
+  });
   Frames block;
-  while (reader.read(block)) {
-    for (Eigen::Index r = 0; r < block.rows(); ++r) {
-      const double x = block(r, pos) - shift, z = block(r, c);
-      if (speed >= 0) {
-        admit(x, z, std::abs(block(r, speed)));
-        continue;
-      }
-      if (have_cur) {
-        const double v = have_prev ? std::abs(x - prev_x) * rate / 2 : std::abs(x - cur_x) * rate;
-        admit(cur_x, cur_z, v);
-        prev_x = cur_x, have_prev = true;
-      }
-      cur_x = x, cur_z = z, have_cur = true;
-    }
-  }
-  if (speed < 0 && have_cur) admit(cur_x, cur_z, have_prev ? std::abs(cur_x - prev_x) * rate : 0.0);
-  if (moving < 2)
-    throw DataError("fewer than two frames at or above the minimum speed of " +
-                    format_number(track.min_speed) + " m/s");
+  while (reader.read(block)) frames.push(block);
+  frames.finish();
   process(true);
   if (done.empty()) {
     const double k0 = std::ceil(lowest / spacing - 1e-9), k1 = std::floor(highest / spacing + 1e-9);

@@ -9,14 +9,69 @@
 
 namespace rtw::condition {
 
+double align_shift(const Header& h) {
+  if (auto shift = h.get("align_shift")) {
+    auto v = parse_number(*shift);
+    if (!v || !std::isfinite(*v)) throw DataError("align_shift '" + *shift + "' is not a number");
+    return *v;
+  }
+  return 0;
+}
+
+MovingFrames::MovingFrames(const Header& h, const TrackOptions& o, Admit admit)
+    : admit_(std::move(admit)),
+      position_(h.channel_index(o.position)),
+      speed_(-1),
+      channels_(h.channels()),
+      shift_(align_shift(h)),
+      rate_(h.rate()),
+      min_speed_(o.min_speed),
+      row_(static_cast<std::size_t>(h.channels())) {
+  const auto names = h.names();
+  if (std::find(names.begin(), names.end(), o.speed) != names.end())
+    speed_ = h.channel_index(o.speed);
+}
+
+void MovingFrames::admit(double x, const double* frame, double v) {
+  if (!(v >= min_speed_)) return;
+  ++moving_;
+  admit_(x, frame, v);
+}
+
+void MovingFrames::push(const Frames& block) {
+  for (Eigen::Index r = 0; r < block.rows(); ++r) {
+    const double x = block(r, position_) - shift_;  // as track_position
+    for (int c = 0; c < channels_; ++c) row_[static_cast<std::size_t>(c)] = block(r, c);
+    if (speed_ >= 0) {
+      admit(x, row_.data(), std::abs(block(r, speed_)));
+      continue;
+    }
+    // The speed of the frame before from its neighbours, as moving_frames below.
+    if (have_cur_) {
+      const double v =
+          have_prev_ ? std::abs(x - prev_x_) * rate_ / 2 : std::abs(x - cur_x_) * rate_;
+      admit(cur_x_, cur_row_.data(), v);
+      prev_x_ = cur_x_, have_prev_ = true;
+    }
+    cur_x_ = x, cur_row_ = row_, have_cur_ = true;
+  }
+}
+
+void MovingFrames::finish() {
+  if (speed_ < 0 && have_cur_) {
+    admit(cur_x_, cur_row_.data(), have_prev_ ? std::abs(cur_x_ - prev_x_) * rate_ : 0.0);
+    have_cur_ = false;
+  }
+  if (moving_ < 2)
+    throw DataError("fewer than two frames at or above the minimum speed of " +
+                    format_number(min_speed_) + " m/s");
+}
+
 Eigen::VectorXd track_position(const Signal& s, const std::string& position_channel) {
   const int p = s.header.channel_index(position_channel);
   Eigen::VectorXd x = s.frames.col(p);
-  if (auto shift = s.header.get("align_shift")) {
-    auto v = parse_number(*shift);
-    if (!v || !std::isfinite(*v)) throw DataError("align_shift '" + *shift + "' is not a number");
-    x.array() -= *v;  // rtw-align(1): shift = reported position - true position
-  }
+  if (s.header.get("align_shift"))
+    x.array() -= align_shift(s.header);  // rtw-align(1): shift = reported position - true position
   return x;
 }
 

@@ -3,7 +3,9 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <functional>
 #include <string>
+#include <vector>
 
 #include "rtw/stream/stream.hpp"
 
@@ -32,6 +34,33 @@ struct TrackProfile {
 // The position on the track of every frame: the position channel minus the stream's
 // `align_shift` (written by rtw-align(1): the GNSS error found against the trolley reference).
 Eigen::VectorXd track_position(const Signal& s, const std::string& position_channel);
+
+// The frames at or above the minimum speed, as a stream arrives (track_profile's rule, decided
+// block by block): each is handed to `admit(track position, frame, speed)`, the frame's
+// samples in stream order (a copy: without a speed channel a frame waits for the next one, its
+// speed being the central difference of the positions, one-sided at the ends).
+class MovingFrames {
+ public:
+  using Admit = std::function<void(double x, const double* frame, double v)>;
+  MovingFrames(const Header& h, const TrackOptions& o, Admit admit);
+  void push(const Frames& block);
+  // The end of the stream: the last frame; throws DataError if fewer than two frames moved.
+  void finish();
+  Eigen::Index moving() const { return moving_; }
+
+ private:
+  void admit(double x, const double* frame, double v);
+  Admit admit_;
+  int position_, speed_, channels_;
+  double shift_, rate_, min_speed_;
+  Eigen::Index moving_ = 0;
+  double prev_x_ = 0, cur_x_ = 0;
+  bool have_cur_ = false, have_prev_ = false;
+  std::vector<double> row_, cur_row_;
+};
+
+// The header key align_shift (rtw-align(1)) as a number, 0 without it; DataError if not one.
+double align_shift(const Header& h);
 
 // Channel `channel` of a stream as a profile along the track.
 // - space-domain stream: the channel as it is (unit m);
