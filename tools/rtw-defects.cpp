@@ -2,10 +2,6 @@
 #include "rtw/cli/cli.hpp"
 #include "rtw/condition/defects.hpp"
 #include "rtw/error.hpp"
-#include "rtw/io/io.hpp"
-#include "rtw/stream/stream.hpp"
-
-#include <memory>
 
 namespace {
 
@@ -71,50 +67,6 @@ int main(int argc, char** argv) {
   o.register_on(tool.parser());
   return tool.run([&] {
     o.validate();
-    namespace c = rtw::condition;
-    // Each journey read block by block (memory independent of its length, docs/long.md); with
-    // --marks from standard input its frames are kept in a temporary file to be read again.
-    std::vector<c::JourneyDefects> found;
-    std::unique_ptr<rtw::SpillFile> kept;
-    rtw::Header first;
-    if (o.whole) {  // today's route: every journey in memory (the reference of the stream)
-      rtw::Signal first;
-      for (const auto& path : o.journeys) {
-        rtw::Signal s = rtw::read_signal(path);
-        found.push_back(rtw::with_source(path == "-" ? "stdin" : path,
-                                         [&] { return c::find_defects(s, o.d); }));
-        if (!o.marks.empty()) first = std::move(s);
-      }
-      const auto defects = c::fuse(found, o.d.tolerance);
-      if (!o.marks.empty()) {
-        rtw::Signal m = c::with_marks(first, defects, o.d);
-        m.header.add_history(tool.command_line());
-        rtw::Output mo(o.marks);
-        rtw::StreamWriter(mo, m.header).write(m.frames);
-        mo.commit();
-      }
-      rtw::Output out(o.output);
-      out.write(c::defects_csv(defects));
-      out.commit();
-      return;
-    }
-    for (const auto& path : o.journeys) {
-      rtw::Input in(path);
-      rtw::StreamReader reader(in);
-      if (!o.marks.empty() && path == "-")
-        kept = std::make_unique<rtw::SpillFile>(reader.header().channels());
-      if (found.empty()) first = reader.header();
-      found.push_back(rtw::with_source(
-          reader.source(), [&] { return c::find_defects_stream(reader, o.d, {}, kept.get()); }));
-    }
-    const auto defects = c::fuse(found, o.d.tolerance);
-    if (!o.marks.empty())
-      rtw::with_source(o.journeys[0] == "-" ? "stdin" : o.journeys[0], [&] {
-        c::write_marks(o.journeys[0], first, kept.get(), defects, o.d, tool.command_line(),
-                       o.marks);
-      });
-    rtw::Output out(o.output);
-    out.write(c::defects_csv(defects));
-    out.commit();
+    rtw::condition::run_defects({o.journeys, o.output, o.marks, tool.command_line(), o.whole}, o.d);
   });
 }

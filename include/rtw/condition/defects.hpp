@@ -158,4 +158,15 @@ Eigen::VectorXd defect_marks(const Eigen::VectorXd& track_position,
 Signal with_marks(const Signal& journey, const std::vector<Detection>& defects,
                   const DefectsOptions& o);
 
+// What rtw-defects(1) does with its files: the defects of every journey (`journeys`, "-"
+// standard input), each read block by block (find_defects_stream) or, with `whole`, whole
+// (find_defects, the reference route), fused and written as CSV to `output`; with `marks` the
+// first journey with its marks channels and the `history` line. Errors name their file.
+struct DefectsRun {
+  std::vector<std::string> journeys;
+  std::string output = "-", marks, history;
+  bool whole = false;
+};
+void run_defects(const DefectsRun& run, const DefectsOptions& o);
+
 }  // namespace rtw::condition
