@@ -19,7 +19,7 @@ const char* kUsage =
     "The same seed and options give byte-identical files.\n";
 
 struct Options {
-  std::string out, seed = "1", track = "low", format = "f32", sensor = "iepe";
+  std::string out, seed = "1", track = "low", format, sensor = "iepe";
   rtw::synth::SynthOptions synth;
   void register_on(rtw::cli::Parser& p) {
     p.option("out", &out, "DIR", "the data set folder (required)");
@@ -30,7 +30,8 @@ struct Options {
     p.rate("rate", &synth.rate, "HZ", "ABA sample rate (default 20625)");
     p.option("roughness", &synth.roughness_db, "DB",
              "roughness level re the ISO 3095 limit spectrum (default 0)");
-    p.option("format", &format, "F", "journey sample format: f32 (default) or f64");
+    p.option("format", &format, "F",
+             "journey sample format: f32 or f64 (default f32, with --line f64)");
     p.threads(&synth.threads);
     p.flag("ideal", &synth.ideal,
            "the paper's linear quarter car, rigid track, no noise: the same track truth");
@@ -57,9 +58,10 @@ struct Options {
       synth.sensor = rtw::synth::SensorModel::ideal;
     else
       throw rtw::UsageError("--sensor must be iepe or ideal, not '" + sensor + "'");
-    const auto f = rtw::parse_format(format);
-    if (!f) throw rtw::UsageError("--format must be f32 or f64, not '" + format + "'");
-    synth.f64 = *f == rtw::SampleFormat::f64;
+    if (!format.empty()) {
+      synth.format = rtw::parse_format(format);
+      if (!synth.format) throw rtw::UsageError("--format must be f32 or f64, not '" + format + "'");
+    }
     if (seed.empty() || seed.size() > 19 ||
         seed.find_first_not_of("0123456789") != std::string::npos)
       throw rtw::UsageError("--seed must be a non-negative integer, not '" + seed + "'");

@@ -215,4 +215,49 @@ Eigen::MatrixXd PolyphaseResampler::take() {
   return drain_columns(out_);
 }
 
+LinearRateResampler::LinearRateResampler(long up, long down, int channels) : channels_(channels) {
+  if (up < 1 || down < 1) throw UsageError("up and down must be >= 1");
+  const long g = std::gcd(up, down);
+  up_ = up / g, down_ = down / g;
+}
+
+Eigen::MatrixXd LinearRateResampler::push(const Eigen::Ref<const Eigen::MatrixXd>& x) {
+  if (finished_) throw DataError("LinearRateResampler: push after finish");
+  if (x.cols() != channels_) throw DataError("LinearRateResampler: wrong number of channels");
+  const Eigen::Index n0 = n_in_, n = x.rows();
+  if (n == 0) return Eigen::MatrixXd(0, channels_);
+  n_in_ += n;
+  // Output j lies at input index j down / up: ready once the sample after it has arrived (or it
+  // falls on the last one), j down <= (n_in - 1) up.
+  const Eigen::Index end = (n_in_ - 1) * up_ / down_ + 1;
+  Eigen::MatrixXd y(end - next_out_, channels_);
+  for (Eigen::Index i = 0; next_out_ < end; ++next_out_, ++i) {
+    const Eigen::Index t = next_out_ * down_, k = t / up_, r = t - k * up_;
+    const double f = static_cast<double>(r) / static_cast<double>(up_);
+    for (int c = 0; c < channels_; ++c) {
+      const double a = k >= n0 ? x(k - n0, c) : prev_(c);  // prev_: input sample n0 - 1
+      y(i, c) = r == 0 ? a : a + f * (x(k + 1 - n0, c) - a);
+    }
+  }
+  prev2_ = n >= 2 ? Eigen::RowVectorXd(x.row(n - 2)) : prev_;
+  prev_ = x.row(n - 1);
+  return y;
+}
+
+Eigen::MatrixXd LinearRateResampler::finish() {
+  if (finished_) return Eigen::MatrixXd(0, channels_);
+  finished_ = true;
+  const Eigen::Index total = resample_length(n_in_, up_, down_);
+  Eigen::MatrixXd y(std::max<Eigen::Index>(0, total - next_out_), channels_);
+  // The outputs past the last input sample: along its last step (held if there was one sample).
+  const Eigen::RowVectorXd step =
+      n_in_ >= 2 ? Eigen::RowVectorXd(prev_ - prev2_) : Eigen::RowVectorXd::Zero(channels_);
+  for (Eigen::Index i = 0; next_out_ < total; ++next_out_, ++i) {
+    const Eigen::Index t = next_out_ * down_;
+    const double f = static_cast<double>(t - (n_in_ - 1) * up_) / static_cast<double>(up_);
+    y.row(i) = prev_ + f * step;
+  }
+  return y;
+}
+
 }  // namespace rtw::dsp

@@ -1,6 +1,7 @@
 // rtw-filter, rtw-integrate and rtw-resample as stages, with their options (rtw/dsp/stages.hpp).
 #include "rtw/dsp/stages.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <optional>
@@ -192,24 +193,79 @@ void RateOptions::validate() const {
 
 namespace {
 
-// Every channel through the polyphase resampler; the rate changes, the start stays (output
-// sample 0 is at input sample 0).
+// Every channel through the polyphase resampler but the position channel, which is interpolated
+// (LinearRateResampler: a filtered position steps backwards); the rate changes, the start stays
+// (output sample 0 is at input sample 0). Both give resample_length(n) samples, at the same
+// instants; the position's come first, so they wait in a queue for the filter's.
 class RateStage : public stage::Stage {
  public:
   explicit RateStage(RateOptions o) : o_(std::move(o)) {}
   Header header(const Header& in) override {
     const Ratio r = rational_factor(in.rate(), o_.rate);
-    rs_.emplace(r.up, r.down, in.channels(), o_.fir, o_.threads);
+    std::optional<int> pc;
+    if (!o_.position.empty())
+      pc = in.channel_index(o_.position);
+    else if (const auto names = in.names();
+             std::find(names.begin(), names.end(), "position") != names.end())
+      pc = in.channel_index("position");
+    if (pc) {
+      pc_ = *pc;
+      lin_.emplace(r.up, r.down, 1);
+    }
+    for (int c = 0; c < in.channels(); ++c)
+      if (c != pc_) cols_.push_back(c);
+    if (!cols_.empty())
+      rs_.emplace(r.up, r.down, static_cast<int>(cols_.size()), o_.fir, o_.threads);
     Header h = in;
     h.set_rate(o_.rate);
     return h;
   }
-  Frames push(const Frames& in) override { return Frames(rs_->push(in)); }
-  Frames finish() override { return Frames(rs_->finish()); }
+  Frames push(const Frames& in) override {
+    if (pc_ < 0) return Frames(rs_->push(in));
+    queue(lin_->push(in.col(pc_)), cols_.empty() ? Eigen::MatrixXd() : rs_->push(columns(in)));
+    return take();
+  }
+  Frames finish() override {
+    if (pc_ < 0) return Frames(rs_->finish());
+    queue(lin_->finish(), cols_.empty() ? Eigen::MatrixXd() : rs_->finish());
+    return take();
+  }
 
  private:
+  Eigen::MatrixXd columns(const Frames& in) const {
+    Eigen::MatrixXd x(in.rows(), static_cast<Eigen::Index>(cols_.size()));
+    for (std::size_t i = 0; i < cols_.size(); ++i)
+      x.col(static_cast<Eigen::Index>(i)) = in.col(cols_[i]);
+    return x;
+  }
+  void queue(const Eigen::MatrixXd& p, const Eigen::MatrixXd& f) {
+    pos_.insert(pos_.end(), p.data(), p.data() + p.rows());
+    if (f.rows() == 0) return;
+    Eigen::MatrixXd both(other_.rows() + f.rows(), f.cols());
+    both << other_, f;
+    other_ = std::move(both);
+  }
+  // The frames both parts have reached, in the input's channel order.
+  Frames take() {
+    const Eigen::Index m = static_cast<Eigen::Index>(cols_.size());
+    const Eigen::Index have = static_cast<Eigen::Index>(pos_.size());
+    const Eigen::Index n = m == 0 ? have : std::min(have, other_.rows());
+    Frames y(n, m + 1);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      y(i, pc_) = pos_[static_cast<std::size_t>(i)];
+      for (Eigen::Index c = 0; c < m; ++c) y(i, cols_[static_cast<std::size_t>(c)]) = other_(i, c);
+    }
+    pos_.erase(pos_.begin(), pos_.begin() + n);
+    if (m > 0) other_ = other_.bottomRows(other_.rows() - n).eval();
+    return y;
+  }
   RateOptions o_;
+  int pc_ = -1;
+  std::vector<int> cols_;
   std::optional<PolyphaseResampler> rs_;
+  std::optional<LinearRateResampler> lin_;
+  std::vector<double> pos_;  // interpolated positions not yet written
+  Eigen::MatrixXd other_;    // filtered frames not yet written
 };
 
 }  // namespace
@@ -220,7 +276,8 @@ std::unique_ptr<stage::Stage> rate_stage(const RateOptions& o) {
 }
 
 void DomainOptions::register_on(cli::Parser& p) {
-  p.option("position", &position, "NAME", "the position channel (m)");
+  p.option("position", &position, "NAME",
+           "the position channel (m); with --rate interpolated, not filtered (default position)");
   p.option("spacing", &to_space.spacing, "S", "grid spacing in metres (default 0.002)");
   p.option("interp", &interp, "linear|cubic", "interpolation (default linear)");
   p.flag("drop-reversals", &to_space.drop_reversals,

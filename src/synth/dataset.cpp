@@ -243,7 +243,7 @@ JourneyTruth run_journey(const SynthOptions& o, const World& w, const Vehicle& v
 
   const int id = j + 1;
   const std::string name = "journey_" + two_digits(id) + ".rtw";
-  Header h = Header::make(4, Domain::time, o.rate, o.f64 ? SampleFormat::f64 : SampleFormat::f32);
+  Header h = Header::make(4, Domain::time, o.rate, o.journey_format());
   h.set_channels({"aba_left", "aba_right", "position", "speed"}, {"m/s^2", "m/s^2", "m", "m/s"});
   h = base_header(h, o, command_line);
   h.set("journey", std::to_string(id));
@@ -446,12 +446,12 @@ std::string options_text(const SynthOptions& o) {
     return "line=" + format_number(o.line) +
            " track=" + (o.track == TrackClass::high ? "high" : "low") +
            " rate=" + format_number(o.rate) + " roughness=" + format_number(o.roughness_db) +
-           " format=" + (o.f64 ? "f64" : "f32") + (o.ideal ? " ideal" : "") +
+           " format=" + to_string(o.journey_format()) + (o.ideal ? " ideal" : "") +
            " sensor=" + to_string(o.sensor);
   return "length=" + format_number(o.length) + " journeys=" + std::to_string(o.journeys) +
          " track=" + (o.track == TrackClass::high ? "high" : "low") +
          " rate=" + format_number(o.rate) + " roughness=" + format_number(o.roughness_db) +
-         " format=" + (o.f64 ? "f64" : "f32") + (o.ideal ? " ideal" : "") +
+         " format=" + to_string(o.journey_format()) + (o.ideal ? " ideal" : "") +
          " sensor=" + to_string(o.sensor);
 }
 
@@ -460,13 +460,14 @@ std::string canonical_command(const SynthOptions& o) {
     return "rtw-synth --seed " + std::to_string(o.seed) + " --line " + format_number(o.line) +
            " --track " + (o.track == TrackClass::high ? "high" : "low") + " --rate " +
            format_number(o.rate) + " --roughness " + format_number(o.roughness_db) + " --format " +
-           (o.f64 ? "f64" : "f32") + (o.ideal ? " --ideal" : "") + " --sensor " +
+           to_string(o.journey_format()) + (o.ideal ? " --ideal" : "") + " --sensor " +
            to_string(o.sensor);
   return "rtw-synth --seed " + std::to_string(o.seed) + " --length " + format_number(o.length) +
          " --journeys " + std::to_string(o.journeys) + " --track " +
          (o.track == TrackClass::high ? "high" : "low") + " --rate " + format_number(o.rate) +
-         " --roughness " + format_number(o.roughness_db) + " --format " + (o.f64 ? "f64" : "f32") +
-         (o.ideal ? " --ideal" : "") + " --sensor " + to_string(o.sensor);
+         " --roughness " + format_number(o.roughness_db) + " --format " +
+         to_string(o.journey_format()) + (o.ideal ? " --ideal" : "") + " --sensor " +
+         to_string(o.sensor);
 }
 
 std::vector<std::string> split_journeys(int journeys, std::uint64_t seed) {

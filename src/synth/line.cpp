@@ -314,7 +314,7 @@ LineTruth run_line_journey(const SynthOptions& o, const Vehicle& veh, const Line
   const double angle0[2] = {2 * kPi * rt.uniform(), 2 * kPi * rt.uniform()};
   const double tone_phase0 = 2 * kPi * rt.uniform();
 
-  Header h = Header::make(4, Domain::time, o.rate, o.f64 ? SampleFormat::f64 : SampleFormat::f32);
+  Header h = Header::make(4, Domain::time, o.rate, o.journey_format());
   h.set_channels({"aba_left", "aba_right", "position", "speed"}, {"m/s^2", "m/s^2", "m", "m/s"});
   h = line_header(h, o, command_line);
   h.set("journey", "1");

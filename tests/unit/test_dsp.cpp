@@ -1,9 +1,11 @@
 // dsp against SciPy: golden vectors from tools/dev/make_golden_dsp.py (tests/data/dsp/cases.txt).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <fstream>
+#include <random>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -12,6 +14,7 @@
 #include "rtw/dsp/filter.hpp"
 #include "rtw/dsp/integrate.hpp"
 #include "rtw/dsp/resample.hpp"
+#include "rtw/dsp/stages.hpp"
 #include "rtw/error.hpp"
 
 using namespace rtw::dsp;
@@ -224,6 +227,128 @@ TEST(DspResample, MatchesScipyResamplePoly) {
     PolyphaseResampler r(up, down, 1, o, 2);
     EXPECT_LE(max_err(rtw::stage::run_kernel(r, x, 333).col(0), want), tol);
   }
+}
+
+// Runs a stage over frames in blocks of `block`: the output frames.
+rtw::Frames run_stage_frames(rtw::stage::Stage& st, const rtw::Header& h, const rtw::Frames& x,
+                             Index block) {
+  st.header(h);
+  std::vector<rtw::Frames> parts;
+  for (Index i = 0; i < x.rows(); i += block)
+    parts.push_back(st.push(x.middleRows(i, std::min(block, x.rows() - i))));
+  parts.push_back(st.finish());
+  Index rows = 0;
+  for (const auto& p : parts) rows += p.rows();
+  rtw::Frames y(rows, x.cols());
+  rows = 0;
+  for (const auto& p : parts) y.middleRows(rows, p.rows()) = p, rows += p.rows();
+  return y;
+}
+
+// A position along a line as rtw-synth --line records it: 8 km on, moving at v m/s with a stop
+// (speed falling linearly to 0, standing, starting again), rounded to f32 as its journey file
+// did (steps of 2^-10 m = 0.98 mm beyond 8.192 km).
+VectorXd line_positions(Index n, double rate) {
+  VectorXd x(n);
+  double p = 8192.5, v = 4;
+  for (Index i = 0; i < n; ++i) {
+    const double t = static_cast<double>(i) / rate;
+    v = t < 0.5 ? 4 : t < 1.0 ? 4 * (1.0 - t) / 0.5 : t < 1.5 ? 0 : 4 * std::min(1.0, t - 1.5);
+    p += v / rate;
+    x(i) = static_cast<float>(p);
+  }
+  return x;
+}
+
+// Positions are interpolated at the output instants j down / up (the formula, exactly), as many
+// as resample_poly gives, the tail continued along the last step; the same for any block size.
+TEST(DspResample, LinearRateResamplerInterpolatesAtTheOutputInstants) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(0, 1);
+  for (auto [up, down] : {std::pair<long, long>{889, 6875}, {3, 2}, {1, 1}, {2, 7}}) {
+    SCOPED_TRACE(std::to_string(up) + "/" + std::to_string(down));
+    const Index n = 5003;
+    Eigen::MatrixXd x(n, 2);
+    double acc = 0;
+    for (Index i = 0; i < n; ++i) acc += u(rng), x(i, 0) = acc, x(i, 1) = 3.0 - 0.25 * i;
+    const Index m = resample_length(n, up, down);
+    for (Index block : {Index{1}, Index{7}, Index{1000}, n}) {
+      LinearRateResampler r(up, down, 2);
+      const Eigen::MatrixXd y = rtw::stage::run_kernel(r, x, block);
+      ASSERT_EQ(y.rows(), m);
+      for (Index j = 0; j < m; ++j) {
+        const double s = static_cast<double>(j) * down / up;  // input index of output j
+        const Index k = std::min<Index>(static_cast<Index>(std::floor(s)), n - 2);
+        const double f = s - static_cast<double>(k);
+        for (int c = 0; c < 2; ++c) {
+          const double want = x(k, c) + f * (x(k + 1, c) - x(k, c));
+          ASSERT_NEAR(y(j, c), want, 1e-9 * std::abs(want) + 1e-12) << "j " << j << " c " << c;
+        }
+        // The straight line (channel 1) is kept to rounding, past the last sample too.
+        ASSERT_NEAR(y(j, 1), 3.0 - 0.25 * s, 1e-12 * n);
+      }
+    }
+  }
+}
+
+// The reason: the anti-alias filter's 889 phases have DC gains that differ by a few parts in a
+// million (resample_poly's too), which on a position kilometres along a line is millimetres
+// from one output to the next, more than a frame's travel; it also rings on f32's staircase and
+// pads the ends with zeros. So filtered positions step backwards, even a vehicle standing in
+// f64; interpolated ones never do. rtw-resample --rate interpolates the position channel and
+// filters the others as resample_poly, bit for bit.
+TEST(DspResample, RateStageInterpolatesThePositionChannel) {
+  const VectorXd standing = resample_poly(VectorXd::Constant(20625, 8192.5), 889, 6875);
+  const VectorXd inner = standing.segment(20, standing.size() - 40).array() - 8192.5;
+  EXPECT_GT(inner.cwiseAbs().maxCoeff(), 1e-3);  // 1 mm off while standing still
+
+  const double rate = 20625;
+  const Index n = 3 * 20625;
+  const VectorXd pos = line_positions(n, rate);
+  ASSERT_TRUE(std::is_sorted(pos.begin(), pos.end()));
+  const VectorXd filtered = resample_poly(pos, 889, 6875);
+  Index back = 0;  // inside the journey, away from the zero-padded ends
+  for (Index j = 20; j + 20 < filtered.size(); ++j) back += filtered(j) < filtered(j - 1);
+  EXPECT_GT(back, 0);
+
+  rtw::Frames x(n, 3);
+  std::mt19937_64 rng(9);
+  std::normal_distribution<double> g;
+  for (Index i = 0; i < n; ++i) x(i, 0) = g(rng), x(i, 1) = pos(i), x(i, 2) = g(rng);
+  rtw::Header h = rtw::Header::make(3, rtw::Domain::time, rate);
+  h.set_channels({"aba_left", "position", "aba_right"}, {"m/s^2", "m", "m/s^2"});
+  Eigen::MatrixXd others(n, 2);
+  others << x.col(0), x.col(2);
+  PolyphaseResampler pr(889, 6875, 2);
+  const Eigen::MatrixXd want = rtw::stage::run_kernel(pr, others, n);
+  for (Index block : {Index{1}, Index{777}, n}) {
+    RateOptions o;
+    o.rate = 2667;
+    auto st = rate_stage(o);
+    const rtw::Frames y = run_stage_frames(*st, h, x, block);
+    ASSERT_EQ(y.rows(), resample_length(n, 889, 6875));
+    EXPECT_EQ(Eigen::MatrixXd(y.col(0)), Eigen::MatrixXd(want.col(0)));
+    EXPECT_EQ(Eigen::MatrixXd(y.col(2)), Eigen::MatrixXd(want.col(1)));
+    for (Index j = 1; j < y.rows(); ++j) ASSERT_GE(y(j, 1), y(j - 1, 1)) << "frame " << j;
+    // Within f32's step of the true path, to the last frame (filtered: it falls towards 0).
+    EXPECT_NEAR(y(y.rows() - 1, 1), pos(n - 1), 2e-3);
+  }
+  // --position names another channel; a missing one is an error; without one every channel is
+  // filtered as before.
+  RateOptions o;
+  o.rate = 2667;
+  o.position = "aba_right";
+  auto st = rate_stage(o);
+  const rtw::Frames y = run_stage_frames(*st, h, x, n);
+  LinearRateResampler lin(889, 6875, 1);
+  EXPECT_EQ(Eigen::MatrixXd(y.col(2)), rtw::stage::run_kernel(lin, x.col(2), n));
+  o.position = "odometer";
+  EXPECT_THROW(rate_stage(o)->header(h), rtw::DataError);
+  h.set_channels({"a", "b", "c"}, {"-", "-", "-"});
+  o.position.clear();
+  auto plain = rate_stage(o);
+  const rtw::Frames z = run_stage_frames(*plain, h, x, n);
+  EXPECT_EQ(Eigen::MatrixXd(z.col(1)), Eigen::MatrixXd(filtered));
 }
 
 TEST(DspResample, Factors) {

@@ -483,7 +483,7 @@ TEST_F(Dataset, AgreesWithItsOwnTruth) {
 // the true profile along the true positions.
 TEST_F(Dataset, IdealIsTheExactQuarterCar) {
   SynthOptions o;
-  o.seed = 9, o.length = 8, o.journeys = 1, o.ideal = true, o.f64 = true;
+  o.seed = 9, o.length = 8, o.journeys = 1, o.ideal = true, o.format = rtw::SampleFormat::f64;
   write_dataset(o, dir_, "rtw-synth test");
   const Signal truth = read_signal(dir_ + "/truth/profile.rtw");
   const Grid g{truth.header.start(), 1 / truth.header.rate(), truth.frames.rows()};

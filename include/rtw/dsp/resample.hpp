@@ -67,4 +67,30 @@ class PolyphaseResampler : public stage::Kernel {
   std::vector<std::vector<double>> out_;
 };
 
+// The same rate change for a position channel, by linear interpolation instead of the
+// anti-alias filter: output sample j (at input index j down / up, the instant of the polyphase
+// resampler's output j) is the straight line between the input samples on either side, the last
+// samples (past the last input sample) continued along the last step. Positions are not a
+// signal to band-limit: the filter's phases have DC gains a few parts in a million apart (as
+// resample_poly's), which on a position 6 km along a line is +-20 mm from one output to the
+// next; it rings on the staircase of positions stored in f32, and it pads the ends with zeros.
+// So filtered positions step backwards. Interpolated ones keep a monotone input monotone, leave a
+// straight run exact, and differ from the true path by at most a^2 T^2 / 8 in between
+// (acceleration a, input step T: 3e-10 m for 1 m/s^2 at 20 625 Hz). As many output samples as
+// PolyphaseResampler gives, resample_length(n, up, down), and the same memory: none beyond
+// the last input sample.
+class LinearRateResampler : public stage::Kernel {
+ public:
+  LinearRateResampler(long up, long down, int channels);
+  Eigen::MatrixXd push(const Eigen::Ref<const Eigen::MatrixXd>& x) override;
+  Eigen::MatrixXd finish() override;
+
+ private:
+  long up_, down_;
+  int channels_;
+  Eigen::Index n_in_ = 0, next_out_ = 0;
+  Eigen::RowVectorXd prev_, prev2_;  // input samples n_in_ - 1 and n_in_ - 2
+  bool finished_ = false;
+};
+
 }  // namespace rtw::dsp

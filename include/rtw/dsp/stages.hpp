@@ -55,8 +55,11 @@ std::string differentiated_name(const std::string& name, int times);
 std::unique_ptr<stage::Stage> integrate_stage(const IntegrateStageOptions& o);
 
 // rtw-resample --rate: every channel to a new sample rate (resample_poly).
+// rtw-resample --rate. The position channel (`position`, or the one named by --position, which
+// DomainOptions registers) is interpolated, not filtered: LinearRateResampler.
 struct RateOptions {
   double rate = 0;
+  std::string position;  // empty: the channel named position, if there is one
   ResampleOptions fir;
   int threads = 0;
   void register_on(cli::Parser& p);

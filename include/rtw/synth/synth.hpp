@@ -10,9 +10,11 @@
 #include <functional>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "rtw/stream/stream.hpp"
 #include "rtw/synth/sensor.hpp"
 
 namespace rtw::synth {
@@ -238,8 +240,9 @@ struct SynthOptions {
   TrackClass track = TrackClass::low;
   double rate = 20625;  // Hz
   double roughness_db = 0;
-  bool f64 = false;  // journey sample format (f32 by default: finer than any ABA sensor)
-  int threads = 0;   // 0: hardware concurrency
+  // The journey's sample format (--format); unset: journey_format().
+  std::optional<SampleFormat> format;
+  int threads = 0;  // 0: hardware concurrency
   // The paper's linear quarter car (eq. 1-6) on a rigid track with no contact filter, no wheel
   // out-of-roundness, no sensor effects, exact georeferencing and an exact trolley: the world in
   // which the quarter-car inversion must recover the profile. Same track truth as without it.
@@ -252,6 +255,14 @@ struct SynthOptions {
   // (line.hpp); 0: the segment data set. block: frames per block there (no effect on the bytes).
   double line = 0;
   int block = 65536;
+  // The format the journey streams are written in: --format, or by default f32 for the segment
+  // data set (finer than any ABA sensor; its positions, within a few hundred metres, to 30 um)
+  // and f64 for --line, whose positions run to many kilometres: f32's step there (0.49 mm from
+  // 4.1 km, 1.95 mm from 16.4 km) is larger than a frame's travel (0.54 mm at 40 km/h and
+  // 20 625 Hz), so the positions would be a staircase.
+  SampleFormat journey_format() const {
+    return format.value_or(line != 0 ? SampleFormat::f64 : SampleFormat::f32);
+  }
 };
 // Throws UsageError for options out of range.
 void validate(const SynthOptions& o);
