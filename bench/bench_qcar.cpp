@@ -7,7 +7,8 @@
 // - steps_per_sample: CVODE's internal steps per output sample (0 for --method exact);
 // - rel_err: the relative RMS difference of the output from the reference solution of the same
 //   problem (the C1 cubic interpolant of the input): for the LTI model the exact response to it
-//   (matrix exponentials), for the nonlinear ones CVODE at rtol 1e-11, atol 1e-16 m. For
+//   (matrix exponentials), for the nonlinear ones CVODE at rtol 1e-11, atol 1e-16 m (the inverse
+//   with its four states in CVODE, not the default's exact wheel). For
 //   --method exact (the first-order hold, another problem) it is the difference of the two
 //   interpolants.
 // Plus the fit of the LTI parameters (exact discretisation).
@@ -40,14 +41,15 @@ q::QuarterCarParams model(int m) {
 
 // The methods: CVODE's defaults (Adams, fixed-point iteration), the exact discretisation (LTI
 // only), and the alternatives of CVODE's multistep method, iteration and tolerance.
-enum Variant { defaults, exact, bdf_dense, bdf_band, adams_dense, loose, tight_tol };
+enum Variant { defaults, exact, bdf_dense, bdf_band, adams_dense, loose, tight_tol, four_states };
 const char* const kVariantNames[] = {"cvode",
                                      "exact",
                                      "cvode_bdf_dense",
                                      "cvode_bdf_band",
                                      "cvode_adams_dense",
                                      "cvode_rtol_1e-6_atol_1e-11",
-                                     "cvode_rtol_1e-8_atol_1e-13"};
+                                     "cvode_rtol_1e-8_atol_1e-13",
+                                     "cvode_four_states"};
 
 q::IntegratorOptions options(int v) {
   q::IntegratorOptions o;
@@ -57,6 +59,7 @@ q::IntegratorOptions options(int v) {
   if (v == bdf_band) o.solver = q::LinearSolver::band;
   if (v == loose) o.rtol = 1e-6, o.atol = 1e-11;  // the defaults before (2.5 % on the Hertz ABA)
   if (v == tight_tol) o.rtol = 1e-8, o.atol = 1e-13;
+  if (v == four_states) o.exact_wheel = false;  // invert: the formulation before
   return o;
 }
 
@@ -91,6 +94,7 @@ const Reference& reference(int m) {
     r.aba = q::simulate(p, input(), kRate, tight()).aba;
     q::InvertOptions t = io;
     t.integrator = tight();
+    t.integrator.exact_wheel = false;  // independent of the default's exact wheel
     r.profile = q::invert(p, r.aba, kRate, t);
   }
   return cache.emplace(m, std::move(r)).first->second;
@@ -157,6 +161,11 @@ void methods(benchmark::internal::Benchmark* b) {
   for (int m = linear; m <= all; ++m) b->Args({m, defaults});
   b->Args({linear, exact});
 }
+// invert: also the four-state formulation (all four states in CVODE) on every model.
+void invert_methods(benchmark::internal::Benchmark* b) {
+  methods(b);
+  for (int m = linear; m <= all; ++m) b->Args({m, four_states});
+}
 void alternatives(benchmark::internal::Benchmark* b) {
   b->ArgNames({"model", "method"});
   for (int m : {int{linear}, int{hertz}})
@@ -164,7 +173,7 @@ void alternatives(benchmark::internal::Benchmark* b) {
 }
 
 BENCHMARK(Simulate)->Apply(methods)->Unit(benchmark::kMillisecond);
-BENCHMARK(Invert)->Apply(methods)->Unit(benchmark::kMillisecond);
+BENCHMARK(Invert)->Apply(invert_methods)->Unit(benchmark::kMillisecond);
 BENCHMARK(Simulate)->Name("SimulateAlt")->Apply(alternatives)->Unit(benchmark::kMillisecond);
 BENCHMARK(Invert)->Name("InvertAlt")->Apply(alternatives)->Unit(benchmark::kMillisecond);
 BENCHMARK(Fit)->Arg(2667)->Arg(20625)->Unit(benchmark::kSecond)->Iterations(1);

@@ -11,6 +11,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -34,6 +35,13 @@ struct OdeProblem {
   Eigen::Vector4d scale = Eigen::Vector4d::Ones();
   // The initial state is rest * w[0] (at rest in the static equilibrium on the first sample).
   Eigen::Vector4d rest = Eigen::Vector4d::Zero();
+  // The input is the wheel's acceleration (the inverse, eq. 8): x_us' and x_us are the first and
+  // second integrals of the input's interpolant, computed exactly sample by sample (the integral
+  // of a cubic), and CVODE integrates only the suspension's relative states
+  // [x_s' - x_us', x_s - x_us] (rhs then sees x = [x_s' - x_us', 0, x_s - x_us, 0] and the
+  // scales apply to those two). The Sink still receives x = [x_s', x_us', x_s, x_us], from rest
+  // at zero.
+  bool wheel_input = false;
 };
 
 // Consecutive samples of an input and their states: sample first + i has the input w(i) and the
@@ -101,7 +109,8 @@ class OdeStream {
   double input(double t) const;
   // The right-hand side and its Jacobian at time t (for CVODE's callbacks).
   int rhs_at(double t, const double* x, double* dx) const;
-  void jacobian_at(double t, const double* x, Eigen::Matrix4d& J) const;
+  // The Jacobian of CVODE's n states in J's top left; returns n.
+  int jacobian_at(double t, const double* x, Eigen::Matrix4d& J) const;
 
  private:
   void start();
@@ -109,13 +118,20 @@ class OdeStream {
   void advance_to(Eigen::Index last);         // ... with no stop before it
   void run(Eigen::Index target, Sink& sink);  // visits the samples up to `target`
   void visit(Eigen::Index k, const Eigen::Vector4d& x);
+  // The wheel's velocity and position at sample k (wheel_input), visited in order.
+  void wheel_at(Eigen::Index k);
   double time(Eigen::Index k) const { return static_cast<double>(k) / rate_; }
-  double sample(Eigen::Index k) const;  // w[k], extended linearly beyond both ends
+  double sample(Eigen::Index k) const;           // w[k], extended linearly beyond both ends
+  Eigen::Vector4d state(const double* y) const;  // CVODE's states in x's places
 
   OdeProblem problem_;
   double rate_;
   IntegratorOptions opt_;
+  int n_ = 4;  // CVODE's states: 4, or 2 (wheel_input)
   std::unique_ptr<ode::Cvode> cv_;
+  std::array<int, 4> index_{0, 1, 2, 3};  // CVODE's state i is x[index_[i]]
+  Eigen::Index wheel_k_ = 0;              // wheel_input: the sample of wheel_v_, wheel_x_
+  double wheel_v_ = 0, wheel_x_ = 0;
   bool started_ = false;
   Eigen::Vector4d x0_;
   std::vector<double> w_;                            // input samples from index base_
@@ -124,7 +140,8 @@ class OdeStream {
   ChunkBuffer chunk_;  // the visited samples from chunk_first_ on, not yet given to sink_
   Eigen::Index chunk_first_ = 0;
   Sink* sink_ = nullptr;                 // during push and finish
-  std::vector<Eigen::Vector4d> taylor_;  // the last step's Nordsieck polynomial about t_n
+  std::vector<Eigen::Vector4d> taylor_;  // the last step's Nordsieck polynomial about t_n (in
+                                         // x's places; unused places 0)
   double tn_ = 0;
   struct Scratch;
   std::unique_ptr<Scratch> scratch_;  // a SUNDIALS vector for the dense output
@@ -133,7 +150,9 @@ class OdeStream {
 // The quarter car's ODE with its Jacobian and state scales. Forward (eqs. 1-6): the profile w
 // drives the contact. Inverse (eq. 8): the wheel's acceleration is the input (x_us'' = w) and the
 // sprung mass follows through the suspension; the contact law does not enter. rest is zero.
-OdeProblem quarter_car_problem(const QuarterCarParams& p, bool inverse);
+// The inverse is wheel_input (the wheel integrated exactly, CVODE the suspension's relative
+// states) unless `full` (all four states in CVODE, IntegratorOptions::exact_wheel false).
+OdeProblem quarter_car_problem(const QuarterCarParams& p, bool inverse, bool full = false);
 
 // Forces of eq. 1 about the static equilibrium, state x = [x_s', x_us', x_s, x_us], profile u.
 struct Forces {
@@ -149,5 +168,11 @@ double contact_inverse(const QuarterCarParams& p, double d0, double contact);
 // The states' scales of the model (OdeProblem::scale): 1 for positions, the wheel-on-track
 // mode's angular frequency sqrt(k_us / m_us) (or the Hertz contact's tangent) for velocities.
 Eigen::Vector4d state_scale(const QuarterCarParams& p);
+// The scales of the inverse's relative states [x_s' - x_us', 0, x_s - x_us, 0] (wheel_input):
+// an error e in them moves the profile (u = x_us + (m_us y - F_s) / k) by e times the
+// suspension's slope over the contact stiffness k, so atol on the profile (m) is atol times
+// k / (c + f_c / v_c) on the relative velocity and k / k_s on the deflection (the slopes at rest;
+// the cubic spring stiffens away from it).
+Eigen::Vector4d inverse_scale(const QuarterCarParams& p);
 
 }  // namespace rtw::qcar::detail

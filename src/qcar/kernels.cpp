@@ -191,7 +191,7 @@ class InverseKernel : public StateKernel {
           Eigen::Vector4d::Zero());
       return;
     }
-    detail::OdeProblem problem = detail::quarter_car_problem(p, true);
+    detail::OdeProblem problem = detail::quarter_car_problem(p, true, !opt.exact_wheel);
     // At rest at zero: the unknown initial position and velocity of the wheel appear as a
     // constant and a ramp in the result, which the drift suppression removes.
     source_.emplace(std::move(problem), rate, opt);

@@ -33,26 +33,27 @@ int rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user) {
 int jac(sunrealtype t, N_Vector y, N_Vector, SUNMatrix J, void* user, N_Vector, N_Vector,
         N_Vector) {
   const auto* s = static_cast<const OdeStream*>(user);
-  Eigen::Matrix4d A;
-  s->jacobian_at(t, N_VGetArrayPointer(y), A);
+  Eigen::Matrix4d A;  // CVODE's n states in the top left
+  const int n = s->jacobian_at(t, N_VGetArrayPointer(y), A);
   const bool band = SUNMatGetID(J) == SUNMATRIX_BAND;
-  for (int i = 0; i < 4; ++i)
-    for (int j = 0; j < 4; ++j) {
+  const int upper = std::min(3, n - 1), lower = std::min(2, n - 1);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) {
       if (!band)
         SM_ELEMENT_D(J, i, j) = A(i, j);
-      else if (j - i <= 3 && i - j <= 2)  // the band of upper 3, lower 2; A(3, 0) is 0
+      else if (j - i <= upper && i - j <= lower)  // the band of upper 3, lower 2; A(3, 0) is 0
         SM_ELEMENT_B(J, i, j) = A(i, j);
     }
   return 0;
 }
 
-ode::Cvode::Options cvode_options(const IntegratorOptions& o) {
+ode::Cvode::Options cvode_options(const IntegratorOptions& o, int n) {
   return {
       .method = o.multistep == Multistep::bdf ? ode::Cvode::Method::bdf : ode::Cvode::Method::adams,
       .matrix =
           o.solver == LinearSolver::band ? ode::Cvode::Matrix::band : ode::Cvode::Matrix::dense,
-      .upper = 3,
-      .lower = 2,
+      .upper = std::min(3, n - 1),
+      .lower = std::min(2, n - 1),
       .newton = o.solver != LinearSolver::fixed_point};
 }
 
@@ -62,8 +63,10 @@ OdeStream::OdeStream(OdeProblem problem, double rate, const IntegratorOptions& o
     : problem_(std::move(problem)),
       rate_(rate),
       opt_(opt),
-      cv_(std::make_unique<ode::Cvode>(4, cvode_options(opt))),
+      n_(problem_.wheel_input ? 2 : 4),
+      cv_(std::make_unique<ode::Cvode>(n_, cvode_options(opt, n_))),
       scratch_(std::make_unique<Scratch>()) {
+  if (problem_.wheel_input) index_ = {0, 2, 1, 3};
   scratch_->v = N_VClone(cv_->y());
   if (!scratch_->v) throw DataError("cannot allocate the CVODE integrator");
 }
@@ -103,20 +106,37 @@ double OdeStream::input(double t) const {
 
 int OdeStream::rhs_at(double t, const double* x, double* dx) const {
   Eigen::Vector4d d;
-  problem_.rhs(input(t), Eigen::Map<const Eigen::Vector4d>(x), d);
-  Eigen::Map<Eigen::Vector4d> out(dx);
-  out = d;
+  if (n_ == 4) {
+    problem_.rhs(input(t), Eigen::Map<const Eigen::Vector4d>(x), d);
+    Eigen::Map<Eigen::Vector4d> out(dx);
+    out = d;
+    return 0;
+  }
+  problem_.rhs(input(t), Eigen::Vector4d(x[0], 0, x[1], 0), d);
+  dx[0] = d[0];
+  dx[1] = d[2];
   return 0;
 }
 
-void OdeStream::jacobian_at(double t, const double* x, Eigen::Matrix4d& J) const {
-  problem_.jacobian(input(t), Eigen::Map<const Eigen::Vector4d>(x), J);
+int OdeStream::jacobian_at(double t, const double* x, Eigen::Matrix4d& J) const {
+  if (n_ == 4) {
+    problem_.jacobian(input(t), Eigen::Map<const Eigen::Vector4d>(x), J);
+    return 4;
+  }
+  Eigen::Matrix4d A;
+  problem_.jacobian(input(t), Eigen::Vector4d(x[0], 0, x[1], 0), A);
+  J.setZero();
+  J.topLeftCorner<2, 2>() << A(0, 0), A(0, 2), A(2, 0), A(2, 2);
+  return 2;
 }
 
 void OdeStream::start() {
-  Eigen::Map<Eigen::Vector4d>(N_VGetArrayPointer(cv_->y())) = x0_;
+  double* y0 = N_VGetArrayPointer(cv_->y());
+  for (int i = 0; i < n_; ++i) y0[i] = x0_[index_[static_cast<std::size_t>(i)]];
   cv_->init(detail::rhs, 0.0, this);
-  const Eigen::Vector4d atol = opt_.atol * problem_.scale;
+  Eigen::Vector4d atol;
+  for (int i = 0; i < n_; ++i)
+    atol[i] = opt_.atol * problem_.scale[index_[static_cast<std::size_t>(i)]];
   cv_->tolerances(opt_.rtol, atol.data());
   cv_->check(CVodeSetMaxNumSteps(cv_->mem(), opt_.max_steps), "max steps");
   if (problem_.jacobian && opt_.solver != LinearSolver::fixed_point)
@@ -124,7 +144,36 @@ void OdeStream::start() {
   started_ = true;
 }
 
-void OdeStream::visit(Eigen::Index k, const Eigen::Vector4d& x) {
+void OdeStream::wheel_at(Eigen::Index k) {
+  // Over [j, j + 1] the input is w(s) = p1 + c1 s + c2 s^2 + c3 s^3 (s = (t - t_j) rate, the
+  // interpolant of input()), so the velocity gains T (p1 + c1/2 + c2/3 + c3/4) and the position
+  // T v_j + T^2 (p1/2 + c1/6 + c2/12 + c3/20).
+  const double T = 1.0 / rate_;
+  for (; wheel_k_ < k; ++wheel_k_) {
+    const Eigen::Index j = wheel_k_;
+    const double p1 = sample(j), p2 = sample(j + 1);
+    double iv = 0.5 * (p1 + p2), ix = (2 * p1 + p2) / 6;  // linear
+    if (opt_.interpolant == Interpolant::cubic) {
+      const double p0 = sample(j - 1), p3 = sample(j + 2);
+      const double c1 = 0.5 * (p2 - p0), c2 = p0 - 2.5 * p1 + 2.0 * p2 - 0.5 * p3,
+                   c3 = 1.5 * (p1 - p2) + 0.5 * (p3 - p0);
+      iv = p1 + c1 / 2 + c2 / 3 + c3 / 4;
+      ix = p1 / 2 + c1 / 6 + c2 / 12 + c3 / 20;
+    }
+    wheel_x_ += T * wheel_v_ + T * T * ix;
+    wheel_v_ += T * iv;
+  }
+}
+
+void OdeStream::visit(Eigen::Index k, const Eigen::Vector4d& relative) {
+  Eigen::Vector4d x = relative;
+  if (problem_.wheel_input) {
+    wheel_at(k);
+    x[1] = wheel_v_;
+    x[3] = wheel_x_;
+    x[0] += wheel_v_;
+    x[2] += wheel_x_;
+  }
   chunk_.add(x, sample(k));
   next_ = k + 1;
   if (chunk_.size() == kChunk) {
@@ -156,9 +205,10 @@ void OdeStream::push(const Eigen::Ref<const Eigen::VectorXd>& w, Sink& sink) {
   const Eigen::Index last =
       std::max<Eigen::Index>((received_ - 1 - ahead) / kStopGrid, 0) * kStopGrid;
   run(received_ > 0 ? std::max(last, next_ - 1) : -1, sink);
-  // Keep the samples the interpolant still needs (from the current step's interval on) and the
-  // ones not yet visited.
-  const Eigen::Index keep = std::min(next_, static_cast<Eigen::Index>(std::floor(tn_ * rate_)) - 2);
+  // Keep the samples the interpolant still needs (from the current step's interval on), the
+  // ones not yet visited, and the two before the next one (the wheel's integrals, wheel_at).
+  const Eigen::Index keep =
+      std::min(next_ - 2, static_cast<Eigen::Index>(std::floor(tn_ * rate_)) - 2);
   if (keep - base_ > 65536 && keep - base_ > static_cast<Eigen::Index>(w_.size() / 2)) {
     w_.erase(w_.begin(), w_.begin() + (keep - base_));
     base_ = keep;
@@ -168,6 +218,11 @@ void OdeStream::push(const Eigen::Ref<const Eigen::VectorXd>& w, Sink& sink) {
 void OdeStream::finish(Sink& sink) {
   ended_ = true;
   run(received_ - 1, sink);
+}
+
+Eigen::Vector4d OdeStream::state(const double* y) const {
+  if (n_ == 4) return Eigen::Map<const Eigen::Vector4d>(y);
+  return {y[0], 0, y[1], 0};
 }
 
 void OdeStream::advance(Eigen::Index last) {
@@ -185,7 +240,7 @@ void OdeStream::advance(Eigen::Index last) {
       if (flag < 0)
         cv_->check(flag, "at t = " + format_number(t) + " s (try looser --rtol/--atol)");
       tn_ = t1;
-      visit(k, Eigen::Map<const Eigen::Vector4d>(N_VGetArrayPointer(y)));
+      visit(k, state(N_VGetArrayPointer(y)));
     }
     return;
   }
@@ -217,12 +272,11 @@ void OdeStream::advance_to(Eigen::Index last) {
     // The step's end value is the one CVODE returned (when it returned t_n itself): the longest
     // of the q + 1 sums CVodeGetDky would form is saved.
     const bool at_tn = t == tn_;
-    if (at_tn) taylor_[0] = Eigen::Map<const Eigen::Vector4d>(N_VGetArrayPointer(y));
+    if (at_tn) taylor_[0] = state(N_VGetArrayPointer(y));
     for (int j = at_tn ? 1 : 0; j <= q; ++j) {
       if (j > 0) fact *= j;
       cv_->check(CVodeGetDky(mem, tn_, j, scratch_->v), "dense output");
-      taylor_[static_cast<std::size_t>(j)] =
-          Eigen::Map<const Eigen::Vector4d>(N_VGetArrayPointer(scratch_->v)) / fact;
+      taylor_[static_cast<std::size_t>(j)] = state(N_VGetArrayPointer(scratch_->v)) / fact;
     }
     for (; next_ <= last && time(next_) <= tn_ + margin;) {
       const double d = time(next_) - tn_;
@@ -233,9 +287,26 @@ void OdeStream::advance_to(Eigen::Index last) {
   }
 }
 
-OdeProblem quarter_car_problem(const QuarterCarParams& p, bool inverse) {
+OdeProblem quarter_car_problem(const QuarterCarParams& p, bool inverse, bool full) {
   const double d0 = p.hertz_compression();
   OdeProblem problem;
+  if (inverse && !full) {
+    // x = [x_s' - x_us', 0, x_s - x_us, 0]: the suspension's forces depend on these alone, and
+    // the relative velocity's rate is the sprung mass's acceleration less the wheel's, y.
+    problem.wheel_input = true;
+    problem.rhs = [p, d0](double w, const Eigen::Vector4d& x, Eigen::Vector4d& dx) {
+      dx << -forces(p, d0, 0.0, x).suspension / p.m_s - w, 0, x[0], 0;
+    };
+    problem.jacobian = [p, d0](double, const Eigen::Vector4d& x, Eigen::Matrix4d& J) {
+      const Eigen::Matrix<double, 2, 4> F = force_jacobian(p, d0, 0.0, x);
+      J.setZero();
+      J(0, 0) = -F(0, 0) / p.m_s;
+      J(0, 2) = -F(0, 2) / p.m_s;
+      J(2, 0) = 1;
+    };
+    problem.scale = inverse_scale(p);
+    return problem;
+  }
   problem.rhs = [p, d0, inverse](double w, const Eigen::Vector4d& x, Eigen::Vector4d& dx) {
     const Forces f = forces(p, d0, inverse ? 0.0 : w, x);
     dx << -f.suspension / p.m_s, inverse ? w : (f.suspension + f.contact) / p.m_us, x[0], x[1];
@@ -298,6 +369,12 @@ double contact_inverse(const QuarterCarParams& p, double d0, double contact) {
   if (total <= 0) return -d0;
   const double r = std::cbrt(total / p.c_h);  // cbrt squared: a third of pow's cost
   return r * r - d0;
+}
+
+Eigen::Vector4d inverse_scale(const QuarterCarParams& p) {
+  const double k = p.c_h > 0 ? 1.5 * p.c_h * std::sqrt(p.hertz_compression()) : p.k_us;
+  const double damping = p.c + (p.f_c != 0 ? std::abs(p.f_c) / p.v_c : 0.0);
+  return {k / damping, 1.0, k / p.k_s, 1.0};
 }
 
 Eigen::Vector4d state_scale(const QuarterCarParams& p) {

@@ -6,6 +6,8 @@
 // states these bounds.
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include "qcar_test_util.hpp"
 #include "rtw/qcar/qcar.hpp"
 
@@ -42,18 +44,27 @@ TEST(Accuracy, LinearModelAgainstTheExactCubicResponse) {
   const Eigen::VectorXd u = red_profile(kN, kRate);
   const Eigen::VectorXd y = exact_cubic_response(p, u, kRate);
   const double e_sim = err(simulate(p, u, kRate).aba, y);
-  const double e_inv = err(raw_inverse(p, y, {}), exact_cubic_inverse(p, y, kRate));
+  const Eigen::VectorXd inv = exact_cubic_inverse(p, y, kRate);
+  const double e_inv = err(raw_inverse(p, y, {}), inv);
+  // The four-state inverse (IntegratorOptions::exact_wheel false), the formulation before.
+  IntegratorOptions four;
+  four.exact_wheel = false;
+  const double e_four = err(raw_inverse(p, y, four), inv);
   RecordProperty("simulate", std::to_string(e_sim));
   RecordProperty("invert", std::to_string(e_inv));
-  EXPECT_LT(e_sim, 3e-4);  // measured 1.5e-4
-  EXPECT_LT(e_inv, 6e-5);  // measured 3.0e-5
+  RecordProperty("invert_four_states", std::to_string(e_four));
+  std::printf("linear: simulate %.2g, invert %.2g (four states %.2g)\n", e_sim, e_inv, e_four);
+  EXPECT_LT(e_sim, 3e-4);   // measured 1.5e-4
+  EXPECT_LT(e_inv, 6e-5);   // measured 5e-8 (the wheel integrated exactly)
+  EXPECT_LT(e_four, 6e-5);  // measured 3.0e-5
 }
 
 // The nonlinear options at the strength of bench/bench_qcar.cpp, with the bounds of the
 // relative RMS error of the ABA (simulate) and of the raw profile (invert), about twice the
-// measured values. The ABA's error is CVODE's relative error of the wheel's position divided by
-// the contact deflection (ABA m_us / k): the Hertz contact's tangent stiffness (1.2e9 N/m against
-// k_us = 1e8) makes that deflection ten times smaller, and the error ten times larger.
+// measured values of the formulations before (the four-state inverse). The ABA's error is CVODE's
+// relative error of the wheel's position divided by the contact deflection (ABA m_us / k): the
+// Hertz contact's tangent stiffness (1.2e9 N/m against k_us = 1e8) makes that deflection ten times
+// smaller, and the error ten times larger.
 struct Model {
   const char* name;
   QuarterCarParams p;
@@ -64,10 +75,12 @@ std::vector<Model> nonlinear() {
   h.c_h = all.c_h = 1e11;
   f.f_c = all.f_c = 200;
   k.k_3 = all.k_3 = 1e12;
-  return {{"hertz", h, 5e-3, 2e-4},     // measured 2.8e-3, 9.0e-5
-          {"friction", f, 3e-4, 2e-4},  // 1.3e-4, 8.7e-5
-          {"cubic", k, 8e-4, 3e-5},     // 3.9e-4, 1.2e-5
-          {"all", all, 2e-3, 3e-4}};    // 1.1e-3, 1.3e-4
+  // Measured: simulate; invert with the exact wheel (below the four-state reference's own
+  // error, the tight solves' distance); invert with four states.
+  return {{"hertz", h, 5e-3, 2e-4},     // measured 2.7e-3; 8.1e-8; 1.1e-5
+          {"friction", f, 3e-4, 2e-4},  // 4.8e-5; 5.5e-9; 8.5e-6
+          {"cubic", k, 8e-4, 3e-5},     // 1.4e-4; 5.3e-8; 6.4e-6
+          {"all", all, 2e-3, 3e-4}};    // 1.0e-3; 6.8e-8; 2.3e-5
 }
 
 TEST(Accuracy, NonlinearModelsAgainstATightSolve) {
@@ -77,13 +90,26 @@ TEST(Accuracy, NonlinearModelsAgainstATightSolve) {
     // The reference has converged: ten times tighter changes it by far less than the bound.
     const double e_ref = err(simulate(m.p, u, kRate, tight(1e-12, 1e-17)).aba, ref);
     const double e_sim = err(simulate(m.p, u, kRate).aba, ref);
-    const Eigen::VectorXd inv_ref = raw_inverse(m.p, ref, tight());
+    // The inverse's reference is the four-state formulation at tight tolerances, an integration
+    // independent of the exact wheel's; the two agree at tight tolerances.
+    IntegratorOptions four = tight();
+    four.exact_wheel = false;
+    const Eigen::VectorXd inv_ref = raw_inverse(m.p, ref, four);
+    const double e_inv_ref = err(raw_inverse(m.p, ref, tight()), inv_ref);
     const double e_inv = err(raw_inverse(m.p, ref, {}), inv_ref);
+    four.rtol = IntegratorOptions{}.rtol;
+    four.atol = IntegratorOptions{}.atol;
+    const double e_four = err(raw_inverse(m.p, ref, four), inv_ref);
     RecordProperty(std::string(m.name) + "_simulate", std::to_string(e_sim));
     RecordProperty(std::string(m.name) + "_invert", std::to_string(e_inv));
+    RecordProperty(std::string(m.name) + "_invert_four_states", std::to_string(e_four));
+    std::printf("%s: simulate %.2g, invert %.2g (four states %.2g; tight solves %.2g apart)\n",
+                m.name, e_sim, e_inv, e_four, e_inv_ref);
     EXPECT_LT(e_ref, 1e-6) << m.name;
+    EXPECT_LT(e_inv_ref, 1e-6) << m.name;
     EXPECT_LT(e_sim, m.simulate) << m.name;
     EXPECT_LT(e_inv, m.invert) << m.name;
+    EXPECT_LT(e_four, m.invert) << m.name;
   }
 }
 

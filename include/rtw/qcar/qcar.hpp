@@ -119,6 +119,12 @@ struct IntegratorOptions {
   // On positions (m); on velocities times the wheel-on-track mode's angular frequency.
   double atol = 1e-12;
   long max_steps = 100000;  // per output sample
+  // invert: the wheel's velocity and position as the exact integrals of the acceleration's
+  // interpolant, CVODE integrating only the suspension's deflection and its rate, with atol on
+  // the profile (the deflection's tolerance weighted by its effect on the profile): half the
+  // steps of the four-state system, and a smaller error (tests/unit/test_qcar_accuracy.cpp).
+  // false: the four states [x_s', x_us', x_s, x_us] in CVODE, atol as for simulate.
+  bool exact_wheel = true;
 };
 
 // States and contact force per sample, for simulate --states.
