@@ -51,8 +51,11 @@ const char* const kVariantNames[] = {"cvode",
                                      "cvode_rtol_1e-8_atol_1e-13",
                                      "cvode_four_states"};
 
-q::IntegratorOptions options(int v) {
-  q::IntegratorOptions o;
+// inverse: from invert's default tolerances (q::inverse_integrator); the four-state inverse at
+// the forward model's, its defaults before.
+q::IntegratorOptions options(int v, bool inverse = false) {
+  q::IntegratorOptions o =
+      inverse && v != four_states ? q::inverse_integrator() : q::IntegratorOptions{};
   if (v == exact) o.method = q::Method::exact;
   if (v == bdf_dense || v == bdf_band) o.multistep = q::Multistep::bdf;
   if (v == bdf_dense || v == adams_dense) o.solver = q::LinearSolver::dense;
@@ -129,7 +132,7 @@ void Invert(benchmark::State& state) {
   const int m = static_cast<int>(state.range(0)), v = static_cast<int>(state.range(1));
   const Reference& ref = reference(m);
   q::InvertOptions o;
-  o.integrator = options(v);
+  o.integrator = options(v, true);
   Eigen::MatrixXd u;
   long steps = 0;
   for (auto _ : state) {

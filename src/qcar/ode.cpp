@@ -151,14 +151,22 @@ void OdeStream::wheel_at(Eigen::Index k) {
   const double T = 1.0 / rate_;
   for (; wheel_k_ < k; ++wheel_k_) {
     const Eigen::Index j = wheel_k_;
-    const double p1 = sample(j), p2 = sample(j + 1);
-    double iv = 0.5 * (p1 + p2), ix = (2 * p1 + p2) / 6;  // linear
+    // The samples j - 1 to j + 2, from w_ directly where they are all there (sample() extends
+    // the ends).
+    double p0, p1, p2, p3;
+    if (j - 1 >= base_ && j + 2 < received_) {
+      const double* w = w_.data() + (j - 1 - base_);
+      p0 = w[0], p1 = w[1], p2 = w[2], p3 = w[3];
+    } else {
+      p0 = sample(j - 1), p1 = sample(j), p2 = sample(j + 1), p3 = sample(j + 2);
+    }
+    double iv, ix;
     if (opt_.interpolant == Interpolant::cubic) {
-      const double p0 = sample(j - 1), p3 = sample(j + 2);
-      const double c1 = 0.5 * (p2 - p0), c2 = p0 - 2.5 * p1 + 2.0 * p2 - 0.5 * p3,
-                   c3 = 1.5 * (p1 - p2) + 0.5 * (p3 - p0);
-      iv = p1 + c1 / 2 + c2 / 3 + c3 / 4;
-      ix = p1 / 2 + c1 / 6 + c2 / 12 + c3 / 20;
+      // p1 + c1/2 + c2/3 + c3/4 and p1/2 + c1/6 + c2/12 + c3/20 in the samples.
+      iv = (13.0 / 24) * (p1 + p2) - (1.0 / 24) * (p0 + p3);
+      ix = (11.0 / 30) * p1 + (7.0 / 40) * p2 - (1.0 / 40) * p0 - (1.0 / 60) * p3;
+    } else {
+      iv = 0.5 * (p1 + p2), ix = (2 * p1 + p2) / 6;
     }
     wheel_x_ += T * wheel_v_ + T * T * ix;
     wheel_v_ += T * iv;

@@ -25,12 +25,17 @@ void QcarOptions::register_on(cli::Parser& p) {
   p.option("input", &interpolant, "cubic|linear",
            "CVODE: the input between samples, a C1 cubic (default " + interpolant +
                ") or linear with a stop at every sample (slow)");
-  p.option("rtol", &io.rtol, "R",
-           "CVODE relative tolerance (default " + format_number(io.rtol) + ")");
-  p.option("atol", &io.atol, "A",
-           "CVODE absolute tolerance on the positions in m, on the velocities times the wheel "
-           "mode's angular frequency (default " +
-               format_number(io.atol) + ")");
+  const IntegratorOptions inv = inverse_integrator();
+  p.option("rtol", 1, "R",
+           "CVODE relative tolerance (default " + format_number(io.rtol) + "; invert " +
+               format_number(inv.rtol) + ")",
+           [this](auto v) { rtol = cli::to_double("--rtol", v[0]); });
+  p.option("atol", 1, "A",
+           "CVODE absolute tolerance: simulate on the positions in m, on the velocities times "
+           "the wheel mode's angular frequency (default " +
+               format_number(io.atol) + "); invert on the profile in m (default " +
+               format_number(inv.atol) + ")",
+           [this](auto v) { atol = cli::to_double("--atol", v[0]); });
   p.flag("states", &states, "simulate: also output x_s x_us v_s v_us f_contact");
   p.flag("allow-negative", &allow_negative,
          "accept negative LTI parameters (nonphysical; to study unstable inverses)");
@@ -72,8 +77,11 @@ void QcarOptions::register_on(cli::Parser& p) {
   p.threads(&threads);
 }
 
-IntegratorOptions QcarOptions::integrator_options() const {
+IntegratorOptions QcarOptions::integrator_options(bool inverse) const {
   IntegratorOptions o = integrator;
+  const IntegratorOptions defaults = inverse ? inverse_integrator() : IntegratorOptions{};
+  o.rtol = rtol.value_or(defaults.rtol);
+  o.atol = atol.value_or(defaults.atol);
   if (method == "exact")
     o.method = Method::exact;
   else if (method != "cvode")
@@ -105,7 +113,7 @@ IntegratorOptions QcarOptions::integrator_options() const {
 
 InvertOptions QcarOptions::invert_options() const {
   InvertOptions o = invert;
-  o.integrator = integrator_options();
+  o.integrator = integrator_options(true);
   if (!(o.highpass >= 0)) throw UsageError("--highpass must be >= 0");
   if (!(o.lambda > 0)) throw UsageError("--lambda must be positive");
   if (!(o.zero_tol > 0)) throw UsageError("--zero-tol must be positive");

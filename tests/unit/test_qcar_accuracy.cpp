@@ -45,8 +45,9 @@ TEST(Accuracy, LinearModelAgainstTheExactCubicResponse) {
   const Eigen::VectorXd y = exact_cubic_response(p, u, kRate);
   const double e_sim = err(simulate(p, u, kRate).aba, y);
   const Eigen::VectorXd inv = exact_cubic_inverse(p, y, kRate);
-  const double e_inv = err(raw_inverse(p, y, {}), inv);
-  // The four-state inverse (IntegratorOptions::exact_wheel false), the formulation before.
+  const double e_inv = err(raw_inverse(p, y, inverse_integrator()), inv);
+  // The four-state inverse (IntegratorOptions::exact_wheel false) at the forward model's
+  // tolerances: the formulation and defaults before.
   IntegratorOptions four;
   four.exact_wheel = false;
   const double e_four = err(raw_inverse(p, y, four), inv);
@@ -55,7 +56,7 @@ TEST(Accuracy, LinearModelAgainstTheExactCubicResponse) {
   RecordProperty("invert_four_states", std::to_string(e_four));
   std::printf("linear: simulate %.2g, invert %.2g (four states %.2g)\n", e_sim, e_inv, e_four);
   EXPECT_LT(e_sim, 3e-4);   // measured 1.5e-4
-  EXPECT_LT(e_inv, 6e-5);   // measured 5e-8 (the wheel integrated exactly)
+  EXPECT_LT(e_inv, 6e-5);   // measured 3.8e-7 (the wheel integrated exactly)
   EXPECT_LT(e_four, 6e-5);  // measured 3.0e-5
 }
 
@@ -75,12 +76,12 @@ std::vector<Model> nonlinear() {
   h.c_h = all.c_h = 1e11;
   f.f_c = all.f_c = 200;
   k.k_3 = all.k_3 = 1e12;
-  // Measured: simulate; invert with the exact wheel (below the four-state reference's own
-  // error, the tight solves' distance); invert with four states.
-  return {{"hertz", h, 5e-3, 2e-4},     // measured 2.7e-3; 8.1e-8; 1.1e-5
-          {"friction", f, 3e-4, 2e-4},  // 4.8e-5; 5.5e-9; 8.5e-6
-          {"cubic", k, 8e-4, 3e-5},     // 1.4e-4; 5.3e-8; 6.4e-6
-          {"all", all, 2e-3, 3e-4}};    // 1.0e-3; 6.8e-8; 2.3e-5
+  // Measured: simulate; invert (the exact wheel at invert's defaults); invert with four states at
+  // the forward model's tolerances (the formulation and defaults before).
+  return {{"hertz", h, 5e-3, 2e-4},     // measured 2.7e-3; 4.3e-6; 1.1e-5
+          {"friction", f, 3e-4, 2e-4},  // 4.8e-5; 2.9e-7; 8.5e-6
+          {"cubic", k, 8e-4, 3e-5},     // 1.4e-4; 1.3e-6; 6.4e-6
+          {"all", all, 2e-3, 3e-4}};    // 1.0e-3; 2.1e-7; 2.3e-5
 }
 
 TEST(Accuracy, NonlinearModelsAgainstATightSolve) {
@@ -96,7 +97,7 @@ TEST(Accuracy, NonlinearModelsAgainstATightSolve) {
     four.exact_wheel = false;
     const Eigen::VectorXd inv_ref = raw_inverse(m.p, ref, four);
     const double e_inv_ref = err(raw_inverse(m.p, ref, tight()), inv_ref);
-    const double e_inv = err(raw_inverse(m.p, ref, {}), inv_ref);
+    const double e_inv = err(raw_inverse(m.p, ref, inverse_integrator()), inv_ref);
     four.rtol = IntegratorOptions{}.rtol;
     four.atol = IntegratorOptions{}.atol;
     const double e_four = err(raw_inverse(m.p, ref, four), inv_ref);

@@ -150,8 +150,20 @@ Eigen::VectorXd suppress_drift(const Eigen::VectorXd& x, double rate, double cut
 // padtype='odd', padlen=ceil(3 rate / cutoff)), at most n - 1).
 Eigen::VectorXd highpass_zero_phase(const Eigen::VectorXd& x, double rate, double cutoff);
 
+// The inverse's default tolerances: rtol 1e-6, atol 1e-10 m on the profile (the suspension's
+// states weighted by their effect on it, IntegratorOptions::exact_wheel). The profile's error is
+// then below 4e-6 of its RMS on every model (tests/unit/test_qcar_accuracy.cpp: 2 nm of the red
+// profile's 0.5 mm, where the profile is wanted to 0.1 mm), for a third of the steps of the
+// forward model's tolerances.
+inline IntegratorOptions inverse_integrator() {
+  IntegratorOptions o;
+  o.rtol = 1e-6;
+  o.atol = 1e-10;
+  return o;
+}
+
 struct InvertOptions {
-  IntegratorOptions integrator;
+  IntegratorOptions integrator = inverse_integrator();
   // Hz, drift suppression cut-off; 0 = none. A quarter of the band edge: the inverse then keeps
   // the band's gain to 0.001 dB from 2 Hz (tests/programs/one_band.sh).
   double highpass = 0.25;

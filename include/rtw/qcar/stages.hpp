@@ -3,6 +3,7 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -22,14 +23,16 @@ struct QcarOptions {
   bool example = false, states = false, allow_negative = false, quiet = false, strict = false;
   int threads = 0;  // invert: the drift suppression's blocks (--threads)
   IntegratorOptions integrator;
+  std::optional<double> rtol, atol;  // --rtol, --atol; none: the command's default
   InvertOptions invert;
   FitOptions fit;
   std::string u = "profile", a = "aba", measured;  // fit: channels; a second stream
   std::vector<std::string> bounds;                 // fit: KEY=LO:HI
   stage::OutputChannels output;
   void register_on(cli::Parser& p);
-  // The validated integrator, inverse and fit options (UsageError).
-  IntegratorOptions integrator_options() const;
+  // The validated integrator (simulate's, or with `inverse` invert's default tolerances), inverse
+  // and fit options (UsageError).
+  IntegratorOptions integrator_options(bool inverse = false) const;
   InvertOptions invert_options() const;
   FitOptions fit_options() const;
 };
