@@ -41,7 +41,17 @@ q::QuarterCarParams model(int m) {
 
 // The methods: CVODE's defaults (Adams, fixed-point iteration), the exact discretisation (LTI
 // only), and the alternatives of CVODE's multistep method, iteration and tolerance.
-enum Variant { defaults, exact, bdf_dense, bdf_band, adams_dense, loose, tight_tol, four_states };
+enum Variant {
+  defaults,
+  exact,
+  bdf_dense,
+  bdf_band,
+  adams_dense,
+  loose,
+  tight_tol,
+  four_states,
+  max_order_4
+};
 const char* const kVariantNames[] = {"cvode",
                                      "exact",
                                      "cvode_bdf_dense",
@@ -49,7 +59,8 @@ const char* const kVariantNames[] = {"cvode",
                                      "cvode_adams_dense",
                                      "cvode_rtol_1e-6_atol_1e-11",
                                      "cvode_rtol_1e-8_atol_1e-13",
-                                     "cvode_four_states"};
+                                     "cvode_four_states",
+                                     "cvode_max_order_4"};
 
 // inverse: from invert's default tolerances (q::inverse_integrator); the four-state inverse at
 // the forward model's, its defaults before.
@@ -63,6 +74,7 @@ q::IntegratorOptions options(int v, bool inverse = false) {
   if (v == loose) o.rtol = 1e-6, o.atol = 1e-11;  // the defaults before (2.5 % on the Hertz ABA)
   if (v == tight_tol) o.rtol = 1e-8, o.atol = 1e-13;
   if (v == four_states) o.exact_wheel = false;  // invert: the formulation before
+  if (v == max_order_4) o.max_order = 4;
   return o;
 }
 
@@ -144,6 +156,25 @@ void Invert(benchmark::State& state) {
   report(state, m, v, u.col(0), ref.profile, steps);
 }
 
+// What sets CVODE's step: the same red profile (sines up to 1 kHz) sampled at 20 625, 41 250
+// and 82 500 Hz, simulated (LTI, defaults). If the cubic interpolant's joins (its second
+// derivative jumps at every sample) limited the step, the steps per second of journey would
+// fall as the samples come closer and the joins' jumps shrink; if the dynamics and the
+// profile's content do, they stay. Counter steps_per_second.
+void StepsVsRate(benchmark::State& state) {
+  const double rate = static_cast<double>(state.range(0)), seconds = 5;
+  const Eigen::VectorXd u = q::red_profile(static_cast<Eigen::Index>(rate * seconds), rate);
+  long steps = 0;
+  for (auto _ : state) {
+    auto k = q::simulate_kernel(model(linear), rate, q::IntegratorOptions{}, false);
+    benchmark::DoNotOptimize(rtw::stage::run_kernel(*k, u).data());
+    steps = q::integrator_steps(*k);
+  }
+  state.counters["steps_per_second"] = static_cast<double>(steps) / seconds;
+  state.counters["journey_x"] = benchmark::Counter(
+      seconds * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+
 void Fit(benchmark::State& state) {
   const double rate = static_cast<double>(state.range(0)), seconds = 5;
   Eigen::VectorXd u = q::red_profile(static_cast<Eigen::Index>(rate * seconds), rate);
@@ -172,13 +203,16 @@ void invert_methods(benchmark::internal::Benchmark* b) {
 void alternatives(benchmark::internal::Benchmark* b) {
   b->ArgNames({"model", "method"});
   for (int m : {int{linear}, int{hertz}})
-    for (int v = bdf_dense; v <= tight_tol; ++v) b->Args({m, v});
+    for (int v : {int{bdf_dense}, int{bdf_band}, int{adams_dense}, int{loose}, int{tight_tol},
+                  int{max_order_4}})
+      b->Args({m, v});
 }
 
 BENCHMARK(Simulate)->Apply(methods)->Unit(benchmark::kMillisecond);
 BENCHMARK(Invert)->Apply(invert_methods)->Unit(benchmark::kMillisecond);
 BENCHMARK(Simulate)->Name("SimulateAlt")->Apply(alternatives)->Unit(benchmark::kMillisecond);
 BENCHMARK(Invert)->Name("InvertAlt")->Apply(alternatives)->Unit(benchmark::kMillisecond);
+BENCHMARK(StepsVsRate)->Arg(20625)->Arg(41250)->Arg(82500)->Unit(benchmark::kMillisecond);
 BENCHMARK(Fit)->Arg(2667)->Arg(20625)->Unit(benchmark::kSecond)->Iterations(1);
 
 }  // namespace

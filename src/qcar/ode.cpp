@@ -139,6 +139,7 @@ void OdeStream::start() {
     atol[i] = opt_.atol * problem_.scale[index_[static_cast<std::size_t>(i)]];
   cv_->tolerances(opt_.rtol, atol.data());
   cv_->check(CVodeSetMaxNumSteps(cv_->mem(), opt_.max_steps), "max steps");
+  if (opt_.max_order > 0) cv_->check(CVodeSetMaxOrd(cv_->mem(), opt_.max_order), "max order");
   if (problem_.jacobian && opt_.solver != LinearSolver::fixed_point)
     cv_->check(CVodeSetJacFn(cv_->mem(), detail::jac), "Jacobian");
   started_ = true;

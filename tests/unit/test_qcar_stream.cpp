@@ -3,6 +3,8 @@
 // suppression equals the whole-signal zero-phase high-pass), whatever the block sizes.
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include "qcar_test_util.hpp"
 #include "rtw/qcar/qcar.hpp"
 
@@ -124,16 +126,22 @@ TEST(Stream, CvodeRoundTripInBlocks) {
   auto s = simulate_kernel(example(), rate, {}, false);
   const Eigen::VectorXd y = run_blocks(*s, u, kOdd).col(0);
   InvertOptions o;
-  // A 1 Hz drift high-pass: with the default 0.25 Hz on this 3 s signal the CVODE integration
-  // error below 1 Hz passes and the error is 5.8e-2 (measured; --method exact is the default).
+  // A 1 Hz drift high-pass: with the default 0.25 Hz on this 3 s signal more of the integration
+  // error below 1 Hz passes and the error is 6.0e-3 (measured; 5.8e-2 at the former defaults).
   o.highpass = 1;
   auto k = invert_kernel(example(), rate, o);
   const Eigen::VectorXd got = run_blocks(*k, y, kOdd).col(0);
   const Eigen::VectorXd want = suppress_drift(u, rate, o.highpass);
-  // At the default tolerances 6e-3 (measured); the integration errors of the inverse's double
-  // integration are what is left (at rtol 1e-10, atol 1e-15 it is below 2e-3, the interpolants'
-  // own difference).
-  EXPECT_LT(rel_rms_middle(got, want, rate, 0.8), 1e-2);
+  // At the default tolerances 1.3e-3 (measured; 1.8e-3 with the four-state inverse at
+  // simulate's tolerances, 6e-3 at the former defaults): the forward model's integration error,
+  // integrated twice by the inverse, and the interpolants' own difference.
+  const double e = rel_rms_middle(got, want, rate, 0.8);
+  InvertOptions slow = o;
+  slow.highpass = InvertOptions{}.highpass;
+  const double e_default = rel_rms_middle(invert(example(), y, rate, slow),
+                                          suppress_drift(u, rate, slow.highpass), rate, 0.8);
+  std::printf("round trip: %.2g (1 Hz high-pass), %.2g (0.25 Hz)\n", e, e_default);
+  EXPECT_LT(e, 1e-2);
 }
 
 }  // namespace

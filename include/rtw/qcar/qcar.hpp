@@ -119,6 +119,7 @@ struct IntegratorOptions {
   // On positions (m); on velocities times the wheel-on-track mode's angular frequency.
   double atol = 1e-12;
   long max_steps = 100000;  // per output sample
+  int max_order = 0;        // CVODE's maximum order; 0 = its default (12 Adams, 5 BDF)
   // invert: the wheel's velocity and position as the exact integrals of the acceleration's
   // interpolant, CVODE integrating only the suspension's deflection and its rate, with atol on
   // the profile (the deflection's tolerance weighted by its effect on the profile): half the
