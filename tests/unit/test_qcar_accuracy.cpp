@@ -114,5 +114,29 @@ TEST(Accuracy, NonlinearModelsAgainstATightSolve) {
   }
 }
 
+// The exact wheel with the input linear between samples (--input linear: the velocity gains
+// T (y_k + y_k+1) / 2, the position T v_k + T^2 (2 y_k + y_k+1) / 6) against the four states in
+// CVODE on the same problem, all three nonlinear options, at tight tolerances (measured 8.9e-9;
+// the four states ten times tighter move by 4.4e-9).
+TEST(Accuracy, ExactWheelWithLinearInputEqualsFourStates) {
+  QuarterCarParams p = nonlinear().back().p;
+  const Eigen::Index n = static_cast<Eigen::Index>(0.3 * kRate);
+  const Eigen::VectorXd y = simulate(p, red_profile(n, kRate), kRate).aba;
+  IntegratorOptions o = tight();
+  o.interpolant = Interpolant::linear;
+  IntegratorOptions four = o;
+  four.exact_wheel = false;
+  const Eigen::VectorXd a = raw_inverse(p, y, o), b = raw_inverse(p, y, four);
+  four.rtol = 1e-12, four.atol = 1e-17;
+  const Eigen::VectorXd c = raw_inverse(p, y, four);
+  const Eigen::Index skip = static_cast<Eigen::Index>(0.05 * kRate);
+  auto d = [&](const Eigen::VectorXd& u, const Eigen::VectorXd& v) {
+    return rel_rms(u.tail(n - skip), v.tail(n - skip));
+  };
+  std::printf("linear input: exact wheel and four states %.2g apart, four states tighter %.2g\n",
+              d(a, b), d(a, c));
+  EXPECT_LT(d(a, b), 1e-6);
+}
+
 }  // namespace
 }  // namespace rtw::qcar
