@@ -27,17 +27,12 @@ from scipy import signal
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "python"))
 import rtwstream  # noqa: E402
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from align_accuracy import correction  # noqa: E402  (the drift curve, as DriftCurve applies it)
+
 
 def axis(h, n):
     return float(rtwstream.get(h, "start", 0)) + np.arange(n) / float(rtwstream.get(h, "rate"))
-
-
-def correction(report, x):
-    if report.get("mode") != "drift":
-        return np.full_like(x, report["shift_m"])
-    c = report["drift"]["curve"]
-    knots = c["start_m"] + c["spacing_m"] * np.arange(len(c["values_m"]))
-    return np.interp(x, knots, c["values_m"])  # constant beyond both ends, as DriftCurve
 
 
 def main():

@@ -30,8 +30,7 @@ class CrossSpectra {
   void add(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& y);
   // The same, block by block: push the pair's samples as they come, then end_signal(). The
   // spectra are add()'s bit for bit; memory is one segment and a block, whatever the length.
-  void push(const Eigen::Ref<const Eigen::VectorXd>& x,
-            const Eigen::Ref<const Eigen::VectorXd>& y);
+  void push(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& y);
   void end_signal();
   int bins() const { return o_.segment / 2 + 1; }
   long segments() const { return segments_; }
