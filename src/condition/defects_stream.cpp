@@ -62,7 +62,7 @@ std::vector<SpilledProfile> track_profiles(StreamReader& reader, const std::vect
   for (std::size_t k = 0; k < nc; ++k) {
     const int c = channels[k];
     const std::string unit = h.units()[static_cast<std::size_t>(c)];
-    const std::string& name = h.names()[static_cast<std::size_t>(c)];
+    const std::string name = h.names()[static_cast<std::size_t>(c)];
     if (h.domain() == Domain::space) {
       if (unit != "m")
         throw DataError("channel " + name + " has unit '" + unit + "': a profile needs m");

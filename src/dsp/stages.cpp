@@ -242,7 +242,8 @@ class RateStage : public stage::Stage {
     pos_.insert(pos_.end(), p.data(), p.data() + p.rows());
     if (f.rows() == 0) return;
     Eigen::MatrixXd both(other_.rows() + f.rows(), f.cols());
-    both << other_, f;
+    if (other_.rows() > 0) both.topRows(other_.rows()) = other_;  // (other_ starts as 0 x 0)
+    both.bottomRows(f.rows()) = f;
     other_ = std::move(both);
   }
   // The frames both parts have reached, in the input's channel order.
