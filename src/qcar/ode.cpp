@@ -57,6 +57,32 @@ ode::Cvode::Options cvode_options(const IntegratorOptions& o, int n) {
       .newton = o.solver != LinearSolver::fixed_point};
 }
 
+// The fastest mode CVODE may meet, as a multiple of the sample rate (in Hz). A mode far above
+// the sampling is not in the data, and CVODE cannot step across it in bounded work: a
+// non-stiff method steps at its period, 2 pi 1e4 (about 6e4) steps a sample at this limit, within
+// IntegratorOptions::max_steps. The wheel of a vehicle on its contact spring is 50-1500 Hz.
+constexpr double kMaxModeRatio = 1e4;
+
+// Refuses a parameter set whose linearisation at rest has a mode CVODE cannot integrate (a
+// k_us of 1e300 N/m puts the wheel at 6e147 Hz), before any step is taken.
+void check_modes(const OdeProblem& problem, double rate) {
+  if (!problem.jacobian) return;
+  Eigen::Matrix4d J;
+  problem.jacobian(0.0, Eigen::Vector4d::Zero(), J);
+  // J = [-M^-1 C, -M^-1 K; I, 0] on x = [x_s', x_us', x_s, x_us]. Its fastest mode is at least
+  // the largest sqrt(K_ii / m_i) and C_ii / m_i (Rayleigh quotients of the symmetrised forms), a
+  // bound that holds where an eigensolver loses itself in the scaling of a 1e300 entry.
+  const double stiff = std::max({0.0, -J(0, 2), -J(1, 3)});
+  const double damped = std::max(std::abs(J(0, 0)), std::abs(J(1, 1)));
+  const double fastest = std::max(std::sqrt(stiff), damped) / (2 * M_PI);
+  if (!std::isfinite(fastest) || fastest > kMaxModeRatio * rate)
+    throw DataError("the model's fastest mode (" + format_number(fastest) + " Hz) is more than " +
+                    format_number(kMaxModeRatio) + " times the sample rate (" +
+                    format_number(rate) +
+                    " Hz): not a vehicle CVODE can integrate; check the parameters (k_us / m_us, "
+                    "k_s / m_s) or use --method exact (LTI models)");
+}
+
 }  // namespace
 
 OdeStream::OdeStream(OdeProblem problem, double rate, const IntegratorOptions& opt)
@@ -66,6 +92,7 @@ OdeStream::OdeStream(OdeProblem problem, double rate, const IntegratorOptions& o
       n_(problem_.wheel_input ? 2 : 4),
       cv_(std::make_unique<ode::Cvode>(n_, cvode_options(opt, n_))),
       scratch_(std::make_unique<Scratch>()) {
+  check_modes(problem_, rate_);
   if (problem_.wheel_input) index_ = {0, 2, 1, 3};
   scratch_->v = N_VClone(cv_->y());
   if (!scratch_->v) throw DataError("cannot allocate the CVODE integrator");
@@ -267,10 +294,20 @@ void OdeStream::advance_to(Eigen::Index last) {
   // A sample within this margin of the step's end counts as inside it (the stop lands on t_stop
   // only to rounding).
   const double margin = 1e-6 / rate_;
+  // CVODE's own step limit counts within one call, and a call here is one step: the budget
+  // between two samples is kept here, so that no parameter set makes the loop endless.
+  long steps_to_next = 0;
   while (next_ <= last) {
     sunrealtype t = tn_;
     const int flag = CVode(mem, t_stop, y, &t, CV_ONE_STEP);
     if (flag < 0) cv_->check(flag, "at t = " + format_number(t) + " s (try looser --rtol/--atol)");
+    if (++steps_to_next > opt_.max_steps)
+      throw DataError("CVODE took " + std::to_string(opt_.max_steps) +
+                      " steps without reaching sample " + std::to_string(next_) +
+                      " (t = " + format_number(time(next_)) +
+                      " s): the model is too stiff for these settings (try --multistep bdf "
+                      "--linear-solver dense, or --method exact for LTI models)");
+    const Eigen::Index visited_before = next_;
     cv_->check(CVodeGetCurrentTime(mem, &tn_), "current time");
     int q = 1;
     cv_->check(CVodeGetLastOrder(mem, &q), "order");
@@ -293,6 +330,7 @@ void OdeStream::advance_to(Eigen::Index last) {
       for (int j = q - 1; j >= 0; --j) x = x * d + taylor_[static_cast<std::size_t>(j)];
       visit(next_, x);
     }
+    if (next_ != visited_before) steps_to_next = 0;
   }
 }
 

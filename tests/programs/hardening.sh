@@ -233,3 +233,13 @@ PY
   [ "$i4" -lt $((i1 * 115 / 100 + 5000)) ] || die "rtw-integrate grows with the input: $i1 KB -> $i4 KB"
   [ "$((i4 * 100 / f4))" -le 250 ] || die "rtw-integrate $i4 KB is more than 2.5 x rtw-filter's $f4 KB"
 fi
+
+# --- lead ---
+# CVODE in bounded work: k_us 1e300 (the wheel at 6e147 Hz) is refused before integration with
+# every solver; adams with a dense or band solver used to loop without end.
+for solver in "" "--multistep adams --linear-solver dense" "--linear-solver band" \
+  "--multistep bdf --linear-solver dense"; do
+  # shellcheck disable=SC2086
+  fails 1 "prof.rtw: the model's fastest mode \(.* Hz\) is more than 10000 times the sample rate" \
+    timeout 60 rtw-qcar simulate --params stiff.params $solver -i prof.rtw
+done

@@ -337,5 +337,44 @@ TEST(HighpassZeroPhase, MatchesScipyFiltfilt) {
   for (std::size_t i = 0; i < x.size(); ++i) EXPECT_NEAR(got[i], want[i], 1e-10) << i;
 }
 
+// CVODE in bounded work. A wheel at 1e148 Hz (k_us 1e300) is refused before any step, whatever
+// the solver; a stiff set within that limit ends at the step budget between two samples
+// instead of looping (with CV_ONE_STEP, CVODE's own limit counts within one call).
+TEST(Cvode, RefusesAModeFarAboveTheSampling) {
+  QuarterCarParams p = example();
+  p.k_us = 1e300;
+  const Eigen::VectorXd u = Eigen::VectorXd::LinSpaced(100, 0, 1e-4);
+  for (auto solver : {LinearSolver::fixed_point, LinearSolver::dense, LinearSolver::band}) {
+    IntegratorOptions o;
+    o.solver = solver;
+    try {
+      simulate(p, u, 2000, o);
+      FAIL() << "k_us 1e300 integrated";
+    } catch (const DataError& e) {
+      EXPECT_NE(std::string(e.what()).find("fastest mode"), std::string::npos) << e.what();
+    }
+  }
+  p.k_us = 1e8;  // the example's 58 Hz wheel: integrated
+  EXPECT_TRUE(simulate(p, u, 2000).aba.allFinite());
+}
+
+TEST(Cvode, EndsAtTheStepBudget) {
+  QuarterCarParams p = example();
+  p.k_us = 1e11;  // the wheel at 1.8 kHz, 1.8 x the sample rate: within the mode limit
+  Eigen::VectorXd u(200);
+  for (Eigen::Index i = 0; i < u.size(); ++i) u[i] = 1e-4 * std::sin(0.3 * static_cast<double>(i));
+  IntegratorOptions o;
+  o.max_steps = 3;  // far fewer than this wheel needs between two samples
+  try {
+    simulate(p, u, 1000, o);
+    FAIL() << "no error at a budget of 3 steps a sample";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("steps without reaching sample"), std::string::npos)
+        << e.what();
+  }
+  o.max_steps = 100000;
+  EXPECT_TRUE(simulate(p, u, 1000, o).aba.allFinite());
+}
+
 }  // namespace
 }  // namespace rtw::qcar
