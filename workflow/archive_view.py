@@ -31,12 +31,21 @@ import sys
 import tempfile
 
 COLUMNS = ("path", "vehicle", "axle", "date", "direction", "reference", "split")
+SPLITS = ("train", "val", "test")
 NAME = r"[A-Za-z0-9][A-Za-z0-9_.-]*"
+MAGIC = b"RTW1\n"
+MAX_HEADER = 64 * 1024
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 class ManifestError(Exception):
     pass
+
+
+def _show(value):
+    """A manifest's value in a message: control characters escaped, so the message stays one
+    harmless line (as the programs' cli::printable)."""
+    return "".join(c if 32 <= ord(c) != 127 else repr(c)[1:-1] for c in value)
 
 
 def _archive_path(p, manifest_dir):
@@ -53,27 +62,32 @@ def read_manifest(path):
     by the column journey or else by the file name without .rtw; its segment by the column
     segment or else by the reference's file name without .rtw."""
     try:
-        with open(path, newline="") as f:
+        # utf-8-sig: a spreadsheet's byte-order mark is not part of the first column's name.
+        with open(path, newline="", encoding="utf-8-sig") as f:
             reader = csv.DictReader(f)
             rows, fields = list(reader), reader.fieldnames or []
     except OSError as e:
         raise ManifestError(f"{path}: {e.strerror}")
+    except (UnicodeDecodeError, csv.Error) as e:
+        raise ManifestError(f"{path}: not a UTF-8 CSV file ({e})")
     missing = [c for c in COLUMNS if c not in fields]
     if missing:
         raise ManifestError(f"{path}: no column {', '.join(missing)} (columns: {', '.join(COLUMNS)})")
     mdir = os.path.dirname(os.path.abspath(path))
-    journeys = {}
+    journeys, lines = {}, {}
     for n, r in enumerate(rows, 2):
         r = {k: (v or "").strip() for k, v in r.items() if k is not None}
         if not r["path"]:
             raise ManifestError(f"{path}:{n}: empty path")
         j = r.get("journey") or re.sub(r"\.rtw$", "", os.path.basename(r["path"]))
         if not re.fullmatch(NAME, j):
-            raise ManifestError(f"{path}:{n}: journey name '{j}' is not letters, digits, '_', '.', '-'")
+            raise ManifestError(f"{path}:{n}: journey name '{_show(j)}' is not letters, digits, '_', '.', '-'")
         if j in journeys:
-            raise ManifestError(f"{path}:{n}: journey '{j}' twice (a journey column names them)")
+            raise ManifestError(f"{path}:{n}: journey '{_show(j)}' twice (a journey column names them)")
         if not re.fullmatch(NAME, r["vehicle"]):
-            raise ManifestError(f"{path}:{n}: vehicle '{r['vehicle']}' is not letters, digits, '_', '.', '-'")
+            raise ManifestError(f"{path}:{n}: vehicle '{_show(r['vehicle'])}' is not letters, digits, '_', '.', '-'")
+        if r["split"] not in SPLITS:
+            raise ManifestError(f"{path}:{n}: split '{_show(r['split'])}' is not one of {', '.join(SPLITS)}")
         if bool(r.get("truth")) != bool(r.get("truth_profile")):
             raise ManifestError(f"{path}:{n}: truth and truth_profile go together")
         r["journey"] = j
@@ -82,9 +96,48 @@ def read_manifest(path):
         r["segment"] = r.get("segment") or (
             re.sub(r"\.rtw$", "", os.path.basename(r["reference"])) if r["reference"] else "")
         journeys[j] = r
+        lines[j] = n
     if not journeys:
         raise ManifestError(f"{path}: no recordings")
+    # The files last, so that a manifest's syntax is judged whole before any file is opened.
+    for j, r in journeys.items():
+        _check_stream(path, lines[j], "path", r["path"], "time")
+        if r["reference"]:
+            _check_stream(path, lines[j], "reference", r["reference"], "space")
     return journeys
+
+
+def _stream_domain(file):
+    """The `domain` of an RTW stream's header (rtw-stream(5)), or None when the file is not one.
+    Reads the header only: a recording may be gigabytes."""
+    with open(file, "rb") as f:
+        head = f.read(MAX_HEADER)
+    if not head.startswith(MAGIC):
+        return None
+    end = head.find(b"\n\n", len(MAGIC) - 1)
+    if end < 0:
+        return None
+    for line in head[len(MAGIC):end].decode("utf-8", "replace").split("\n"):
+        key, _, value = line.partition(":")
+        if key == "domain":
+            return value.strip(" \t")
+    return None
+
+
+def _check_stream(manifest, n, column, file, domain):
+    """A manifest's file must exist and be an RTW stream in the domain its column needs (a
+    recording in time, a trolley reference in space), so that no job starts on a wrong file."""
+    if any(ord(c) < 32 or ord(c) == 127 for c in file):
+        raise ManifestError(f"{manifest}:{n}: {column} '{_show(file)}' has a control character")
+    try:
+        got = _stream_domain(file)
+    except OSError as e:
+        raise ManifestError(f"{manifest}:{n}: {column} '{_show(file)}': {e.strerror}")
+    if got is None:
+        raise ManifestError(f"{manifest}:{n}: {column} '{_show(file)}' is not an RTW stream")
+    if got != domain:
+        raise ManifestError(
+            f"{manifest}:{n}: {column} '{_show(file)}' is in the {_show(got)} domain, not in {domain}")
 
 
 def _load(path):

@@ -47,6 +47,20 @@ printf 'path,vehicle,axle,date,direction,split\njourney_01.rtw,loco1,1,2026-02-0
 bad "no column reference"
 printf 'path,vehicle,axle,date,direction,reference,split\na/j.rtw,l,1,d,forward,,test\nb/j.rtw,l,1,d,forward,,test\n' > "$WORK/out/synth/bad.csv"
 bad "journey 'j' twice"
+# A split in another case would silently leave the vehicle without a quarter-car fit.
+printf 'path,vehicle,axle,date,direction,reference,split\njourney_01.rtw,loco1,1,d,forward,reference.rtw,Train\n' > "$WORK/out/synth/bad.csv"
+bad "split 'Train' is not one of train, val, test"
+# Files are checked before any job: a recording that does not exist, a time-domain reference,
+# a reference that is not a stream.
+printf 'path,vehicle,axle,date,direction,reference,split\nnone.rtw,loco1,1,d,forward,,test\n' > "$WORK/out/synth/bad.csv"
+bad ":2: path '.*none.rtw': No such file"
+printf 'path,vehicle,axle,date,direction,reference,split\njourney_01.rtw,loco1,1,d,forward,journey_02.rtw,test\n' > "$WORK/out/synth/bad.csv"
+bad "reference '.*journey_02.rtw' is in the time domain, not in space"
+printf 'path,vehicle,axle,date,direction,reference,split\njourney_01.rtw,loco1,1,d,forward,manifest.csv,test\n' > "$WORK/out/synth/bad.csv"
+bad "reference '.*manifest.csv' is not an RTW stream"
+# A spreadsheet's UTF-8 byte-order mark is not part of the first column's name.
+printf '\xef\xbb\xbfpath,vehicle,axle,date,direction,reference,split\njourney_01.rtw,loco1,1,d,forward,reference.rtw,test\n' > "$WORK/out/synth/bom.csv"
+(cd wf && "${smk[@]/recordings.csv/bom.csv}" -n > ../bom.out 2>&1) || die "a manifest with a BOM refused: $(tail -3 bom.out)"
 
 # 3. A run: three recordings, the third without a reference (its estimates start from the
 #    pre-processed recording; it has no alignment and no reference score).
