@@ -88,6 +88,21 @@ TEST(Discretise, ZeroOrderHoldMatchesClosedFormOscillator) {
   EXPECT_NEAR(d.G0(3), 1 - std::cos(w * T), 1e-14);  // x_us step response
 }
 
+// A golden file of tools/dev/make_golden_qcar.py: a header line, then "input,output" rows.
+std::pair<std::vector<double>, std::vector<double>> read_golden(const std::string& name) {
+  std::ifstream f(std::string(RTW_TEST_DATA) + "/" + name);
+  EXPECT_TRUE(f) << "missing golden file " << name;
+  std::string line;
+  std::getline(f, line);
+  std::vector<double> in, out;
+  while (std::getline(f, line)) {
+    auto comma = line.find(',');
+    in.push_back(std::stod(line.substr(0, comma)));
+    out.push_back(std::stod(line.substr(comma + 1)));
+  }
+  return {in, out};
+}
+
 struct RateCase {
   double rate;
 };
@@ -95,16 +110,7 @@ struct RateCase {
 TEST(Simulate, ExactMatchesScipyLsim) {
   // tests/data/qcar_lsim.csv from tools/dev/make_golden_qcar.py: scipy.signal.lsim of eqs. 2-6 with
   // the input linear between samples, from the equilibrium on u[0].
-  std::ifstream f(std::string(RTW_TEST_DATA) + "/qcar_lsim.csv");
-  ASSERT_TRUE(f) << "missing golden file";
-  std::string line;
-  std::getline(f, line);
-  std::vector<double> u, want;
-  while (std::getline(f, line)) {
-    auto comma = line.find(',');
-    u.push_back(std::stod(line.substr(0, comma)));
-    want.push_back(std::stod(line.substr(comma + 1)));
-  }
+  auto [u, want] = read_golden("qcar_lsim.csv");
   ASSERT_EQ(u.size(), 2000u);
   IntegratorOptions ex;
   ex.method = Method::exact;
@@ -321,16 +327,7 @@ TEST(Invert, UnstableInverseIsAClearErrorAndRegularizeIsBounded) {
 TEST(HighpassZeroPhase, MatchesScipyFiltfilt) {
   // tests/data/qcar_highpass.csv from tools/dev/make_golden_qcar.py: x, then
   // scipy.signal.filtfilt(*butter(2, 1.0, 'high', fs=100), x, padtype='odd', padlen=300).
-  std::ifstream f(std::string(RTW_TEST_DATA) + "/qcar_highpass.csv");
-  ASSERT_TRUE(f) << "missing golden file";
-  std::string line;
-  std::getline(f, line);
-  std::vector<double> x, want;
-  while (std::getline(f, line)) {
-    auto comma = line.find(',');
-    x.push_back(std::stod(line.substr(0, comma)));
-    want.push_back(std::stod(line.substr(comma + 1)));
-  }
+  auto [x, want] = read_golden("qcar_highpass.csv");
   ASSERT_EQ(x.size(), 1000u);
   Eigen::VectorXd got =
       highpass_zero_phase(Eigen::Map<Eigen::VectorXd>(x.data(), x.size()), 100, 1.0);
