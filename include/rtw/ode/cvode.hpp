@@ -36,11 +36,8 @@ class Cvode {
   void tolerances(double rtol, const double* atol);
   void* mem() { return mem_; }
   N_Vector y() { return y_; }
-  SUNContext context() { return ctx_; }
   // Throws DataError("CVODE <what> failed (flag F): <SUNDIALS' message>") if flag < 0.
   void check(int flag, const std::string& what) const;
-  // The last message SUNDIALS reported (empty if none).
-  const std::string& last_message() const { return message_; }
 
  private:
   static void on_error(int code, const char* module, const char* function, char* msg, void* self);
