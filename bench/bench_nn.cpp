@@ -13,7 +13,7 @@
 
 namespace {
 
-// linear: the default linear paths of rtw-train (issue 15) beside the stacks, as long as
+// linear: the default linear paths of rtw-train beside the stacks, as long as
 // rtw-train makes them at 2667 Hz: 4 s (10 668 taps, by FFT) and 0.25 s + 2 (669 taps).
 rtw::nn::Model bench_model(bool linear = false) {
   if (const char* path = std::getenv("RTW_BENCH_MODEL")) return rtw::nn::load_model(path);

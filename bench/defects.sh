@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# rtw-defects on a long recording (issue 16): its real-time factor (the recording's duration over
+# rtw-defects on a long recording (an hour): its real-time factor (the recording's duration over
 # the wall time, and over the CPU time, user + system) and its peak resident memory (GNU time's
 # %M), both rails searched. INPUT: a time-domain journey with aba_left and aba_right (and
 # position, speed); default: SECONDS (1200) of tools/dev/long_recording.py at 2 667 Hz, the rate

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Throughput and peak memory of the pipeline's streaming stages on an hour-long two-axle-box
-# recording (issue 16): the README pipeline and data/steps.mk stage by stage, each from a file
+# recording: the README pipeline and data/steps.mk stage by stage, each from a file
 # to a file (so that each time is its own): its real-time factor (recording duration / wall
 # time, and / CPU time, user + system) and its peak resident memory (GNU time's %M).
 # INPUT: a time-domain recording with aba_left, aba_right and position at 20 625 Hz (e.g.

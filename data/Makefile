@@ -15,7 +15,7 @@ BIN      ?= $(abspath ../build/tools)
 OUT      ?= work
 SEED     ?= 1
 SYNTH    ?=
-# The CNNs are trained with rtw-train's defaults (issue 15: linear paths initialised from the
+# The CNNs are trained with rtw-train's defaults (linear paths initialised from the
 # Wiener filter, whole journeys, early stopping on the validation journeys); TRAIN adds options.
 TRAIN    ?= --threads 2
 # Empty: rtw-train's default (tests/programs/study.sh scales the study down with it).
@@ -139,8 +139,8 @@ $(V)/cmp/fwd_%.forward.json: $(V)/est/fwd_%.rtw
 #    reference are band-passed once (steps 2 and rtw-align); double integration (exact over the
 #    band), the quarter-car inverse (drift high-pass far below the band), the Wiener filter and
 #    the CNNs add no band of their own (the CNNs were trained on the band-passed reference, their
-#    encoders start from the Wiener filter; before issue 15 their outputs were band-passed once
-#    more).
+#    encoders start from the Wiener filter, so a band-pass of their outputs would be a second
+#    band).
 $(V)/est/dint/%.rtw: $(OUT)/pre/%.rtw
 	@mkdir -p $(@D)
 	$(STEP_dint)

@@ -31,10 +31,10 @@ STEP_truth = rtw-resample --to-time --position position --reference $< -i $(word
 # The quarter car fitted on the right rail of one aligned journey (m_us held). Inputs: aligned.
 STEP_qcar_fit = rtw-qcar fit -i $< -u profile_right -a aba_right --quiet -o $@
 
-# Estimates of the left rail on the whole pre-processed journey. One band end to end (issue 13):
+# Estimates of the left rail on the whole pre-processed journey. One band end to end:
 # double integration (exact over the band), the quarter-car inverse (drift high-pass far below
 # the band), the Wiener filter and the CNNs (trained on the band-passed reference, their
-# encoders' linear paths initialised from the Wiener filter; issue 15) add no band of their
+# encoders' linear paths initialised from the Wiener filter) add no band of their
 # own. Inputs: pre-processed.
 STEP_dint = rtw-integrate --times 2 --channel aba_left --name profile -i $< -o $@
 # Inputs: pre-processed, quarter-car parameters.

@@ -1,4 +1,4 @@
-# Issue 12 as programs: limits before allocation, memory bounded by channels and block size,
+# Hardening as programs: limits before allocation, memory bounded by channels and block size,
 # no non-finite output from finite input, signals leave no temporary file, one-line messages.
 source "$(dirname "$0")/lib.sh"
 

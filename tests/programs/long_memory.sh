@@ -1,4 +1,4 @@
-# Bounded memory along the pipeline (issue 16): every streaming stage of the README's pipeline
+# Bounded memory along the pipeline: every streaming stage of the README's pipeline
 # and of data/steps.mk runs on a two-axle-box recording of rtw-synth's shape (aba_left, aba_right,
 # position, speed; tools/dev/long_recording.py) at two lengths, with a peak resident memory that
 # does not grow with the length: ratio < 1.2, where a stage holding whole signals would need the
@@ -11,7 +11,7 @@
 # 20 625 Hz: 0.46 GB at 2 min, 0.66 GB at 10 and 20) at 10 and 20 minutes, rtw-integrate and
 # rtw-qcar invert (0.25 Hz drift high-pass at 2 667 Hz) at 20 and 40; the others at 2 and 10.
 # rtw-qcar simulate and invert with CVODE: tests/programs/qcar_memory.sh. Not here: rtw-align,
-# rtw-defects, rtw-roughness and rtw-synth (issue 16's other parts).
+# rtw-defects, rtw-roughness and rtw-synth (their own *_memory.sh).
 source "$(dirname "$0")/lib.sh"
 
 gen() { python3 "$RTW_SOURCE/tools/dev/long_recording.py" "$1" "$2" "$3" || die "generator"; }

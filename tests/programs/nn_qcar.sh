@@ -1,8 +1,8 @@
-# rtw-train's defaults on a plain linear quarter-car data set (issue 15): 120 s of training data
+# rtw-train's defaults on a plain linear quarter-car data set: 120 s of training data
 # at 2667 Hz, the profile a sum of 80 sines (2-200 Hz, amplitude ~ 1/f), the ABA simulated by
 # the quarter car of `rtw-qcar params --example` (exact discretisation) plus 2 % white noise.
 # A linear inverse is almost exact here; the trained encoder must reach a held-out profile
-# error below 0.2 x the profile's standard deviation (issue 15; 0.61 with the defaults before).
+# error below 0.2 x the profile's standard deviation (0.61 without the linear paths).
 source "$RTW_SOURCE/tests/programs/lib.sh"
 
 rtw-qcar params --example >qcar.params

@@ -1,4 +1,4 @@
-# One band end to end (issue 13): a multi-sine sweep, 2 to 500 Hz, through the chains a user
+# One band end to end: a multi-sine sweep, 2 to 500 Hz, through the chains a user
 # runs, against the exact response. Double integration as
 #   rtw-filter --bandpass 1 1000 | rtw-integrate --times 2      (rtw-integrate's defaults)
 # must have the band's gain and phase times the exact double integral -1/w^2; the quarter-car

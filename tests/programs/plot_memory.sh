@@ -1,4 +1,4 @@
-# rtw-plot reduces each series as it reads it (issue 16): its peak memory is the same for 2 and
+# rtw-plot reduces each series as it reads it: its peak memory is the same for 2 and
 # 10 minutes of a 20 625 Hz recording (tools/dev/long_recording.py: aba_left, aba_right,
 # position, speed; 2.5 M and 12.4 M frames), two channels drawn, from a file (the exact column
 # envelope: the x span is known from the file's size), from standard input (the grid of bins that

@@ -1,4 +1,4 @@
-# rtw-qcar: params, simulate, invert, fit, and every bad input of issue 4.
+# rtw-qcar: params, simulate, invert, fit, and every bad input it must refuse.
 . "$(dirname "$0")/lib.sh"
 
 rtw-qcar params --example > p.txt || die "params --example failed"

@@ -12,7 +12,7 @@ check rtw-synth --out "$WORK/out/synth" "${synth[@]}" --threads 2
 
 # 1. The same commands. data/Makefile's demo (test journeys, shipped models) against the workflow
 #    over the same recordings, named as Make names them (journey column), in its layout. The
-#    study-only rows of issue 13 (Wiener filter, forward direction, error by band) are not in the
+#    study-only rows (Wiener filter, forward direction, error by band) are not in the
 #    workflow yet and are left out.
 make -s -n -C "$SRC/data" BIN="$RTW_BIN" OUT="$WORK/out" SYNTH="${synth[*]}" demo > make.txt 2> make.err \
   || die "make -n failed: $(tail -3 make.err)"
@@ -99,7 +99,7 @@ grep -q "Nothing to be done" again.txt || die "a finished run is not up to date:
 touch "$WORK/out/synth/journey_03.rtw"
 rerun
 jobs=$(awk '$1 == "total" { print $2; exit }' again.txt)
-# Its chain, the view and the target, but no score: scores keep to the aligned span (issue 13),
+# Its chain, the view and the target, but no score: scores keep to the aligned span,
 # and this recording has no reference (two jobs fewer than before: its truth and decoder scores).
 [ "$jobs" = 8 ] || die "a newer recording without a reference reruns $jobs jobs, not 8: $(cat again.txt)"
 [ "$(grep -o 'j=journey_0[0-9]' again.txt | sort -u)" = "j=journey_03" ] || die "other journeys rerun: $(cat again.txt)"

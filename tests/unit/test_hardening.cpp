@@ -1,4 +1,4 @@
-// Issue 12: every input bounded, no silent non-finite output, no leftovers, one clean line.
+// Hardening: every input bounded, no silent non-finite output, no leftovers, one clean line.
 // Each test here failed before the hardening.
 #include <gtest/gtest.h>
 #include <sys/wait.h>

@@ -204,7 +204,7 @@ TEST(Loss, PhysicsTermIsTheSecondDerivative) {
   EXPECT_NEAR(window_loss<double>(enc, dec, cfg, a, u, nullptr, nullptr).physics, ms, 1e-12);
 }
 
-// --- the linear paths (issue 15) ---
+// --- the linear paths (so the network can learn a long response) ---
 
 // A path of `taps` random taps, lead `lead`, bias 0.3.
 template <typename S>

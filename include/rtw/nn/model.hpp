@@ -24,7 +24,7 @@ struct Model {
   std::string input_name = "aba", input_unit = "m/s^2";    // the ABA channel it was trained on
   std::string target_name = "profile", target_unit = "m";  // the profile channel
   Normalisation input, target;
-  // lambda 0.01: chosen on the study's validation journeys (issue 15; the README).
+  // lambda 0.01: chosen on the study's validation journeys (docs/study.md).
   double lambda = 0.01, beta = 0.5;
   bool physics = true;
   // Further `key: value` lines (training summary, command line), kept in order.

@@ -46,7 +46,7 @@ struct Conv1d {
   Eigen::Index parameter_count() const { return w.size() + b.size(); }
 };
 
-// A linear path beside the convolution stack (issue 15): a long FIR from the network's input
+// A linear path beside the convolution stack: a long FIR from the network's input
 // channel to its output, y[i] = bias + sum_j g[j] x[i + lead - j], x zero outside the signal.
 // It can represent the linear optimum (the Wiener filter the encoder's path is initialised
 // from, or the second difference a = d^2u/dt^2 of eq. 9 for the decoder's) while the stack

@@ -74,7 +74,7 @@ TrainingSet read_training_set(const std::vector<std::string>& files,
                               const std::vector<std::string>& journeys, const std::string& input,
                               const std::string& target);
 
-// The linear paths (issue 15): the encoder's a long FIR initialised from the Wiener filter of
+// The linear paths: the encoder's a long FIR initialised from the Wiener filter of
 // the training data (rtw-wiener's fit: Welch, Hann segments of `linear_segment` seconds, 50 %
 // overlap, shrunk where the coherence is low), the decoder's the physics model's second
 // difference followed by the Wiener filter from it to the ABA; the stacks' last layers start at
