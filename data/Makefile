@@ -30,6 +30,8 @@ WIENER_SEGMENT ?= 4
 # The oracle's segment: the Wiener filter's (the same resolution).
 ORACLE_SEGMENT ?= 4
 export PATH := $(BIN):$(PATH)
+# The study's scripts import python/rtwstream.py.
+export PYTHONPATH := $(abspath ../python)$(if $(PYTHONPATH),:$(PYTHONPATH))
 SHELL    := /bin/bash
 .SHELLFLAGS := -o pipefail -c
 .DELETE_ON_ERROR:
@@ -240,11 +242,11 @@ ALL_J = $(TRAIN_J) $(VAL_J) $(TEST_J)
 # The vehicle's phase delay that steps.mk's ALIGN gives rtw-align (--phase-delay), measured on the
 # training and validation journeys only, against their truth: `make calibration` prints it.
 .PHONY: calibration
-calibration: $(foreach j,$(TRAIN_J) $(VAL_J),$(OUT)/pre/$(j).rtw $(OUT)/truth/$(j).rtw) ../tools/dev/calibrate_delay.py
-	@../tools/dev/calibrate_delay.py --synth $(S) --pre $(OUT)/pre --truth $(OUT)/truth 2> /dev/null
-$(R)/alignment.md: $(foreach j,$(ALL_J),$(OUT)/aligned/$(j).rtw $(OUT)/aligned_rigid/$(j).rtw $(OUT)/truth/$(j).rtw) ../tools/dev/align_accuracy.py
+calibration: $(foreach j,$(TRAIN_J) $(VAL_J),$(OUT)/pre/$(j).rtw $(OUT)/truth/$(j).rtw) calibrate_delay.py
+	@./calibrate_delay.py --synth $(S) --pre $(OUT)/pre --truth $(OUT)/truth 2> /dev/null
+$(R)/alignment.md: $(foreach j,$(ALL_J),$(OUT)/aligned/$(j).rtw $(OUT)/aligned_rigid/$(j).rtw $(OUT)/truth/$(j).rtw) align_accuracy.py
 	@mkdir -p $(@D)
-	../tools/dev/align_accuracy.py --synth $(S) --aligned $(OUT)/aligned --rigid $(OUT)/aligned_rigid --truth $(OUT)/truth --markdown $@ > /dev/null
+	./align_accuracy.py --synth $(S) --aligned $(OUT)/aligned --rigid $(OUT)/aligned_rigid --truth $(OUT)/truth --markdown $@ > /dev/null
 
 $(R)/summary.md: $(SCORES) $(BAND_SCORES) $(S)/manifest.csv $(FIGURES) study_summary.py
 	./study_summary.py --manifest $(S)/manifest.csv --scores $(V)/cmp --methods "$(METHODS)" --forward "$(FORWARD)" --bands "$(BANDS)" --bands-csv $(R)/bands.csv --csv $(R)/summary.csv -o $@

@@ -11,13 +11,7 @@ import argparse, csv, json, os, sys
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "python"))
-import rtwstream  # noqa: E402
-
-
-def axis(h, n):
-    d = dict(h)
-    return float(d.get("start", 0)) + np.arange(n) / float(d["rate"])
+import rtwstream  # python/ on PYTHONPATH (data/Makefile exports it)
 
 
 def main():
@@ -29,10 +23,10 @@ def main():
     with open(a.parameters) as f:
         trolley = next(float(r[1]) for r in csv.reader(f) if r and r[0] == "trolley_offset")
     h, d = rtwstream.read(a.aligned)
-    x = d[:, dict(h)["names"].split().index("position")].astype(float)
-    t = axis(h, len(d))
+    x = rtwstream.column(h, d, "position").astype(float)
+    t = rtwstream.axis(h, len(d))
     th, td = rtwstream.read(a.truth_journey)
-    true_x = np.interp(t, axis(th, len(td)), td[:, dict(th)["names"].split().index("position")])
+    true_x = np.interp(t, rtwstream.axis(th, len(td)), rtwstream.column(th, td, "position"))
     order = np.argsort(x)
     rigid = report["shift_m"]
     ws = report["drift"]["windows"]

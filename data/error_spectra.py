@@ -13,8 +13,7 @@ import argparse, csv, os, sys
 import numpy as np
 import scipy.signal as sig
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "python"))
-import rtwstream  # noqa: E402
+import rtwstream  # python/ on PYTHONPATH (data/Makefile exports it)
 
 SEGMENT_S = 4.0
 

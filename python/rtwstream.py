@@ -4,6 +4,8 @@
     import rtwstream
     header, data = rtwstream.read("journey_01.rtw")   # data: frames x channels, float64
     names = rtwstream.names(header)
+    t = rtwstream.axis(header, len(data))               # time (or distance) of each frame
+    aba = rtwstream.column(header, data, "aba_left")
     rtwstream.write("out.rtw", header, data)           # header: list of (key, value) pairs
 
 The header is kept as an ordered list of (key, value) pairs, so unknown keys and every
@@ -39,6 +41,19 @@ def names(header):
     n = int(get(header, "channels"))
     value = get(header, "names")
     return value.split() if value else [f"ch{i}" for i in range(n)]
+
+
+def axis(header, n):
+    """The time (or distance) of each of n frames: start + i / rate."""
+    return float(get(header, "start", 0) or 0) + np.arange(n) / float(get(header, "rate"))
+
+
+def column(header, data, name):
+    """The samples of the channel called name (a view into data)."""
+    channel_names = names(header)
+    if name not in channel_names:
+        raise ValueError(f"no channel {name!r} (channels: {' '.join(channel_names)})")
+    return data[:, channel_names.index(name)]
 
 
 def _dtype(header):

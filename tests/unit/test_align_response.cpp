@@ -70,7 +70,7 @@ TEST(SleeperLines, RemovesTheLinesAndKeepsTheRest) {
 }
 
 // A vehicle whose response delays each frequency by tau(f): the sprung mass near 2-3 Hz and the
-// wheel on the track near 20 Hz, like rtw-synth's vehicle (tools/dev/calibrate_delay.py).
+// wheel on the track near 20 Hz, like rtw-synth's vehicle (data/calibrate_delay.py).
 const char* const kVehicle = "1:0,2.5:0.008,5:0.002,10:0.002,14:0.004,22:0.016,40:0.010,70:0.002";
 
 struct Journey {

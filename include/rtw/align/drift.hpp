@@ -64,7 +64,7 @@ void validate(const DriftOptions& o);
 // The vehicle's phase delay tau(f) = -arg H(f) / (2 pi f) (s) of its response H from the rail
 // under the axle to the axle box, at increasing frequencies (Hz): linear between them, held
 // beyond both ends. It depends on frequency (the sprung mass, the wheel on the track), so one
-// constant delay cannot serve every speed; tools/dev/calibrate_delay.py measures it.
+// constant delay cannot serve every speed; data/calibrate_delay.py measures it.
 struct PhaseDelay {
   std::vector<double> frequency, delay;
   bool empty() const { return frequency.empty(); }

@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # The README's chain up to rtw-align, with every surveyed segment's reference, on an rtw-synth
 # --line data set, then each pass's accuracy against its passage truth
-# (tools/dev/align_line_accuracy.py). The rtw programs must be on PATH.
+# (data/align_line_accuracy.py). The rtw programs must be on PATH.
 #
-# Usage: tools/dev/align_line.sh [--filter-position] [--check "OPTS"] SYNTH_DIR OUT_DIR
+# Usage: data/align_line.sh [--filter-position] [--check "OPTS"] SYNTH_DIR OUT_DIR
 #            [rtw-align options...]
 #   --filter-position  resample the position channel through the anti-alias filter as
 #                      rtw-resample --rate did before it interpolated positions (the channel is
@@ -11,9 +11,10 @@
 #   --check "OPTS"     bounds for align_line_accuracy.py (--max-position-rms-mm X ...): exit 1
 #                      if a pass breaks one
 # Writes OUT_DIR/pre.rtw, aligned.rtw, align.json, accuracy.json; prints the table.
-#   e.g. rtw-synth --out line8 --line 8 && tools/dev/align_line.sh line8 out8
+#   e.g. rtw-synth --out line8 --line 8 && data/align_line.sh line8 out8
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
+export PYTHONPATH="$here/../python${PYTHONPATH:+:$PYTHONPATH}"
 filter_position=0 check=""
 while [ $# -gt 0 ]; do
   case $1 in

@@ -12,7 +12,7 @@ computed here with NumPy and SciPy; the floor: the trolley reference sampled at 
 positions through the same chain (what a perfect alignment would score); and the frames the
 report says moved backwards (left out of the correlation) and its low_confidence flag.
 
-  tools/dev/align_line_accuracy.py --synth DIR --aligned aligned.rtw --report align.json
+  data/align_line_accuracy.py --synth DIR --aligned aligned.rtw --report align.json
       [--bandpass 1 1000] [--json out.json]
       [--max-position-rms-mm X] [--max-profile-rms-mm Y] [--require-confident]
 
@@ -24,15 +24,9 @@ import argparse, csv, json, os, sys
 import numpy as np
 from scipy import signal
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "python"))
-import rtwstream  # noqa: E402
+import rtwstream  # python/ on PYTHONPATH (data/Makefile exports it)
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from align_accuracy import correction  # noqa: E402  (the drift curve, as DriftCurve applies it)
-
-
-def axis(h, n):
-    return float(rtwstream.get(h, "start", 0)) + np.arange(n) / float(rtwstream.get(h, "rate"))
+from align_accuracy import correction  # this folder; the drift curve, as DriftCurve applies it
 
 
 def main():
@@ -52,8 +46,7 @@ def main():
     with open(os.path.join(a.synth, "segments.csv")) as f:
         segments = {r["file"]: r for r in csv.DictReader(f)}
     h, d = rtwstream.read(a.aligned)
-    names = rtwstream.names(h)
-    t = axis(h, len(d))
+    t = rtwstream.axis(h, len(d))
     rate = float(rtwstream.get(h, "rate"))
     rows, failures = [], []
     for s in report["segments"]:
@@ -66,12 +59,11 @@ def main():
             continue
         r = s["report"]
         lo, hi = s["frame_first"], s["frame_last"] + 1
-        kept = np.flatnonzero(np.isfinite(d[lo:hi, names.index("profile_left")])) + lo
-        x = d[kept, names.index("position")]
+        kept = np.flatnonzero(np.isfinite(rtwstream.column(h, d, "profile_left")[lo:hi])) + lo
+        x = rtwstream.column(h, d, "position")[kept]
         ph, pd = rtwstream.read(os.path.join(a.synth, "truth", "passage_%s.rtw" % nn))
-        pnames = rtwstream.names(ph)
-        pt = axis(ph, len(pd))
-        px = pd[:, pnames.index("position")]
+        pt = rtwstream.axis(ph, len(pd))
+        px = rtwstream.column(ph, pd, "position")
         true_x = np.interp(t[kept], pt, px)
         trolley = float(seg["trolley_offset"])
         # The reference at position p shows the rail at p + trolley offset.
@@ -88,8 +80,7 @@ def main():
         # the passage (inside the truth profile's span), band-passed, resampled to the aligned
         # rate, onto the aligned frames' times.
         gh, gd = rtwstream.read(os.path.join(a.synth, "truth", "profile_%s.rtw" % nn))
-        gnames = rtwstream.names(gh)
-        gx = axis(gh, len(gd))
+        gx = rtwstream.axis(gh, len(gd))
         inside = (px >= gx[0]) & (px <= gx[-1])
         i0, i1 = np.flatnonzero(inside)[[0, -1]]
         prate = float(rtwstream.get(ph, "rate"))
@@ -97,16 +88,15 @@ def main():
         sos = signal.butter(2, a.bandpass, "bandpass", fs=prate, output="sos")
         tt = pt[i0] + np.arange(-(-(i1 + 1 - i0) * up // down)) / rate
         rh, rd = rtwstream.read(os.path.join(a.synth, ref))
-        rx = axis(rh, len(rd))
-        rnames = rtwstream.names(rh)
+        rx = rtwstream.axis(rh, len(rd))
         for side in ("left", "right"):
             def chain(values):
                 return signal.resample_poly(signal.sosfiltfilt(sos, values), up, down)
-            truth = chain(np.interp(px[i0:i1 + 1], gx, gd[:, gnames.index("profile_" + side)]))
+            truth = chain(np.interp(px[i0:i1 + 1], gx, rtwstream.column(gh, gd, "profile_" + side)))
             floor = chain(np.interp(px[i0:i1 + 1] - trolley, rx,
-                                    rd[:, rnames.index("profile_" + side)]))
+                                    rtwstream.column(rh, rd, "profile_" + side)))
             at = np.interp(t[kept], tt, truth)
-            aligned = d[kept, names.index("profile_" + side)]
+            aligned = rtwstream.column(h, d, "profile_" + side)[kept]
             row["profile_%s_rms_mm" % side] = 1e3 * float(np.sqrt(np.mean((aligned - at) ** 2)))
             row["floor_%s_rms_mm" % side] = 1e3 * float(
                 np.sqrt(np.mean((np.interp(t[kept], tt, floor) - at) ** 2)))

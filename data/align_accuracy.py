@@ -8,13 +8,13 @@ truth/parameters.csv, is part of the reference's positions and no alignment can 
 the aligned trolley profile (profile_left and profile_right) against the true profile taken
 through the study's chain (data/Makefile's truth/NN.rtw), over the aligned frames.
 
-  tools/dev/align_accuracy.py --synth data/work/synth --aligned data/work/aligned \\
+  data/align_accuracy.py --synth data/work/synth --aligned data/work/aligned \\
       --truth data/work/truth [--journeys 01,02] [--json out.json]
       [--rigid data/work/aligned_rigid --markdown alignment.md]
 
 With --rigid (the same journeys aligned with rtw-align --rigid) and --markdown, writes the table
-of both modes that the README shows (data/Makefile's alignment target), with the profile's floor:
-the trolley reference sampled at the true positions of the same frames and band-passed like
+of both modes that docs/study.md shows (data/Makefile's alignment target), with the profile's
+floor: the trolley reference sampled at the true positions of the same frames and band-passed like
 rtw-align's output (--bandpass, SciPy's sosfiltfilt, which rtw's filter equals), against the
 truth: what a perfect alignment would score.
 """
@@ -23,17 +23,7 @@ import argparse, csv, json, os, sys
 import numpy as np
 from scipy import signal
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "python"))
-import rtwstream  # noqa: E402
-
-
-def header_dict(h):
-    return {k: v for k, v in h}
-
-
-def axis(h, n):
-    d = header_dict(h)
-    return float(d.get("start", 0)) + np.arange(n) / float(d["rate"])
+import rtwstream  # python/ on PYTHONPATH (data/Makefile exports it)
 
 
 def correction(report, x):
@@ -111,8 +101,7 @@ def measure(a, aligned_dir):
         trolley = next(float(r[1]) for r in csv.reader(f) if r and r[0] == "trolley_offset")
     wanted = set(a.journeys.split(",")) if a.journeys else None
     rh, rd = rtwstream.read(os.path.join(a.synth, "reference.rtw"))
-    ref_x = axis(rh, len(rd))
-    ref_names = header_dict(rh)["names"].split()
+    ref_x = rtwstream.axis(rh, len(rd))
     rows = []
     for m in manifest:
         j = m["journey"]
@@ -121,12 +110,10 @@ def measure(a, aligned_dir):
         with open(os.path.join(aligned_dir, j + ".json")) as f:
             report = json.load(f)
         h, d = rtwstream.read(os.path.join(aligned_dir, j + ".rtw"))
-        names = header_dict(h)["names"].split()
-        t = axis(h, len(d))
-        x = d[:, names.index("position")].astype(float)
+        t = rtwstream.axis(h, len(d))
+        x = rtwstream.column(h, d, "position").astype(float)
         th, td = rtwstream.read(os.path.join(a.synth, "truth", "journey_%s.rtw" % j))
-        tnames = header_dict(th)["names"].split()
-        true_x = np.interp(t, axis(th, len(td)), td[:, tnames.index("position")])
+        true_x = np.interp(t, rtwstream.axis(th, len(td)), rtwstream.column(th, td, "position"))
         # The reference at position p shows the rail at p + trolley offset.
         err = x - correction(report, x) + trolley - true_x
         row = {"journey": j, "split": m["split"], "direction": m["direction"],
@@ -136,14 +123,13 @@ def measure(a, aligned_dir):
                "position_p2p_mm": 1e3 * float(err.max() - err.min())}
         if a.truth:
             gh, gd = rtwstream.read(os.path.join(a.truth, j + ".rtw"))
-            gnames = header_dict(gh)["names"].split()
-            gt = axis(gh, len(gd))
+            gt = rtwstream.axis(gh, len(gd))
             for side in ("left", "right"):
-                ref = d[:, names.index("profile_" + side)].astype(float)
-                tru = np.interp(t, gt, gd[:, gnames.index("profile_" + side)])
+                ref = rtwstream.column(h, d, "profile_" + side).astype(float)
+                tru = np.interp(t, gt, rtwstream.column(gh, gd, "profile_" + side))
                 row["profile_%s_rms_mm" % side] = 1e3 * float(np.sqrt(np.mean((ref - tru) ** 2)))
                 # The floor: the reference at the true positions (in its own frame), same chain.
-                at = np.interp(true_x - trolley, ref_x, rd[:, ref_names.index("profile_" + side)])
+                at = np.interp(true_x - trolley, ref_x, rtwstream.column(rh, rd, "profile_" + side))
                 sos = signal.butter(2, a.bandpass, "bandpass", fs=1 / (t[1] - t[0]), output="sos")
                 best = signal.sosfiltfilt(sos, at)
                 row["floor_%s_rms_mm" % side] = 1e3 * float(np.sqrt(np.mean((best - tru) ** 2)))

@@ -11,7 +11,7 @@ journeys, never the test ones): the cross-spectrum of the true profile under the
 truth chain, data/Makefile's truth/NN.rtw) and the pre-processed ABA, summed over journeys and
 rails (Welch), averaged over a band about each frequency.
 
-  tools/dev/calibrate_delay.py --synth data/work/synth --pre data/work/pre --truth data/work/truth \\
+  data/calibrate_delay.py --synth data/work/synth --pre data/work/pre --truth data/work/truth \\
       [--splits train,val] [--frequencies 1,1.5,2,...]
 
 Prints the --phase-delay argument (F:S pairs, Hz and s) on stdout, a table on stderr.
@@ -21,8 +21,7 @@ import argparse, csv, os, sys
 import numpy as np
 from scipy import signal
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "python"))
-import rtwstream  # noqa: E402
+import rtwstream  # python/ on PYTHONPATH (data/Makefile exports it)
 
 FREQUENCIES = "1,1.5,2,2.5,3,3.5,4,5,6,7,8,10,12,14,16,18,20,22,25,30,35,40,50,60,70"
 
@@ -43,15 +42,14 @@ def main():
     for j in journeys:
         h, d = rtwstream.read(os.path.join(a.pre, j + ".rtw"))
         g, e = rtwstream.read(os.path.join(a.truth, j + ".rtw"))
-        hd, gd = dict(h), dict(g)
-        if float(hd.get("start", 0)) != float(gd.get("start", 0)) or hd["rate"] != gd["rate"]:
+        start, rate = rtwstream.get(h, "start", 0), rtwstream.get(h, "rate")
+        if float(start) != float(rtwstream.get(g, "start", 0)) or rate != rtwstream.get(g, "rate"):
             sys.exit("calibrate_delay: %s: the ABA and the truth chain differ in time axis" % j)
-        fs = float(hd["rate"])
+        fs = float(rate)
         n = min(len(d), len(e))
-        names, gnames = hd["names"].split(), gd["names"].split()
         for side in ("left", "right"):
-            aba = d[:n, names.index("aba_" + side)].astype(float)
-            profile = e[:n, gnames.index("profile_" + side)].astype(float)
+            aba = rtwstream.column(h, d, "aba_" + side)[:n].astype(float)
+            profile = rtwstream.column(g, e, "profile_" + side)[:n].astype(float)
             f, pxy = signal.csd(profile, aba, fs=fs, nperseg=8192)
             total = pxy if total is None else total + pxy
     # aba = -(2 pi f)^2 H profile, so arg H = arg(-Pxy).
