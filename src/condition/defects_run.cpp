@@ -44,7 +44,7 @@ void run_whole(const DefectsRun& run, const DefectsOptions& o) {
 
 void run_defects(const DefectsRun& run, const DefectsOptions& o) {
   if (run.whole) return run_whole(run, o);
-  // Each journey read block by block (memory independent of its length, docs/long.md); with
+  // Each journey read block by block (memory independent of its length, docs/condition.md); with
   // --marks from standard input its frames are kept in a temporary file to be read again.
   std::vector<JourneyDefects> found;
   std::unique_ptr<SpillFile> kept;

@@ -1,7 +1,7 @@
 // rtw-defects(1) in bounded memory: the journey read block by block, its profile along the track
 // and the per-template depth series computed in overlapping blocks, the whole-journey
 // statistics (medians and MADs) taken exactly by passes over spilled data, then the detections
-// (include/rtw/condition/defects.hpp, find_defects_stream; docs/long.md).
+// (include/rtw/condition/defects.hpp, find_defects_stream; docs/condition.md).
 #include <algorithm>
 #include <cmath>
 #include <complex>

@@ -1,10 +1,9 @@
-# The README's main job: the pipeline on the default data set with the shipped models (no
-# training). Checks the claims the README makes from it: every cell finite, the order of the
-# training). Checks the claims the README makes from it: every cell finite, the order of the
+# The study's main job (make demo): the pipeline on the default data set with the shipped models
+# (no training). Checks the claims docs/study.md makes from it: every cell finite, the order of the
 # profile RMSEs (the physics-informed CNN at or below the Wiener filter, the oracle below the
 # others), the scores against the trolley equal to those against the truth (the drift
 # alignment), the physics term making the physics ABA right, the decoder's ABA better than the
-# forward predictions, and the README's tables are this run's tables.
+# forward predictions, and the tables of docs/study.md and docs/condition.md are this run's.
 source "$(dirname "$0")/lib.sh"
 make -s -C "$RTW_SOURCE/data" -j2 BIN="$RTW_BIN" OUT="$WORK/out" demo > out.txt 2> make.err \
   || die "make demo failed: $(tail -5 make.err)"
@@ -16,7 +15,7 @@ for m, r in rows.items():
     for k, v in r.items():
         if k != "method" and v != "":
             assert math.isfinite(float(v)), (m, k, v)
-# The README's claims: the physics-informed CNN at or below the Wiener filter against the trolley
+# docs/study.md's claims: the physics-informed CNN at or below the Wiener filter against the trolley
 # and the truth (to the table's 3 decimals); the Wiener filter below double integration and the
 # quarter car; the oracle (the Wiener filter fitted with hindsight on the test journeys) below
 # every method but the CNNs, and the Wiener filter within 15 % of it; the decoder's ABA below
@@ -39,7 +38,7 @@ for m, r in rows.items():
         assert abs(float(r["ref_all"]) - float(r["truth_all"])) < 0.1 * float(r["truth_all"]), (m, r)
 assert float(rows["cnn"]["physics_all"]) < 0.1 * float(rows["cnn_nophys"]["physics_all"]), rows
 PY
-# The README's error-by-band claims (to the table's 3 decimals): the Wiener filter at or below
+# docs/study.md's error-by-band claims (to the table's 3 decimals): the Wiener filter at or below
 # double integration and the quarter car in every band, the oracle at or below it; the
 # physics-informed CNN below the Wiener filter at 5-10 Hz (the sleeper passing) and nowhere above
 # it by more than 0.002 mm; the second derivative's forward error lies almost all (90 %) at 100-1000 Hz.
@@ -65,10 +64,10 @@ import csv, math, sys
 rows = list(csv.DictReader(open(sys.argv[1])))
 assert len(rows) > 3000 and all(math.isfinite(float(v)) for r in rows for v in r.values()), len(rows)
 PY
-# The README shows this table as measured.
+# docs/study.md shows this table as measured.
 table=$(grep '^|' "$WORK/out/demo/results/summary.md")
-readme=$(sed -n '/^<!-- study table -->/,/^<!-- end -->/p' "$RTW_SOURCE/README.md" | grep '^|')
-[ "$table" = "$readme" ] || die "README's table is not this run's: $table"
+shown=$(sed -n '/^<!-- study table -->/,/^<!-- end -->/p' "$RTW_SOURCE/docs/study.md" | grep '^|')
+[ "$table" = "$shown" ] || die "docs/study.md's table is not this run's: $table"
 # ... and rtw-align's table of both modes (make alignment), in which the drift mode beats the
 # rigid shift on every journey.
 make -s -C "$RTW_SOURCE/data" -j2 BIN="$RTW_BIN" OUT="$WORK/out" alignment > align.txt 2> align.err \
@@ -76,11 +75,11 @@ make -s -C "$RTW_SOURCE/data" -j2 BIN="$RTW_BIN" OUT="$WORK/out" alignment > ali
 grep -q "^figure: .*fig_drift.png" align.txt || die "no drift figure"
 [ -s "$WORK/out/demo/results/fig_drift.png" ] || die "the drift figure is empty or missing"
 table=$(grep '^|' "$WORK/out/demo/results/alignment.md")
-readme=$(sed -n '/^<!-- alignment table -->/,/^<!-- end -->/p' "$RTW_SOURCE/README.md" | grep '^|')
-[ "$table" = "$readme" ] || die "README's alignment table is not this run's: $table"
+shown=$(sed -n '/^<!-- alignment table -->/,/^<!-- end -->/p' "$RTW_SOURCE/docs/study.md" | grep '^|')
+[ "$table" = "$shown" ] || die "docs/study.md's alignment table is not this run's: $table"
 echo "$table" | awk -F'|' 'NR > 2 && $2 !~ /all/ && !($5 + 0 < $7 + 0) { bad = 1 } END { exit bad }' \
   || die "drift mode not better than rigid everywhere: $table"
-# The issue's targets, on every journey: residual position error at most 20 mm RMS, the aligned
+# The targets, on every journey: residual position error at most 20 mm RMS, the aligned
 # trolley profile within 0.025 mm RMS of the truth (mean of both rails).
 echo "$table" | awk -F'|' 'NR > 2 && $2 !~ /all/ && !($5 + 0 <= 20 && $9 + 0 <= 0.025) { bad = 1 } END { exit bad }' \
   || die "a journey misses 20 mm or 0.025 mm: $table"
@@ -88,15 +87,15 @@ echo "$table" | awk -F'|' 'NR > 2 && $2 !~ /all/ && !($5 + 0 <= 20 && $9 + 0 <= 
 # validation journeys measures.
 cal=$(make -s -C "$RTW_SOURCE/data" BIN="$RTW_BIN" OUT="$WORK/out" calibration) || die "make calibration failed"
 grep -q -- "--phase-delay $cal " "$RTW_SOURCE/data/steps.mk" || die "steps.mk's phase delay is not the calibration's: $cal"
-# The condition part: the README's defect and roughness tables are this run's, and the claims
+# The condition part: docs/condition.md's defect and roughness tables are this run's, and the claims
 # made from them hold (every dipped joint found on single journeys; the fused list kept to the
 # defects seen on half the passes more precise than the whole fused list).
 make -s -C "$RTW_SOURCE/data" -j2 BIN="$RTW_BIN" OUT="$WORK/out" condition > cond.txt 2> cond.err \
   || die "make condition failed: $(tail -5 cond.err)"
 grep -q "^figures: .*roughness_test.png" cond.txt || die "no condition figure paths printed"
-table=$(cat "$WORK/out/demo/results/condition_readme.md" | grep '^|')
-readme=$(sed -n '/^<!-- condition table -->/,/^<!-- end -->/p' "$RTW_SOURCE/README.md" | grep '^|')
-[ "$table" = "$readme" ] || die "README's condition table is not this run's: $table"
+table=$(grep '^|' "$WORK/out/demo/results/condition.md")
+shown=$(sed -n '/^<!-- condition full -->/,/^<!-- end -->/p' "$RTW_SOURCE/docs/condition.md" | grep '^|')
+[ "$table" = "$shown" ] || die "docs/condition.md's tables are not this run's: $table"
 /usr/bin/python3 - "$WORK/out/demo/results/defects.csv" <<'PY' || die "condition claims: $(cat "$WORK/out/demo/results/defects.csv")"
 import csv, sys
 rows = {(r["source"], r["lists"]): r for r in csv.DictReader(open(sys.argv[1]))}

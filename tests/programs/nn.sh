@@ -1,5 +1,5 @@
 # rtw-train and rtw-cnn: a tiny model trained end to end, determinism, the stream channels
-# written, and every refusal of the issue (rates, channels, too little data, non-finite samples,
+# written, and every refusal it must make (rates, channels, too little data, non-finite samples,
 # damaged / truncated / foreign model files, bad options).
 source "$RTW_SOURCE/tests/programs/lib.sh"
 

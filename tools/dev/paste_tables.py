@@ -1,8 +1,8 @@
 #!/usr/bin/python3
-"""Paste a demo run's tables into README.md and docs/condition.md, between their markers.
+"""Paste a demo run's tables into docs/study.md and docs/condition.md, between their markers.
 
 Usage: tools/dev/paste_tables.py RESULTS  (RESULTS: OUT/demo/results of `make -C data demo
-alignment condition`). tests/programs/demo.sh checks that the README's tables are a run's; this
+alignment condition`). tests/programs/demo.sh checks that those tables are a run's; this
 writes them, so that a rerun is pasted by a program, never by hand.
 """
 import pathlib
@@ -11,9 +11,8 @@ import sys
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 PASTES = [  # (file, marker, result file)
-    ("README.md", "study table", "summary.md"),
-    ("README.md", "alignment table", "alignment.md"),
-    ("README.md", "condition table", "condition_readme.md"),
+    ("docs/study.md", "study table", "summary.md"),
+    ("docs/study.md", "alignment table", "alignment.md"),
     ("docs/condition.md", "condition full", "condition.md"),
 ]
 

@@ -97,7 +97,7 @@ std::vector<std::pair<std::string, int>> defect_channels(const Header& h,
                                                          const std::vector<std::string>& asked);
 
 // find_defects of the journey `reader` reads, in memory independent of the journey's length
-// (docs/long.md). The journey is read once: each channel's profile along the track is made as it
+// (condition.md). The journey is read once: each channel's profile along the track is made as it
 // streams (dsp::SpaceMapper, the ABA's double integration by dsp::Integrator) into an unlinked
 // temporary file, high-passed and band-passed by dsp::ZeroPhaseFilter into two more; the
 // templates' depth series are computed in blocks of `block` points (FFTs, overlapping by the
