@@ -15,7 +15,7 @@ BIN      ?= $(abspath ../build/tools)
 OUT      ?= work
 SEED     ?= 1
 SYNTH    ?=
-# The CNNs are trained with rtw-train's defaults (issue 15: linear paths initialised from the
+# The CNNs are trained with rtw-train's defaults (linear paths initialised from the
 # Wiener filter, whole journeys, early stopping on the validation journeys); TRAIN adds options.
 TRAIN    ?= --threads 2
 # Empty: rtw-train's default (tests/programs/study.sh scales the study down with it).
@@ -30,6 +30,8 @@ WIENER_SEGMENT ?= 4
 # The oracle's segment: the Wiener filter's (the same resolution).
 ORACLE_SEGMENT ?= 4
 export PATH := $(BIN):$(PATH)
+# The study's scripts import python/rtwstream.py.
+export PYTHONPATH := $(abspath ../python)$(if $(PYTHONPATH),:$(PYTHONPATH))
 SHELL    := /bin/bash
 .SHELLFLAGS := -o pipefail -c
 .DELETE_ON_ERROR:
@@ -139,8 +141,8 @@ $(V)/cmp/fwd_%.forward.json: $(V)/est/fwd_%.rtw
 #    reference are band-passed once (steps 2 and rtw-align); double integration (exact over the
 #    band), the quarter-car inverse (drift high-pass far below the band), the Wiener filter and
 #    the CNNs add no band of their own (the CNNs were trained on the band-passed reference, their
-#    encoders start from the Wiener filter; before issue 15 their outputs were band-passed once
-#    more).
+#    encoders start from the Wiener filter, so a band-pass of their outputs would be a second
+#    band).
 $(V)/est/dint/%.rtw: $(OUT)/pre/%.rtw
 	@mkdir -p $(@D)
 	$(STEP_dint)
@@ -240,11 +242,11 @@ ALL_J = $(TRAIN_J) $(VAL_J) $(TEST_J)
 # The vehicle's phase delay that steps.mk's ALIGN gives rtw-align (--phase-delay), measured on the
 # training and validation journeys only, against their truth: `make calibration` prints it.
 .PHONY: calibration
-calibration: $(foreach j,$(TRAIN_J) $(VAL_J),$(OUT)/pre/$(j).rtw $(OUT)/truth/$(j).rtw) ../tools/dev/calibrate_delay.py
-	@../tools/dev/calibrate_delay.py --synth $(S) --pre $(OUT)/pre --truth $(OUT)/truth 2> /dev/null
-$(R)/alignment.md: $(foreach j,$(ALL_J),$(OUT)/aligned/$(j).rtw $(OUT)/aligned_rigid/$(j).rtw $(OUT)/truth/$(j).rtw) ../tools/dev/align_accuracy.py
+calibration: $(foreach j,$(TRAIN_J) $(VAL_J),$(OUT)/pre/$(j).rtw $(OUT)/truth/$(j).rtw) calibrate_delay.py
+	@./calibrate_delay.py --synth $(S) --pre $(OUT)/pre --truth $(OUT)/truth 2> /dev/null
+$(R)/alignment.md: $(foreach j,$(ALL_J),$(OUT)/aligned/$(j).rtw $(OUT)/aligned_rigid/$(j).rtw $(OUT)/truth/$(j).rtw) align_accuracy.py
 	@mkdir -p $(@D)
-	../tools/dev/align_accuracy.py --synth $(S) --aligned $(OUT)/aligned --rigid $(OUT)/aligned_rigid --truth $(OUT)/truth --markdown $@ > /dev/null
+	./align_accuracy.py --synth $(S) --aligned $(OUT)/aligned --rigid $(OUT)/aligned_rigid --truth $(OUT)/truth --markdown $@ > /dev/null
 
 $(R)/summary.md: $(SCORES) $(BAND_SCORES) $(S)/manifest.csv $(FIGURES) study_summary.py
 	./study_summary.py --manifest $(S)/manifest.csv --scores $(V)/cmp --methods "$(METHODS)" --forward "$(FORWARD)" --bands "$(BANDS)" --bands-csv $(R)/bands.csv --csv $(R)/summary.csv -o $@
