@@ -17,7 +17,8 @@ function(rtw_add_program_test name)
     "RTW_BIN=${PROJECT_BINARY_DIR}/tools;RTW_SOURCE=${PROJECT_SOURCE_DIR};RTW_TEST_DATA=${CMAKE_CURRENT_SOURCE_DIR}/data")
 endfunction()
 
-rtw_add_unit_test(test_io unit/test_stream.cpp unit/test_csv.cpp unit/test_stats.cpp unit/test_cli.cpp)
+rtw_add_unit_test(test_io unit/test_stream.cpp unit/test_csv.cpp unit/test_stats.cpp unit/test_cli.cpp
+                  unit/test_json.cpp)
 rtw_add_unit_test(test_hardening unit/test_hardening.cpp)
 rtw_add_unit_test(test_stage unit/test_stage.cpp)
 rtw_add_unit_test(test_dependencies unit/test_dependencies.cpp)

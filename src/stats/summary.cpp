@@ -78,28 +78,35 @@ std::string summary_text(const StreamSummary& s) {
 }
 
 std::string summary_json(const StreamSummary& s) {
-  std::ostringstream out;
   const Header& h = s.header;
-  out << "{\"source\": " << json::quote(s.source) << ", \"header\": [";
-  for (std::size_t i = 0; i < h.entries().size(); ++i)
-    out << (i ? ", " : "") << "[" << json::quote(h.entries()[i].key) << ", "
-        << json::quote(h.entries()[i].value) << "]";
-  out << "], \"frames\": " << s.frames << ", \"domain\": " << json::quote(to_string(h.domain()))
-      << ", \"rate\": " << json::number(h.rate()) << ", \"start\": " << json::number(h.start())
-      << ", \"extent\": " << json::number(static_cast<double>(s.frames) / h.rate())
-      << ", \"channels\": [";
+  json::Array header;
+  for (const auto& e : h.entries()) header.add(json::Array().add(e.key).add(e.value));
+  json::Array channels;
   auto names = h.names();
   auto units = h.units();
   for (std::size_t c = 0; c < s.channels.size(); ++c) {
     const auto& st = s.channels[c];
-    out << (c ? ", " : "") << "{\"name\": " << json::quote(names[c])
-        << ", \"unit\": " << json::quote(units[c]) << ", \"count\": " << st.count()
-        << ", \"min\": " << json::number(st.min()) << ", \"max\": " << json::number(st.max())
-        << ", \"mean\": " << json::number(st.mean()) << ", \"rms\": " << json::number(st.rms())
-        << ", \"nonfinite\": " << st.nonfinite() << "}";
+    channels.add(json::Object()
+                     .add("name", names[c])
+                     .add("unit", units[c])
+                     .add("count", st.count())
+                     .add("min", st.min())
+                     .add("max", st.max())
+                     .add("mean", st.mean())
+                     .add("rms", st.rms())
+                     .add("nonfinite", st.nonfinite()));
   }
-  out << "]}\n";
-  return out.str();
+  return json::Object()
+             .add("source", s.source)
+             .add("header", header)
+             .add("frames", s.frames)
+             .add("domain", to_string(h.domain()))
+             .add("rate", h.rate())
+             .add("start", h.start())
+             .add("extent", static_cast<double>(s.frames) / h.rate())
+             .add("channels", channels)
+             .str() +
+         "\n";
 }
 
 std::vector<ChannelPair> default_pairs(const Header& a, const Header& b) {
@@ -174,21 +181,20 @@ std::string comparison_text(const std::vector<ChannelComparison>& cs) {
 }
 
 std::string comparison_json(const std::vector<ChannelComparison>& cs) {
-  std::ostringstream out;
-  out << "[";
-  for (std::size_t i = 0; i < cs.size(); ++i) {
-    const auto& c = cs[i];
-    out << (i ? ", " : "") << "{\"channel_a\": " << json::quote(c.name_a)
-        << ", \"channel_b\": " << json::quote(c.name_b) << ", \"unit\": " << json::quote(c.unit)
-        << ", \"count\": " << c.stats.count << ", \"rmse\": " << json::number(c.stats.rmse)
-        << ", \"mae\": " << json::number(c.stats.mae)
-        << ", \"max_abs_error\": " << json::number(c.stats.max_abs_error)
-        << ", \"correlation\": " << json::number(c.stats.correlation)
-        << ", \"rms_a\": " << json::number(c.stats.rms_a)
-        << ", \"rms_b\": " << json::number(c.stats.rms_b) << "}";
-  }
-  out << "]\n";
-  return out.str();
+  json::Array out;
+  for (const auto& c : cs)
+    out.add(json::Object()
+                .add("channel_a", c.name_a)
+                .add("channel_b", c.name_b)
+                .add("unit", c.unit)
+                .add("count", c.stats.count)
+                .add("rmse", c.stats.rmse)
+                .add("mae", c.stats.mae)
+                .add("max_abs_error", c.stats.max_abs_error)
+                .add("correlation", c.stats.correlation)
+                .add("rms_a", c.stats.rms_a)
+                .add("rms_b", c.stats.rms_b));
+  return out.str() + "\n";
 }
 
 }  // namespace rtw
