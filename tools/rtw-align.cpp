@@ -4,7 +4,6 @@
 
 #include "rtw/align/align.hpp"
 #include "rtw/cli/cli.hpp"
-#include "rtw/error.hpp"
 
 namespace {
 
@@ -30,10 +29,6 @@ struct Options {
     align.register_on(p);
     p.option("report", &report, "FILE", "write each segment's shift, drift and confidence as JSON");
   }
-  void validate() const {
-    if (references.empty()) throw rtw::UsageError("--reference REF is required");
-    rtw::align::validate(align);  // before any input is read
-  }
 };
 
 }  // namespace
@@ -46,37 +41,17 @@ int main(int argc, char** argv) {
   tool.parser().input(&pipe.input);
   tool.parser().output(&pipe.output);
   return tool.run([&] {
-    o.validate();
     rtw::align::SegmentsReport report;
+    // Made first: it checks the options before any file is opened.
+    const auto stage = rtw::align::align_stage(o.references, o.align, report);
     std::optional<rtw::Output> report_file;  // opened first: a bad path fails before the work
     if (!o.report.empty()) report_file.emplace(o.report);
     pipe.history = tool.command_line();
-    rtw::stage::run(*rtw::align::align_stage(o.references, o.align, report), pipe);
+    rtw::stage::run(*stage, pipe);
+    // Named as rtw::Input names it; its name() would need the input opened a second time, which
+    // blocks on a FIFO.
     const std::string source = pipe.input == "-" ? "stdin" : pipe.input;
-    const bool one = o.references.size() == 1;
-    for (const auto& pass : report.passes) {
-      // One reference: its warnings as ever; several: each named by its segment and time.
-      const std::string where =
-          source + ": " +
-          (one && pass.written
-               ? ""
-               : pass.reference + " (pass at " + rtw::format_number(pass.time_first) + " s): ");
-      if (pass.status == "not passed") {
-        std::cerr << "rtw-align: warning: " << source << ": " << pass.reference
-                  << ": the recording does not pass this segment\n";
-        continue;
-      }
-      if (pass.status == "failed") {
-        std::cerr << "rtw-align: warning: " << where << "not aligned: " << pass.error << "\n";
-        continue;
-      }
-      for (const auto& w : pass.align.warnings)
-        std::cerr << "rtw-align: warning: " << where << w << "\n";
-      if (pass.align.low_confidence)
-        std::cerr << "rtw-align: warning: " << where << "low confidence in the shift ("
-                  << pass.align.pairs[0].shift.confidence << " < " << rtw::align::kLowConfidence
-                  << ")\n";
-    }
+    for (const auto& w : report.warnings(source)) std::cerr << "rtw-align: warning: " << w << "\n";
     if (report_file) {
       report_file->write(report.json());
       report_file->commit();

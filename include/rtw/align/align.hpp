@@ -3,7 +3,6 @@
 #pragma once
 
 #include <memory>
-#include <ostream>
 #include <string>
 
 #include "rtw/align/drift.hpp"
@@ -35,8 +34,11 @@ struct AlignOptions {
   void register_on(cli::Parser& p);
 };
 
-// UsageError naming the option when a value lies outside its documented range.
+// UsageError naming the option when a value lies outside its documented range. The only checks
+// of the options: the first needs the options alone (align() and align_stage() run it before any
+// input is read); the second the ABA's rate (Hz) and the reference's spacing (m) too.
 void validate(const AlignOptions& o);
+void validate(const AlignOptions& o, double spacing);
 
 // A position sample that jumps away from its neighbours, bridged by linear interpolation.
 struct Glitch {
@@ -72,7 +74,6 @@ struct AlignReport {
   Eigen::Index frames_reversed = 0;  // frames moving backwards, dropped from the mapping
   Eigen::Index first_frame = 0;      // the first kept frame, counted in the aligned signal
   std::string json() const;
-  void write_json(std::ostream& out) const;  // json() without its closing brace
 };
 
 // Aligns the reference (space domain) to the ABA stream (time domain) by the steps of the
@@ -100,6 +101,9 @@ struct SegmentsReport {
   // One reference: align()'s report of its first pass, with "segments" added; several: the
   // passes (rtw-align(1) documents both).
   std::string json() const;
+  // The warnings rtw-align prints, one line each, each starting with `source` (the recording's
+  // name): one reference: its pass's warnings; several: each named by its segment and time.
+  std::vector<std::string> warnings(const std::string& source) const;
 };
 
 // Seconds of recording held before and after the frames near a segment: the double
