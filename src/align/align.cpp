@@ -294,11 +294,12 @@ dsp::SpaceSignal displacement_on_grid(const Job& j, const Near& near, AlignRepor
 
 // Both sides of the correlation, pair by pair.
 struct Correlands {
-  std::vector<Eigen::VectorXd> signals;      // the journey's, tapered, zero-padded by m
-  std::vector<Eigen::VectorXd> windows;      // the reference's around the journey's span
-  std::vector<Eigen::VectorXd> bandlimited;  // the journey's on its grid (the drift's input)
-  std::vector<Eigen::VectorXd> refs;         // the whole reference's (the drift's input)
-  Eigen::Index m = 0;                        // lags searched on each side
+  std::vector<Eigen::VectorXd> signals;           // the journey's, tapered, zero-padded by m
+  std::vector<Eigen::VectorXd> windows;           // the reference's around the journey's span
+  std::vector<Eigen::VectorXd> windows_reversed;  // the same of the reference reversed in position
+  std::vector<Eigen::VectorXd> bandlimited;       // the journey's on its grid (the drift's input)
+  std::vector<Eigen::VectorXd> refs;              // the whole reference's (the drift's input)
+  Eigen::Index m = 0;                             // lags searched on each side
   double delta = 0;  // m: the windows' first position minus the journey's grid's
 };
 
@@ -342,6 +343,12 @@ Correlands band_limit_pairs(const Job& j, const dsp::SpaceSignal& space) {
       throw DataError(j.ref_src + ": channel " + ref.header.names()[j.pairs[p].ref] +
                       " is flat over the journey's span; nothing to correlate");
     c.windows.push_back(reference_window(r, ref.header.start(), h, space.start, n, m, i0));
+    // The profile reversed in position (the band-pass is zero-phase, so reversing the
+    // band-limited profile is band-limiting the reversed one): what the journey's correlation
+    // with an unrelated profile of the same spectrum looks like, and the match if the survey
+    // was stored back to front.
+    c.windows_reversed.push_back(
+        reference_window(r.reverse(), ref.header.start(), h, space.start, n, m, i0));
     c.bandlimited.push_back(std::move(d));
     c.refs.push_back(std::move(r));
   }
@@ -355,6 +362,19 @@ std::vector<Eigen::VectorXd> subset(const std::vector<Eigen::VectorXd>& v, std::
                                       v.begin() + static_cast<std::ptrdiff_t>(first + count));
 }
 
+// The verdict on the reference from its correlation peak against its reversal's (a profile
+// reversed in position is as good as unrelated: it has the same spectrum, so its peak is what
+// chance gives): "reversed" when the reversal correlates clearly better (by the margin a peak
+// needs over the next one, kLowConfidence), "unrelated" when the stored one does not correlate
+// clearly better and its peak is too low to be believed on its own (a drift window's min_peak),
+// empty when it matches. (A periodic profile correlates well with its reversal too; a high peak
+// then still decides.)
+std::string reference_match(double peak, double reversed_peak, double min_peak) {
+  if (reversed_peak > kLowConfidence * peak) return "reversed";
+  if (!(peak > kLowConfidence * reversed_peak) && peak < min_peak) return "unrelated";
+  return "";
+}
+
 // Step 4: one shift from all pairs together, or one per pair; in drift mode the curve through
 // the local shifts, starting from it.
 void estimate_shifts(const Job& j, const dsp::SpaceSignal& space, const Correlands& c,
@@ -365,9 +385,24 @@ void estimate_shifts(const Job& j, const dsp::SpaceSignal& space, const Correlan
     const std::size_t first = o.per_channel ? g : 0, count = o.per_channel ? 1 : j.pairs.size();
     const Shift s = estimate_shift(subset(c.windows, first, count), subset(c.signals, first, count),
                                    static_cast<int>(c.m));
+    const Shift reversed = estimate_shift(subset(c.windows_reversed, first, count),
+                                          subset(c.signals, first, count), static_cast<int>(c.m));
+    const std::string match = reference_match(s.peak, reversed.peak, o.drift.min_peak);
+    const std::string mismatch =
+        match.empty() ? ""
+        : match == "reversed"
+            ? "the reference correlates better reversed in position (peak " +
+                  format_number(reversed.peak) + " against " + format_number(s.peak) +
+                  "): is the survey stored back to front?"
+            : "the reference correlates no better than reversed in position (peak " +
+                  format_number(s.peak) + " against " + format_number(reversed.peak) +
+                  "): is it this journey's track?";
+    // A reversed survey puts its best shift anywhere, the limit too: say so. (Not "unrelated":
+    // a search too short for the true shift finds only chance peaks too.)
     if (s.at_limit)
       throw DataError(j.aba_src + ": the best shift lies at the --max-shift limit of " +
-                      format_number(o.max_shift) + " m; the true shift may be larger");
+                      format_number(o.max_shift) + " m; the true shift may be larger" +
+                      (match == "reversed" ? " (" + mismatch + ")" : ""));
     const double shift_m = -(c.delta + s.lag * j.h);
     DriftResult drift;
     if (!o.rigid)
@@ -378,6 +413,11 @@ void estimate_shifts(const Job& j, const dsp::SpaceSignal& space, const Correlan
       report.mode = "rigid";
       report.warnings.push_back("drift not resolved (" + drift.reason + "); the rigid shift of " +
                                 format_number(shift_m) + " m is applied");
+    }
+    if (!match.empty() && report.reference_match.empty()) {  // the first group's verdict
+      report.reference_match = match;
+      report.reversed_peak = reversed.peak;
+      report.warnings.push_back(mismatch);
     }
     for (std::size_t p = 0; p < j.pairs.size(); ++p)
       if (!o.per_channel || p == g)
@@ -390,6 +430,7 @@ void estimate_shifts(const Job& j, const dsp::SpaceSignal& space, const Correlan
     for (auto& p : report.pairs) p.drift.resolved = false;
   report.shift_m = report.pairs[0].shift_m;
   report.low_confidence =
+      !report.reference_match.empty() ||
       std::any_of(report.pairs.begin(), report.pairs.end(),
                   [](const PairReport& p) { return p.shift.confidence < kLowConfidence; });
 }
@@ -428,8 +469,8 @@ Signal aligned_output(const Job& j, const Eigen::VectorXd& position, AlignReport
                               " position glitches bridged, the first at sample " +
                               std::to_string(report.glitches[0].sample) + " (" +
                               format_number(report.glitches[0].time) + " s)");
-  const dsp::Sos time_band =
-      dsp::design_butterworth(o.order, dsp::BandType::bandpass, {o.band_lo, o.band_hi}, j.rate);
+  const dsp::Sos time_band = dsp::design_butterworth(o.order, dsp::BandType::bandpass,
+                                                     {o.band_lo, o.bandpass_hi(j.rate)}, j.rate);
   if (kept <= dsp::default_padlen(time_band))
     throw DataError(j.aba_src + ": the overlap is too short");
   Signal out{aba.header,
@@ -455,6 +496,8 @@ Signal aligned_output(const Job& j, const Eigen::VectorXd& position, AlignReport
   out.header.set("align_shift", format_number(report.shift_m));
   out.header.set("align_mode", report.mode);
   out.header.set("align_correction_rms", format_number(report.correction_rms));
+  if (!report.reference_match.empty())
+    out.header.set("align_reference_match", report.reference_match);
   report.time_start = aba.header.axis(first);
   report.time_end = aba.header.axis(last);
   report.overlap_start = std::min(position[first], position[last]);
@@ -474,7 +517,7 @@ Signal align_frames(const Signal& aba, const std::string& aba_src, const Signal&
                     const std::string& ref_src, const AlignOptions& o, AlignReport& report,
                     Eigen::Index offset) {
   check_inputs(aba, aba_src, ref, ref_src);
-  validate(o, 1.0 / ref.header.rate());
+  validate(o, aba.header.rate(), 1.0 / ref.header.rate());
   const Job j{.aba = aba,
               .aba_src = aba_src,
               .ref = ref,

@@ -7,10 +7,14 @@
 
 namespace rtw::align {
 
+double AlignOptions::bandpass_hi(double rate) const {
+  return band_hi ? *band_hi : std::min(kBandHi, 0.75 * rate / 2);
+}
+
 void validate(const AlignOptions& o) {
   if (!(o.max_shift > 0) || o.max_shift > 1e4)
     throw UsageError("--max-shift must lie in (0, 1e4] m");
-  if (!(o.band_lo > 0) || !(o.band_hi > o.band_lo))
+  if (!(o.band_lo > 0) || (o.band_hi && !(*o.band_hi > o.band_lo)))
     throw UsageError("--bandpass LO HI needs 0 < LO < HI");
   if (!(o.wavelength_max > o.wavelength_min))
     throw UsageError("--wavelengths MIN MAX needs 2 * spacing < MIN < MAX");
@@ -23,9 +27,18 @@ void validate(const AlignOptions& o) {
     throw UsageError("--sleepers must lie in [0, 100] m (0: none)");
 }
 
-void validate(const AlignOptions& o, double spacing) {
+void validate(const AlignOptions& o, double rate, double spacing) {
   if (o.wavelength_min <= 2 * spacing)
     throw UsageError("--wavelengths MIN MAX needs 2 * spacing < MIN < MAX");
+  const double hi = o.bandpass_hi(rate);
+  if (!(hi < rate / 2))
+    throw UsageError("--bandpass HI " + format_number(hi) +
+                     " must lie below the Nyquist frequency " + format_number(rate / 2) +
+                     " (rate " + format_number(rate) + ")");
+  if (!(hi > o.band_lo))  // only the default can get here: the rate is too low for it
+    throw UsageError("the default band-pass " + format_number(o.band_lo) + " to " +
+                     format_number(hi) + " Hz does not fit the rate " + format_number(rate) +
+                     " Hz; give --bandpass LO HI");
 }
 
 void AlignOptions::register_on(cli::Parser& p) {
@@ -39,7 +52,7 @@ void AlignOptions::register_on(cli::Parser& p) {
   p.option("max-shift", &max_shift, "M", "largest shift searched, in m");
   // Two options of the same shape: a band as two numbers (the parser cannot show the default of
   // an option it does not store itself, so the help does, from the values here).
-  auto band = [&p](const std::string& name, double* lo, double* hi, const std::string& help) {
+  auto band = [&p](const std::string& name, double* lo, auto* hi, const std::string& help) {
     p.option(name, 2, "LO HI", help, [name, lo, hi](auto v) {
       *lo = cli::to_double("--" + name, v[0]);
       *hi = cli::to_double("--" + name, v[1]);
@@ -50,7 +63,8 @@ void AlignOptions::register_on(cli::Parser& p) {
            format_number(wavelength_min) + " " + format_number(wavelength_max) + ")");
   band("bandpass", &band_lo, &band_hi,
        "band-pass (Hz) of the aligned reference in the time domain (default " +
-           format_number(band_lo) + " " + format_number(band_hi) + ")");
+           format_number(band_lo) + " and the lower of " + format_number(kBandHi) +
+           " and 3/4 of the Nyquist frequency)");
   p.flag("per-channel", &per_channel, "estimate one shift (and curve) per channel pair");
   p.flag("rigid", &rigid, "apply the single shift only (the paper's method), no drift");
   p.option("drift-window", &drift.window, "M", "drift: correlation window");

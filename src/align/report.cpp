@@ -48,6 +48,9 @@ json::Object align_json(const AlignReport& r) {
       .add("overlap_end_s", r.time_end)
       .add("low_confidence", r.low_confidence)
       .add("mode", r.mode);
+  // Only when the reference does not match, so that a good alignment's report is as it was.
+  if (!r.reference_match.empty())
+    out.add("reference_match", r.reference_match).add("reversed_peak", r.reversed_peak);
   json::Array phase_delay;
   for (std::size_t i = 0; i < r.phase_delay.frequency.size(); ++i)
     phase_delay.add(json::Object()
@@ -151,7 +154,8 @@ std::vector<std::string> SegmentsReport::warnings(const std::string& source) con
     for (const auto& w : pass.align.warnings) out.push_back(where + w);
     const AlignReport& r = pass.align;
     const double confidence = r.pairs[0].shift.confidence;
-    if (r.low_confidence) {
+    // (A reference that does not match has said so in its own warning.)
+    if (r.low_confidence && (r.reference_match.empty() || confidence < kLowConfidence)) {
       std::ostringstream line;  // the stream's 6 digits, as rtw-align has always printed them
       line << where << "low confidence in the shift (" << confidence << " < " << kLowConfidence
            << ")";

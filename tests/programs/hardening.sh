@@ -233,3 +233,56 @@ PY
   [ "$i4" -lt $((i1 * 115 / 100 + 5000)) ] || die "rtw-integrate grows with the input: $i1 KB -> $i4 KB"
   [ "$((i4 * 100 / f4))" -le 250 ] || die "rtw-integrate $i4 KB is more than 2.5 x rtw-filter's $f4 KB"
 fi
+
+# --- align ---
+# A 2 kHz journey (rtw-synth makes 1 kHz and up) aligns without --bandpass: the default band-pass
+# ends at 3/4 of the Nyquist frequency where 1000 Hz does not fit, and a given HI above the
+# Nyquist frequency is refused naming the option. A survey stored back to front, or of another
+# track, is aligned but flagged: low_confidence, a warning on stderr and in the report
+# (reference_match), and the header key align_reference_match; the right survey is not.
+export PYTHONPATH="$RTW_SOURCE/python"
+/usr/bin/python3 - <<'PY' || die "making the align journeys failed"
+import numpy as np, rtwstream
+def rail(seed):
+    rng = np.random.default_rng(seed)
+    lam = 0.1 * 30 ** rng.random(25); k = 2 * np.pi / lam; a = 2e-4 * lam; phi = 2 * np.pi * rng.random(25)
+    def h(x, d=0):
+        arg = np.outer(x, k) + phi
+        return (a * (np.sin(arg) if d == 0 else -k * k * np.sin(arg))).sum(1)
+    return h
+h, other = rail(4), rail(5)
+v = 4.0
+for rate in (2000, 1000):
+    t = np.arange(int(40 / v * rate)) / rate
+    x = 30 + v * t
+    hdr = rtwstream.make_header(2, "time", float(rate), channel_names=["aba_left", "position"], units=["m/s^2", "m"])
+    rtwstream.write("aj%d.rtw" % rate, hdr, np.column_stack([h(x, 2) * v * v, x + 0.8]))
+xr = 20 + np.arange(int(60 / 0.002)) * 0.002
+def ref(name, values):
+    rtwstream.write(name, rtwstream.make_header(1, "space", 500, start=20, channel_names=["profile_left"], units=["m"]), values[:, None])
+ref("aref.rtw", h(xr)); ref("arev.rtw", h(xr)[::-1].copy()); ref("aother.rtw", other(xr))
+PY
+for rate in 2000 1000; do
+  rtw-align --reference aref.rtw --report a$rate.json < aj$rate.rtw > a$rate.out 2> a$rate.err \
+    || die "$rate Hz journey without --bandpass: $(cat a$rate.err)"
+  /usr/bin/python3 -c '
+import json, sys; r = json.load(open(sys.argv[1]))
+assert abs(r["shift_m"] - 0.8) < 3e-3 and r["low_confidence"] is False and "reference_match" not in r, r
+' a$rate.json || die "$rate Hz report: $(head -c 400 a$rate.json)"
+done
+fails 2 'bandpass HI 1000 must lie below the Nyquist frequency 1000 \(rate 2000\)' \
+  rtw-align --reference aref.rtw --bandpass 1 1000 -i aj2000.rtw -o anyq.rtw
+no_file anyq.rtw
+for case in rev:reversed other:unrelated; do
+  f=${case%%:*} want=${case#*:}
+  rtw-align --reference a$f.rtw --report a$f.json -i aj2000.rtw -o a$f.out 2> a$f.err \
+    || die "$want reference: not a flagged result: $(cat a$f.err)"
+  grep -q "^rtw-align: warning: aj2000.rtw: the reference correlates" a$f.err \
+    || die "$want reference: no warning: $(cat a$f.err)"
+  /usr/bin/python3 -c '
+import json, sys; r = json.load(open(sys.argv[1]))
+assert r["reference_match"] == sys.argv[2] and r["low_confidence"] is True, r
+assert any("reversed in position" in w for w in r["warnings"]), r["warnings"]
+' a$f.json $want || die "$want reference report: $(head -c 600 a$f.json)"
+  rtw-info a$f.out | grep -qx "  align_reference_match: $want" || die "$want reference: header key"
+done

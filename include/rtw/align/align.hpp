@@ -3,6 +3,7 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "rtw/align/drift.hpp"
@@ -19,7 +20,8 @@ struct AlignOptions {
   std::string position = "position";
   double max_shift = 5;                             // m
   double wavelength_min = 0.1, wavelength_max = 3;  // correlation band (m)
-  double band_lo = 1, band_hi = 1000;               // time-domain band-pass of the result (Hz)
+  double band_lo = 1;                               // time-domain band-pass of the result (Hz)
+  std::optional<double> band_hi;                    // its upper edge (Hz); unset: bandpass_hi()
   int order = 2;                                    // Butterworth order of both filters
   bool per_channel = false;                         // one shift per channel pair
   bool rigid = false;                               // the paper's single shift only, no drift curve
@@ -32,13 +34,20 @@ struct AlignOptions {
   bool all_frames = false;      // write every frame (NaN outside the segments), even for one
   // Registers every option above on rtw-align's parser (each default written once, here).
   void register_on(cli::Parser& p);
+  // The band-pass's upper edge at the ABA's `rate`: band_hi as given, else kBandHi or, where the
+  // rate is too low for it, 3/4 of the Nyquist frequency (the ratio of the study's 1000 Hz at
+  // 2667 Hz), so that the default fits every rate the data may have.
+  double bandpass_hi(double rate) const;
 };
+
+// The band-pass's upper edge without --bandpass (Hz).
+inline constexpr double kBandHi = 1000;
 
 // UsageError naming the option when a value lies outside its documented range. The only checks
 // of the options: the first needs the options alone (align() and align_stage() run it before any
 // input is read); the second the ABA's rate (Hz) and the reference's spacing (m) too.
 void validate(const AlignOptions& o);
-void validate(const AlignOptions& o, double spacing);
+void validate(const AlignOptions& o, double rate, double spacing);
 
 // A position sample that jumps away from its neighbours, bridged by linear interpolation.
 struct Glitch {
@@ -73,6 +82,10 @@ struct AlignReport {
   double sleepers = 0;               // m: as given
   Eigen::Index frames_reversed = 0;  // frames moving backwards, dropped from the mapping
   Eigen::Index first_frame = 0;      // the first kept frame, counted in the aligned signal
+  // "reversed" or "unrelated" when the reference correlates better reversed in position, or no
+  // better than reversed (then also low_confidence and a warning), empty when it matches.
+  std::string reference_match;
+  double reversed_peak = 0;  // the peak of the reversed reference (with reference_match)
   std::string json() const;
 };
 
