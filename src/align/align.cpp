@@ -3,7 +3,6 @@
 // ABA frame and band-pass it like the ABA.
 #include <algorithm>
 #include <cmath>
-#include <optional>
 
 #include "align_detail.hpp"
 #include "rtw/align/align.hpp"
