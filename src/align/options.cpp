@@ -8,7 +8,10 @@
 namespace rtw::align {
 
 double AlignOptions::bandpass_hi(double rate) const {
-  return band_hi ? *band_hi : std::min(kBandHi, 0.75 * rate / 2);
+  // 1000 Hz wherever it lies below the Nyquist frequency (as always); below that, 3/4 of it,
+  // 1000 Hz's share of the Nyquist frequency at the study's 2667 Hz.
+  if (band_hi) return *band_hi;
+  return kBandHi < rate / 2 ? kBandHi : 0.75 * rate / 2;
 }
 
 void validate(const AlignOptions& o) {
