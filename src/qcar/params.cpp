@@ -1,25 +1,13 @@
 // The params file: `key: value` lines in SI units, '#' comments.
 #include <cmath>
-#include <map>
-#include <sstream>
 
 #include "rtw/error.hpp"
 #include "rtw/io/io.hpp"
+#include "rtw/io/keyvalues.hpp"
 #include "rtw/qcar/qcar.hpp"
 #include "rtw/stream/stream.hpp"
 
 namespace rtw::qcar {
-
-namespace {
-
-std::string trim(std::string_view s) {
-  auto b = s.find_first_not_of(" \t\r");
-  if (b == std::string_view::npos) return {};
-  auto e = s.find_last_not_of(" \t\r");
-  return std::string(s.substr(b, e - b + 1));
-}
-
-}  // namespace
 
 double QuarterCarParams::hertz_compression() const {
   return c_h > 0 ? std::pow(load() / c_h, 2.0 / 3.0) : 0.0;
@@ -58,30 +46,23 @@ double param(const QuarterCarParams& p, std::string_view key) {
 
 QuarterCarParams parse_params(std::string_view text, const std::string& source,
                               bool allow_negative) {
+  io::KeyValueRules rules;
+  rules.separator = ":";
+  rules.space = " \t\r";
+  rules.hand_written = true;
+  rules.key_word = "parameter";
+  const io::KeyValues kv = with_source(source, [&] { return io::KeyValues::parse(text, rules); });
   QuarterCarParams p;
-  std::map<std::string, int> seen;
-  std::istringstream in{std::string(text)};
-  std::string raw;
-  int line = 0;
-  auto fail = [&](const std::string& what) {
-    throw DataError(source, "line " + std::to_string(line) + ": " + what);
-  };
-  while (std::getline(in, raw)) {
-    ++line;
-    std::string s = trim(raw.substr(0, raw.find('#')));
-    if (s.empty()) continue;
-    auto colon = s.find(':');
-    if (colon == std::string::npos) fail("expected 'key: value', got '" + s + "'");
-    std::string key = trim(s.substr(0, colon)), value = trim(s.substr(colon + 1));
+  for (const auto& [key, value, line] : kv.entries()) {
+    auto fail = [&](const std::string& what) {
+      throw DataError(source, "line " + std::to_string(line) + ": " + what);
+    };
     bool known = false;
     for (const auto& k : param_keys()) known = known || k == key;
     if (!known)
       fail("unknown parameter '" + key +
            "' (known: m_s m_us k_s c k_us c_h static_load f_c v_c "
            "k_3)");
-    if (seen.count(key))
-      fail("parameter '" + key + "' repeated (first on line " + std::to_string(seen[key]) + ")");
-    seen[key] = line;
     auto v = parse_number(value);
     if (!v || !std::isfinite(*v)) fail("parameter '" + key + "': '" + value + "' is not a number");
     bool lti = false;
@@ -92,7 +73,7 @@ QuarterCarParams parse_params(std::string_view text, const std::string& source,
     param(p, key) = *v;
   }
   for (const auto& k : lti_keys())
-    if (!seen.count(k)) throw DataError(source, "parameter '" + k + "' missing");
+    if (!kv.find(k)) throw DataError(source, "parameter '" + k + "' missing");
   if (p.m_s == 0 || p.m_us == 0 || p.k_us == 0)
     throw DataError(source, "m_s, m_us and k_us must be nonzero");
   return p;
@@ -116,7 +97,7 @@ std::string format_params(const QuarterCarParams& p) {
     bool lti = false;
     for (const auto& l : lti_keys()) lti = lti || l == k;
     if (!lti && param(p, k) == param(defaults, k)) continue;
-    out += k + ": " + format_number(param(p, k)) + "\n";
+    out += io::KeyValues::line(k, format_number(param(p, k)));
   }
   return out;
 }

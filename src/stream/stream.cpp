@@ -9,6 +9,7 @@
 #include <set>
 
 #include "rtw/error.hpp"
+#include "rtw/io/keyvalues.hpp"
 
 namespace rtw {
 
@@ -16,9 +17,6 @@ static_assert(std::endian::native == std::endian::little,
               "the RTW stream is little-endian; this port reads and writes bytes as they are");
 
 namespace {
-
-const std::set<std::string, std::less<>> kSingleKeys = {"channels", "format", "domain", "rate",
-                                                        "start",    "names",  "units"};
 
 bool valid_key(std::string_view k) {
   if (k.empty() || k[0] < 'a' || k[0] > 'z') return false;
@@ -51,12 +49,6 @@ bool valid_utf8(std::string_view s) {
     i += 1 + extra;
   }
   return true;
-}
-
-std::string_view trim(std::string_view s) {
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
-  return s;
 }
 
 std::vector<std::string> split_words(std::string_view s) {
@@ -116,24 +108,19 @@ std::optional<double> parse_number(std::string_view text) {
 }
 
 Header Header::parse(std::string_view lines) {
+  io::KeyValueRules rules;
+  rules.first_line = 2;  // line 1 is the magic
+  rules.separator = ":";
+  rules.space = " \t";
+  rules.may_repeat = [](std::string_view key) { return key == "history"; };
+  rules.line_word = "header line";
   Header h;
-  std::set<std::string, std::less<>> seen;
-  std::size_t line_no = 1;  // line 1 is the magic
-  while (!lines.empty()) {
-    ++line_no;
-    std::size_t nl = lines.find('\n');
-    std::string_view line = lines.substr(0, nl);
-    lines.remove_prefix(nl == std::string_view::npos ? lines.size() : nl + 1);
-    std::size_t colon = line.find(':');
-    std::string where = "header line " + std::to_string(line_no);
-    if (colon == std::string_view::npos) bad(where + ": expected 'key: value'");
-    std::string_view key = line.substr(0, colon);
-    if (!valid_key(key)) bad(where + ": bad key '" + std::string(key) + "'");
-    std::string_view value = trim(line.substr(colon + 1));
-    if (!valid_utf8(value)) bad(where + ": value is not UTF-8 text");
-    if (key != "history" && !seen.insert(std::string(key)).second)
-      bad(where + ": key '" + std::string(key) + "' repeated");
-    h.entries_.push_back({std::string(key), std::string(value)});
+  const io::KeyValues kv = io::KeyValues::parse(lines, rules);
+  for (const auto& e : kv.entries()) {
+    const std::string where = "header line " + std::to_string(e.line);
+    if (!valid_key(e.key)) bad(where + ": bad key '" + e.key + "'");
+    if (!valid_utf8(e.value)) bad(where + ": value is not UTF-8 text");
+    h.entries_.push_back({e.key, e.value});
   }
   h.validate();
   return h;
@@ -151,7 +138,7 @@ Header Header::make(int channels, Domain domain, double rate, SampleFormat forma
 
 std::string Header::serialize() const {
   std::string out = "RTW1\n";
-  for (const auto& e : entries_) out += e.key + ": " + e.value + "\n";
+  for (const auto& e : entries_) out += io::KeyValues::line(e.key, e.value);
   out += "\n";
   if (out.size() > kMaxHeaderBytes) bad("header exceeds 64 KiB");
   return out;

@@ -1,4 +1,5 @@
-// The stream format: header rules, reader and writer, malformed input.
+// The stream format: header rules, reader and writer, malformed input; the `key: value` lines
+// its header shares with the other text formats (io::KeyValues).
 #include <gtest/gtest.h>
 
 #include <sys/stat.h>
@@ -8,6 +9,7 @@
 #include <limits>
 
 #include "rtw/error.hpp"
+#include "rtw/io/keyvalues.hpp"
 #include "rtw/stream/stream.hpp"
 #include "test_util.hpp"
 
@@ -121,6 +123,84 @@ TEST(StreamReader, BadHeadersEachGetAClearError) {
   std::string many;
   for (int i = 0; i < 3000; ++i) many += "k" + std::to_string(i) + ": 0123456789abcdefghij\n";
   expect_bad(kGood + many + "\n", "exceeds 64 KiB");
+}
+
+// The error KeyValues::parse throws for `text`, or "" if it accepts it.
+std::string key_values_error(std::string_view text, const io::KeyValueRules& rules = {}) {
+  try {
+    io::KeyValues::parse(text, rules);
+    return "";
+  } catch (const DataError& e) {
+    EXPECT_EQ(e.source(), "");  // the caller names the file
+    return e.what();
+  }
+}
+
+TEST(KeyValues, ReadsEntriesInOrderWithTheirLines) {
+  const auto kv = io::KeyValues::parse("a: 1\nb: x: y\nc: \n", {});
+  ASSERT_EQ(kv.entries().size(), 3u);
+  EXPECT_EQ(kv.entries()[1].key, "b");
+  EXPECT_EQ(kv.entries()[1].value, "x: y");  // split at the first separator only
+  EXPECT_EQ(kv.entries()[1].line, 2);
+  EXPECT_EQ(kv.entries()[2].value, "");
+  EXPECT_EQ(kv.get("c"), "");
+  EXPECT_EQ(kv.get("d"), std::nullopt);
+}
+
+TEST(KeyValues, RepeatedKeysAreRefusedNamingBothLinesUnlessAllowed) {
+  io::KeyValueRules rules;
+  rules.first_line = 2;
+  EXPECT_EQ(key_values_error("a: 1\nb: 2\na: 3\n", rules),
+            "line 4: key 'a' repeated (first on line 2)");
+  rules.may_repeat = [](std::string_view k) { return k == "history"; };
+  const auto kv = io::KeyValues::parse("history: x\na: 1\nhistory: y", rules);
+  EXPECT_EQ(kv.all("history"), (std::vector<std::string>{"x", "y"}));
+  EXPECT_EQ(kv.entries()[2].line, 4);
+  rules.line_word = "header line";
+  rules.key_word = "parameter";
+  EXPECT_EQ(key_values_error("a: 1\na: 1", rules),
+            "header line 3: parameter 'a' repeated (first on line 2)");
+}
+
+TEST(KeyValues, ALineWithoutAKeyIsRefusedQuotingIt) {
+  EXPECT_EQ(key_values_error("a: 1\nno separator\n"),
+            "line 2: expected 'key: value', got 'no separator'");
+  EXPECT_EQ(key_values_error(": 1"), "line 1: expected 'key: value', got ': 1'");
+  EXPECT_EQ(key_values_error("a:1"), "line 1: expected 'key: value', got 'a:1'");  // ": " needed
+  EXPECT_EQ(key_values_error("a: 1\n\n"), "line 2: expected 'key: value', got ''");
+  // A long line is cut in the message.
+  EXPECT_EQ(key_values_error(std::string(200, 'x')),
+            "line 1: expected 'key: value', got '" + std::string(80, 'x') + "...'");
+}
+
+TEST(KeyValues, SpaceAndCommentsAsEachFormatSays) {
+  io::KeyValueRules header;
+  header.separator = ":";
+  header.space = " \t";
+  const auto h = io::KeyValues::parse("rate:\t 2 \nk : v", header);
+  EXPECT_EQ(h.get("rate"), "2");
+  EXPECT_EQ(h.entries()[1].key, "k ");  // the key is not trimmed: the stream refuses it
+  EXPECT_EQ(io::KeyValues::parse("a:  1 ", {}).get("a"), " 1 ");  // verbatim by default
+
+  io::KeyValueRules params = header;
+  params.space = " \t\r";
+  params.hand_written = true;
+  const auto p = io::KeyValues::parse("# note\n\n  k_s : 3  # N/m\r\n\t\nc:4\n", params);
+  ASSERT_EQ(p.entries().size(), 2u);
+  EXPECT_EQ(p.entries()[0].key, "k_s");
+  EXPECT_EQ(p.entries()[0].value, "3");
+  EXPECT_EQ(p.entries()[0].line, 3);
+  EXPECT_EQ(p.entries()[1].line, 5);
+  EXPECT_EQ(key_values_error("# a\nm_s 3 # kg", params),
+            "line 2: expected 'key: value', got 'm_s 3'");
+}
+
+TEST(KeyValues, PrintsOneLinePerEntry) {
+  io::KeyValues kv;
+  kv.add("a", "1");
+  kv.add("b", "two\nlines");
+  EXPECT_EQ(kv.print(), "a: 1\nb: two lines\n");
+  EXPECT_EQ(io::KeyValues::parse(kv.print()).get("b"), "two lines");
 }
 
 TEST(StreamReader, TruncatedLastFrameSaysHowManyBytesWereLeft) {
