@@ -5,12 +5,14 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
-#include <map>
+#include <limits>
 #include <stdexcept>
 
 #include "rtw/error.hpp"
 #include "rtw/io/io.hpp"
+#include "rtw/io/keyvalues.hpp"
 #include "rtw/stream/stream.hpp"
 
 namespace rtw::nn {
@@ -106,10 +108,7 @@ std::string serialize_model(const Model& m) {
   // readable by older readers; linear paths need version 2.
   const bool v2 = m.encoder.has_linear() || m.decoder.has_linear();
   std::string h = "RTWM" + std::to_string(v2 ? kModelVersion : 1) + "\n";
-  auto line = [&](const std::string& k, std::string v) {
-    std::replace(v.begin(), v.end(), '\n', ' ');  // one line per key
-    h += k + ": " + v + "\n";
-  };
+  auto line = [&](const std::string& k, const std::string& v) { h += io::KeyValues::line(k, v); };
   line("format", "f32le");
   line("rate", format_number(m.rate));
   line("activation", to_string(m.activation));
@@ -156,36 +155,30 @@ Model parse_model(const std::string& bytes, const std::string& source) {
     throw fail(end == std::string::npos && bytes.size() < kMaxModelHeader
                    ? "truncated model file: the header does not end"
                    : "model header longer than 64 KiB");
-  std::map<std::string, std::string> kv;
-  std::vector<std::pair<std::string, std::string>> info;
   static const char* kKnown[] = {"format",      "rate",       "activation",     "encoder",
                                  "decoder",     "input",      "input_unit",     "target",
                                  "target_unit", "input_mean", "input_std",      "target_mean",
                                  "target_std",  "lambda",     "beta",           "physics",
                                  "parameters",  "checksum",   "encoder_linear", "decoder_linear"};
-  std::size_t pos = eol + 1, checksum_line = 0;
-  while (pos <= end) {
-    auto nl = bytes.find('\n', pos);
-    if (bytes.compare(pos, 10, "checksum: ") == 0) checksum_line = pos;
-    std::string l = bytes.substr(pos, nl - pos);
-    pos = nl + 1;
-    auto colon = l.find(": ");
-    if (colon == std::string::npos || colon == 0)
-      throw fail("damaged model header line '" + l + "'");
-    std::string k = l.substr(0, colon), v = l.substr(colon + 2);
-    bool known = false;
-    for (const char* s : kKnown) known = known || k == s;
-    if (known) {
-      if (kv.count(k)) throw fail("damaged model header: key '" + k + "' twice");
-      kv[k] = v;
-    } else {
-      info.emplace_back(k, v);
-    }
+  auto known = [](std::string_view k) {
+    return std::any_of(std::begin(kKnown), std::end(kKnown), [&](const char* s) { return k == s; });
+  };
+  io::KeyValueRules rules;
+  rules.first_line = 2;                                              // line 1 is the magic
+  rules.may_repeat = [&](std::string_view k) { return !known(k); };  // information keys
+  io::KeyValues kv;
+  try {
+    kv = io::KeyValues::parse(std::string_view(bytes).substr(eol + 1, end - eol), rules);
+  } catch (const DataError& e) {
+    throw fail(std::string("damaged model header: ") + e.what());
   }
+  std::vector<std::pair<std::string, std::string>> info;
+  for (const auto& e : kv.entries())
+    if (!known(e.key)) info.emplace_back(e.key, e.value);
   auto get = [&](const char* k) {
-    auto it = kv.find(k);
-    if (it == kv.end()) throw fail(std::string("damaged model header: no '") + k + "' key");
-    return it->second;
+    auto v = kv.get(k);
+    if (!v) throw fail(std::string("damaged model header: no '") + k + "' key");
+    return *v;
   };
   auto num = [&](const char* k) {
     auto v = parse_number(get(k));
@@ -267,8 +260,11 @@ Model parse_model(const std::string& bytes, const std::string& source) {
                std::to_string(4 * n));
   if (have > 4 * n)
     throw fail("damaged model file: " + std::to_string(have - 4 * n) + " bytes after the weights");
-  if (checksum_line + get("checksum").size() + 11 != begin - 1)
+  if (kv.entries().back().key != "checksum")
     throw fail("damaged model header: 'checksum' is not the last line");
+  // The checksum covers the bytes before its line.
+  const std::size_t checksum_line =
+      begin - 1 - io::KeyValues::line("checksum", get("checksum")).size();
   const std::uint64_t sum = fnv1a(bytes.data() + begin, 4 * n, fnv1a(bytes.data(), checksum_line));
   if (get("checksum") != "fnv1a64:" + hex(sum))
     throw fail("damaged model file: the header or the weights do not match their checksum");
@@ -280,6 +276,22 @@ Model parse_model(const std::string& bytes, const std::string& source) {
   }
   m.encoder.set_parameters(p.data());
   m.decoder.set_parameters(p.data() + m.encoder.parameter_count());
+  // rtw-cnn computes in float: a linear path of a gain (sum of |taps|) above sqrt(FLT_MAX)
+  // overflows on normalised inputs of ordinary size, and the output's overflow would then be
+  // blamed on the input stream.
+  const double max_gain = std::sqrt(double(std::numeric_limits<float>::max()));
+  for (const auto& [net, name] : {std::pair{&m.encoder, "encoder"}, {&m.decoder, "decoder"}}) {
+    if (!net->has_linear()) continue;
+    const double gain = net->linear().g.cast<double>().cwiseAbs().sum();
+    if (!(gain <= max_gain)) {
+      char what[160];
+      std::snprintf(what, sizeof what,
+                    "the %s's linear path has a gain (sum of |taps|) of %.3g, above %.3g: its "
+                    "output would overflow",
+                    name, gain, max_gain);
+      throw fail(what);
+    }
+  }
   return m;
 }
 

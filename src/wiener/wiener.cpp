@@ -5,12 +5,14 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <numbers>
 #include <opencv2/core.hpp>
 #include <sstream>
 
 #include "rtw/dsp/fir.hpp"
 #include "rtw/error.hpp"
+#include "rtw/io/keyvalues.hpp"
 
 namespace rtw::wiener {
 namespace {
@@ -150,29 +152,28 @@ double Response::target_rms() const {
 }
 
 std::string serialize(const Response& r) {
+  io::KeyValues kv;
+  kv.add("kind", "wiener");
+  kv.add("domain", to_string(r.domain));
+  kv.add("rate", format_number(r.rate));
+  kv.add("input", r.input);
+  kv.add("input_unit", r.input_unit);
+  kv.add("target", r.target);
+  kv.add("target_unit", r.target_unit);
+  kv.add("window", "hann");
+  kv.add("detrend", "constant");
+  kv.add("segment", std::to_string(r.welch.segment));
+  kv.add("overlap", std::to_string(r.welch.overlap));
+  kv.add("segments", std::to_string(r.segments));
+  kv.add("shrink", r.regularisation.shrink ? "bendat-piersol" : "none");
+  kv.add("min_coherence", format_number(r.regularisation.min_coherence));
+  kv.add("coherence_bound", format_number(r.coherence_bound()));
+  kv.add("target_rms", format_number(r.target_rms()));
+  kv.add("bins", std::to_string(r.h.size()));
+  kv.add("columns", kColumns);
+  for (const auto& h : r.history) kv.add("history", h);
   std::ostringstream o;
-  auto line = [&](const std::string& k, const std::string& v) { o << k << ": " << v << '\n'; };
-  o << kMagic << '\n';
-  line("kind", "wiener");
-  line("domain", to_string(r.domain));
-  line("rate", format_number(r.rate));
-  line("input", r.input);
-  line("input_unit", r.input_unit);
-  line("target", r.target);
-  line("target_unit", r.target_unit);
-  line("window", "hann");
-  line("detrend", "constant");
-  line("segment", std::to_string(r.welch.segment));
-  line("overlap", std::to_string(r.welch.overlap));
-  line("segments", std::to_string(r.segments));
-  line("shrink", r.regularisation.shrink ? "bendat-piersol" : "none");
-  line("min_coherence", format_number(r.regularisation.min_coherence));
-  line("coherence_bound", format_number(r.coherence_bound()));
-  line("target_rms", format_number(r.target_rms()));
-  line("bins", std::to_string(r.h.size()));
-  line("columns", kColumns);
-  for (const auto& h : r.history) line("history", h);
-  o << '\n';
+  o << kMagic << '\n' << kv.print() << '\n';
   for (Eigen::Index k = 0; k < r.h.size(); ++k)
     o << format_number(r.frequency(k)) << ' ' << format_number(r.h[k].real()) << ' '
       << format_number(r.h[k].imag()) << ' ' << format_number(r.coherence[k]) << ' '
@@ -182,75 +183,98 @@ std::string serialize(const Response& r) {
 
 namespace {
 
+// The header's values, each error naming the file and the line.
 struct Keys {
   std::string source;
-  std::vector<std::pair<std::string, std::string>> kv;
+  io::KeyValues kv;
+  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
+    const io::KeyValue* e = kv.find(key);
+    throw DataError(source, (e ? "line " + std::to_string(e->line) + ": " : "") + what);
+  }
   std::string get(const std::string& key) const {
-    for (const auto& [k, v] : kv)
-      if (k == key) return v;
+    if (auto v = kv.get(key)) return *v;
     throw DataError(source, "the response has no '" + key + "' line");
   }
   double number(const std::string& key) const {
     const auto v = parse_number(get(key));
-    if (!v || !std::isfinite(*v)) throw DataError(source, "'" + key + "' is not a number");
+    if (!v || !std::isfinite(*v)) fail(key, "'" + key + "' is not a number");
     return *v;
   }
   long integer(const std::string& key) const {
     const double v = number(key);
-    if (v != std::floor(v) || std::abs(v) > 1e15)
-      throw DataError(source, "'" + key + "' is not an integer");
+    if (v != std::floor(v) || std::abs(v) > 1e15) fail(key, "'" + key + "' is not an integer");
     return static_cast<long>(v);
   }
 };
 
+// The largest segment a response may have: its bins and taps stay a few hundred MiB.
+constexpr long kMaxSegment = 1L << 26;
+
+// The largest filter gain (sum of |taps|, at most the sum of |H| over the two-sided spectrum): the
+// response and the input share the double range, so that an input below it cannot make the
+// output overflow and an output that does is the input's doing.
+const double kMaxGain = std::sqrt(std::numeric_limits<double>::max());
+
 }  // namespace
 
 Response parse_response(const std::string& text, const std::string& source) {
-  std::istringstream in(text);
-  std::string line;
-  if (!std::getline(in, line) || line != kMagic)
+  // The magic, the header lines up to the first empty line (or the end), then the bins.
+  const std::string_view all(text);
+  const std::size_t eol = all.find('\n');
+  if (all.substr(0, eol) != kMagic)
     throw DataError(source, "not a Wiener response (rtw-wiener(5)): the first line is not RTWH1");
-  Keys keys{source, {}};
-  while (std::getline(in, line) && !line.empty()) {
-    const auto colon = line.find(": ");
-    if (colon == std::string::npos || colon == 0)
-      throw DataError(source, "a header line is not 'key: value': " + line);
-    keys.kv.emplace_back(line.substr(0, colon), line.substr(colon + 2));
+  std::string_view rest = eol == std::string_view::npos ? "" : all.substr(eol + 1);
+  std::size_t end = 0;
+  while (end < rest.size() && rest[end] != '\n') {
+    const std::size_t nl = rest.find('\n', end);
+    end = nl == std::string_view::npos ? rest.size() : nl + 1;
   }
+  const std::string_view head = rest.substr(0, end);
+  rest.remove_prefix(std::min(end + 1, rest.size()));
+  io::KeyValueRules rules;
+  rules.first_line = 2;  // line 1 is the magic
+  rules.may_repeat = [](std::string_view k) { return k == "history"; };
+  const Keys keys{source, with_source(source, [&] { return io::KeyValues::parse(head, rules); })};
   Response r;
-  if (keys.get("kind") != "wiener") throw DataError(source, "'kind' is not 'wiener'");
+  if (keys.get("kind") != "wiener") keys.fail("kind", "'kind' is not 'wiener'");
   const auto d = parse_domain(keys.get("domain"));
-  if (!d) throw DataError(source, "'domain' is not time or space");
+  if (!d) keys.fail("domain", "'domain' is not time or space");
   r.domain = *d;
   r.rate = keys.number("rate");
-  if (!(r.rate > 0)) throw DataError(source, "'rate' must be positive");
+  if (!(r.rate > 0)) keys.fail("rate", "'rate' must be positive");
   r.input = keys.get("input");
   r.input_unit = keys.get("input_unit");
   r.target = keys.get("target");
   r.target_unit = keys.get("target_unit");
   if (keys.get("window") != "hann" || keys.get("detrend") != "constant")
     throw DataError(source, "only window 'hann' and detrend 'constant' are known");
-  r.welch.segment = static_cast<int>(keys.integer("segment"));
-  r.welch.overlap = static_cast<int>(keys.integer("overlap"));
-  if (r.welch.segment < 8 || r.welch.segment % 2 || r.welch.segment > (1 << 26) ||
-      r.welch.overlap < 0 || r.welch.overlap >= r.welch.segment)
-    throw DataError(source, "'segment' must be even and >= 8, 0 <= 'overlap' < 'segment'");
+  const long segment = keys.integer("segment"), overlap = keys.integer("overlap");
+  if (segment < 8 || segment % 2 || segment > kMaxSegment || overlap < 0 || overlap >= segment)
+    keys.fail("segment", "'segment' must be even, from 8 to " + std::to_string(kMaxSegment) +
+                             ", and 0 <= 'overlap' < 'segment'");
+  r.welch.segment = static_cast<int>(segment);
+  r.welch.overlap = static_cast<int>(overlap);
   r.segments = keys.integer("segments");
   const std::string shrink = keys.get("shrink");
   if (shrink != "bendat-piersol" && shrink != "none")
-    throw DataError(source, "'shrink' is not bendat-piersol or none");
+    keys.fail("shrink", "'shrink' is not bendat-piersol or none");
   r.regularisation.shrink = shrink != "none";
   r.regularisation.min_coherence = keys.number("min_coherence");
   if (keys.get("columns") != kColumns)
-    throw DataError(source, std::string("'columns' must be '") + kColumns + "'");
-  for (const auto& [k, v] : keys.kv)
-    if (k == "history") r.history.push_back(v);
+    keys.fail("columns", std::string("'columns' must be '") + kColumns + "'");
+  r.history = keys.kv.all("history");
   const long bins = keys.integer("bins");
-  if (bins != r.welch.segment / 2 + 1) throw DataError(source, "'bins' must be segment / 2 + 1");
+  if (bins != r.welch.segment / 2 + 1) keys.fail("bins", "'bins' must be segment / 2 + 1");
   r.h.resize(bins);
   r.coherence.resize(bins);
   r.syy.resize(bins);
+  // Bin k is on line first + k: after the magic, the header and the empty line.
+  const long first = 3 + static_cast<long>(std::count(head.begin(), head.end(), '\n'));
+  std::istringstream in{std::string(rest)};
+  std::string line;
+  double gain = 0;
   for (long k = 0; k < bins; ++k) {
+    const std::string at = "line " + std::to_string(first + k) + ": bin " + std::to_string(k);
     if (!std::getline(in, line))
       throw DataError(source, "the response ends after " + std::to_string(k) + " of " +
                                   std::to_string(bins) + " bins");
@@ -259,15 +283,20 @@ Response parse_response(const std::string& text, const std::string& source) {
     double v[5];
     for (int i = 0; i < 5; ++i) {
       const auto p = (row >> f[i]) ? parse_number(f[i]) : std::nullopt;
-      if (!p || !std::isfinite(*p))
-        throw DataError(source, "bin " + std::to_string(k) + ": five finite numbers expected");
+      if (!p || !std::isfinite(*p)) throw DataError(source, at + ": five finite numbers expected");
       v[i] = *p;
     }
-    if (row >> extra)
-      throw DataError(source, "bin " + std::to_string(k) + ": five numbers expected");
+    if (row >> extra) throw DataError(source, at + ": five numbers expected");
     if (std::abs(v[0] - r.frequency(k)) > 1e-9 * r.rate)
-      throw DataError(source, "bin " + std::to_string(k) + ": frequency is not k rate / segment");
+      throw DataError(source, at + ": frequency is not k rate / segment");
+    // A reader ignores nothing: a coherence is a squared correlation, in [0, 1].
+    if (!(v[3] >= 0 && v[3] <= 1))
+      throw DataError(source, at + ": coherence " + f[3] + " is outside [0, 1]");
     r.h[k] = {v[1], v[2]};
+    gain += (k == 0 || k == bins - 1 ? 1 : 2) * std::abs(r.h[k]);  // H's two sides
+    if (!(gain <= kMaxGain))
+      throw DataError(source, at + ": the filter's gain (sum of |H|) exceeds 1.3e154 (the "
+                                   "square root of the double range): its output would overflow");
     r.coherence[k] = v[3];
     r.syy[k] = v[4];
   }

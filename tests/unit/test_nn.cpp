@@ -412,6 +412,39 @@ TEST(ModelFile, RejectsForeignDamagedAndTruncatedFiles) {
   expect_model_error(bad_std, "must be positive");
 }
 
+TEST(ModelFile, HeaderLinesAreNamedAndKnownKeysAppearOnce) {
+  Model m = random_model();
+  m.info.emplace_back("note", "a");
+  m.info.emplace_back("note", "b");  // information keys may repeat, in order
+  const std::string good = serialize_model(m);
+  TempFile f(good);
+  const Model back = load_model(f.path());
+  ASSERT_EQ(back.info.size(), 3u);
+  EXPECT_EQ(back.info[2], (std::pair<std::string, std::string>{"note", "b"}));
+  EXPECT_EQ(serialize_model(back), good);
+  // rate is line 3 (after the magic and format): a second one names both.
+  std::string twice = good;
+  twice.insert(twice.find("activation: "), "rate: 2667\n");
+  expect_model_error(twice, "damaged model header: line 4: key 'rate' repeated (first on line 3)");
+  std::string colon = good;
+  colon.replace(colon.find("activation: tanh"), 16, "activation=tanh");
+  expect_model_error(colon, "line 4: expected 'key: value', got 'activation=tanh'");
+}
+
+TEST(ModelFile, ALinearPathThatWouldOverflowIsBlamedOnTheModel) {
+  Model m = random_linear_model();
+  // Each tap finite, their sum past sqrt(FLT_MAX) = 1.8e19: rtw-cnn's float sums would overflow.
+  LinearPath<float> p = m.decoder.linear();
+  p.g.setConstant(3e18f);
+  m.decoder.set_linear(p);
+  expect_model_error(serialize_model(m),
+                     "the decoder's linear path has a gain (sum of |taps|) of 2.7");
+  p.g.setConstant(1e18f);  // 9e18: within the bound
+  m.decoder.set_linear(p);
+  TempFile f(serialize_model(m));
+  EXPECT_NO_THROW(load_model(f.path()));
+}
+
 // --- streaming inference ---
 
 std::vector<double> signal(Eigen::Index n, double scale, unsigned seed) {

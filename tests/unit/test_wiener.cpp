@@ -259,3 +259,46 @@ TEST(Wiener, BadResponseFilesAreRefusedNamingTheProblem) {
   refused(replace("\n0 ", "\n0 nan "), "five finite numbers");
   EXPECT_THROW(s.add(x.head(7), x.head(7)), rtw::DataError);  // shorter than a segment
 }
+
+TEST(Wiener, ResponseErrorsNameTheLineAndWhatTheFormatExcludes) {
+  w::CrossSpectra s({8, 4}, 10);
+  const Eigen::VectorXd x = normal(100, 1);
+  s.add(x, x);
+  w::Response r = w::fit(s);
+  r.input = r.target = "a";
+  r.input_unit = r.target_unit = "m";
+  r.history = {"first", "second"};  // history may repeat
+  const std::string good = w::serialize(r);
+  EXPECT_EQ(w::parse_response(good, "r.txt").history, r.history);
+  auto error = [](const std::string& text) -> std::string {
+    try {
+      w::parse_response(text, "r.txt");
+      return "accepted";
+    } catch (const rtw::DataError& e) {
+      EXPECT_EQ(e.source(), "r.txt");
+      return e.what();
+    }
+  };
+  auto replace = [&](const std::string& from, const std::string& to) {
+    std::string t = good;
+    t.replace(t.find(from), from.size(), to);
+    return t;
+  };
+  // Magic (1), 18 keys and 2 history lines (2-21), the empty line (22): bin k on line 23 + k.
+  const std::size_t bin2 = good.find("\n2.5 ") + 1;
+  std::string coherence = good;
+  const std::size_t c = coherence.find(' ', coherence.find(' ', coherence.find(' ', bin2) + 1) + 1);
+  coherence.replace(c + 1, coherence.find(' ', c + 1) - c - 1, "-0.5");
+  EXPECT_EQ(error(coherence), "line 25: bin 2: coherence -0.5 is outside [0, 1]");
+  std::string gain = good;
+  gain.replace(bin2 + 4, gain.find(' ', bin2 + 4) - bin2 - 4, "1e308");
+  EXPECT_NE(error(gain).find("line 25: bin 2: the filter's gain (sum of |H|) exceeds 1.3"),
+            std::string::npos)
+      << error(gain);
+  EXPECT_EQ(error(replace("segment: 8", "segment: 2e9")),
+            "line 11: 'segment' must be even, from 8 to 67108864, and 0 <= 'overlap' < 'segment'");
+  EXPECT_EQ(error(replace("rate: 10", "rate: 10\nkind: wiener")),
+            "line 5: key 'kind' repeated (first on line 2)");
+  EXPECT_EQ(error(replace("rate: 10", "rate=10")), "line 4: expected 'key: value', got 'rate=10'");
+  EXPECT_EQ(error(replace("rate: 10", "rate: ten")), "line 4: 'rate' is not a number");
+}
