@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Inference speed of the default encoder-decoder: rtw (bench_nn, BM_Inference through rtw-cnn's
 # block runner, --both: encoder, decoder, physics and trust channels) against PyTorch CPU
-# (encoder + decoder on the whole signal, tools/dev/rtwm_torch.py bench), same weights, same run.
+# (encoder + decoder on the whole signal, python/rtwm_torch.py bench), same weights, same run.
 # Usage: bench/nn_vs_torch.sh [BUILD_DIR]
 set -euo pipefail
 build=${1:-build}
@@ -12,7 +12,7 @@ if ! /usr/bin/python3 -c 'import torch' 2>/dev/null; then
   echo "torch does not import (scripts/install-deps --torch): no PyTorch ratio" >&2
   exit 0
 fi
-"$src/tools/dev/rtwm_torch.py" random -o "$tmp/default.rtwm"
+"$src/python/rtwm_torch.py" random -o "$tmp/default.rtwm"
 n=262144
 printf '%-8s %14s %14s %8s %18s %18s %8s\n' threads rtw_wall/s torch_wall/s ratio rtw_cpu/s torch_cpu/s ratio
 for threads in 1 2; do
@@ -28,7 +28,7 @@ cpu = max(n / (b["cpu_time"] * {"ms": 1e-3, "us": 1e-6, "ns": 1e-9, "s": 1}[b["t
 print(wall, cpu)
 PY
 )
-  read -r torch_wall torch_cpu < <("$src/tools/dev/rtwm_torch.py" bench "$tmp/default.rtwm" --samples $n --threads $threads)
+  read -r torch_wall torch_cpu < <("$src/python/rtwm_torch.py" bench "$tmp/default.rtwm" --samples $n --threads $threads)
   # CPU rates are meaningful single-threaded only (Google Benchmark times the main thread).
   awk -v t=$threads -v rw="$rtw_wall" -v tw="$torch_wall" -v rc="$rtw_cpu" -v tc="$torch_cpu" 'BEGIN {
     if (t == 1) printf "%-8d %14.0f %14.0f %8.2f %18.0f %18.0f %8.2f\n", t, rw, tw, rw / tw, rc, tc, rc / tc

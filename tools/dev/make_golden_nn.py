@@ -11,7 +11,7 @@ import sys
 
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "python"))
 import rtwm_torch as R  # noqa: E402
 
 ENC, DEC = "5:5:1,4:3:3,1:5:2", "3:3:2,1:3:1"
@@ -29,10 +29,10 @@ def main():
                 b = rng.uniform(-0.5, 0.5, shape[0]).astype(np.float32)
                 layers.append((w, b, d))
             nets.append(layers)
-        header = R.default_header(ENC, DEC, act)
+        header = R.default_header()
         header.update({"input_mean": "0.25", "input_std": "2", "target_mean": "-0.001",
                        "target_std": "0.003"})
-        R.write_rtwm(os.path.join(out, f"nn_golden_{act}.rtwm"), header, nets[0], nets[1])
+        R.write_rtwm(os.path.join(out, f"nn_golden_{act}.rtwm"), header, nets[0], nets[1], act)
         n = 600
         t = np.arange(n)
         a = 0.25 + 2 * (np.sin(0.05 * t) + 0.5 * np.sin(0.31 * t + 1) + 0.3 * rng.normal(size=n))
