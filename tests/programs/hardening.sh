@@ -233,3 +233,47 @@ PY
   [ "$i4" -lt $((i1 * 115 / 100 + 5000)) ] || die "rtw-integrate grows with the input: $i1 KB -> $i4 KB"
   [ "$((i4 * 100 / f4))" -le 250 ] || die "rtw-integrate $i4 KB is more than 2.5 x rtw-filter's $f4 KB"
 fi
+
+# --- formats ---
+# The response (rtw-wiener(5)) and model (rtwm(5)) readers refuse what their pages exclude,
+# naming the file and the line, and a filter that would overflow is blamed on its file, not on
+# the input stream.
+PYTHONPATH="$RTW_SOURCE/python" /usr/bin/python3 - <<'PY' || die "python3 failed"
+import math, struct
+import numpy as np
+import rtwm_torch
+with open('wx.rtw', 'wb') as f:
+    f.write(b'RTW1\nchannels: 1\nformat: f64\ndomain: time\nrate: 100\nnames: x\nunits: m/s^2\n\n')
+    f.write(struct.pack('<400d', *(math.sin(0.3 * i) for i in range(400))))
+def response(path, segment='8', bin1='12.5 0.5 0.25 0.5 1'):
+    head = ['kind: wiener', 'domain: time', 'rate: 100', 'input: x', 'input_unit: m/s^2',
+            'target: y', 'target_unit: m', 'window: hann', 'detrend: constant',
+            'segment: ' + segment, 'overlap: 4', 'segments: 3', 'shrink: none',
+            'min_coherence: 0', 'coherence_bound: 0', 'target_rms: 1', 'bins: 5',
+            'columns: frequency re im coherence syy']
+    bins = ['0 0 0 0 1', bin1, '25 0.5 0 0.5 1', '37.5 0.5 0 0.5 1', '50 0.5 0 0.5 1']
+    with open(path, 'w') as f:  # magic, 18 header lines, the empty line: bin 1 on line 22
+        f.write('RTWH1\n' + ''.join(l + '\n' for l in head) + '\n' + ''.join(b + '\n' for b in bins))
+response('w_good.txt')
+response('w_coherence.txt', bin1='12.5 0.5 0.25 -0.5 1')
+response('w_segment.txt', segment='2e9')
+response('w_huge.txt', bin1='12.5 1e308 0 0.5 1')
+# A version-2 model whose encoder's linear path has taps near FLT_MAX (finite, each one).
+layers = [(np.full((1, 1, 1), 0.5, np.float32), np.zeros(1, np.float32), 1)]
+header = dict(rtwm_torch.default_header(100), input='x', input_unit='m/s^2', input_std='1')
+enc = rtwm_torch.Net(layers, (np.full(4, 3e38, np.float32), 0.0, 2))
+rtwm_torch.write_rtwm('w_taps.rtwm', header, enc, rtwm_torch.Net(layers), 'tanh')
+enc = rtwm_torch.Net(layers, (np.full(4, 0.25, np.float32), 0.0, 2))
+rtwm_torch.write_rtwm('w_model.rtwm', header, enc, rtwm_torch.Net(layers), 'tanh')
+PY
+check rtw-wiener apply --response w_good.txt -i wx.rtw -o w_out.rtw
+fails 1 'w_coherence.txt: line 22: bin 1: coherence -0.5 is outside \[0, 1\]' \
+  rtw-wiener apply --response w_coherence.txt -i wx.rtw -o w_out.rtw
+# A segment past the cap: the message names the cap (the other conditions all hold).
+fails 1 "w_segment.txt: line 11: 'segment' must be even, from 8 to 67108864" \
+  rtw-wiener apply --response w_segment.txt -i wx.rtw -o w_out.rtw
+fails 1 'w_huge.txt: line 22: bin 1: the filter.s gain' \
+  rtw-wiener apply --response w_huge.txt -i wx.rtw -o w_out.rtw
+check rtw-cnn --model w_model.rtwm --encode --channel x -i wx.rtw -o w_out.rtw
+fails 1 "w_taps.rtwm: the encoder's linear path has a gain" \
+  rtw-cnn --model w_taps.rtwm --encode --channel x -i wx.rtw -o w_out.rtw
