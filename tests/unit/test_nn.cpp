@@ -422,13 +422,15 @@ TEST(ModelFile, HeaderLinesAreNamedAndKnownKeysAppearOnce) {
   ASSERT_EQ(back.info.size(), 3u);
   EXPECT_EQ(back.info[2], (std::pair<std::string, std::string>{"note", "b"}));
   EXPECT_EQ(serialize_model(back), good);
-  // rate is line 3 (after the magic and format): a second one names both.
-  std::string twice = good;
-  twice.insert(twice.find("activation: "), "rate: 2667\n");
-  expect_model_error(twice, "damaged model header: line 4: key 'rate' repeated (first on line 3)");
-  std::string colon = good;
-  colon.replace(colon.find("activation: tanh"), 16, "activation=tanh");
-  expect_model_error(colon, "line 4: expected 'key: value', got 'activation=tanh'");
+  // Line 4 (after the magic, format and rate) becomes `to`.
+  auto line_4 = [&](const std::string& to) {
+    const std::size_t at = good.find("activation: ");
+    return good.substr(0, at) + to + good.substr(good.find('\n', at));
+  };
+  expect_model_error(line_4("rate: 2667"),
+                     "damaged model header: line 4: key 'rate' repeated (first on line 3)");
+  expect_model_error(line_4("activation=tanh"),
+                     "line 4: expected 'key: value', got 'activation=tanh'");
 }
 
 TEST(ModelFile, ALinearPathThatWouldOverflowIsBlamedOnTheModel) {

@@ -261,15 +261,37 @@ TEST(Wiener, BadResponseFilesAreRefusedNamingTheProblem) {
 }
 
 TEST(Wiener, ResponseErrorsNameTheLineAndWhatTheFormatExcludes) {
-  w::CrossSpectra s({8, 4}, 10);
-  const Eigen::VectorXd x = normal(100, 1);
-  s.add(x, x);
-  w::Response r = w::fit(s);
-  r.input = r.target = "a";
-  r.input_unit = r.target_unit = "m";
-  r.history = {"first", "second"};  // history may repeat
-  const std::string good = w::serialize(r);
-  EXPECT_EQ(w::parse_response(good, "r.txt").history, r.history);
+  // Magic (1), 18 keys and 2 history lines (2-21), the empty line (22): bin k on line 23 + k.
+  const std::string good = R"(RTWH1
+kind: wiener
+domain: time
+rate: 10
+input: a
+input_unit: m
+target: a
+target_unit: m
+window: hann
+detrend: constant
+segment: 8
+overlap: 4
+segments: 3
+shrink: none
+min_coherence: 0
+coherence_bound: 0
+target_rms: 1
+bins: 5
+columns: frequency re im coherence syy
+history: first
+history: second
+
+0 0 0 0 1
+1.25 0.5 0.25 0.5 1
+2.5 0.5 0 0.5 1
+3.75 0.5 0 0.5 1
+5 0.5 0 0.5 1
+)";
+  EXPECT_EQ(w::parse_response(good, "r.txt").history,
+            (std::vector<std::string>{"first", "second"}));  // history may repeat
   auto error = [](const std::string& text) -> std::string {
     try {
       w::parse_response(text, "r.txt");
@@ -284,17 +306,12 @@ TEST(Wiener, ResponseErrorsNameTheLineAndWhatTheFormatExcludes) {
     t.replace(t.find(from), from.size(), to);
     return t;
   };
-  // Magic (1), 18 keys and 2 history lines (2-21), the empty line (22): bin k on line 23 + k.
-  const std::size_t bin2 = good.find("\n2.5 ") + 1;
-  std::string coherence = good;
-  const std::size_t c = coherence.find(' ', coherence.find(' ', coherence.find(' ', bin2) + 1) + 1);
-  coherence.replace(c + 1, coherence.find(' ', c + 1) - c - 1, "-0.5");
-  EXPECT_EQ(error(coherence), "line 25: bin 2: coherence -0.5 is outside [0, 1]");
-  std::string gain = good;
-  gain.replace(bin2 + 4, gain.find(' ', bin2 + 4) - bin2 - 4, "1e308");
-  EXPECT_NE(error(gain).find("line 25: bin 2: the filter's gain (sum of |H|) exceeds 1.3"),
+  EXPECT_EQ(error(replace("2.5 0.5 0 0.5 1", "2.5 0.5 0 -0.5 1")),
+            "line 25: bin 2: coherence -0.5 is outside [0, 1]");
+  const std::string gain = error(replace("2.5 0.5 0 0.5 1", "2.5 1e308 0 0.5 1"));
+  EXPECT_NE(gain.find("line 25: bin 2: the filter's gain (sum of |H|) exceeds 1.3"),
             std::string::npos)
-      << error(gain);
+      << gain;
   EXPECT_EQ(error(replace("segment: 8", "segment: 2e9")),
             "line 11: 'segment' must be even, from 8 to 67108864, and 0 <= 'overlap' < 'segment'");
   EXPECT_EQ(error(replace("rate: 10", "rate: 10\nkind: wiener")),
