@@ -259,3 +259,63 @@ TEST(Wiener, BadResponseFilesAreRefusedNamingTheProblem) {
   refused(replace("\n0 ", "\n0 nan "), "five finite numbers");
   EXPECT_THROW(s.add(x.head(7), x.head(7)), rtw::DataError);  // shorter than a segment
 }
+
+TEST(Wiener, ResponseErrorsNameTheLineAndWhatTheFormatExcludes) {
+  // Magic (1), 18 keys and 2 history lines (2-21), the empty line (22): bin k on line 23 + k.
+  const std::string good = R"(RTWH1
+kind: wiener
+domain: time
+rate: 10
+input: a
+input_unit: m
+target: a
+target_unit: m
+window: hann
+detrend: constant
+segment: 8
+overlap: 4
+segments: 3
+shrink: none
+min_coherence: 0
+coherence_bound: 0
+target_rms: 1
+bins: 5
+columns: frequency re im coherence syy
+history: first
+history: second
+
+0 0 0 0 1
+1.25 0.5 0.25 0.5 1
+2.5 0.5 0 0.5 1
+3.75 0.5 0 0.5 1
+5 0.5 0 0.5 1
+)";
+  EXPECT_EQ(w::parse_response(good, "r.txt").history,
+            (std::vector<std::string>{"first", "second"}));  // history may repeat
+  auto error = [](const std::string& text) -> std::string {
+    try {
+      w::parse_response(text, "r.txt");
+      return "accepted";
+    } catch (const rtw::DataError& e) {
+      EXPECT_EQ(e.source(), "r.txt");
+      return e.what();
+    }
+  };
+  auto replace = [&](const std::string& from, const std::string& to) {
+    std::string t = good;
+    t.replace(t.find(from), from.size(), to);
+    return t;
+  };
+  EXPECT_EQ(error(replace("2.5 0.5 0 0.5 1", "2.5 0.5 0 -0.5 1")),
+            "line 25: bin 2: coherence -0.5 is outside [0, 1]");
+  const std::string gain = error(replace("2.5 0.5 0 0.5 1", "2.5 1e308 0 0.5 1"));
+  EXPECT_NE(gain.find("line 25: bin 2: the filter's gain (sum of |H|) exceeds 1.3"),
+            std::string::npos)
+      << gain;
+  EXPECT_EQ(error(replace("segment: 8", "segment: 2e9")),
+            "line 11: 'segment' must be even, from 8 to 67108864, and 0 <= 'overlap' < 'segment'");
+  EXPECT_EQ(error(replace("rate: 10", "rate: 10\nkind: wiener")),
+            "line 5: key 'kind' repeated (first on line 2)");
+  EXPECT_EQ(error(replace("rate: 10", "rate=10")), "line 4: expected 'key: value', got 'rate=10'");
+  EXPECT_EQ(error(replace("rate: 10", "rate: ten")), "line 4: 'rate' is not a number");
+}
