@@ -4,6 +4,7 @@
 #include <cmath>
 #include <complex>
 #include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <map>
 #include <numbers>
@@ -71,41 +72,28 @@ Eigen::VectorXd band_levels(const Eigen::Ref<const Eigen::VectorXd>& stretch, do
   return out;
 }
 
-RoughnessSpectrum roughness_spectrum(const TrackProfile& p, const RoughnessOptions& o) {
-  if (!(o.section > 0)) throw UsageError("--section must be positive");
-  RoughnessSpectrum s;
-  s.bands = roughness_bands();
-  const auto nb = static_cast<Eigen::Index>(s.bands.size());
-  const double per_d = std::round(o.section / p.spacing);
-  // A section needs samples for a spectrum (band_levels: 8 at least); a shorter one would make
-  // the loop below count sections of no samples without end.
-  if (!(per_d >= 8))
-    throw UsageError("--section " + format_number(o.section) +
-                     " m is shorter than 8 samples of the profile (" + format_number(p.spacing) +
-                     " m apart)");
-  const auto per = static_cast<Eigen::Index>(std::min(per_d, 9e18));
-  const double eps = 1e-6 * p.spacing;
-  Eigen::VectorXd power_sum = Eigen::VectorXd::Zero(nb), count = Eigen::VectorXd::Zero(nb);
-  for (double k = std::ceil((p.start - eps) / o.section);; k += 1) {
-    const double a = k * o.section;
-    const auto i0 = static_cast<Eigen::Index>(std::lround((a - p.start) / p.spacing));
-    if (i0 + per > p.z.size()) break;
-    Section sec{a, a + o.section, band_levels(p.z.segment(i0, per), p.spacing, p.sample_distance)};
-    for (Eigen::Index b = 0; b < nb; ++b)
-      if (std::isfinite(sec.level[b]))
-        power_sum[b] += std::pow(10.0, sec.level[b] / 10), ++count[b];
-    s.sections.push_back(std::move(sec));
-  }
-  if (s.sections.empty())
-    throw DataError("the profile (" + format_number(p.start) + " to " + format_number(p.end()) +
-                    " m) covers no whole section of " + format_number(o.section) + " m");
-  s.all = Eigen::VectorXd::Constant(nb, std::nan(""));
-  for (Eigen::Index b = 0; b < nb; ++b)
-    if (count[b] > 0) s.all[b] = 10 * std::log10(power_sum[b] / count[b]);
-  return s;
+void RoughnessOptions::validate() const {
+  if (!(section > 0)) throw UsageError("--section must be positive");
 }
 
 namespace {
+
+// The samples of a section on a grid `spacing` apart. A section needs samples for a spectrum
+// (band_levels: 8 at least); a shorter one would make the loop of add_sections count sections
+// of no samples without end.
+Eigen::Index section_samples(const RoughnessOptions& o, double spacing) {
+  const double per = std::round(o.section / spacing);
+  if (!(per >= 8))
+    throw UsageError("--section " + format_number(o.section) +
+                     " m is shorter than 8 samples of the profile (" + format_number(spacing) +
+                     " m apart)");
+  return static_cast<Eigen::Index>(std::min(per, 9e18));
+}
+
+DataError no_section(double first, double last, const RoughnessOptions& o) {
+  return DataError("the profile (" + format_number(first) + " to " + format_number(last) +
+                   " m) covers no whole section of " + format_number(o.section) + " m");
+}
 
 // The sections of a profile stretch z (grid start + i spacing) that lie entirely within
 // [lo, hi] (m) and are not in `done`: band levels at every band the stretch resolves (the
@@ -114,8 +102,7 @@ namespace {
 void add_sections(const Eigen::VectorXd& z, double start, Eigen::Index base, double spacing,
                   double lo, double hi, const RoughnessOptions& o,
                   std::map<long long, Section>& done) {
-  const double per_d = std::round(o.section / spacing);
-  const auto per = static_cast<Eigen::Index>(std::min(per_d, 9e18));
+  const Eigen::Index per = section_samples(o, spacing);
   const double eps = 1e-6 * spacing;
   for (double k = std::ceil((std::max(start, lo) - eps) / o.section);; k += 1) {
     const double a = k * o.section;
@@ -128,8 +115,8 @@ void add_sections(const Eigen::VectorXd& z, double start, Eigen::Index base, dou
   }
 }
 
-// The spectrum of the sections found, as roughness_spectrum makes it: bands shorter than twice
-// the sample distance not resolved, the energy mean over the sections in order of position.
+// The spectrum of the sections found: bands shorter than twice the sample distance not
+// resolved, the energy mean over the sections in order of position.
 RoughnessSpectrum assemble(std::map<long long, Section>& done, double sample_distance) {
   RoughnessSpectrum s;
   s.bands = roughness_bands();
@@ -200,20 +187,28 @@ RoughnessSpectrum roughness_of_journey(StreamReader& reader, int c, double spaci
   process(true);
   if (done.empty()) {
     const double k0 = std::ceil(lowest / spacing - 1e-9), k1 = std::floor(highest / spacing + 1e-9);
-    throw DataError("the profile (" + format_number(k0 * spacing) + " to " +
-                    format_number(k1 * spacing) + " m) covers no whole section of " +
-                    format_number(o.section) + " m");
+    throw no_section(k0 * spacing, k1 * spacing, o);
   }
   return assemble(done, std::max(largest_step, spacing));
 }
 
 }  // namespace
 
+RoughnessSpectrum roughness_spectrum(const TrackProfile& p, const RoughnessOptions& o) {
+  o.validate();
+  section_samples(o, p.spacing);  // (its error before any other)
+  std::map<long long, Section> done;
+  // The whole profile as one stretch whose ends are the journey's.
+  add_sections(p.z, p.start, 0, p.spacing, -std::numeric_limits<double>::infinity(),
+               std::numeric_limits<double>::infinity(), o, done);
+  if (done.empty()) throw no_section(p.start, p.end(), o);
+  return assemble(done, p.sample_distance);
+}
+
 RoughnessSpectrum roughness_stream(StreamReader& reader, const std::string& channel,
                                    const TrackOptions& track, const RoughnessOptions& o) {
-  if (!(o.section > 0)) throw UsageError("--section must be positive");
-  if (!(track.spacing > 0) || !(track.min_speed > 0) || !(track.drift_wavelength > 0))
-    throw UsageError("--spacing, --min-speed and --drift-wavelength must be positive");
+  o.validate();
+  track.validate();
   const Header& h = reader.header();
   const int c = h.channel_index(channel);
   const std::string unit = h.units()[static_cast<std::size_t>(c)];
@@ -224,17 +219,9 @@ RoughnessSpectrum roughness_stream(StreamReader& reader, const std::string& chan
     return roughness_spectrum(track_profile(s, channel, track), o);
   }
   const double spacing = space ? 1.0 / h.rate() : track.spacing;
-  const double per_d = std::round(o.section / spacing);
-  if (!(per_d >= 8))
-    throw UsageError("--section " + format_number(o.section) +
-                     " m is shorter than 8 samples of the profile (" + format_number(spacing) +
-                     " m apart)");
+  const Eigen::Index per = section_samples(o, spacing);
   std::map<long long, Section> done;
   Frames block;
-  auto no_section = [&](double first, double last) {
-    return DataError("the profile (" + format_number(first) + " to " + format_number(last) +
-                     " m) covers no whole section of " + format_number(o.section) + " m");
-  };
   if (space) {  // the grid as it comes: each section once its last sample has arrived
     Eigen::VectorXd held(0);
     Eigen::Index base = 0, n = 0;
@@ -249,16 +236,27 @@ RoughnessSpectrum roughness_stream(StreamReader& reader, const std::string& chan
                    start + static_cast<double>(base) * spacing - o.section,
                    std::numeric_limits<double>::infinity(), o, done);
       // Keep from the first sample a later section may need: one section back from the end.
-      const Eigen::Index keep =
-          std::min<Eigen::Index>(held.size(), static_cast<Eigen::Index>(per_d) + 1);
+      const Eigen::Index keep = std::min<Eigen::Index>(held.size(), per + 1);
       base += held.size() - keep;
       held = Eigen::VectorXd(held.tail(keep));
     }
-    if (done.empty()) throw no_section(start, start + static_cast<double>(n - 1) * spacing);
+    if (done.empty()) throw no_section(start, start + static_cast<double>(n - 1) * spacing, o);
     return assemble(done, spacing);
   }
   return roughness_of_journey(reader, c, spacing, track, o, done);
 }
+
+namespace {
+
+// A section's start k x section as the value meant: 15 significant digits drop the rounding of
+// the product (9 x 0.016 = 0.14400000000000002 reads 0.144), then the shortest form of that.
+std::string section_name(double start) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.15g", start + 0.0);  // (+ 0.0: no -0)
+  return format_number(std::strtod(buf, nullptr) + 0.0);
+}
+
+}  // namespace
 
 std::string roughness_csv(const RoughnessSpectrum& s) {
   auto fixed = [](double v, int decimals) {
@@ -268,7 +266,7 @@ std::string roughness_csv(const RoughnessSpectrum& s) {
     return std::string(buf);
   };
   std::vector<std::string> head = {"wavelength", "limit"};
-  for (const auto& sec : s.sections) head.push_back("s" + format_number(sec.start + 0.0));
+  for (const auto& sec : s.sections) head.push_back("s" + section_name(sec.start));
   head.push_back("all");
   head.push_back("exceed");
   std::string out = csv_line(head);

@@ -9,6 +9,13 @@
 
 namespace rtw::condition {
 
+void TrackOptions::validate() const {
+  // (rtw-roughness(1) has no --drift-wavelength: its default never fails.)
+  if (!(spacing > 0) || !(min_speed > 0))
+    throw UsageError("--spacing and --min-speed must be positive");
+  if (!(drift_wavelength > 0)) throw UsageError("--drift-wavelength must be positive");
+}
+
 double align_shift(const Header& h) {
   if (auto shift = h.get("align_shift")) {
     auto v = parse_number(*shift);
@@ -121,8 +128,7 @@ double largest_step(const Eigen::VectorXd& x) {
 }  // namespace
 
 TrackProfile track_profile(const Signal& s, const std::string& channel, const TrackOptions& o) {
-  if (!(o.spacing > 0) || !(o.min_speed > 0) || !(o.drift_wavelength > 0))
-    throw UsageError("--spacing, --min-speed and --drift-wavelength must be positive");
+  o.validate();
   const int c = s.header.channel_index(channel);
   const std::string unit = s.header.units()[c];
   TrackProfile t;

@@ -10,6 +10,10 @@
 
 #include "rtw/condition/track.hpp"
 
+namespace rtw::cli {
+class Parser;
+}
+
 namespace rtw::condition {
 
 // The third-octave bands of the ISO 3095 limit: centre wavelengths 10^(-(4 + b)/10) m (the
@@ -30,6 +34,8 @@ Eigen::VectorXd band_levels(const Eigen::Ref<const Eigen::VectorXd>& z, double s
 
 struct RoughnessOptions {
   double section = 20;  // m; sections [k section, (k + 1) section) on the track
+  // UsageError unless the section is positive.
+  void validate() const;
 };
 
 struct Section {
@@ -42,7 +48,9 @@ struct RoughnessSpectrum {
   Eigen::VectorXd all;            // the energy mean of the sections' band powers, dB
 };
 
-// Throws DataError when the profile covers no whole section.
+// The sections of a profile held whole: the one route of roughness_stream (the same sections
+// and levels) over a profile already in memory. Throws DataError when the profile covers no
+// whole section.
 RoughnessSpectrum roughness_spectrum(const TrackProfile& profile, const RoughnessOptions& o);
 
 // roughness_spectrum(track_profile(stream, channel, track), o) of the stream `reader` reads, in
@@ -59,7 +67,23 @@ RoughnessSpectrum roughness_stream(StreamReader& reader, const std::string& chan
 
 // CSV, one row per band: wavelength (m), limit (dB), then one column per section named
 // s<START> (its start in m on the track), `all`, and `exceed` (dB by which the worst section
-// exceeds the limit, negative: below it). "nan" where a band is not resolved.
+// exceeds the limit, negative: below it). "nan" where a band is not resolved. START is the
+// shortest form of the section's start at 15 significant digits (k section rounds: 9 x 0.016 m
+// is 0.14400000000000002, written s0.144).
 std::string roughness_csv(const RoughnessSpectrum& s);
+
+// Everything rtw-roughness(1) is told: the stream `input` (- standard input), the profile
+// channel (empty: profile_left, profile, or the first other channel in m), the grid and the
+// sections; the CSV goes to `output`.
+struct RoughnessRun {
+  std::string input = "-", output = "-", channel;
+  TrackOptions track{.spacing = 0.001};  // EN 15610's 1 mm
+  RoughnessOptions rough;
+  void register_on(cli::Parser& p);
+  void validate() const;
+};
+// What rtw-roughness(1) does: the stream read block by block (roughness_stream), the CSV
+// written. Errors name their file.
+void run_roughness(const RoughnessRun& run);
 
 }  // namespace rtw::condition

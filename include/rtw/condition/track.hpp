@@ -18,6 +18,8 @@ struct TrackOptions {
   // Wavelength (m) above which the double integration of an ABA channel is high-passed (the
   // drift suppression of rtw-integrate(1), applied in the space domain).
   double drift_wavelength = 5;
+  // UsageError unless the grid, the minimum speed and the drift wavelength are positive.
+  void validate() const;
 };
 
 // A profile (m, upward positive) on the uniform grid start + i * spacing, increasing.
