@@ -1,10 +1,9 @@
 #!/usr/bin/env bash
-# rtw-defects on a long recording (issue 16): its real-time factor (the recording's duration over
+# rtw-defects on a long recording: its real-time factor (the recording's duration over
 # the wall time, and over the CPU time, user + system) and its peak resident memory (GNU time's
 # %M), both rails searched. INPUT: a time-domain journey with aba_left and aba_right (and
 # position, speed); default: SECONDS (1200) of tools/dev/long_recording.py at 2 667 Hz, the rate
-# of the pipeline's rtw-defects (after rtw-resample --rate 2667). WHOLE=1 times --whole too (the
-# whole-journey route: its memory grows with the recording).
+# of the pipeline's rtw-defects (after rtw-resample --rate 2667).
 # Usage: bench/defects.sh [BUILD_DIR] [SECONDS | INPUT]   (temporary files in $TMPDIR)
 set -euo pipefail
 src=$(cd "$(dirname "$0")/.." && pwd)
@@ -33,9 +32,4 @@ run() {
       d / (w > 0 ? w : 0.01), d / (c > 0 ? c : 0.01), k / 1024 }'
 }
 run rtw-defects rtw-defects "$input"
-if [ "${WHOLE:-0}" = 1 ]; then
-  run 'rtw-defects --whole' rtw-defects --whole "$input"
-  cmp -s "$tmp/rtw-defects.csv" "$tmp/rtw-defects --whole.csv" && echo "the same defects" ||
-    echo "the defects differ"
-fi
 echo "load after: $(cut -d' ' -f1-3 /proc/loadavg)"

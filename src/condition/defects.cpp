@@ -1,14 +1,19 @@
+// rtw-defects(1)'s decisions, written once: the template bank, the judgement of a candidate,
+// the placement of the isolated defects, the corrugation patch, the final assembly and the
+// fusion of journeys; its options and their checks; the CSV. The journey's numbers the
+// decisions are made on come from defects_stream.cpp.
 #include "rtw/condition/defects.hpp"
 
 #include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
-#include <complex>
 #include <cstdio>
+#include <cstdlib>
+#include <functional>
 #include <numbers>
-#include <unsupported/Eigen/FFT>
 
 #include "defects_detail.hpp"
+#include "rtw/cli/cli.hpp"
 #include "rtw/convert/csv.hpp"
 #include "rtw/dsp/filter.hpp"
 #include "rtw/error.hpp"
@@ -145,6 +150,32 @@ Eigen::Index corrugation_window(double spacing, const DetectOptions& o) {
   return std::max<Eigen::Index>(2, std::lround(o.corrugation_window / spacing));
 }
 
+void require_settles(const std::function<dsp::Sos(double)>& design, double spacing,
+                     const std::string& grid, const std::string& filter) {
+  // The filters' settling grows as wavelength / spacing: past dsp::kMaxFilterSpan samples a
+  // ZeroPhaseFilter refuses the cut-off, an option the user never gave.
+  auto settles = [&](double s) {
+    try {
+      return dsp::settle_length(design(s)) <= dsp::kMaxFilterSpan;
+    } catch (const DataError&) {  // (a grid so fine that the poles round onto the unit circle)
+      return false;
+    }
+  };
+  if (settles(spacing)) return;
+  // The finest grid that settles, by bisection in log spacing, rounded up to two digits.
+  double lo = spacing, hi = spacing;
+  while (!settles(hi) && hi < 1e300) hi *= 16;
+  for (int k = 0; k < 80 && hi > lo * (1 + 1e-6); ++k) {
+    const double mid = std::sqrt(lo * hi);
+    (settles(mid) ? hi : lo) = mid;
+  }
+  const double unit = std::pow(10.0, std::floor(std::log10(hi)) - 1);
+  char least[32];
+  std::snprintf(least, sizeof least, "%.2g", std::ceil(hi / unit) * unit);
+  throw UsageError(grid + " " + format_number(spacing) + " m is too fine for " + filter +
+                   ": at least " + format_number(std::strtod(least, nullptr)) + " m");
+}
+
 Eigen::Index longest_half(const std::vector<Template>& bank) {
   Eigen::Index common = 0;
   for (const auto& m : bank) common = std::max(common, m.half);
@@ -264,133 +295,33 @@ std::vector<Detection> assemble(std::vector<Detection> out, const std::vector<De
 
 }  // namespace detail
 
-namespace {
+using detail::median;
 
-using namespace detail;
-
-// c[i] = sum_j t[j] z[i + j - half] for the interior (NaN where the window leaves the signal),
-// by FFT: the templates are up to 1100 samples long.
-class Correlator {
- public:
-  explicit Correlator(const Eigen::VectorXd& z) : n_(z.size()) {
-    nfft_ = 1;
-    while (nfft_ < static_cast<std::size_t>(n_) + 4096) nfft_ <<= 1;
-    std::vector<double> x(nfft_, 0.0);
-    for (Eigen::Index i = 0; i < n_; ++i) x[static_cast<std::size_t>(i)] = z[i];
-    fft_.fwd(zf_, x);
-  }
-  Eigen::VectorXd operator()(const Template& m) {
-    std::vector<double> k(nfft_, 0.0), out;
-    // The template reversed (it is symmetric) at 0..2 half: a convolution delayed by `half`.
-    for (Eigen::Index j = 0; j < m.t.size(); ++j) k[static_cast<std::size_t>(j)] = m.t[j];
-    std::vector<std::complex<double>> kf;
-    fft_.fwd(kf, k);
-    for (std::size_t i = 0; i < kf.size(); ++i) kf[i] *= zf_[i];
-    fft_.inv(out, kf);
-    Eigen::VectorXd c = Eigen::VectorXd::Constant(n_, std::nan(""));
-    for (Eigen::Index i = m.half; i + m.half < n_; ++i)
-      c[i] = out[static_cast<std::size_t>(i + m.half)];
-    return c;
-  }
-
- private:
-  Eigen::Index n_;
-  std::size_t nfft_;
-  Eigen::FFT<double> fft_;
-  std::vector<std::complex<double>> zf_;
-};
-
-// 1.4826 MAD of the finite values: the standard deviation of Gaussian noise, blind to the few
-// samples a defect occupies.
-double robust_sigma(const Eigen::VectorXd& v) {
-  std::vector<double> x;
-  for (double e : v)
-    if (std::isfinite(e)) x.push_back(e);
-  const double m = median(x);
-  for (double& e : x) e = std::abs(e - m);
-  return 1.4826 * median(x);
-}
-
-std::vector<Detection> isolated(const TrackProfile& p, int rail, const DetectOptions& o) {
-  const std::vector<Template> bank = template_bank(p.spacing, p.z.size(), o);
-  if (bank.empty()) return {};
-  Correlator corr(p.z);
-  const Eigen::Index n = p.z.size();
-  std::vector<Eigen::VectorXd> depth, snr;
-  for (const auto& m : bank) {
-    Eigen::VectorXd d = -corr(m) / m.norm2;
-    const double sigma = std::max(robust_sigma(d), 1e-15);
-    snr.push_back(d / sigma);
-    depth.push_back(std::move(d));
-  }
-  // The best template at every point, among those deep enough.
-  Eigen::VectorXd score = Eigen::VectorXd::Zero(n);
-  for (std::size_t k = 0; k < bank.size(); ++k)
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const double s = std::abs(snr[k][i]);
-      if (std::isfinite(s) && std::abs(depth[k][i]) >= o.min_depth && s > score[i]) score[i] = s;
-    }
-  ResponseView v{n, 0, n, {}, {}, score.data(), p.z.data(), 0, n, p.start, p.spacing};
-  for (std::size_t k = 0; k < bank.size(); ++k)
-    v.depth.push_back(depth[k].data()), v.snr.push_back(snr[k].data());
-  // Candidates: local maxima of the score above the threshold (within 2 cm).
-  std::vector<Candidate> cand;
-  for (Eigen::Index i = 0; i < n; ++i)
-    if (is_candidate(v, i, o)) cand.push_back(judge(bank, v, i, rail, o));
-  return place(std::move(cand));
-}
-
-std::vector<Detection> corrugation(const TrackProfile& p, int rail, const DetectOptions& o) {
-  const auto sos = corrugation_bandpass(p.spacing, o);
-  if (sos.rows() == 0) return {};
-  const Eigen::Index n = p.z.size();
-  const Eigen::Index w = corrugation_window(p.spacing, o);
-  if (n <= 2 * w || n <= dsp::effective_padlen(sos, {})) return {};
-  const Eigen::VectorXd b = dsp::filtfilt(sos, p.z);
-  // Moving RMS over the window centred on each point.
-  Eigen::VectorXd cum(n + 1);
-  cum[0] = 0;
-  for (Eigen::Index i = 0; i < n; ++i) cum[i + 1] = cum[i] + b[i] * b[i];
-  Eigen::VectorXd rms = Eigen::VectorXd::Zero(n);
-  std::vector<double> inner;
-  for (Eigen::Index i = w / 2; i + w / 2 < n; ++i) {
-    rms[i] =
-        std::sqrt((cum[i + w / 2 + 1] - cum[i - w / 2]) / static_cast<double>(2 * (w / 2) + 1));
-    inner.push_back(rms[i]);
-  }
-  const double base = median(inner),
-               level = std::max(o.corrugation_ratio * base, o.corrugation_min_rms);
-  std::vector<Detection> out;
-  const Eigen::Index min_run = std::lround(o.corrugation_min_length / p.spacing);
-  for (Eigen::Index i = 0; i < n;) {
-    if (!(rms[i] > level)) {
-      ++i;
-      continue;
-    }
-    Eigen::Index j = i;
-    while (j < n && rms[j] > level) ++j;
-    if (j - i >= min_run) {
-      int crossings = 0;
-      for (Eigen::Index k = i + 1; k < j; ++k) crossings += (b[k - 1] < 0) != (b[k] < 0);
-      out.push_back(corrugation_patch(rail, p.x(i), p.x(j - 1),
-                                      std::vector<double>(rms.data() + i, rms.data() + j),
-                                      crossings, base, o));
-    }
-    i = j;
-  }
-  return out;
-}
-
-}  // namespace
-
-std::vector<Detection> detect(const TrackProfile& input, int rail, const DetectOptions& o) {
-  if (!(o.threshold > 0) || !(o.min_depth >= 0) || o.lengths.empty())
+void DetectOptions::validate() const {
+  if (!(threshold > 0) || !(min_depth >= 0) || lengths.empty())
     throw UsageError("--threshold must be positive and --min-depth not negative");
-  TrackProfile profile = input;
-  const auto hp = search_highpass(input.spacing, o);
-  if (hp.rows() > 0 && input.z.size() > dsp::effective_padlen(hp, {}))
-    profile.z = dsp::filtfilt(hp, input.z);
-  return assemble(corrugation(profile, rail, o), isolated(profile, rail, o), o);
+}
+
+void DefectsOptions::validate() const {
+  if (!(tolerance > 0)) throw UsageError("--tolerance must be positive");
+  detect.validate();
+  track.validate();
+}
+
+void DefectsOptions::register_on(cli::Parser& p) {
+  p.option("channel", &channels, "NAME[:RAIL]",
+           "search this channel (ABA m/s^2 or profile m; repeatable; without it aba_left and "
+           "aba_right)");
+  p.option("threshold", &detect.threshold, "S",
+           "detection threshold in robust standard deviations");
+  p.option("min-depth", &detect.min_depth, "M", "smallest depth reported, m");
+  p.option("tolerance", &tolerance, "M", "fusion distance of repeated journeys, m");
+  p.option("spacing", &track.spacing, "M", "space grid of a time-domain journey, m");
+  p.option("min-speed", &track.min_speed, "V", "leave out frames slower than V m/s");
+  p.option("drift-wavelength", &track.drift_wavelength, "M",
+           "high-pass of the ABA's double integration, m");
+  p.option("position", &track.position, "NAME", "position channel");
+  p.option("speed", &track.speed, "NAME", "speed channel (without it, from the position)");
 }
 
 std::vector<Detection> fuse(const std::vector<JourneyDefects>& journeys, double tolerance) {
@@ -472,37 +403,6 @@ std::vector<std::pair<std::string, int>> defect_channels(const Header& h,
   return out;
 }
 
-JourneyDefects find_defects(const Signal& journey, const DefectsOptions& o) {
-  JourneyDefects j;
-  for (const auto& [name, rail] : defect_channels(journey.header, o.channels)) {
-    const TrackProfile p = track_profile(journey, name, o.track);
-    auto found = detect(p, rail, o.detect);
-    j.defects.insert(j.defects.end(), found.begin(), found.end());
-    j.lo[rail] = p.start, j.hi[rail] = p.end();
-  }
-  return j;
-}
-
-Signal with_marks(const Signal& journey, const std::vector<Detection>& defects,
-                  const DefectsOptions& o) {
-  const Eigen::VectorXd x = track_position(journey, o.track.position);
-  Signal s{journey.header, {}};
-  std::vector<int> done;
-  std::vector<Eigen::VectorXd> marks;
-  for (const auto& [name, rail] : defect_channels(journey.header, o.channels)) {
-    if (std::find(done.begin(), done.end(), rail) != done.end()) continue;
-    done.push_back(rail);
-    marks.push_back(defect_marks(x, defects, rail));
-    s.header.add_channel(rail == 0 ? "defect_left" : "defect_right", "m");
-  }
-  s.frames.resize(journey.frames.rows(),
-                  journey.frames.cols() + static_cast<Eigen::Index>(marks.size()));
-  s.frames.leftCols(journey.frames.cols()) = journey.frames;
-  for (std::size_t k = 0; k < marks.size(); ++k)
-    s.frames.col(journey.frames.cols() + static_cast<Eigen::Index>(k)) = marks[k];
-  return s;
-}
-
 int rail_of(const std::string& channel) {
   return channel.find("right") != std::string::npos ? 1 : 0;
 }
@@ -523,16 +423,6 @@ std::string defects_csv(const std::vector<Detection>& defects) {
         rounded(d.confidence, 3), std::to_string(d.journeys), std::to_string(d.passes),
         rounded(d.score, 1)});
   return out;
-}
-
-Eigen::VectorXd defect_marks(const Eigen::VectorXd& track_position,
-                             const std::vector<Detection>& defects, int rail) {
-  Eigen::VectorXd m = Eigen::VectorXd::Zero(track_position.size());
-  for (Eigen::Index i = 0; i < m.size(); ++i)
-    for (const auto& d : defects)
-      if (d.rail == rail && std::abs(track_position[i] - d.position) <= 0.5 * d.length)
-        m[i] = d.depth;
-  return m;
 }
 
 }  // namespace rtw::condition

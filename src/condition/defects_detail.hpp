@@ -1,11 +1,14 @@
-// The parts of rtw-defects' detection that the whole-journey route (defects.cpp) and the
-// bounded-memory route (defects_stream.cpp) share, so that both decide alike: the template
-// bank, the judgement of one candidate, the order in which candidates take their place, the
-// corrugation patch of a run of high band RMS, and the final assembly. Private to librtw.
+// rtw-defects' decision rules (defects.cpp), which the route that computes the journey's
+// numbers (defects_stream.cpp) applies, and tests/unit/test_defects_stream.cpp's whole-profile
+// oracle with it: the template bank, the judgement of one candidate, the order in which
+// candidates take their place, the corrugation patch of a run of high band RMS, and the final
+// assembly. Private to librtw.
 #pragma once
 
 #include <Eigen/Core>
+#include <functional>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "rtw/condition/defects.hpp"
@@ -40,6 +43,11 @@ dsp::Sos search_highpass(double spacing, const DetectOptions& o);
 dsp::Sos corrugation_bandpass(double spacing, const DetectOptions& o);
 // The corrugation window in samples.
 Eigen::Index corrugation_window(double spacing, const DetectOptions& o);
+// UsageError unless the zero-phase filter `design(spacing)` settles within dsp::kMaxFilterSpan
+// samples: "GRID SPACING m is too fine for FILTER: at least LEAST m" (GRID: the option that
+// set the grid, or what did).
+void require_settles(const std::function<dsp::Sos(double)>& design, double spacing,
+                     const std::string& grid, const std::string& filter);
 
 // The responses around a candidate, held over global grid indices [lo, hi) of a profile of n
 // points: per template the least-squares depth and its robust SNR (depth / sigma), the score

@@ -1,7 +1,9 @@
-// rtw-defects(1) over its files: each journey block by block or whole, fused, the CSV and the
-// marks written (rtw/condition/defects.hpp, run_defects).
+// rtw-defects(1) over its files: the options it is told about them, each journey read block by
+// block, fused, the CSV and the marks written (rtw/condition/defects.hpp, run_defects).
+#include <algorithm>
 #include <memory>
 
+#include "rtw/cli/cli.hpp"
 #include "rtw/condition/defects.hpp"
 #include "rtw/error.hpp"
 #include "rtw/io/io.hpp"
@@ -14,42 +16,36 @@ std::string source_name(const std::string& path) {
   return path == "-" ? "stdin" : path;
 }
 
-void write_csv(const std::string& output, const std::vector<Detection>& defects) {
-  Output out(output);
-  out.write(defects_csv(defects));
-  out.commit();
-}
-
-// The reference route: every journey in memory.
-void run_whole(const DefectsRun& run, const DefectsOptions& o) {
-  std::vector<JourneyDefects> found;
-  Signal first;
-  for (const auto& path : run.journeys) {
-    Signal s = read_signal(path);
-    found.push_back(with_source(source_name(path), [&] { return find_defects(s, o); }));
-    if (!run.marks.empty() && found.size() == 1) first = std::move(s);
-  }
-  const auto defects = fuse(found, o.tolerance);
-  if (!run.marks.empty()) {
-    Signal m = with_marks(first, defects, o);
-    m.header.add_history(run.history);
-    Output mo(run.marks);
-    StreamWriter(mo, m.header).write(m.frames);
-    mo.commit();
-  }
-  write_csv(run.output, defects);
-}
-
 }  // namespace
 
+void DefectsRun::register_on(cli::Parser& p) {
+  p.option("marks", &marks, "OUT.rtw",
+           "also write the journey with defect_left/defect_right channels (one JOURNEY only)");
+  p.output(&output);
+  p.positional(&journeys, "JOURNEY");
+}
+
+std::vector<std::string> DefectsRun::inputs() const {
+  return journeys.empty() ? std::vector<std::string>{"-"} : journeys;
+}
+
+void DefectsRun::validate() const {
+  const auto in = inputs();
+  if (std::count(in.begin(), in.end(), "-") > 1)
+    throw UsageError("standard input can be read only once");
+  if (!marks.empty() && in.size() != 1) throw UsageError("--marks needs exactly one JOURNEY");
+}
+
 void run_defects(const DefectsRun& run, const DefectsOptions& o) {
-  if (run.whole) return run_whole(run, o);
+  run.validate();
+  o.validate();
   // Each journey read block by block (memory independent of its length, docs/long.md); with
   // --marks from standard input its frames are kept in a temporary file to be read again.
+  const auto journeys = run.inputs();
   std::vector<JourneyDefects> found;
   std::unique_ptr<SpillFile> kept;
   Header first;
-  for (const auto& path : run.journeys) {
+  for (const auto& path : journeys) {
     Input in(path);
     StreamReader reader(in);
     if (!run.marks.empty() && path == "-")  // (--marks takes one journey)
@@ -60,10 +56,12 @@ void run_defects(const DefectsRun& run, const DefectsOptions& o) {
   }
   const auto defects = fuse(found, o.tolerance);
   if (!run.marks.empty())
-    with_source(source_name(run.journeys[0]), [&] {
-      write_marks(run.journeys[0], first, kept.get(), defects, o, run.history, run.marks);
+    with_source(source_name(journeys[0]), [&] {
+      write_marks(journeys[0], first, kept.get(), defects, o, run.history, run.marks);
     });
-  write_csv(run.output, defects);
+  Output out(run.output);
+  out.write(defects_csv(defects));
+  out.commit();
 }
 
 }  // namespace rtw::condition

@@ -1,10 +1,12 @@
-// rtw-defects(1) in bounded memory: the journey read block by block, its profile along the track
-// and the per-template depth series computed in overlapping blocks, the whole-journey
-// statistics (medians and MADs) taken exactly by passes over spilled data, then the detections
-// (include/rtw/condition/defects.hpp, find_defects_stream; docs/long.md).
+// rtw-defects(1)'s one route, in bounded memory: the journey read block by block, its profile
+// along the track and the per-template depth series computed in overlapping blocks, the
+// whole-journey statistics (medians and MADs) taken exactly by passes over spilled data, then
+// the detections by the rules of defects.cpp (include/rtw/condition/defects.hpp,
+// find_defects_stream; docs/long.md). A journey or a profile in memory takes the same route.
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <unordered_map>
@@ -48,14 +50,25 @@ void for_each_chunk(const SpillFile& file, F&& f) {
   }
 }
 
+// The frames of a journey, a block at a time (false: no more): a StreamReader's, or those
+// held in memory.
+using ReadBlock = std::function<bool(Frames&)>;
+
+// The high-pass the profile is searched after, refused with the option that set its grid.
+void require_search_settles(double spacing, const std::string& grid, const DetectOptions& o) {
+  if (!(o.highpass_wavelength > 0)) return;
+  require_settles(
+      [&](double s) { return search_highpass(s, o); }, spacing, grid,
+      "the " + format_number(o.highpass_wavelength) + " m high-pass the profile is searched after");
+}
+
 // track_profile() of every channel asked for, as the journey streams (the time domain through
 // dsp::SpaceMapper, the ABA's double integration through dsp::Integrator), each into a spill
 // file. `frames`, if given, receives every input frame.
-std::vector<SpilledProfile> track_profiles(StreamReader& reader, const std::vector<int>& channels,
-                                           const TrackOptions& o, SpillFile* frames) {
-  if (!(o.spacing > 0) || !(o.min_speed > 0) || !(o.drift_wavelength > 0))
-    throw UsageError("--spacing, --min-speed and --drift-wavelength must be positive");
-  const Header& h = reader.header();
+std::vector<SpilledProfile> track_profiles(const Header& h, const ReadBlock& read,
+                                           const std::vector<int>& channels,
+                                           const DefectsOptions& d, SpillFile* frames) {
+  const TrackOptions& o = d.track;
   const std::size_t nc = channels.size();
   std::vector<SpilledProfile> out(nc);
   std::vector<bool> aba(nc, false);
@@ -82,7 +95,7 @@ std::vector<SpilledProfile> track_profiles(StreamReader& reader, const std::vect
   };
   if (h.domain() == Domain::space) {
     std::vector<double> col;
-    while (reader.read(block)) {
+    while (read(block)) {
       keep_frames();
       for (std::size_t k = 0; k < nc; ++k) {
         col.assign(block.rows(), 0.0);
@@ -100,6 +113,13 @@ std::vector<SpilledProfile> track_profiles(StreamReader& reader, const std::vect
   dsp::IntegrateOptions io;
   io.times = 2;
   io.cutoff = 1.0 / o.drift_wavelength;
+  // The filters' limits checked before the journey is mapped onto a grid they refuse.
+  if (std::find(aba.begin(), aba.end(), true) != aba.end())
+    require_settles([&](double s) { return dsp::drift_highpass(1.0 / s, Domain::space, io); },
+                    o.spacing, "--spacing",
+                    "the " + format_number(o.drift_wavelength) +
+                        " m high-pass of the ABA's double integration (--drift-wavelength)");
+  require_search_settles(o.spacing, "--spacing", d.detect);
   for (std::size_t k = 0; k < nc; ++k)
     if (aba[k])
       integrators[k] =
@@ -140,7 +160,7 @@ std::vector<SpilledProfile> track_profiles(StreamReader& reader, const std::vect
     pv.push_back(v);
     if (px.size() >= 4096) flush();
   });
-  while (reader.read(block)) {
+  while (read(block)) {
     keep_frames();
     moving.push(block);
   }
@@ -372,14 +392,13 @@ std::vector<Detection> corrugation_stream(const SpillFile& band, double start, d
   return out;
 }
 
-// detect() of a spilled profile.
+// The defects of a spilled profile (options validated).
 std::vector<Detection> detect_stream(const SpilledProfile& p, int rail, const DetectOptions& o,
                                      const DefectsStreamOptions& so) {
-  if (!(o.threshold > 0) || !(o.min_depth >= 0) || o.lengths.empty())
-    throw UsageError("--threshold must be positive and --min-depth not negative");
   const Eigen::Index n = p.n();
   const auto hp = search_highpass(p.spacing, o);
   const bool filtered = hp.rows() > 0 && n > dsp::effective_padlen(hp, {});
+  if (filtered) require_search_settles(p.spacing, "the profile's grid", o);
   const auto bp = corrugation_bandpass(p.spacing, o);
   const Eigen::Index w = corrugation_window(p.spacing, o);
   const bool corrugated = bp.rows() > 0 && n > 2 * w && n > dsp::effective_padlen(bp, {});
@@ -415,17 +434,16 @@ std::vector<Detection> detect_stream(const SpilledProfile& p, int rail, const De
   return assemble(std::move(corr), isolated_stream(z, p.start, p.spacing, rail, o, so), o);
 }
 
-}  // namespace
-
-JourneyDefects find_defects_stream(StreamReader& reader, const DefectsOptions& o,
-                                   const DefectsStreamOptions& so, SpillFile* frames) {
-  const Header& h = reader.header();
+// The defects of the journey of header h whose frames read() gives.
+JourneyDefects journey_defects(const Header& h, const ReadBlock& read, const DefectsOptions& o,
+                               const DefectsStreamOptions& so, SpillFile* frames) {
+  o.validate();
   std::vector<int> index, rails;
   for (const auto& [name, rail] : defect_channels(h, o.channels)) {
     index.push_back(h.channel_index(name));
     rails.push_back(rail);
   }
-  auto profiles = track_profiles(reader, index, o.track, frames);
+  auto profiles = track_profiles(h, read, index, o, frames);
   JourneyDefects j;
   for (std::size_t k = 0; k < profiles.size(); ++k) {
     const auto& p = profiles[k];
@@ -435,6 +453,33 @@ JourneyDefects find_defects_stream(StreamReader& reader, const DefectsOptions& o
     profiles[k].z.reset();
   }
   return j;
+}
+
+}  // namespace
+
+JourneyDefects find_defects_stream(StreamReader& reader, const DefectsOptions& o,
+                                   const DefectsStreamOptions& so, SpillFile* frames) {
+  return journey_defects(
+      reader.header(), [&](Frames& block) { return reader.read(block); }, o, so, frames);
+}
+
+JourneyDefects find_defects(const Signal& journey, const DefectsOptions& o) {
+  bool given = false;  // the frames as one block
+  return journey_defects(
+      journey.header,
+      [&](Frames& block) {
+        if (given) return false;
+        block = journey.frames, given = true;
+        return true;
+      },
+      o, {}, nullptr);
+}
+
+std::vector<Detection> detect(const TrackProfile& profile, int rail, const DetectOptions& o) {
+  o.validate();
+  SpilledProfile p{profile.start, profile.spacing, std::make_unique<SpillFile>(1)};
+  p.z->append(profile.z.data(), static_cast<std::size_t>(profile.z.size()));
+  return detect_stream(p, rail, o, {});
 }
 
 MarksWriter::MarksWriter(const Header& journey, const std::vector<Detection>& defects,
@@ -481,6 +526,12 @@ Frames MarksWriter::operator()(const Frames& in) const {
     }
   }
   return f;
+}
+
+Signal with_marks(const Signal& journey, const std::vector<Detection>& defects,
+                  const DefectsOptions& o) {
+  const MarksWriter marks(journey.header, defects, o);
+  return {marks.header(), marks(journey.frames)};
 }
 
 void write_marks(const std::string& path, const Header& header, const SpillFile* kept,

@@ -40,20 +40,14 @@ awk -v a="$c1" -v b="$c2" 'BEGIN { exit !(b > a) }' || die "fused confidence $c2
 check rtw-defects fwd.rtw --marks marks.rtw -o /dev/null
 rtw-info marks.rtw | grep -q 'names: aba_left position speed defect_left' || die "marks: $(rtw-info marks.rtw)"
 rtw-convert --to csv -i marks.rtw | awk -F, 'NR > 1 && $4 > 0.2e-3 { n++ } END { exit !(n > 700 && n < 900) }' || die "marked frames"
-# The journeys are read block by block; --whole reads them whole (the reference route): the
-# same CSV, and the same marks (the depths to rounding: the block filters round differently),
-# from a file and from standard input.
-check rtw-defects --whole fwd.rtw back.rtw -o both_whole.csv
-same both.csv both_whole.csv
-check rtw-defects --whole fwd.rtw --marks marks_whole.rtw -o /dev/null
+# The marks from standard input (its frames kept in a temporary file) as from the file.
 rtw-defects --marks marks_stdin.rtw -o /dev/null < fwd.rtw || die "--marks from stdin exited $?"
 rtw-convert --to csv -i marks.rtw > marks.csv
-rtw-convert --to csv -i marks_whole.rtw > marks_whole.csv
 rtw-convert --to csv -i marks_stdin.rtw > marks_stdin.csv
 same marks.csv marks_stdin.csv
-paste -d, marks.csv marks_whole.csv | awk -F, 'NR > 1 && !($1 == $5 && $2 == $6 && $3 == $7 &&
-    ($4 - $8 <= 1e-12 * ($8 < 0 ? -$8 : $8) && $8 - $4 <= 1e-12 * ($8 < 0 ? -$8 : $8))) { bad++ }
-    END { exit bad > 0 }' || die "marks differ from --whole's"
+# --whole is gone: the journeys take one route.
+fails 2 "whole" rtw-defects --whole fwd.rtw -o out.csv
+no_file out.csv
 # Bad input: one line, exit 1 for data, 2 for usage, no output file left.
 fails 1 "fwd.rtw: no channel 'nope'" rtw-defects fwd.rtw --channel nope -o out.csv
 no_file out.csv

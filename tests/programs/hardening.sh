@@ -233,3 +233,25 @@ PY
   [ "$i4" -lt $((i1 * 115 / 100 + 5000)) ] || die "rtw-integrate grows with the input: $i1 KB -> $i4 KB"
   [ "$((i4 * 100 / f4))" -le 250 ] || die "rtw-integrate $i4 KB is more than 2.5 x rtw-filter's $f4 KB"
 fi
+
+# --- cond ---
+# rtw-roughness names a section by the start meant, not k x section's rounding (9 x 0.016 m is
+# 0.14400000000000002 in binary).
+/usr/bin/python3 -c '
+import math
+print("profile")
+for i in range(400):
+    print(repr(1e-6 * math.sin(0.3 * i)))
+' | rtw-convert --from csv --rate 2000 --domain space --units m > fine_s.rtw || die "rtw-convert"
+check rtw-roughness --section 0.016 -i fine_s.rtw -o fine.csv
+head -1 fine.csv | grep -q ',s0.128,s0.144,s0.16,' || die "section names: $(head -1 fine.csv)"
+head -1 fine.csv | grep -q '000000' && die "unrounded section names: $(head -1 fine.csv)"
+# rtw-defects with a grid finer than its high-passes allow names --spacing and the finest grid
+# allowed (3.8e-06 m for the 5 m high-passes), not a cut-off the user never gave.
+printf 'aba_left,position,speed\n0,0,5\n0,0.0005,5\n0,0.001,5\n' |
+  rtw-convert --from csv --rate 10000 --units 'm/s^2 m m/s' > fine_j.rtw || die "rtw-convert"
+fails 2 '^rtw-defects: error: --spacing 1e-09 m is too fine .*: at least 3.8e-06 m' \
+  rtw-defects --spacing 1e-9 fine_j.rtw -o fine.csv
+grep -q 'cut-off' "$WORK/stderr" && die "names a cut-off: $(cat "$WORK/stderr")"
+fails 2 'drift-wavelength.*at least' rtw-defects --drift-wavelength 1e9 fine_j.rtw -o fine2.csv
+no_file fine2.csv

@@ -177,15 +177,25 @@ TEST(Fuse, OnePlaceSeenThriceIsOneDefectWithHigherConfidence) {
 }
 
 TEST(Marks, TheDepthOverTheDefectsExtentOnItsRail) {
-  Eigen::VectorXd x = Eigen::VectorXd::LinSpaced(101, 0, 10);
+  // Positions 0..10 m every 0.1 m (0.25 m more before the align_shift), aba_left and
+  // aba_right searched: defect_left and defect_right appended.
+  Signal s{Header::make(3, Domain::time, 10), Frames(101, 3)};
+  s.header.set_channels({"aba_left", "aba_right", "position"}, {"m/s^2", "m/s^2", "m"});
+  s.header.set("align_shift", "0.25");
+  s.frames.setZero();
+  s.frames.col(2) = Eigen::VectorXd::LinSpaced(101, 0, 10).array() + 0.25;
   Detection d;
   d.position = 5, d.length = 1, d.depth = 2e-3;
-  const auto m = defect_marks(x, {d}, 0);
-  EXPECT_EQ(m[44], 0);
-  EXPECT_EQ(m[45], 2e-3);
-  EXPECT_EQ(m[55], 2e-3);
-  EXPECT_EQ(m[56], 0);
-  EXPECT_EQ(defect_marks(x, {d}, 1).cwiseAbs().maxCoeff(), 0);
+  const Signal m = with_marks(s, {d}, {});
+  ASSERT_EQ(m.frames.cols(), 5);
+  EXPECT_EQ(m.header.names()[3], "defect_left");
+  EXPECT_EQ(m.header.names()[4], "defect_right");
+  EXPECT_EQ(m.frames(44, 3), 0);
+  EXPECT_EQ(m.frames(45, 3), 2e-3);
+  EXPECT_EQ(m.frames(55, 3), 2e-3);
+  EXPECT_EQ(m.frames(56, 3), 0);
+  EXPECT_EQ(m.frames.col(4).cwiseAbs().maxCoeff(), 0);
+  EXPECT_TRUE(m.frames.leftCols(3) == s.frames);
 }
 
 }  // namespace

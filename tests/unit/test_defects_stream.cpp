@@ -1,15 +1,22 @@
 // rtw-defects in bounded memory: stats::exact_medians against std::nth_element, and
 // find_defects_stream (the journey read block by block, statistics by passes over spilled
-// blocks) against find_defects of the whole journey: the same detections for several block
+// blocks) against an oracle that searches the whole profile at once (one FFT per template over
+// the whole journey, medians by std::nth_element, the band by filtfilt, the profile by
+// track_profile; the decision rules are the library's): the same detections for several block
 // sizes, in the time and space domains, from an ABA and from a profile channel, forwards and
-// backwards, with and without a speed channel; MarksWriter and write_marks against with_marks.
+// backwards, with and without a speed channel; find_defects (a journey in memory) as the
+// stream; MarksWriter and write_marks against the marks computed frame by frame.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <complex>
 #include <iostream>
 #include <random>
+#include <unsupported/Eigen/FFT>
 
+#include "../../src/condition/defects_detail.hpp"  // the decision rules the oracle shares
 #include "rtw/condition/defects.hpp"
+#include "rtw/dsp/filter.hpp"
 #include "rtw/error.hpp"
 #include "rtw/stats/select.hpp"
 #include "rtw/synth/synth.hpp"
@@ -86,6 +93,131 @@ TEST(ExactMedians, AsNthElementWithTiesNaNAndInfinities) {
       }
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// The oracle: the search of the whole profile at once, as rtw-defects did before it streamed.
+
+namespace oracle {
+
+using namespace condition::detail;
+using condition::Detection;
+
+// c[i] = sum_j t[j] z[i + j - half] for the interior (NaN where the window leaves the signal),
+// by one FFT of the whole profile.
+Eigen::VectorXd correlate(const Eigen::VectorXd& z, const Template& m) {
+  const Eigen::Index n = z.size();
+  std::size_t nfft = 1;
+  while (nfft < static_cast<std::size_t>(n) + 4096) nfft <<= 1;
+  std::vector<double> x(nfft, 0.0), k(nfft, 0.0), out;
+  for (Eigen::Index i = 0; i < n; ++i) x[static_cast<std::size_t>(i)] = z[i];
+  for (Eigen::Index j = 0; j < m.t.size(); ++j) k[static_cast<std::size_t>(j)] = m.t[j];
+  Eigen::FFT<double> fft;
+  std::vector<std::complex<double>> zf, kf;
+  fft.fwd(zf, x);
+  fft.fwd(kf, k);
+  for (std::size_t i = 0; i < kf.size(); ++i) kf[i] *= zf[i];
+  fft.inv(out, kf);
+  Eigen::VectorXd c = Eigen::VectorXd::Constant(n, std::nan(""));
+  for (Eigen::Index i = m.half; i + m.half < n; ++i)
+    c[i] = out[static_cast<std::size_t>(i + m.half)];
+  return c;
+}
+
+// 1.4826 MAD of the finite values.
+double robust_sigma(const Eigen::VectorXd& v) {
+  std::vector<double> x;
+  for (double e : v)
+    if (std::isfinite(e)) x.push_back(e);
+  const double m = median(x);
+  for (double& e : x) e = std::abs(e - m);
+  return 1.4826 * median(x);
+}
+
+std::vector<Detection> isolated(const condition::TrackProfile& p, int rail,
+                                const condition::DetectOptions& o) {
+  const std::vector<Template> bank = template_bank(p.spacing, p.z.size(), o);
+  if (bank.empty()) return {};
+  const Eigen::Index n = p.z.size();
+  std::vector<Eigen::VectorXd> depth, snr;
+  for (const auto& m : bank) {
+    Eigen::VectorXd d = -correlate(p.z, m) / m.norm2;
+    snr.push_back(d / std::max(robust_sigma(d), 1e-15));
+    depth.push_back(std::move(d));
+  }
+  Eigen::VectorXd score = Eigen::VectorXd::Zero(n);
+  for (std::size_t k = 0; k < bank.size(); ++k)
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double s = std::abs(snr[k][i]);
+      if (std::isfinite(s) && std::abs(depth[k][i]) >= o.min_depth && s > score[i]) score[i] = s;
+    }
+  ResponseView v{n, 0, n, {}, {}, score.data(), p.z.data(), 0, n, p.start, p.spacing};
+  for (std::size_t k = 0; k < bank.size(); ++k)
+    v.depth.push_back(depth[k].data()), v.snr.push_back(snr[k].data());
+  std::vector<Candidate> cand;
+  for (Eigen::Index i = 0; i < n; ++i)
+    if (is_candidate(v, i, o)) cand.push_back(judge(bank, v, i, rail, o));
+  return place(std::move(cand));
+}
+
+std::vector<Detection> corrugation(const condition::TrackProfile& p, int rail,
+                                   const condition::DetectOptions& o) {
+  const auto sos = corrugation_bandpass(p.spacing, o);
+  const Eigen::Index n = p.z.size(), w = corrugation_window(p.spacing, o);
+  if (sos.rows() == 0 || n <= 2 * w || n <= dsp::effective_padlen(sos, {})) return {};
+  const Eigen::VectorXd b = dsp::filtfilt(sos, p.z);
+  Eigen::VectorXd cum(n + 1), rms = Eigen::VectorXd::Zero(n);
+  cum[0] = 0;
+  for (Eigen::Index i = 0; i < n; ++i) cum[i + 1] = cum[i] + b[i] * b[i];
+  std::vector<double> inner;
+  for (Eigen::Index i = w / 2; i + w / 2 < n; ++i) {
+    rms[i] =
+        std::sqrt((cum[i + w / 2 + 1] - cum[i - w / 2]) / static_cast<double>(2 * (w / 2) + 1));
+    inner.push_back(rms[i]);
+  }
+  const double base = median(inner),
+               level = std::max(o.corrugation_ratio * base, o.corrugation_min_rms);
+  std::vector<Detection> out;
+  const Eigen::Index min_run = std::lround(o.corrugation_min_length / p.spacing);
+  for (Eigen::Index i = 0; i < n;) {
+    Eigen::Index j = i;
+    while (j < n && rms[j] > level) ++j;
+    if (j - i >= min_run && j > i) {
+      int crossings = 0;
+      for (Eigen::Index k = i + 1; k < j; ++k) crossings += (b[k - 1] < 0) != (b[k] < 0);
+      out.push_back(corrugation_patch(rail, p.x(i), p.x(j - 1),
+                                      std::vector<double>(rms.data() + i, rms.data() + j),
+                                      crossings, base, o));
+    }
+    i = std::max(j, i + 1);
+  }
+  return out;
+}
+
+condition::JourneyDefects find_defects(const Signal& journey, const condition::DefectsOptions& o) {
+  condition::JourneyDefects j;
+  for (const auto& [name, rail] : condition::defect_channels(journey.header, o.channels)) {
+    condition::TrackProfile p = condition::track_profile(journey, name, o.track);
+    j.lo[rail] = p.start, j.hi[rail] = p.end();
+    const auto hp = search_highpass(p.spacing, o.detect);
+    if (hp.rows() > 0 && p.z.size() > dsp::effective_padlen(hp, {})) p.z = dsp::filtfilt(hp, p.z);
+    const auto found =
+        assemble(corrugation(p, rail, o.detect), isolated(p, rail, o.detect), o.detect);
+    j.defects.insert(j.defects.end(), found.begin(), found.end());
+  }
+  return j;
+}
+
+// The marks of one rail frame by frame: the depth of the last defect whose extent holds the
+// frame's track position.
+Eigen::VectorXd marks(const Eigen::VectorXd& x, const std::vector<Detection>& defects, int rail) {
+  Eigen::VectorXd m = Eigen::VectorXd::Zero(x.size());
+  for (Eigen::Index i = 0; i < m.size(); ++i)
+    for (const auto& d : defects)
+      if (d.rail == rail && std::abs(x[i] - d.position) <= 0.5 * d.length) m[i] = d.depth;
+  return m;
+}
+
+}  // namespace oracle
 
 // ---------------------------------------------------------------------------------------------
 // find_defects_stream
@@ -214,7 +346,7 @@ TEST(DefectsStream, TimeDomainAbaAndProfileAsTheWholeJourney) {
     const bool with_speed = !backwards;
     {
       const Signal s = time_journey(backwards, with_speed);
-      const auto whole = condition::find_defects(s, o);
+      const auto whole = oracle::find_defects(s, o);
       const std::string what =
           std::string(backwards ? "backwards" : "forwards") + (with_speed ? "" : " no speed");
       // Both rails found their defects (the test would be idle without).
@@ -226,6 +358,15 @@ TEST(DefectsStream, TimeDomainAbaAndProfileAsTheWholeJourney) {
                              {.block = block,
                               .collect = block == 4096 ? std::size_t{64} : std::size_t{65536}}),
                     whole, what + " block " + std::to_string(block));
+      // The journey in memory takes the stream's route: the same numbers, bit for bit.
+      const auto stream = streamed(s, o, {});
+      const auto memory = condition::find_defects(s, o);
+      ASSERT_EQ(memory.defects.size(), stream.defects.size()) << what;
+      for (std::size_t k = 0; k < memory.defects.size(); ++k) {
+        EXPECT_EQ(memory.defects[k].position, stream.defects[k].position) << what;
+        EXPECT_EQ(memory.defects[k].depth, stream.defects[k].depth) << what;
+        EXPECT_EQ(memory.defects[k].score, stream.defects[k].score) << what;
+      }
     }
   }
   std::cout << "largest relative difference to the whole journey: depth " << worst_depth
@@ -236,7 +377,7 @@ TEST(DefectsStream, SpaceDomainProfileAsTheWholeJourney) {
   const Signal s = space_journey();
   condition::DefectsOptions o;
   o.channels = {"profile:left"};
-  const auto whole = condition::find_defects(s, o);
+  const auto whole = oracle::find_defects(s, o);
   EXPECT_GE(whole.defects.size(), 5u);
   EXPECT_TRUE(has_kind(whole, DefectKind::corrugation));
   worst_depth = worst_score = 0;
@@ -246,7 +387,7 @@ TEST(DefectsStream, SpaceDomainProfileAsTheWholeJourney) {
   // candidates, the ordering of placement matters).
   o.detect.highpass_wavelength = 0;
   o.detect.threshold = 3;
-  const auto noisy = condition::find_defects(s, o);
+  const auto noisy = oracle::find_defects(s, o);
   EXPECT_GT(noisy.defects.size(), whole.defects.size());
   expect_same(streamed(s, o, {.block = 4096}), noisy, "space threshold 3");
   std::cout << "largest relative difference to the whole journey: depth " << worst_depth
@@ -258,7 +399,7 @@ TEST(DefectsStream, ErrorsAsTheWholeJourney) {
   condition::DefectsOptions o;
   o.channels = {"profile_right"};
   s.frames.col(3).setConstant(0.5);  // below the minimum speed everywhere
-  const auto whole = test::error_of([&] { condition::find_defects(s, o); });
+  const auto whole = test::error_of([&] { oracle::find_defects(s, o); });
   const auto stream = test::error_of([&] { streamed(s, o, {}); });
   EXPECT_NE(whole.find("fewer than two frames at or above the minimum speed"), std::string::npos)
       << whole;
@@ -266,16 +407,24 @@ TEST(DefectsStream, ErrorsAsTheWholeJourney) {
   s.header.set_channels({"aba_left", "profile_right", "position", "speed"},
                         {"m/s^2", "V", "m", "m/s"});
   EXPECT_EQ(test::error_of([&] { streamed(s, o, {}); }),
-            test::error_of([&] { condition::find_defects(s, o); }));
+            test::error_of([&] { oracle::find_defects(s, o); }));
 }
 
-TEST(DefectsStream, MarksAsWithMarks) {
+TEST(DefectsStream, MarksFrameByFrame) {
   const Signal s = time_journey(true, true);
   condition::DefectsOptions o;
   o.channels = {"aba_left", "profile_right"};
-  const auto found = condition::find_defects(s, o);
+  const auto found = oracle::find_defects(s, o);
   ASSERT_FALSE(found.defects.empty());
-  const Signal want = condition::with_marks(s, found.defects, o);
+  // The journey with defect_left and defect_right (the rails of the channels, in their order).
+  Signal want{s.header, Frames(s.frames.rows(), s.frames.cols() + 2)};
+  want.header.add_channel("defect_left", "m");
+  want.header.add_channel("defect_right", "m");
+  const Eigen::VectorXd x = condition::track_position(s, "position");
+  want.frames << s.frames, oracle::marks(x, found.defects, 0), oracle::marks(x, found.defects, 1);
+  const Signal whole = condition::with_marks(s, found.defects, o);
+  EXPECT_EQ(whole.header.names(), want.header.names());
+  EXPECT_TRUE(whole.frames == want.frames);
   // In blocks, whatever their size.
   const condition::MarksWriter marks(s.header, found.defects, o);
   EXPECT_EQ(marks.header().names(), want.header.names());

@@ -14,6 +14,10 @@
 #include "rtw/stream/stream.hpp"
 #include "rtw/synth/synth.hpp"
 
+namespace rtw::cli {
+class Parser;
+}
+
 namespace rtw::condition {
 
 using synth::DefectKind;
@@ -45,6 +49,9 @@ struct DetectOptions {
   // the next, is a corrugation patch too.
   int corrugation_run = 5;
   double corrugation_gap = 0.8;
+  // UsageError unless the threshold is positive, the minimum depth not negative and there are
+  // template lengths.
+  void validate() const;
 };
 
 struct Detection {
@@ -60,7 +67,8 @@ struct Detection {
   int passes = 1;         // journeys that covered its position
 };
 
-// The defects of one rail's profile along the track, sorted by position.
+// The defects of one rail's profile along the track, sorted by position: the route of
+// find_defects_stream over a profile already in memory.
 std::vector<Detection> detect(const TrackProfile& profile, int rail, const DetectOptions& o);
 
 // One journey's detections and the span of track (m) each rail's profile covered.
@@ -85,9 +93,14 @@ struct DefectsOptions {
   // m, the fusion distance of repeated journeys: one journey's positions scatter by up to
   // +-0.3 m about the truth (the GNSS drift one alignment shift cannot remove).
   double tolerance = 0.5;
+  // The options as rtw-defects(1) names them (--channel, --threshold, ...).
+  void register_on(cli::Parser& p);
+  // Every option checked, once, before a journey is read: UsageError naming the option.
+  void validate() const;
 };
 
-// The defects of one journey on every channel asked for. Throws DataError without a source.
+// The defects of one journey on every channel asked for: find_defects_stream over the frames
+// in memory (the same detections). Throws DataError without a source.
 JourneyDefects find_defects(const Signal& journey, const DefectsOptions& o);
 
 // The channels searched and their rails (0 left, 1 right): `asked` (NAME or NAME:left /
@@ -96,18 +109,19 @@ JourneyDefects find_defects(const Signal& journey, const DefectsOptions& o);
 std::vector<std::pair<std::string, int>> defect_channels(const Header& h,
                                                          const std::vector<std::string>& asked);
 
-// find_defects of the journey `reader` reads, in memory independent of the journey's length
-// (docs/long.md). The journey is read once: each channel's profile along the track is made as it
-// streams (dsp::SpaceMapper, the ABA's double integration by dsp::Integrator) into an unlinked
-// temporary file, high-passed and band-passed by dsp::ZeroPhaseFilter into two more; the
-// templates' depth series are computed in blocks of `block` points (FFTs, overlapping by the
-// longest template and what a candidate looks at), their whole-journey medians and MADs and the
-// band RMS's median taken exactly by stats::exact_medians over passes of those blocks, then a
-// last pass judges the candidates. The same detections as find_defects of the whole journey:
-// the decisions are the same functions of the same numbers, which differ only by the block
-// filters' and block FFTs' rounding (~1e-15 of the peak; tests/unit/test_defects_stream.cpp).
-// `frames`, if given (one column per channel), receives every frame read (for --marks from
-// standard input). Temporary disk: 8 bytes x grid points x (channels + 2).
+// The defects of the journey `reader` reads, in memory independent of the journey's length
+// (docs/long.md): the one route of the detection. The journey is read once: each channel's profile
+// along the track is made as it streams (dsp::SpaceMapper, the ABA's double integration by
+// dsp::Integrator) into an unlinked temporary file, high-passed and band-passed by
+// dsp::ZeroPhaseFilter into two more; the templates' depth series are computed in blocks of `block`
+// points (FFTs, overlapping by the longest template and what a candidate looks at), their
+// whole-journey medians and MADs and the band RMS's median taken exactly by stats::exact_medians
+// over passes of those blocks, then a last pass judges the candidates. The detections are those of
+// the profile searched whole (the decisions are the same functions of the same numbers, which
+// differ only by the block filters' and block FFTs' rounding, ~1e-15 of the peak;
+// tests/unit/test_defects_stream.cpp holds that whole-profile route as its oracle). `frames`, if
+// given (one column per channel), receives every frame read (for --marks from standard input).
+// Temporary disk: 8 bytes x grid points x (channels + 2).
 struct DefectsStreamOptions {
   Eigen::Index block = 65536;  // FFT length of the correlation blocks (a power of 2)
   std::size_t collect = std::size_t{1} << 16;  // stats::exact_medians' gathering bound
@@ -116,8 +130,10 @@ JourneyDefects find_defects_stream(StreamReader& reader, const DefectsOptions& o
                                    const DefectsStreamOptions& so = {},
                                    SpillFile* frames = nullptr);
 
-// with_marks() a block at a time: the header of the journey with the marks' channels, then
-// each block of frames with them appended (the same values as defect_marks).
+// The detections as per-frame channels of a journey, a block at a time: the header of the
+// journey with a channel defect_left / defect_right (unit m) for each rail searched, then each
+// block of frames with them appended: the depth (m) of the last defect of the list on that
+// rail whose extent holds the frame's track position, 0 elsewhere.
 class MarksWriter {
  public:
   MarksWriter(const Header& journey, const std::vector<Detection>& defects,
@@ -149,23 +165,22 @@ int rail_of(const std::string& channel);
 // (rail left/right, kinds as in truth/defects.csv of rtw-synth(1)).
 std::string defects_csv(const std::vector<Detection>& defects);
 
-// The detections as a per-frame channel of a journey: the depth (m) of the defect of that rail
-// whose extent holds the frame's track position, 0 elsewhere.
-Eigen::VectorXd defect_marks(const Eigen::VectorXd& track_position,
-                             const std::vector<Detection>& defects, int rail);
-// The journey with a channel defect_left / defect_right (unit m) of these marks for each rail
-// searched.
+// The journey with the marks' channels (MarksWriter over its frames).
 Signal with_marks(const Signal& journey, const std::vector<Detection>& defects,
                   const DefectsOptions& o);
 
 // What rtw-defects(1) does with its files: the defects of every journey (`journeys`, "-"
-// standard input), each read block by block (find_defects_stream) or, with `whole`, whole
-// (find_defects, the reference route), fused and written as CSV to `output`; with `marks` the
-// first journey with its marks channels and the `history` line. Errors name their file.
+// standard input, none: standard input), each read block by block (find_defects_stream),
+// fused and written as CSV to `output`; with `marks` the first journey with its marks channels
+// and the `history` line. Errors name their file.
 struct DefectsRun {
   std::vector<std::string> journeys;
   std::string output = "-", marks, history;
-  bool whole = false;
+  // --marks, -o and the journeys (registered after DefectsOptions' options).
+  void register_on(cli::Parser& p);
+  // UsageError for standard input twice or --marks with more than one journey.
+  void validate() const;
+  std::vector<std::string> inputs() const;  // the journeys, or "-" for none
 };
 void run_defects(const DefectsRun& run, const DefectsOptions& o);
 
