@@ -204,7 +204,7 @@ class BlockDepths {
   // Block b: outputs [a, e) = [b span, min(n, (b + 1) span)); the depths are computed over
   // [lo, hi) = [a, e) widened by `reach` (within the profile), the profile held over
   // [zlo, zhi) = that widened by the longest half. depth(k)[i - lo], NaN where the template
-  // leaves the profile (as the whole route).
+  // leaves the profile.
   struct Block {
     Eigen::Index a, e, lo, hi, zlo, zhi;
   };
@@ -250,9 +250,8 @@ class BlockDepths {
   Eigen::VectorXd zseg_;
 };
 
-// The isolated defects of one rail's high-passed profile (detect()'s isolated()): the medians of
-// the templates' depths, then their MADs, exactly by passes over the blocks, then the candidates
-// block by block.
+// The isolated defects of one rail's high-passed profile: the medians of the templates' depths,
+// then their MADs, exactly by passes over the blocks, then the candidates block by block.
 std::vector<Detection> isolated_stream(const SpillFile& z, double start, double spacing, int rail,
                                        const DetectOptions& o, const DefectsStreamOptions& so) {
   const Eigen::Index n = static_cast<Eigen::Index>(z.rows());
@@ -313,8 +312,8 @@ std::vector<Detection> isolated_stream(const SpillFile& z, double start, double 
 }
 
 // Calls f(i, rms_i, b_i) for every grid point in order: the corrugation band b and its moving
-// RMS over the window (0 within half a window of the ends), as corrugation() computes them
-// (the same running sum).
+// RMS over the window (0 within half a window of the ends), from a running sum of squares
+// (the whole-profile cumulative sum, held over a window).
 template <class F>
 void for_each_rms(const SpillFile& band, Eigen::Index w, F&& f) {
   const Eigen::Index n = static_cast<Eigen::Index>(band.rows()), h = w / 2, ring = 2 * h + 2;

@@ -231,7 +231,7 @@ RoughnessSpectrum roughness_stream(StreamReader& reader, const std::string& chan
       grown << held, block.col(c);
       held = std::move(grown);
       n += block.rows();
-      // (Indices from the stream's start, as the whole route counts them.)
+      // (Indices from the stream's start, as roughness_spectrum counts them.)
       add_sections(held, start, base, spacing,
                    start + static_cast<double>(base) * spacing - o.section,
                    std::numeric_limits<double>::infinity(), o, done);

@@ -1,5 +1,5 @@
 // rtw-roughness in bounded memory (roughness_stream): the stream read block by block gives the
-// sections and levels of the whole-journey route (roughness_spectrum of track_profile) bit for
+// sections and levels of the profile mapped whole (roughness_spectrum of track_profile) bit for
 // bit, on journeys much longer than the stretch it holds.
 #include <gtest/gtest.h>
 
