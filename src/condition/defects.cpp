@@ -316,12 +316,7 @@ void DefectsOptions::register_on(cli::Parser& p) {
            "detection threshold in robust standard deviations");
   p.option("min-depth", &detect.min_depth, "M", "smallest depth reported, m");
   p.option("tolerance", &tolerance, "M", "fusion distance of repeated journeys, m");
-  p.option("spacing", &track.spacing, "M", "space grid of a time-domain journey, m");
-  p.option("min-speed", &track.min_speed, "V", "leave out frames slower than V m/s");
-  p.option("drift-wavelength", &track.drift_wavelength, "M",
-           "high-pass of the ABA's double integration, m");
-  p.option("position", &track.position, "NAME", "position channel");
-  p.option("speed", &track.speed, "NAME", "speed channel (without it, from the position)");
+  track.register_on(p, true);
 }
 
 std::vector<Detection> fuse(const std::vector<JourneyDefects>& journeys, double tolerance) {

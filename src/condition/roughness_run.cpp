@@ -25,11 +25,7 @@ void RoughnessRun::register_on(cli::Parser& p) {
   p.option("channel", &channel, "NAME",
            "the profile channel (without it profile_left, profile, or the first in m)");
   p.option("section", &rough.section, "M", "section length on the track, m");
-  p.option("spacing", &track.spacing, "M",
-           "space grid for a time-domain stream, m (EN 15610's 1 mm)");
-  p.option("min-speed", &track.min_speed, "V", "leave out frames slower than V m/s");
-  p.option("position", &track.position, "NAME", "position channel");
-  p.option("speed", &track.speed, "NAME", "speed channel (without it, from the position)");
+  track.register_on(p, false);  // (an ABA is integrated with the default drift high-pass)
   p.input(&input);
   p.output(&output);
 }

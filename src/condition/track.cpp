@@ -3,11 +3,22 @@
 #include <algorithm>
 #include <cmath>
 
+#include "rtw/cli/cli.hpp"
 #include "rtw/dsp/domain.hpp"
 #include "rtw/dsp/integrate.hpp"
 #include "rtw/error.hpp"
 
 namespace rtw::condition {
+
+void TrackOptions::register_on(cli::Parser& p, bool drift) {
+  p.option("spacing", &spacing, "M", "space grid of a time-domain stream, m");
+  p.option("min-speed", &min_speed, "V", "leave out frames slower than V m/s");
+  if (drift)
+    p.option("drift-wavelength", &drift_wavelength, "M",
+             "high-pass of the ABA's double integration, m");
+  p.option("position", &position, "NAME", "position channel");
+  p.option("speed", &speed, "NAME", "speed channel (without it, from the position)");
+}
 
 void TrackOptions::validate() const {
   // (rtw-roughness(1) has no --drift-wavelength: its default never fails.)

@@ -9,6 +9,10 @@
 
 #include "rtw/stream/stream.hpp"
 
+namespace rtw::cli {
+class Parser;
+}
+
 namespace rtw::condition {
 
 struct TrackOptions {
@@ -18,6 +22,8 @@ struct TrackOptions {
   // Wavelength (m) above which the double integration of an ABA channel is high-passed (the
   // drift suppression of rtw-integrate(1), applied in the space domain).
   double drift_wavelength = 5;
+  // --spacing, --min-speed, --drift-wavelength (only with `drift`), --position, --speed.
+  void register_on(cli::Parser& p, bool drift);
   // UsageError unless the grid, the minimum speed and the drift wavelength are positive.
   void validate() const;
 };
