@@ -95,7 +95,9 @@ struct DefectsOptions {
   double tolerance = 0.5;
   // The options as rtw-defects(1) names them (--channel, --threshold, ...).
   void register_on(cli::Parser& p);
-  // Every option checked, once, before a journey is read: UsageError naming the option.
+  // Every option's range checked, once, before a journey is read: UsageError naming the option.
+  // (Whether the grid is too fine for the high-passes is known from a journey's header: the
+  // route checks that before the journey's frames are read.)
   void validate() const;
 };
 
