@@ -1,13 +1,14 @@
-// rtw-defects(1) in bounded memory: the journey read block by block, its profile along the track
-// and the per-template depth series computed in overlapping blocks, the whole-journey
-// statistics (medians and MADs) taken exactly by passes over spilled data, then the detections
-// (include/rtw/condition/defects.hpp, find_defects_stream; docs/condition.md).
+// rtw-defects(1)'s one route, in bounded memory: the journey read block by block, its profile
+// along the track and the per-template depth series computed in overlapping blocks, the
+// whole-journey statistics (medians and MADs) taken exactly by passes over spilled data, then
+// the detections by the rules of defects.cpp (include/rtw/condition/defects.hpp,
+// find_defects_stream; docs/condition.md). A journey or a profile in memory takes the same route.
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <functional>
 #include <limits>
 #include <memory>
-#include <unordered_map>
 #include <unsupported/Eigen/FFT>
 
 #include "defects_detail.hpp"
@@ -48,14 +49,25 @@ void for_each_chunk(const SpillFile& file, F&& f) {
   }
 }
 
+// The frames of a journey, a block at a time (false: no more): a StreamReader's, or those
+// held in memory.
+using ReadBlock = std::function<bool(Frames&)>;
+
+// The high-pass the profile is searched after, refused with the option that set its grid.
+void require_search_settles(double spacing, const std::string& grid, const DetectOptions& o) {
+  if (!(o.highpass_wavelength > 0)) return;
+  require_settles(
+      [&](double s) { return search_highpass(s, o); }, spacing, grid,
+      "the " + format_number(o.highpass_wavelength) + " m high-pass the profile is searched after");
+}
+
 // track_profile() of every channel asked for, as the journey streams (the time domain through
 // dsp::SpaceMapper, the ABA's double integration through dsp::Integrator), each into a spill
 // file. `frames`, if given, receives every input frame.
-std::vector<SpilledProfile> track_profiles(StreamReader& reader, const std::vector<int>& channels,
-                                           const TrackOptions& o, SpillFile* frames) {
-  if (!(o.spacing > 0) || !(o.min_speed > 0) || !(o.drift_wavelength > 0))
-    throw UsageError("--spacing, --min-speed and --drift-wavelength must be positive");
-  const Header& h = reader.header();
+std::vector<SpilledProfile> track_profiles(const Header& h, const ReadBlock& read,
+                                           const std::vector<int>& channels,
+                                           const DefectsOptions& d, SpillFile* frames) {
+  const TrackOptions& o = d.track;
   const std::size_t nc = channels.size();
   std::vector<SpilledProfile> out(nc);
   std::vector<bool> aba(nc, false);
@@ -82,7 +94,7 @@ std::vector<SpilledProfile> track_profiles(StreamReader& reader, const std::vect
   };
   if (h.domain() == Domain::space) {
     std::vector<double> col;
-    while (reader.read(block)) {
+    while (read(block)) {
       keep_frames();
       for (std::size_t k = 0; k < nc; ++k) {
         col.assign(block.rows(), 0.0);
@@ -100,6 +112,13 @@ std::vector<SpilledProfile> track_profiles(StreamReader& reader, const std::vect
   dsp::IntegrateOptions io;
   io.times = 2;
   io.cutoff = 1.0 / o.drift_wavelength;
+  // The filters' limits checked before the journey is mapped onto a grid they refuse.
+  if (std::find(aba.begin(), aba.end(), true) != aba.end())
+    require_settles([&](double s) { return dsp::drift_highpass(1.0 / s, Domain::space, io); },
+                    o.spacing, "--spacing",
+                    "the " + format_number(o.drift_wavelength) +
+                        " m high-pass of the ABA's double integration (--drift-wavelength)");
+  require_search_settles(o.spacing, "--spacing", d.detect);
   for (std::size_t k = 0; k < nc; ++k)
     if (aba[k])
       integrators[k] =
@@ -140,7 +159,7 @@ std::vector<SpilledProfile> track_profiles(StreamReader& reader, const std::vect
     pv.push_back(v);
     if (px.size() >= 4096) flush();
   });
-  while (reader.read(block)) {
+  while (read(block)) {
     keep_frames();
     moving.push(block);
   }
@@ -185,7 +204,7 @@ class BlockDepths {
   // Block b: outputs [a, e) = [b span, min(n, (b + 1) span)); the depths are computed over
   // [lo, hi) = [a, e) widened by `reach` (within the profile), the profile held over
   // [zlo, zhi) = that widened by the longest half. depth(k)[i - lo], NaN where the template
-  // leaves the profile (as the whole route).
+  // leaves the profile.
   struct Block {
     Eigen::Index a, e, lo, hi, zlo, zhi;
   };
@@ -231,9 +250,8 @@ class BlockDepths {
   Eigen::VectorXd zseg_;
 };
 
-// The isolated defects of one rail's high-passed profile (detect()'s isolated()): the medians of
-// the templates' depths, then their MADs, exactly by passes over the blocks, then the candidates
-// block by block.
+// The isolated defects of one rail's high-passed profile: the medians of the templates' depths,
+// then their MADs, exactly by passes over the blocks, then the candidates block by block.
 std::vector<Detection> isolated_stream(const SpillFile& z, double start, double spacing, int rail,
                                        const DetectOptions& o, const DefectsStreamOptions& so) {
   const Eigen::Index n = static_cast<Eigen::Index>(z.rows());
@@ -294,8 +312,8 @@ std::vector<Detection> isolated_stream(const SpillFile& z, double start, double 
 }
 
 // Calls f(i, rms_i, b_i) for every grid point in order: the corrugation band b and its moving
-// RMS over the window (0 within half a window of the ends), as corrugation() computes them
-// (the same running sum).
+// RMS over the window (0 within half a window of the ends), from a running sum of squares
+// (the whole-profile cumulative sum, held over a window).
 template <class F>
 void for_each_rms(const SpillFile& band, Eigen::Index w, F&& f) {
   const Eigen::Index n = static_cast<Eigen::Index>(band.rows()), h = w / 2, ring = 2 * h + 2;
@@ -372,14 +390,13 @@ std::vector<Detection> corrugation_stream(const SpillFile& band, double start, d
   return out;
 }
 
-// detect() of a spilled profile.
+// The defects of a spilled profile (options validated).
 std::vector<Detection> detect_stream(const SpilledProfile& p, int rail, const DetectOptions& o,
                                      const DefectsStreamOptions& so) {
-  if (!(o.threshold > 0) || !(o.min_depth >= 0) || o.lengths.empty())
-    throw UsageError("--threshold must be positive and --min-depth not negative");
   const Eigen::Index n = p.n();
   const auto hp = search_highpass(p.spacing, o);
   const bool filtered = hp.rows() > 0 && n > dsp::effective_padlen(hp, {});
+  if (filtered) require_search_settles(p.spacing, "the profile's grid", o);
   const auto bp = corrugation_bandpass(p.spacing, o);
   const Eigen::Index w = corrugation_window(p.spacing, o);
   const bool corrugated = bp.rows() > 0 && n > 2 * w && n > dsp::effective_padlen(bp, {});
@@ -415,17 +432,16 @@ std::vector<Detection> detect_stream(const SpilledProfile& p, int rail, const De
   return assemble(std::move(corr), isolated_stream(z, p.start, p.spacing, rail, o, so), o);
 }
 
-}  // namespace
-
-JourneyDefects find_defects_stream(StreamReader& reader, const DefectsOptions& o,
-                                   const DefectsStreamOptions& so, SpillFile* frames) {
-  const Header& h = reader.header();
+// The defects of the journey of header h whose frames read() gives.
+JourneyDefects journey_defects(const Header& h, const ReadBlock& read, const DefectsOptions& o,
+                               const DefectsStreamOptions& so, SpillFile* frames) {
+  o.validate();
   std::vector<int> index, rails;
   for (const auto& [name, rail] : defect_channels(h, o.channels)) {
     index.push_back(h.channel_index(name));
     rails.push_back(rail);
   }
-  auto profiles = track_profiles(reader, index, o.track, frames);
+  auto profiles = track_profiles(h, read, index, o, frames);
   JourneyDefects j;
   for (std::size_t k = 0; k < profiles.size(); ++k) {
     const auto& p = profiles[k];
@@ -437,81 +453,31 @@ JourneyDefects find_defects_stream(StreamReader& reader, const DefectsOptions& o
   return j;
 }
 
-MarksWriter::MarksWriter(const Header& journey, const std::vector<Detection>& defects,
-                         const DefectsOptions& o)
-    : header_(journey), defects_(defects) {
-  position_ = journey.channel_index(o.track.position);
-  shift_ = align_shift(journey);
-  for (const auto& c : defect_channels(journey, o.channels)) {
-    if (std::find(rails_.begin(), rails_.end(), c.second) != rails_.end()) continue;
-    rails_.push_back(c.second);
-    header_.add_channel(c.second == 0 ? "defect_left" : "defect_right", "m");
-  }
-  // Each defect in the buckets of kBucket metres its extent touches (with a margin for the
-  // rounding of |x - position|), so that a frame looks only at the defects near it.
-  for (std::size_t k = 0; k < defects_.size(); ++k) {
-    const Detection& d = defects_[k];
-    const double half = 0.5 * d.length, slack = 1e-9 * (std::abs(d.position) + half + 1);
-    const auto b0 = static_cast<long long>(std::floor((d.position - half - slack) / kBucket));
-    const auto b1 = static_cast<long long>(std::floor((d.position + half + slack) / kBucket));
-    for (long long b = b0; b <= b1; ++b) buckets_[b * 2 + d.rail].push_back(k);
-  }
+}  // namespace
+
+JourneyDefects find_defects_stream(StreamReader& reader, const DefectsOptions& o,
+                                   const DefectsStreamOptions& so, SpillFile* frames) {
+  return journey_defects(
+      reader.header(), [&](Frames& block) { return reader.read(block); }, o, so, frames);
 }
 
-Frames MarksWriter::operator()(const Frames& in) const {
-  Frames f(in.rows(), in.cols() + static_cast<Eigen::Index>(rails_.size()));
-  f.leftCols(in.cols()) = in;
-  for (Eigen::Index i = 0; i < in.rows(); ++i) {
-    const double x = in(i, position_) - shift_;
-    const bool near = std::abs(x) < 1e15;  // (a frame beyond that holds no defect's extent)
-    const auto b = near ? static_cast<long long>(std::floor(x / kBucket)) : 0;
-    for (std::size_t r = 0; r < rails_.size(); ++r) {
-      // defect_marks: the last defect of the list whose extent holds the frame.
-      double m = 0;
-      std::size_t last = 0;
-      bool any = false;
-      if (near)
-        if (auto it = buckets_.find(b * 2 + rails_[r]); it != buckets_.end())
-          for (std::size_t k : it->second) {
-            const Detection& d = defects_[k];
-            if (std::abs(x - d.position) <= 0.5 * d.length && (!any || k > last))
-              m = d.depth, last = k, any = true;
-          }
-      f(i, in.cols() + static_cast<Eigen::Index>(r)) = m;
-    }
-  }
-  return f;
+JourneyDefects find_defects(const Signal& journey, const DefectsOptions& o) {
+  bool given = false;  // the frames as one block
+  return journey_defects(
+      journey.header,
+      [&](Frames& block) {
+        if (given) return false;
+        block = journey.frames, given = true;
+        return true;
+      },
+      o, {}, nullptr);
 }
 
-void write_marks(const std::string& path, const Header& header, const SpillFile* kept,
-                 const std::vector<Detection>& defects, const DefectsOptions& o,
-                 const std::string& history, const std::string& output) {
-  std::unique_ptr<Input> in;
-  std::unique_ptr<StreamReader> reader;
-  if (!kept) in = std::make_unique<Input>(path), reader = std::make_unique<StreamReader>(*in);
-  const Header& h = kept ? header : reader->header();
-  const MarksWriter marks(h, defects, o);
-  Header out_header = marks.header();
-  out_header.add_history(history);
-  Output out(output);
-  StreamWriter writer(out, out_header);
-  Frames block;
-  if (kept) {
-    const auto channels = static_cast<std::size_t>(h.channels());
-    std::vector<double> rows;
-    for (std::size_t at = 0; at < kept->rows(); at += kChunk) {
-      const std::size_t m = std::min<std::size_t>(kChunk, kept->rows() - at);
-      rows.resize(m * channels);
-      kept->read(at, m, rows.data());
-      block =
-          Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
-              rows.data(), static_cast<Eigen::Index>(m), h.channels());
-      writer.write(marks(block));
-    }
-  } else {
-    while (reader->read(block)) writer.write(marks(block));
-  }
-  out.commit();
+std::vector<Detection> detect(const TrackProfile& profile, int rail, const DetectOptions& o) {
+  o.validate();
+  SpilledProfile p{profile.start, profile.spacing, std::make_unique<SpillFile>(1)};
+  p.z->append(profile.z.data(), static_cast<std::size_t>(profile.z.size()));
+  return detect_stream(p, rail, o, {});
 }
 
 }  // namespace rtw::condition

@@ -3,11 +3,29 @@
 #include <algorithm>
 #include <cmath>
 
+#include "rtw/cli/cli.hpp"
 #include "rtw/dsp/domain.hpp"
 #include "rtw/dsp/integrate.hpp"
 #include "rtw/error.hpp"
 
 namespace rtw::condition {
+
+void TrackOptions::register_on(cli::Parser& p, bool drift) {
+  p.option("spacing", &spacing, "M", "space grid of a time-domain stream, m");
+  p.option("min-speed", &min_speed, "V", "leave out frames slower than V m/s");
+  if (drift)
+    p.option("drift-wavelength", &drift_wavelength, "M",
+             "high-pass of the ABA's double integration, m");
+  p.option("position", &position, "NAME", "position channel");
+  p.option("speed", &speed, "NAME", "speed channel (without it, from the position)");
+}
+
+void TrackOptions::validate() const {
+  // (rtw-roughness(1) has no --drift-wavelength: its default never fails.)
+  if (!(spacing > 0) || !(min_speed > 0))
+    throw UsageError("--spacing and --min-speed must be positive");
+  if (!(drift_wavelength > 0)) throw UsageError("--drift-wavelength must be positive");
+}
 
 double align_shift(const Header& h) {
   if (auto shift = h.get("align_shift")) {
@@ -121,8 +139,7 @@ double largest_step(const Eigen::VectorXd& x) {
 }  // namespace
 
 TrackProfile track_profile(const Signal& s, const std::string& channel, const TrackOptions& o) {
-  if (!(o.spacing > 0) || !(o.min_speed > 0) || !(o.drift_wavelength > 0))
-    throw UsageError("--spacing, --min-speed and --drift-wavelength must be positive");
+  o.validate();
   const int c = s.header.channel_index(channel);
   const std::string unit = s.header.units()[c];
   TrackProfile t;
