@@ -97,107 +97,40 @@ Eigen::MatrixXd interpolate(Eigen::Ref<const Eigen::VectorXd> x,
   return out;
 }
 
-Glitches find_glitches(Eigen::Ref<const Eigen::VectorXd> position, double rate, double max_speed,
-                       double slack) {
-  Glitches g;
-  const Eigen::Index n = position.size();
-  g.bad.assign(static_cast<std::size_t>(n), false);
-  if (n < 2 || !(rate > 0)) return g;
-  // The reference: the median of the first samples, so that a glitch at sample 0 is found too.
-  std::vector<double> head(position.data(), position.data() + std::min<Eigen::Index>(n, 5));
-  std::nth_element(head.begin(), head.begin() + head.size() / 2, head.end());
-  double last = head[head.size() / 2];
-  Eigen::Index last_i = 0;
-  bool have = false;
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const double dt = have ? static_cast<double>(i - last_i) / rate : 5.0 / rate;
-    if (std::abs(position(i) - last) > max_speed * dt + slack) {
-      g.bad[static_cast<std::size_t>(i)] = true;
-      g.samples.push_back(i);
-      continue;
-    }
-    last = position(i), last_i = i, have = true;
-  }
-  return g;
-}
-
-std::string describe_glitches(const Glitches& g, Eigen::Ref<const Eigen::VectorXd> position,
-                              double max_speed) {
-  std::string s = std::to_string(g.samples.size()) + " position sample" +
-                  (g.samples.size() == 1 ? "" : "s") + " jump faster than " +
-                  format_number(max_speed) + " m/s (--max-speed): sample";
-  for (std::size_t k = 0; k < std::min<std::size_t>(g.samples.size(), 5); ++k)
-    s += (k ? ", " : " ") + std::to_string(g.samples[k]) + " at " +
-         format_number(position(g.samples[k])) + " m";
-  if (g.samples.size() > 5) s += ", ...";
-  return s;
-}
-
 SpaceSignal to_space(Eigen::Ref<const Eigen::VectorXd> position,
                      Eigen::Ref<const Eigen::MatrixXd> values, const ToSpaceOptions& o) {
   if (!(o.spacing > 0)) throw UsageError("--spacing must be positive");
   const Eigen::Index n = position.size();
   if (n < 2) throw DataError("--to-space needs at least two samples");
-  // Glitches first: one wild sample must not decide the direction or the grid.
-  Glitches g;
-  if (o.rate > 0) g = find_glitches(position, o.rate, o.max_speed, o.spacing);
-  if (!g.samples.empty() && !o.bridge)
-    throw DataError(describe_glitches(g, position, o.max_speed) + "; --bridge skips them");
-  auto good = [&](Eigen::Index i) { return g.bad.empty() || !g.bad[static_cast<std::size_t>(i)]; };
-  Eigen::Index first = 0, last_good = n - 1;
-  while (first < n && !good(first)) ++first;
-  while (last_good > first && !good(last_good)) --last_good;
-  if (last_good <= first) throw DataError("fewer than two samples without a position glitch");
-  const double dir = position(last_good) - position(first);
+  // The direction of travel from the first to the last good sample: the whole signal is here,
+  // so one wild sample or a wobble at the start does not decide it (a stream takes the first
+  // move's). The glitches' errors come first, as the stream's would.
+  SpeedGlitches g(o.rate, o.max_speed, o.spacing);
+  Eigen::Index first = -1, last = -1;
+  auto decided = [&](Eigen::Index i, double, bool glitch) {
+    if (glitch) return;
+    if (first < 0) first = i;
+    last = i;
+  };
+  for (Eigen::Index i = 0; i < n; ++i) g.push(position(i), decided);
+  g.finish(decided);
+  if (g.count() && !o.bridge) throw DataError(g.describe() + "; --bridge skips them");
+  if (last <= first) throw DataError("fewer than two samples without a position glitch");
+  const double dir = position(last) - position(first);
   if (dir == 0) throw DataError("the position channel does not move (first and last equal)");
-  const bool decreasing = dir < 0;
-  // Visit samples in the order of increasing position.
-  std::vector<Eigen::Index> keep;
-  keep.reserve(n);
-  for (Eigen::Index k = 0; k < n; ++k) {
-    const Eigen::Index i = decreasing ? n - 1 - k : k;
-    if (!good(i)) continue;
-    if (!keep.empty()) {
-      const double last = position(keep.back());
-      if (position(i) == last) continue;  // standstill
-      if (position(i) < last) {
-        if (o.drop_reversals) continue;
-        throw DataError("position is not monotone: sample " + std::to_string(i) + " at " +
-                        format_number(position(i)) + " m goes back past " + format_number(last) +
-                        " m (use --drop-reversals to skip such samples)");
-      }
-    }
-    keep.push_back(i);
-  }
-  if (keep.size() < 2) throw DataError("fewer than two samples with increasing position");
-  Eigen::VectorXd x(keep.size());
-  Eigen::MatrixXd y(keep.size(), values.cols());
-  for (std::size_t k = 0; k < keep.size(); ++k) {
-    x(k) = position(keep[k]);
-    y.row(k) = values.row(keep[k]);
-  }
-  const double eps = 1e-9;
-  const double k0 = std::ceil(x(0) / o.spacing - eps),
-               k1 = std::floor(x(x.size() - 1) / o.spacing + eps);
-  if (k1 < k0) throw DataError("the positions cover less than one grid spacing");
-  // Checked before the grid is allocated: memory is points x channels x 8 bytes.
-  const double values_needed =
-      (k1 - k0 + 1) * std::max<double>(1, static_cast<double>(values.cols()));
-  if (values_needed > kMaxGridValues)
-    throw DataError("the space grid from " + format_number(x(0)) + " to " +
-                    format_number(x(x.size() - 1)) + " m would hold " +
-                    format_number(values_needed) +
-                    " values, more than 2^25 (a position far off? "
-                    "see --max-speed; or a larger --spacing)");
-  const Eigen::Index m = static_cast<Eigen::Index>(k1 - k0) + 1;
-  Eigen::VectorXd grid(m);
-  for (Eigen::Index i = 0; i < m; ++i) grid(i) = (k0 + static_cast<double>(i)) * o.spacing;
+  SpaceMapper m(o, static_cast<int>(values.cols()), dir > 0 ? 1 : -1);
+  m.push(position, values, 0);
+  m.finish(0);
+  m.refuse_grid_above(kMaxGridValues);  // before the grid is allocated
   SpaceSignal s;
-  s.values = interpolate(x, y, grid, o.interp);
-  s.start = k0 * o.spacing;
-  s.kept = static_cast<Eigen::Index>(keep.size());
-  s.glitches = static_cast<Eigen::Index>(g.samples.size());
-  if (s.glitches) s.glitch_text = describe_glitches(g, position, o.max_speed);
+  s.values.resize(m.points(), values.cols());
+  Eigen::Index at = 0;
+  for (Eigen::MatrixXd b = m.drain(); b.rows(); b = m.drain())
+    s.values.middleRows(at, b.rows()) = b, at += b.rows();
+  s.start = m.start();
+  s.kept = m.kept();
+  s.glitches = m.glitches();
+  s.glitch_text = m.glitch_text();
   return s;
 }
 

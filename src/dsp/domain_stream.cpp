@@ -1,6 +1,6 @@
 // The time <-> space mapping as streams (rtw/dsp/domain.hpp: SpaceMapper, BridgedPositions,
-// TimeSampler): the rules of to_space and to_time, decided as the samples arrive, in memory
-// independent of the recording's length.
+// TimeSampler): the time -> space mapping's one implementation (to_space drives a SpaceMapper),
+// decided as the samples arrive, in memory independent of the recording's length.
 #include <algorithm>
 #include <cmath>
 #include <iostream>
@@ -17,20 +17,10 @@ constexpr Eigen::Index kChunk = 4096;      // intervals served by one cubic wind
 constexpr Eigen::Index kTrim = 1 << 16;    // knots dropped at once from the window's front
 constexpr Eigen::Index kMaxOut = 1 << 20;  // output frames per call of TimeSampler
 
-double median5(std::vector<double> head) {
-  std::nth_element(head.begin(), head.begin() + head.size() / 2, head.end());
-  return head[head.size() / 2];
-}
-
-std::string glitch_message(Eigen::Index count, const std::vector<Eigen::Index>& at,
-                           const std::vector<double>& pos, double max_speed) {
-  // describe_glitches' text, from the first five glitches kept.
-  std::string s = std::to_string(count) + " position sample" + (count == 1 ? "" : "s") +
-                  " jump faster than " + format_number(max_speed) + " m/s (--max-speed): sample";
-  for (std::size_t k = 0; k < at.size(); ++k)
-    s += (k ? ", " : " ") + std::to_string(at[k]) + " at " + format_number(pos[k]) + " m";
-  if (count > 5) s += ", ...";
-  return s;
+std::string grid_too_large(double a, double b, double values) {
+  return "the space grid from " + format_number(a) + " to " + format_number(b) + " m would hold " +
+         format_number(values) +
+         " values, more than 2^25 (a position far off? see --max-speed; or a larger --spacing)";
 }
 
 // numpy.interp on the interval [xl, xh] (to_space/interpolate's linear formula).
@@ -49,45 +39,39 @@ double cubic(double xl, double yl, double ml, double xh, double yh, double mh, d
 
 // ---- SpaceMapper ----
 
-SpaceMapper::SpaceMapper(const ToSpaceOptions& o, int channels)
-    : o_(o), ch_(channels), check_(o.rate > 0 && o.max_speed > 0) {
+SpaceMapper::SpaceMapper(const ToSpaceOptions& o, int channels, int direction)
+    : o_(o), ch_(channels), glitches_(o.rate, o.max_speed, o.spacing), dir_(direction) {
   if (!(o.spacing > 0)) throw UsageError("--spacing must be positive");
 }
 
 Eigen::MatrixXd SpaceMapper::push(Eigen::Ref<const Eigen::VectorXd> position,
-                                  Eigen::Ref<const Eigen::MatrixXd> values) {
+                                  Eigen::Ref<const Eigen::MatrixXd> values, Eigen::Index max_rows) {
+  limit_ = max_rows;
   std::vector<double> row(static_cast<std::size_t>(ch_));
   for (Eigen::Index i = 0; i < position.size(); ++i) {
     for (int c = 0; c < ch_; ++c) row[c] = values(i, c);
-    check(position(i), row.data());
+    sample(position(i), row.data());
   }
-  emit(false);
-  return dir_ < 0 ? (flush(), Eigen::MatrixXd(0, ch_)) : block(out_);
+  advance(max_rows);
+  return dir_ < 0 ? Eigen::MatrixXd(0, ch_) : block(out_);
 }
 
-void SpaceMapper::check(double p, const double* row) {
-  const Eigen::Index i = n_++;
-  if (!check_) return good(i, p, row);
-  if (!head_done_) {
-    // find_glitches' reference: the median of the first five samples.
-    head_p_.push_back(p);
-    head_rows_.insert(head_rows_.end(), row, row + ch_);
-    if (head_p_.size() < 5) return;
-    head_done_ = true;
-    last_ = median5(head_p_);
-    const std::vector<double> ps = std::move(head_p_), rows = std::move(head_rows_);
-    n_ -= static_cast<Eigen::Index>(ps.size());
-    for (std::size_t k = 0; k < ps.size(); ++k) check(ps[k], rows.data() + k * ch_);
-    return;
-  }
-  const double dt = have_last_ ? static_cast<double>(i - last_i_) / o_.rate : 5.0 / o_.rate;
-  if (std::abs(p - last_) > o_.max_speed * dt + o_.spacing) {
-    if (bad_++ < 5) bad_i_.push_back(i), bad_p_.push_back(p);
-    if (!o_.bridge) failed_ = true;  // from here on only counted: finish() throws
-    return;
-  }
-  last_ = p, last_i_ = i, have_last_ = true;
-  if (!failed_) good(i, p, row);
+void SpaceMapper::sample(double p, const double* row) {
+  ++n_;
+  // The rows of the samples the glitch test holds back (the first five) wait beside it.
+  const bool waits =
+      glitches_.active() && head_n_ == static_cast<Eigen::Index>(glitches_.waiting());
+  if (waits && head_n_ < static_cast<Eigen::Index>(SpeedGlitches::kHead))
+    head_rows_.insert(head_rows_.end(), row, row + ch_), ++head_n_;
+  auto decided = [&](Eigen::Index i, double q, bool glitch) {
+    if (glitch) {
+      if (!o_.bridge) failed_ = true;  // from here on only counted: finish() throws
+      return;
+    }
+    if (!failed_) good(i, q, i < head_n_ ? head_rows_.data() + i * ch_ : row);
+  };
+  glitches_.push(p, decided);
+  if (glitches_.waiting() == 0 && head_n_ > 0) head_rows_.clear(), head_n_ = -1;
 }
 
 void SpaceMapper::good(Eigen::Index i, double p, const double* row) {
@@ -96,9 +80,10 @@ void SpaceMapper::good(Eigen::Index i, double p, const double* row) {
     have_first_ = true, first_p_ = p;
     first_row_.assign(row, row + ch_);
     latest_row_ = first_row_;
+    if (dir_ != 0) keep(dir_ * p, row);
     return;
   }
-  if (dir_ == 0) {
+  if (knots_ == 0) {
     if (p == first_p_) {  // a stop before the first move
       latest_row_.assign(row, row + ch_);
       return;
@@ -124,26 +109,22 @@ void SpaceMapper::keep(double u, const double* row) {
   const double s = o_.spacing;
   if (knots_ == 0) {
     u_first_ = u;
-    next_j_ = std::ceil(u / s - kGridEps);
+    next_j_ = first_j_ = std::ceil(u / s - kGridEps);
     if (dir_ > 0) start_ = next_j_ * s;  // decreasing: known at the end
   } else {
-    // The grid points between two kept samples are computed at once: a step no vehicle makes
-    // (a position far off) must not become gigabytes.
+    // Refused before the grid between the two samples is computed: such a step is a position
+    // far off (see --max-speed), not a journey.
     const double from = u_.back(),
                  points = std::floor(u / s + kGridEps) - std::ceil(from / s - kGridEps) + 1;
     const double values_needed = points * std::max(1, ch_);
-    if (values_needed > kMaxGridValues) {
-      const double a = std::min(dir_ * from, dir_ * u), b = std::max(dir_ * from, dir_ * u);
-      throw DataError("the space grid from " + format_number(a) + " to " + format_number(b) +
-                      " m would hold " + format_number(values_needed) +
-                      " values, more than 2^25 (a position far off? "
-                      "see --max-speed; or a larger --spacing)");
-    }
+    if (values_needed > kMaxGridValues)
+      throw DataError(grid_too_large(std::min(dir_ * from, dir_ * u),
+                                     std::max(dir_ * from, dir_ * u), values_needed));
   }
   u_.push_back(u);
   y_.insert(y_.end(), row, row + ch_);
   ++knots_;
-  emit(false);
+  advance(limit_);
 }
 
 // The value of channel c at t (in u) on the interval from knot `left`, in the journey's own
@@ -187,14 +168,22 @@ void SpaceMapper::window(Eigen::Index left, Eigen::Index last_final, bool final)
   }
 }
 
-void SpaceMapper::emit(bool final) {
+// Grid rows into out_ until `limit` rows are held (true: more may be ready) or until the knots
+// run out. Which rows and windows are computed does not depend on when emit is called: the
+// cursor and the windows follow the grid, the knots only gate them.
+bool SpaceMapper::emit(bool final, Eigen::Index limit) {
   // Every kept knot is final but the last (a stop in the decreasing direction replaces it).
   const Eigen::Index nf = final ? knots_ : knots_ - 1;
-  if (nf < 2 || dir_ == 0) return;
+  if (nf < 2 || dir_ == 0) return false;
   const double s = o_.spacing, u_last = u_.back();
   const bool cub = o_.interp == Interp::cubic;
+  bool held_back = false;
   for (;;) {
     if (final && next_j_ > end_j_) break;
+    if (held() >= limit) {
+      held_back = true;
+      break;
+    }
     double t = std::max(next_j_ * s, u_first_);
     if (final) t = std::min(t, u_last);
     // The left knot: the last one below t (0 at the first knot).
@@ -219,6 +208,30 @@ void SpaceMapper::emit(bool final) {
     y_.erase(y_.begin(), y_.begin() + drop * ch_);
     base_ += drop;
   }
+  return held_back;
+}
+
+// The rows ready after the knots so far: the non-final rows first, then (after finish) the
+// final ones, as a stream that had every row taken at once would have computed them.
+bool SpaceMapper::produce(Eigen::Index limit) {
+  if (!ended_) return emit(false, limit);
+  if (!final_) {
+    if (emit(false, limit)) return true;
+    final_ = true;
+  }
+  return emit(true, limit);
+}
+
+// Increasing: up to `limit` rows held for the caller. Decreasing: everything ready, through the
+// spill a block at a time (nothing when the caller asks for no rows).
+void SpaceMapper::advance(Eigen::Index limit) {
+  if (dir_ >= 0) {
+    produce(limit);
+    return;
+  }
+  if (limit == 0) return;
+  while (produce(kBlockFrames)) flush();
+  flush();
 }
 
 void SpaceMapper::flush() {
@@ -237,40 +250,48 @@ Eigen::MatrixXd SpaceMapper::block(std::vector<double>& rows) const {
   return m;
 }
 
-std::string SpaceMapper::glitch_text() const {
-  return bad_ ? glitch_message(bad_, bad_i_, bad_p_, o_.max_speed) : "";
-}
-
-Eigen::MatrixXd SpaceMapper::finish() {
+Eigen::MatrixXd SpaceMapper::finish(Eigen::Index max_rows) {
   if (n_ < 2) throw DataError("--to-space needs at least two samples");
-  if (check_ && !head_done_) {
-    // Fewer than five samples: their median is the reference.
-    head_done_ = true;
-    last_ = median5(head_p_);
-    const std::vector<double> ps = std::move(head_p_), rows = std::move(head_rows_);
-    n_ -= static_cast<Eigen::Index>(ps.size());
-    for (std::size_t k = 0; k < ps.size(); ++k) check(ps[k], rows.data() + k * ch_);
-  }
+  glitches_.finish([&](Eigen::Index i, double q, bool glitch) {
+    if (glitch) {
+      if (!o_.bridge) failed_ = true;
+      return;
+    }
+    if (!failed_) good(i, q, head_rows_.data() + i * ch_);
+  });
   if (failed_) throw DataError(glitch_text() + "; --bridge skips them");
   if (good_ < 2) throw DataError("fewer than two samples without a position glitch");
   if (dir_ == 0) throw DataError("the position channel does not move (first and last equal)");
   if (knots_ < 2) throw DataError("fewer than two samples with increasing position");
   const double s = o_.spacing;
   end_j_ = std::floor(u_.back() / s + kGridEps);
-  if (end_j_ < std::ceil(u_first_ / s - kGridEps))
-    throw DataError("the positions cover less than one grid spacing");
-  emit(true);
-  if (dir_ > 0) return block(out_);
-  // Decreasing: the first grid point in position is the last one computed.
-  start_ = -end_j_ * s;
-  flush();
-  left_ = spill_ ? static_cast<Eigen::Index>(spill_->rows()) : 0;
-  return drain();
+  if (end_j_ < first_j_) throw DataError("the positions cover less than one grid spacing");
+  ended_ = true;
+  limit_ = max_rows;
+  if (dir_ < 0) {
+    start_ = -end_j_ * s;  // the first grid point in position is the last one computed
+    return drain(max_rows);
+  }
+  advance(max_rows);
+  return block(out_);
 }
 
-Eigen::MatrixXd SpaceMapper::drain() {
+Eigen::MatrixXd SpaceMapper::drain(Eigen::Index max_rows) {
+  if (dir_ < 0) return ended_ ? from_spill(max_rows) : Eigen::MatrixXd(0, ch_);
+  limit_ = max_rows;
+  advance(max_rows);
+  return block(out_);
+}
+
+Eigen::MatrixXd SpaceMapper::from_spill(Eigen::Index max_rows) {
+  if (max_rows == 0) return Eigen::MatrixXd(0, ch_);
+  if (!spilled_) {
+    spilled_ = true;
+    advance(kAll);
+    left_ = spill_ ? static_cast<Eigen::Index>(spill_->rows()) : 0;
+  }
   if (left_ == 0) return Eigen::MatrixXd(0, ch_);
-  const Eigen::Index n = std::min(left_, kBlockFrames);
+  const Eigen::Index n = std::min({left_, kBlockFrames, max_rows});
   left_ -= n;
   std::vector<double> rows(static_cast<std::size_t>(n * ch_));
   spill_->read(static_cast<std::size_t>(left_), static_cast<std::size_t>(n), rows.data());
@@ -280,80 +301,48 @@ Eigen::MatrixXd SpaceMapper::drain() {
   return m;
 }
 
-// ---- BridgedPositions ----
-
-BridgedPositions::BridgedPositions(double rate, const ToSpaceOptions& o) : rate_(rate), o_(o) {}
-
-void BridgedPositions::push(Eigen::Ref<const Eigen::VectorXd> p) {
-  if (!(o_.max_speed > 0 && rate_ > 0)) {
-    ready_.insert(ready_.end(), p.data(), p.data() + p.size());
-    n_ += p.size();
-    return;
-  }
-  for (Eigen::Index i = 0; i < p.size(); ++i) {
-    if (!head_done_) {
-      head_.push_back(p(i));
-      if (head_.size() < 5) continue;
-      head_done_ = true;
-      last_ = median5(head_);
-      for (double h : std::vector<double>(std::move(head_))) check(h);
-      continue;
-    }
-    check(p(i));
-  }
+Eigen::Index SpaceMapper::points() const {
+  return static_cast<Eigen::Index>(end_j_ - first_j_) + 1;
 }
 
-void BridgedPositions::check(double p) {
-  const Eigen::Index i = n_++;
-  const double dt = have_last_ ? static_cast<double>(i - last_i_) / rate_ : 5.0 / rate_;
-  if (std::abs(p - last_) > o_.max_speed * dt) {
-    if (bad_++ < 5) bad_i_.push_back(i), bad_p_.push_back(p);
-    if (!o_.bridge) failed_ = true;
-    pending_.push_back(p);
-    return;
-  }
-  if (!failed_) {
-    // The bad run before this good sample: the straight line from the last good one.
-    const auto k = static_cast<double>(pending_.size() + 1);
-    for (std::size_t j = 0; j < pending_.size(); ++j)
-      ready_.push_back(have_last_ ? last_ + (p - last_) * static_cast<double>(j + 1) / k : p);
-    ready_.push_back(p);
-  }
-  pending_.clear();
-  last_ = p, last_i_ = i, have_last_ = true;
+void SpaceMapper::refuse_grid_above(double max_values) const {
+  const double values = static_cast<double>(points()) * std::max(1, ch_);
+  if (values > max_values)
+    throw DataError(grid_too_large(std::min(dir_ * u_first_, dir_ * u_.back()),
+                                   std::max(dir_ * u_first_, dir_ * u_.back()), values));
+}
+
+// ---- BridgedPositions ----
+
+BridgedPositions::BridgedPositions(double rate, const ToSpaceOptions& o)
+    : bridge_(o.bridge), glitches_(rate, o.max_speed, 0) {}
+
+void BridgedPositions::push(Eigen::Ref<const Eigen::VectorXd> p) {
+  auto decided = [&](Eigen::Index, double q, bool glitch) {
+    if (glitch && !bridge_) failed_ = true;
+    if (!failed_) line_.push(q, glitch);
+  };
+  for (Eigen::Index i = 0; i < p.size(); ++i) glitches_.push(p(i), decided);
 }
 
 void BridgedPositions::finish() {
-  if (o_.max_speed > 0 && rate_ > 0 && !head_done_ && !head_.empty()) {
-    head_done_ = true;
-    if (head_.size() >= 2) {
-      last_ = median5(head_);
-      for (double h : std::vector<double>(std::move(head_))) check(h);
-    } else {
-      ready_.push_back(head_[0]);  // find_glitches: one sample has no glitch
-      ++n_;
-    }
-  }
+  glitches_.finish([&](Eigen::Index, double q, bool glitch) {
+    if (glitch && !bridge_) failed_ = true;
+    if (!failed_) line_.push(q, glitch);
+  });
   if (failed_) throw DataError(glitch_text() + "; --bridge skips them");
-  if (!pending_.empty()) {
-    if (!have_last_) throw DataError("every reference position is a glitch");
-    ready_.insert(ready_.end(), pending_.size(), last_);
-    pending_.clear();
-  }
-  if (bad_) std::cerr << "rtw-resample: warning: bridged " << glitch_text() << "\n";
+  if (!line_.finish()) throw DataError("every reference position is a glitch");
+  if (glitches()) std::cerr << "rtw-resample: warning: bridged " << glitch_text() << "\n";
 }
 
 Eigen::Index BridgedPositions::pop(std::vector<double>& out, Eigen::Index max) {
-  const auto n = std::min<std::size_t>(ready_.size() - ready_at_, static_cast<std::size_t>(max));
-  out.insert(out.end(), ready_.begin() + static_cast<std::ptrdiff_t>(ready_at_),
-             ready_.begin() + static_cast<std::ptrdiff_t>(ready_at_ + n));
+  std::vector<double>& ready = line_.ready();
+  const auto n = std::min<std::size_t>(ready.size() - ready_at_, static_cast<std::size_t>(max));
+  out.insert(out.end(), ready.begin() + static_cast<std::ptrdiff_t>(ready_at_),
+             ready.begin() + static_cast<std::ptrdiff_t>(ready_at_ + n));
   ready_at_ += n;
-  if (ready_at_ == ready_.size()) ready_.clear(), ready_at_ = 0;
+  if (ready_at_ == ready.size()) ready.clear(), ready_at_ = 0;
   return static_cast<Eigen::Index>(n);
-}
-
-std::string BridgedPositions::glitch_text() const {
-  return bad_ ? glitch_message(bad_, bad_i_, bad_p_, o_.max_speed) : "";
 }
 
 // ---- TimeSampler ----

@@ -294,7 +294,8 @@ void DomainOptions::register_on(cli::Parser& p) {
 namespace {
 
 // --to-space: the position channel drives a SpaceMapper over the other channels; the grid's
-// start is known with the first output rows (late_header).
+// start is known with the first output rows (late_header). A block of output at a time (the
+// rest from drain), so that a fine grid streams whatever its length.
 class ToSpaceStage : public stage::Stage {
  public:
   ToSpaceStage(std::string position, ToSpaceOptions o) : position_(std::move(position)), o_(o) {}
@@ -316,15 +317,15 @@ class ToSpaceStage : public stage::Stage {
     Eigen::MatrixXd values(in.rows(), in.cols() - 1);
     for (Eigen::Index c = 0, k = 0; c < in.cols(); ++c)
       if (c != pc_) values.col(k++) = in.col(c);
-    return Frames(mapper_->push(in.col(pc_), values));
+    return Frames(mapper_->push(in.col(pc_), values, kBlockFrames));
   }
   Frames finish() override {
-    Frames f(mapper_->finish());
+    Frames f(mapper_->finish(kBlockFrames));
     if (mapper_->glitches())
       std::cerr << "rtw-resample: warning: bridged " << mapper_->glitch_text() << "\n";
     return f;
   }
-  Frames drain() override { return Frames(mapper_->drain()); }
+  Frames drain() override { return Frames(mapper_->drain(kBlockFrames)); }
   std::optional<Header> late_header() const override {
     Header h = out_;
     h.set_start(mapper_->start() + 0.0);  // -0 (a grid from 0) as 0

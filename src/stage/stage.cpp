@@ -27,12 +27,16 @@ void run(Stage& stage, const Pipe& pipe) {
       if (f.rows()) writer->write(f);
     };
     Frames block;
+    auto drain = [&] {
+      for (Frames f = stage.drain(); f.rows(); f = stage.drain()) emit(f);
+    };
     while (reader.read(block)) {
       Frames f = stage.push(block);
       if (f.rows()) emit(f);
+      drain();
     }
     emit(stage.finish());
-    for (Frames f = stage.drain(); f.rows(); f = stage.drain()) emit(f);
+    drain();
     out.commit();
   });
 }

@@ -233,3 +233,32 @@ PY
   [ "$i4" -lt $((i1 * 115 / 100 + 5000)) ] || die "rtw-integrate grows with the input: $i1 KB -> $i4 KB"
   [ "$((i4 * 100 / f4))" -le 250 ] || die "rtw-integrate $i4 KB is more than 2.5 x rtw-filter's $f4 KB"
 fi
+
+# --- pos ---
+# rtw-resample --to-space streams its grid: a 16 KB, 10 m journey mapped at 1e-5 and at 1e-6 m
+# (1e6 and 1e7 grid points, 8 and 80 MB of output) peaks at the same RSS, in both directions
+# (a decreasing journey's grid waits in a temporary file, not in memory), and every point is
+# written.
+/usr/bin/python3 - <<'PY' || die "python3 failed"
+import struct
+h = 'RTW1\nchannels: 2\nformat: f64\ndomain: time\nrate: 1000\nnames: aba position\nunits: m/s^2 m\n\n'
+for path, sign in (('ten_up.rtw', 1), ('ten_down.rtw', -1)):
+    with open(path, 'wb') as f:
+        f.write(h.encode())
+        for i in range(1000): f.write(struct.pack('<2d', (i % 7) * 0.1, 50 + sign * 0.01 * i))
+PY
+for dir in up down; do
+  read -r coarse _ <<<"$(measure rtw-resample --to-space --position position --spacing 1e-5 -i ten_$dir.rtw)"
+  read -r fine _ <<<"$(measure rtw-resample --to-space --position position --spacing 1e-6 -i ten_$dir.rtw)"
+  echo "peak RSS of rtw-resample --to-space ($dir): $coarse KB at 1e-5 m, $fine KB at 1e-6 m" >&2
+  if [ "$sanitized" = 0 ]; then
+    [ "$fine" -lt $((coarse * 115 / 100 + 5000)) ] ||
+      die "rtw-resample --to-space ($dir) grows with the grid: $coarse KB -> $fine KB"
+    [ "$fine" -lt 60000 ] || die "rtw-resample --to-space ($dir) peaked at $fine KB at 1e-6 m"
+  fi
+  rtw-resample --to-space --position position --spacing 1e-6 -i ten_$dir.rtw -o fine_$dir.rtw ||
+    die "to-space $dir at 1e-6 m"
+  [ "$(rtw-info fine_$dir.rtw | sed -n 's/.*frames \([0-9]*\),.*/\1/p')" = 9990001 ] ||
+    die "fine grid ($dir): $(rtw-info fine_$dir.rtw)"
+  rm fine_$dir.rtw
+done

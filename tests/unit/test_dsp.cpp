@@ -417,6 +417,30 @@ VectorXd golden_positions(const std::vector<std::string>& w) {
   return p;
 }
 
+// The mapping written as the rule reads, over the whole signal (an oracle for SpaceMapper and
+// to_space): the samples visited in the order of increasing position (a decreasing journey,
+// first to last, backwards), a stop and a step back dropped, then interpolate() at the grid.
+// Glitch-free, monotone input only (the rules for the rest are tested on their own).
+Eigen::MatrixXd oracle_to_space(const VectorXd& position, const Eigen::MatrixXd& values,
+                                const ToSpaceOptions& o, double* start) {
+  const Index n = position.size();
+  const bool decreasing = position(n - 1) < position(0);
+  std::vector<Index> keep;
+  for (Index k = 0; k < n; ++k) {
+    const Index i = decreasing ? n - 1 - k : k;
+    if (keep.empty() || position(i) > position(keep.back())) keep.push_back(i);
+  }
+  VectorXd x(static_cast<Index>(keep.size()));
+  Eigen::MatrixXd y(x.size(), values.cols());
+  for (Index k = 0; k < x.size(); ++k) x(k) = position(keep[k]), y.row(k) = values.row(keep[k]);
+  const double k0 = std::ceil(x(0) / o.spacing - 1e-9),
+               k1 = std::floor(x(x.size() - 1) / o.spacing + 1e-9);
+  VectorXd grid(static_cast<Index>(k1 - k0) + 1);
+  for (Index i = 0; i < grid.size(); ++i) grid(i) = (k0 + static_cast<double>(i)) * o.spacing;
+  *start = k0 * o.spacing;
+  return interpolate(x, y, grid, o.interp);
+}
+
 TEST(DspDomain, ToSpaceMatchesNumpyInterpAndCubicSpline) {
   auto cs = cases("space");
   ASSERT_GE(cs.size(), 4u);
@@ -468,15 +492,25 @@ TEST(DspDomain, ToTimeSamplesAtPositions) {
 // The streamed mapping (SpaceMapper), pushed in blocks of every size: equal to to_space (linear
 // bit for bit, cubic to rounding) and so to SciPy's golden vectors, in both directions.
 Eigen::MatrixXd stream_to_space(const VectorXd& p, const Eigen::MatrixXd& x,
-                                const ToSpaceOptions& o, Index block, double* start) {
+                                const ToSpaceOptions& o, Index block, double* start,
+                                Index max_rows = SpaceMapper::kAll) {
   SpaceMapper m(o, static_cast<int>(x.cols()));
   std::vector<Eigen::MatrixXd> parts;
+  // As the stage driver does: what a limited call holds back comes from drain.
+  auto drain = [&] {
+    for (Eigen::MatrixXd d = m.drain(max_rows); d.rows(); d = m.drain(max_rows)) {
+      EXPECT_LE(d.rows(), max_rows);
+      parts.push_back(d);
+    }
+  };
   for (Index i = 0; i < p.size(); i += block) {
     const Index n = std::min(block, p.size() - i);
-    parts.push_back(m.push(p.segment(i, n), x.middleRows(i, n)));
+    parts.push_back(m.push(p.segment(i, n), x.middleRows(i, n), max_rows));
+    EXPECT_LE(parts.back().rows(), max_rows);
+    drain();
   }
-  parts.push_back(m.finish());
-  for (Eigen::MatrixXd d = m.drain(); d.rows(); d = m.drain()) parts.push_back(d);
+  parts.push_back(m.finish(max_rows));
+  drain();
   Index rows = 0;
   for (const auto& q : parts) rows += q.rows();
   Eigen::MatrixXd all(rows, x.cols());
@@ -499,7 +533,9 @@ TEST(DspDomain, StreamedToSpaceEqualsWholeSignalForAnyBlock) {
     o.spacing = std::stod(w[5]);
     o.interp = parse_interp(w[1]);
     o.rate = rate;  // the glitch check on (none here)
-    const SpaceSignal whole = to_space(p, x, o);
+    SpaceSignal whole;
+    whole.values = oracle_to_space(p, x, o, &whole.start);
+    const SpaceSignal wrapped = to_space(p, x, o);
     const VectorXd golden = read_f64(w[9]);
     for (Index block : {Index{1}, Index{7}, Index{1000}, n}) {
       SCOPED_TRACE(w[1] + " decreasing " + w[6] + " block " + std::to_string(block));
@@ -507,12 +543,54 @@ TEST(DspDomain, StreamedToSpaceEqualsWholeSignalForAnyBlock) {
       const Eigen::MatrixXd s = stream_to_space(p, x, o, block, &start);
       EXPECT_EQ(start, whole.start);
       ASSERT_EQ(s.rows(), whole.values.rows());
+      // to_space drives the same stream: the same values to the bit, cubic too.
+      EXPECT_EQ(wrapped.start, start);
+      ASSERT_EQ(wrapped.values.rows(), s.rows());
+      EXPECT_EQ((wrapped.values - s).cwiseAbs().maxCoeff(), 0.0);
       const double err = (s - whole.values).cwiseAbs().maxCoeff();
       if (o.interp == Interp::linear)
         EXPECT_EQ(err, 0.0);
       else
         EXPECT_LE(err, 1e-12 * peak(golden));
       EXPECT_LE(max_err(s.col(0), golden), 1e-9 * peak(golden));
+    }
+  }
+}
+
+// The rows per call limited (the grid of one push far longer than a block), or all taken at the
+// end (to_space): the same rows to the bit, in both directions, linear and cubic, several cubic
+// windows long.
+TEST(DspDomain, StreamedToSpaceRowLimitChangesNothing) {
+  const Index n = 12000;
+  VectorXd p(n);
+  Eigen::MatrixXd x(n, 2);
+  x.col(0) = splitmix(3, n);
+  for (Index i = 0; i < n; ++i) {
+    const double t = static_cast<double>(i) / 1000;
+    p(i) = 100 + 20 * t + 0.3 * std::sin(0.7 * t);
+    x(i, 1) = std::sin(3 * t);
+  }
+  for (bool decreasing : {false, true}) {
+    const VectorXd q = decreasing ? VectorXd(300 - p.array()) : p;
+    for (Interp interp : {Interp::linear, Interp::cubic}) {
+      ToSpaceOptions o;
+      o.spacing = 0.0005;  // 40 grid rows per sample
+      o.interp = interp;
+      o.rate = 1000;
+      double start = 0, start_limited = 0;
+      const Eigen::MatrixXd all = stream_to_space(q, x, o, 4096, &start);
+      for (Index max_rows : {Index{1000}, Index{65536}}) {
+        SCOPED_TRACE(std::to_string(decreasing) + " " + std::to_string(max_rows));
+        const Eigen::MatrixXd cut = stream_to_space(q, x, o, 4096, &start_limited, max_rows);
+        EXPECT_EQ(start_limited, start);
+        ASSERT_EQ(cut.rows(), all.rows());
+        EXPECT_EQ((cut - all).cwiseAbs().maxCoeff(), 0.0);
+      }
+      // to_space takes no rows until the end (the knots of the whole signal wait).
+      const SpaceSignal whole = to_space(q, x, o);
+      EXPECT_EQ(whole.start, start);
+      ASSERT_EQ(whole.values.rows(), all.rows());
+      EXPECT_EQ((whole.values - all).cwiseAbs().maxCoeff(), 0.0);
     }
   }
 }

@@ -10,7 +10,9 @@
 #include <string>
 #include <vector>
 
+#include "rtw/dsp/glitch.hpp"
 #include "rtw/io/io.hpp"
+#include "rtw/stream/stream.hpp"
 
 namespace rtw::dsp {
 
@@ -31,40 +33,27 @@ struct ToSpaceOptions {
   double spacing = 0.002;  // metres between grid points
   Interp interp = Interp::linear;
   bool drop_reversals = false;  // skip samples moving backwards instead of refusing them
-  // Position glitches: a step between two samples faster than max_speed (m/s) at the time
-  // stream's `rate` is a jump no vehicle makes. Refused (DataError saying how many and where)
-  // unless bridge: then the glitched samples are skipped, as if they had not been recorded.
+  // Position glitches (the speed rule of rtw/dsp/glitch.hpp, at the time stream's `rate`):
+  // refused (DataError saying how many and where) unless bridge: then the glitched samples are
+  // skipped, as if they had not been recorded.
   double rate = 0;         // of the time stream; 0: no glitch check
   double max_speed = 100;  // m/s (360 km/h)
   bool bridge = false;
 };
-
-// The position glitches found: samples whose step from the last good sample is beyond
-// max_speed * elapsed time (+ one spacing).
-struct Glitches {
-  std::vector<Eigen::Index> samples;  // glitched sample indices, increasing
-  std::vector<bool> bad;              // per sample
-};
-Glitches find_glitches(Eigen::Ref<const Eigen::VectorXd> position, double rate, double max_speed,
-                       double slack);
-// "N position samples jump faster than V m/s: 12 (+1e+06 m), ..." (the first few).
-std::string describe_glitches(const Glitches& g, Eigen::Ref<const Eigen::VectorXd> position,
-                              double max_speed);
 
 struct SpaceSignal {
   Eigen::MatrixXd values;     // grid points x channels
   double start = 0;           // position of the first grid point (m)
   Eigen::Index kept = 0;      // time samples used
   Eigen::Index glitches = 0;  // samples skipped as position glitches (bridge)
-  std::string glitch_text;    // describe_glitches, empty without
+  std::string glitch_text;    // SpeedGlitches::describe, empty without
 };
 
-// Maps time samples onto the uniform grid k * spacing covering the positions travelled.
-// The rule for the position: the direction of travel is that from the first to the last
-// sample; a journey in the decreasing direction is reversed so that the grid increases.
-// Samples that do not advance (standstill: same position as the last kept sample) are
-// dropped; a sample moving backwards is an error (DataError naming the sample), or with
-// drop_reversals dropped too, so only strictly monotone samples are interpolated.
+// Maps time samples onto the uniform grid k * spacing covering the positions travelled: a
+// SpaceMapper (below: the rules) driven over the whole signal, with the direction of travel
+// that from the first to the last good sample; a journey in the decreasing direction comes out
+// reversed so that the grid increases. A grid of more than kMaxGridValues values is refused
+// before it is allocated.
 SpaceSignal to_space(Eigen::Ref<const Eigen::VectorXd> position,
                      Eigen::Ref<const Eigen::MatrixXd> values, const ToSpaceOptions& o);
 
@@ -86,60 +75,67 @@ Eigen::VectorXd spline_m(const Eigen::VectorXd& x, const Eigen::VectorXd& y);
 // rounding.
 inline constexpr Eigen::Index kSplineReach = 64;
 
-// to_space as a stream: time samples in, grid points out, memory independent of the length
-// (a window of knots; the spline's reach). The same rules as to_space, decided causally:
-// - glitches: find_glitches's test on each sample as it arrives (after the first five, whose
-//   median is the reference); without bridge the rest of the stream is only counted and
-//   finish() throws to_space's message;
-// - the direction of travel is that of the first sample that moves away from the first good
-//   one (to_space: first to last; the same for any monotone run);
+// to_space as a stream: time samples in, grid points out, memory independent of the length of
+// both (a window of knots; the spline's reach). The rules, decided causally:
+// - position glitches: the speed rule of rtw/dsp/glitch.hpp with one spacing of slack (o.rate,
+//   o.max_speed); without bridge the rest of the stream is only counted and finish() throws;
+// - the direction of travel is `direction` if given, else that of the first sample that moves
+//   away from the first good one;
 // - a stop (samples at the position of the last kept one) keeps one sample of it: the first
-//   (increasing direction) or the last (decreasing; to_space visits it backwards): the
-//   others are dropped;
+//   (increasing direction) or the last (decreasing): the others are dropped;
 // - a step backwards (against the direction of travel, behind the last kept sample) is a
 //   DataError naming the sample, or with drop_reversals dropped;
-// - a grid step of more than kMaxGridValues values between two kept samples is refused.
-// Increasing journeys come out as they go (one knot behind, kSplineReach for cubic); a
-// decreasing journey's grid is spilled to a temporary file and comes out reversed after
-// finish (drain). Equal to to_space on a monotone run for any block size (linear exactly; cubic
-// to rounding).
+// - a grid step of more than kMaxGridValues values between two kept samples is refused (a
+//   position far off, not a journey).
+// Increasing journeys come out as they go (one knot behind, kSplineReach for cubic), at most
+// max_rows rows per call: what a call holds back comes from the next one (drain). A decreasing
+// journey's grid is spilled to a temporary file and comes out reversed after finish (drain).
+// The output does not depend on the block sizes or the row limits (linear and cubic alike).
 class SpaceMapper {
  public:
-  SpaceMapper(const ToSpaceOptions& o, int channels);
-  // Time samples: positions (m) and the values' rows; returns the grid rows ready.
+  static constexpr Eigen::Index kAll = Eigen::Index(1) << 62;
+  // direction: +1 or -1 if known (to_space: first to last good sample), 0: from the data.
+  SpaceMapper(const ToSpaceOptions& o, int channels, int direction = 0);
+  // Time samples: positions (m) and the values' rows; returns up to max_rows grid rows ready.
   Eigen::MatrixXd push(Eigen::Ref<const Eigen::VectorXd> position,
-                       Eigen::Ref<const Eigen::MatrixXd> values);
-  // The end: throws to_space's errors; returns the rest (increasing) or the first block.
-  Eigen::MatrixXd finish();
-  // After finish: the next block of a decreasing journey's grid; empty at the end.
-  Eigen::MatrixXd drain();
+                       Eigen::Ref<const Eigen::MatrixXd> values, Eigen::Index max_rows = kAll);
+  // The end: throws the data's errors; returns up to max_rows of the rest (a decreasing
+  // journey: at most a block).
+  Eigen::MatrixXd finish(Eigen::Index max_rows = kAll);
+  // The next rows (up to max_rows; a decreasing journey's after finish, at most a block): those
+  // a limited push or finish held back. Empty when none are ready.
+  Eigen::MatrixXd drain(Eigen::Index max_rows = kBlockFrames);
   // The position of the first output grid point: known with the first output rows.
   double start() const { return start_; }
   Eigen::Index kept() const { return knots_; }
-  Eigen::Index glitches() const { return bad_; }
-  std::string glitch_text() const;  // describe_glitches of the glitches found
+  Eigen::Index glitches() const { return glitches_.count(); }
+  std::string glitch_text() const { return glitches_.describe(); }
+  // After finish: the grid's points, and a DataError if they hold more than max_values values
+  // (a caller that holds the whole grid checks before it allocates).
+  Eigen::Index points() const;
+  void refuse_grid_above(double max_values) const;
 
  private:
-  void check(double p, const double* row);
+  void sample(double p, const double* row);
   void good(Eigen::Index i, double p, const double* row);
   void keep(double u, const double* row);
-  void emit(bool final);
+  void advance(Eigen::Index limit);
+  bool produce(Eigen::Index limit);
+  bool emit(bool final, Eigen::Index limit);
   double value(double t, Eigen::Index left, Eigen::Index c) const;
   void window(Eigen::Index left, Eigen::Index last_final, bool final);
   void flush();
+  Eigen::MatrixXd from_spill(Eigen::Index max_rows);
   Eigen::MatrixXd block(std::vector<double>& rows) const;
+  Eigen::Index held() const { return static_cast<Eigen::Index>(out_.size()) / ch_; }
 
   ToSpaceOptions o_;
   int ch_;
-  bool check_;
   Eigen::Index n_ = 0, good_ = 0;  // samples seen, without a glitch
-  // Glitch test (find_glitches): the first five samples wait for their median.
-  std::vector<double> head_p_, head_rows_;
-  bool head_done_ = false, have_last_ = false, failed_ = false;
-  double last_ = 0;
-  Eigen::Index last_i_ = 0, bad_ = 0;
-  std::vector<Eigen::Index> bad_i_;
-  std::vector<double> bad_p_;
+  SpeedGlitches glitches_;
+  std::vector<double> head_rows_;  // the rows of the samples the glitch test holds back
+  Eigen::Index head_n_ = 0;
+  bool failed_ = false;  // a glitch without bridge: the rest is only counted
   // The first good sample, and the last one of a stop there, until the direction is known.
   bool have_first_ = false;
   double first_p_ = 0;
@@ -149,8 +145,10 @@ class SpaceMapper {
   std::vector<double> u_, y_;
   Eigen::Index base_ = 0, knots_ = 0;
   double u_first_ = 0;
-  // Grid: the next point j * spacing (in u), the last one (known at the end).
-  double next_j_ = 0, end_j_ = 0;
+  // Grid: the next point j * spacing (in u), the first and the last one (known at the end).
+  double next_j_ = 0, first_j_ = 0, end_j_ = 0;
+  Eigen::Index limit_ = kAll;  // rows a push may hold in out_ (increasing)
+  bool ended_ = false, final_ = false, spilled_ = false;
   Eigen::Index cursor_ = 0;  // left knot of the last interval used
   // The cubic window: knots [w0_, w1_) and their second derivatives, serving left knots
   // [v0_, v1_).
@@ -162,9 +160,8 @@ class SpaceMapper {
   Eigen::Index left_ = 0;             // rows of the spill not yet drained
 };
 
-// Positions of a time stream as they are read, glitches bridged as bridge_glitches does
-// (find_glitches with no slack; a bad run is replaced by the straight line between the good
-// samples around it, held until the next good one): the streaming form of --to-time's check.
+// Positions of a time stream as they are read, glitches found by the speed rule of
+// rtw/dsp/glitch.hpp (no slack) and bridged by its straight line: --to-time's reference.
 class BridgedPositions {
  public:
   // rate of the time stream; o.max_speed (0: no check) and o.bridge.
@@ -174,22 +171,14 @@ class BridgedPositions {
   // Positions ready, in order; moves up to max of them into out, returns how many.
   Eigen::Index pop(std::vector<double>& out, Eigen::Index max);
   bool failed() const { return failed_; }  // a glitch without bridge: finish() will throw
-  Eigen::Index glitches() const { return bad_; }
-  std::string glitch_text() const;
+  Eigen::Index glitches() const { return glitches_.count(); }
+  std::string glitch_text() const { return glitches_.describe(); }
 
  private:
-  void check(double p);
-  double rate_;
-  ToSpaceOptions o_;
-  Eigen::Index n_ = 0, last_i_ = -1, bad_ = 0;
-  std::vector<double> head_;
-  bool head_done_ = false, have_last_ = false, failed_ = false;
-  double last_ = 0;
-  std::vector<double> pending_;  // the bad run since the last good sample
-  std::vector<double> ready_;
+  bool bridge_, failed_ = false;
+  SpeedGlitches glitches_;
+  LineBridge line_;
   std::size_t ready_at_ = 0;
-  std::vector<Eigen::Index> bad_i_;
-  std::vector<double> bad_p_;
 };
 
 // to_time as a stream: the space-domain stream (grid start + i / rate) pushed block by block

@@ -34,9 +34,9 @@ class Stage {
   virtual Frames push(const Frames& in) = 0;
   // The end of the input: the remaining output frames.
   virtual Frames finish() = 0;
-  // After finish the driver calls drain until it returns no frames: a stage whose output at
-  // the end is longer than a block hands it over block by block (a journey in the decreasing
-  // direction, mapped onto an increasing grid, comes out only at the end).
+  // After each push and after finish the driver calls drain until it returns no frames: a stage
+  // whose output is longer than a block hands it over block by block (a fine space grid; a
+  // decreasing journey mapped onto an increasing grid comes out only after finish).
   virtual Frames drain() { return Frames(); }
   // A stage whose output header depends on the data (the start of a trimmed span) returns the
   // final header here; the driver writes the header together with the first output frames.
