@@ -10,6 +10,7 @@
 #include "rtw/align/align.hpp"
 #include "rtw/dsp/domain.hpp"
 #include "rtw/dsp/filter.hpp"
+#include "rtw/dsp/glitch.hpp"
 #include "rtw/dsp/integrate.hpp"
 #include "rtw/error.hpp"
 #include "rtw/io/json.hpp"
@@ -104,19 +105,9 @@ Eigen::VectorXd reference_window(const Eigen::VectorXd& r, double r0, double h, 
   return out;
 }
 
-// A step between neighbouring samples larger than the speed channel allows (|v| dt) plus
-// max_jump: a vehicle cannot make it.
-bool is_jump(const Eigen::VectorXd& x, const Eigen::VectorXd* speed, double dt, double max_jump,
-             Eigen::Index i) {
-  const double v = speed ? std::abs((*speed)[i]) : 0.0;
-  return std::abs(x[i] - x[i - 1]) > max_jump + v * dt;
-}
-
-// Position glitches: samples further than max_jump / 2 from the median of the kGlitchRun samples
-// on each side (only looked for near a jump, so a clean journey costs one pass). They are
-// bridged by linear interpolation between the good samples around them and reported; a jump
-// that remains (a step the median does not remove) is an error naming the sample.
-constexpr Eigen::Index kGlitchRun = 32;
+// Position glitches by the jump rule of rtw/dsp/glitch.hpp (--max-jump and the speed channel),
+// bridged and reported; a segment the rule cannot clean is an error naming the sample.
+constexpr Eigen::Index kGlitchRun = dsp::kJumpRun;
 constexpr std::size_t kGlitchesListed = 100;
 
 Eigen::VectorXd clean_position(Eigen::VectorXd x, const Eigen::VectorXd* full_speed,
@@ -128,56 +119,25 @@ Eigen::VectorXd clean_position(Eigen::VectorXd x, const Eigen::VectorXd* full_sp
   start += static_cast<double>(offset) * dt;
   Eigen::VectorXd speed_segment;
   if (full_speed) speed_segment = full_speed->segment(offset, n);
-  const Eigen::VectorXd* speed = full_speed ? &speed_segment : nullptr;
-  std::vector<char> bad(static_cast<std::size_t>(n), 0);
-  std::vector<double> around;
-  Eigen::Index jumps = 0;
-  for (Eigen::Index i = 1; i < n; ++i) jumps += is_jump(x, speed, dt, max_jump, i);
-  if (jumps * 20 > n)
-    throw DataError(src, std::to_string(jumps) + " of " + std::to_string(n) +
+  const dsp::JumpGlitches g =
+      dsp::bridge_jump_glitches(x, full_speed ? &speed_segment : nullptr, dt, max_jump);
+  if (g.jumps * 20 > n)
+    throw DataError(src, std::to_string(g.jumps) + " of " + std::to_string(n) +
                              " position steps exceed what the speed allows; nothing to align");
-  for (Eigen::Index i = 1; i < n && jumps > 0; ++i) {
-    if (!is_jump(x, speed, dt, max_jump, i)) continue;
-    for (Eigen::Index j = std::max<Eigen::Index>(0, i - kGlitchRun);
-         j < std::min(n, i + kGlitchRun); ++j) {
-      around.clear();
-      for (Eigen::Index k = std::max<Eigen::Index>(0, j - kGlitchRun);
-           k <= std::min(n - 1, j + kGlitchRun); ++k)
-        around.push_back(x[k]);
-      auto mid = around.begin() + static_cast<std::ptrdiff_t>(around.size() / 2);
-      std::nth_element(around.begin(), mid, around.end());
-      // Half the jump: two neighbours that both pass differ by less than a jump plus the
-      // median's own motion, so a jump that remains is a step, not a glitch.
-      if (std::abs(x[j] - *mid) > 0.5 * max_jump) bad[static_cast<std::size_t>(j)] = 1;
-    }
-  }
-  Eigen::Index last_good = -1;
-  for (Eigen::Index i = 0; i <= n; ++i) {
-    if (i < n && bad[static_cast<std::size_t>(i)]) {
-      ++report.glitch_count;
-      if (report.glitches.size() < kGlitchesListed)
-        report.glitches.push_back(
-            {report_offset + offset + i, start + static_cast<double>(i) * dt, x[i]});
-      continue;
-    }
-    if (i - last_good > 1) {  // bridge last_good+1 .. i-1
-      for (Eigen::Index k = last_good + 1; k < i; ++k)
-        x[k] = last_good < 0 ? x[std::min(i, n - 1)]
-               : i == n
-                   ? x[last_good]
-                   : x[last_good] + (x[i] - x[last_good]) * static_cast<double>(k - last_good) /
-                                        static_cast<double>(i - last_good);
-    }
-    last_good = i;
+  for (std::size_t k = 0; k < g.glitches.size(); ++k) {
+    const Eigen::Index i = g.glitches[k];
+    ++report.glitch_count;
+    if (report.glitches.size() < kGlitchesListed)
+      report.glitches.push_back(
+          {report_offset + offset + i, start + static_cast<double>(i) * dt, g.was[k]});
   }
   if (report.glitch_count * 2 > n)
     throw DataError(src, "most position samples are glitches; nothing to align");
-  for (Eigen::Index i = 1; i < n; ++i)
-    if (is_jump(x, speed, dt, max_jump, i))
-      throw DataError(src, "position jumps by " + format_number(x[i] - x[i - 1]) + " m at sample " +
-                               std::to_string(report_offset + offset + i) + " (" +
-                               format_number(start + static_cast<double>(i) * dt) +
-                               " s), more than the speed allows; not a glitch that can be bridged");
+  if (g.step >= 0)
+    throw DataError(src, "position jumps by " + format_number(x[g.step] - x[g.step - 1]) +
+                             " m at sample " + std::to_string(report_offset + offset + g.step) +
+                             " (" + format_number(start + static_cast<double>(g.step) * dt) +
+                             " s), more than the speed allows; not a glitch that can be bridged");
   return x;
 }
 

@@ -102,24 +102,39 @@ SpaceSignal to_space(Eigen::Ref<const Eigen::VectorXd> position,
   if (!(o.spacing > 0)) throw UsageError("--spacing must be positive");
   const Eigen::Index n = position.size();
   if (n < 2) throw DataError("--to-space needs at least two samples");
-  // The direction of travel from the first to the last good sample: the whole signal is here,
-  // so one wild sample or a wobble at the start does not decide it (a stream takes the first
-  // move's). The glitches' errors come first, as the stream's would.
+  // Glitches first: one wild sample must not decide the direction or the grid.
   SpeedGlitches g(o.rate, o.max_speed, o.spacing);
-  Eigen::Index first = -1, last = -1;
+  std::vector<char> bad(static_cast<std::size_t>(n), 0);
   auto decided = [&](Eigen::Index i, double, bool glitch) {
-    if (glitch) return;
-    if (first < 0) first = i;
-    last = i;
+    bad[static_cast<std::size_t>(i)] = glitch;
   };
   for (Eigen::Index i = 0; i < n; ++i) g.push(position(i), decided);
   g.finish(decided);
   if (g.count() && !o.bridge) throw DataError(g.describe() + "; --bridge skips them");
+  Eigen::Index first = 0, last = n - 1;
+  while (first < n && bad[static_cast<std::size_t>(first)]) ++first;
+  while (last > first && bad[static_cast<std::size_t>(last)]) --last;
   if (last <= first) throw DataError("fewer than two samples without a position glitch");
+  // The whole signal is here, so the direction of travel is that from the first to the last
+  // good sample (a stream takes the first move's), and the samples go to the mapper in the
+  // order of increasing position: a decreasing journey backwards, so that of a stop the last
+  // sample in time stays and a step back is judged against the samples after it.
   const double dir = position(last) - position(first);
   if (dir == 0) throw DataError("the position channel does not move (first and last equal)");
-  SpaceMapper m(o, static_cast<int>(values.cols()), dir > 0 ? 1 : -1);
-  m.push(position, values, 0);
+  std::vector<Eigen::Index> order;
+  order.reserve(static_cast<std::size_t>(n));
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const Eigen::Index i = dir < 0 ? n - 1 - k : k;
+    if (!bad[static_cast<std::size_t>(i)]) order.push_back(i);
+  }
+  const auto m_n = static_cast<Eigen::Index>(order.size());
+  Eigen::VectorXd p(m_n);
+  Eigen::MatrixXd v(m_n, values.cols());
+  for (Eigen::Index k = 0; k < m_n; ++k) p(k) = position(order[k]), v.row(k) = values.row(order[k]);
+  ToSpaceOptions mo = o;
+  mo.rate = 0;  // checked above
+  SpaceMapper m(mo, static_cast<int>(values.cols()), 1);
+  m.push(p, v, 0, order.data());
   m.finish(0);
   m.refuse_grid_above(kMaxGridValues);  // before the grid is allocated
   SpaceSignal s;
@@ -129,8 +144,8 @@ SpaceSignal to_space(Eigen::Ref<const Eigen::VectorXd> position,
     s.values.middleRows(at, b.rows()) = b, at += b.rows();
   s.start = m.start();
   s.kept = m.kept();
-  s.glitches = m.glitches();
-  s.glitch_text = m.glitch_text();
+  s.glitches = g.count();
+  s.glitch_text = g.describe();
   return s;
 }
 

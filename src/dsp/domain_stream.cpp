@@ -45,14 +45,17 @@ SpaceMapper::SpaceMapper(const ToSpaceOptions& o, int channels, int direction)
 }
 
 Eigen::MatrixXd SpaceMapper::push(Eigen::Ref<const Eigen::VectorXd> position,
-                                  Eigen::Ref<const Eigen::MatrixXd> values, Eigen::Index max_rows) {
+                                  Eigen::Ref<const Eigen::MatrixXd> values, Eigen::Index max_rows,
+                                  const Eigen::Index* numbers) {
   limit_ = max_rows;
+  numbers_ = numbers, numbers_from_ = n_;
   std::vector<double> row(static_cast<std::size_t>(ch_));
   for (Eigen::Index i = 0; i < position.size(); ++i) {
     for (int c = 0; c < ch_; ++c) row[c] = values(i, c);
     sample(position(i), row.data());
   }
   advance(max_rows);
+  numbers_ = nullptr;
   return dir_ < 0 ? Eigen::MatrixXd(0, ch_) : block(out_);
 }
 
@@ -98,7 +101,8 @@ void SpaceMapper::good(Eigen::Index i, double p, const double* row) {
   }
   if (u < last) {
     if (o_.drop_reversals) return;
-    throw DataError("position is not monotone: sample " + std::to_string(i) + " at " +
+    const Eigen::Index number = numbers_ ? numbers_[i - numbers_from_] : i;
+    throw DataError("position is not monotone: sample " + std::to_string(number) + " at " +
                     format_number(p) + " m goes back past " + format_number(dir_ * last) +
                     " m (use --drop-reversals to skip such samples)");
   }

@@ -54,24 +54,24 @@ void LineBridge::push(double p, bool glitch) {
 }
 
 bool LineBridge::finish() {
+  const bool bridged = have_last_ || pending_ == 0;
   if (pending_ && have_last_) ready_.insert(ready_.end(), pending_, last_);
   pending_ = 0;
-  return have_last_;
+  return bridged;
 }
 
+namespace {
+
+// The step into sample i (i >= 1) is larger than max_jump + |speed[i]| dt: a vehicle cannot make
+// it.
 bool is_jump(const Eigen::VectorXd& x, const Eigen::VectorXd* speed, double dt, double max_jump,
              Eigen::Index i) {
   const double v = speed ? std::abs((*speed)[i]) : 0.0;
   return std::abs(x[i] - x[i - 1]) > max_jump + v * dt;
 }
 
-Eigen::Index count_jumps(const Eigen::VectorXd& x, const Eigen::VectorXd* speed, double dt,
-                         double max_jump) {
-  Eigen::Index jumps = 0;
-  for (Eigen::Index i = 1; i < x.size(); ++i) jumps += is_jump(x, speed, dt, max_jump, i);
-  return jumps;
-}
-
+// The glitches around the jumps: further than max_jump / 2 from the median of the kJumpRun
+// samples on each side (only looked for near a jump, so a clean segment costs one pass).
 std::vector<char> jump_glitches(const Eigen::VectorXd& x, const Eigen::VectorXd* speed, double dt,
                                 double max_jump) {
   const Eigen::Index n = x.size();
@@ -93,6 +93,34 @@ std::vector<char> jump_glitches(const Eigen::VectorXd& x, const Eigen::VectorXd*
     }
   }
   return bad;
+}
+
+}  // namespace
+
+JumpGlitches bridge_jump_glitches(Eigen::VectorXd& x, const Eigen::VectorXd* speed, double dt,
+                                  double max_jump) {
+  JumpGlitches r;
+  const Eigen::Index n = x.size();
+  for (Eigen::Index i = 1; i < n; ++i) r.jumps += is_jump(x, speed, dt, max_jump, i);
+  if (r.jumps * 20 > n) return r;
+  if (r.jumps > 0) {
+    const std::vector<char> bad = jump_glitches(x, speed, dt, max_jump);
+    LineBridge line;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const bool glitch = bad[static_cast<std::size_t>(i)];
+      if (glitch) r.glitches.push_back(i), r.was.push_back(x[i]);
+      line.push(x[i], glitch);
+    }
+    line.finish();
+    if (static_cast<Eigen::Index>(r.glitches.size()) * 2 > n) return r;
+    for (Eigen::Index i = 0; i < n; ++i) x[i] = line.ready()[static_cast<std::size_t>(i)];
+  }
+  for (Eigen::Index i = 1; i < n; ++i)
+    if (is_jump(x, speed, dt, max_jump, i)) {
+      r.step = i;
+      break;
+    }
+  return r;
 }
 
 }  // namespace rtw::dsp

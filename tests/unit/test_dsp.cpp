@@ -475,6 +475,36 @@ TEST(DspDomain, MonotoneRule) {
   EXPECT_EQ(to_space(p, x, o).kept, 4);
 }
 
+// A decreasing journey is visited backwards by to_space: a step back is judged against the
+// samples after it (here sample 1, behind sample 2 in the visiting order), and dropped as the
+// oracle drops it, to the bit.
+TEST(DspDomain, ToSpaceVisitsADecreasingJourneyBackwards) {
+  VectorXd p(6);
+  p << 0.010, 0.009, 0.0095, 0.008, 0.004, 0.0;
+  Eigen::MatrixXd x(6, 1);
+  x << 10, 9, 50, 8, 4, 0;
+  ToSpaceOptions o;
+  o.spacing = 0.001;
+  try {
+    to_space(p, x, o);
+    ADD_FAILURE() << "no error";
+  } catch (const rtw::DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("sample 1 at 0.009 m goes back past 0.0095 m"),
+              std::string::npos)
+        << e.what();
+  }
+  o.drop_reversals = true;
+  const SpaceSignal s = to_space(p, x, o);
+  EXPECT_EQ(s.kept, 5);
+  double start = 0;
+  const Eigen::MatrixXd want = oracle_to_space(p, x, o, &start);
+  EXPECT_EQ(s.start, start);
+  ASSERT_EQ(s.values.rows(), want.rows());
+  EXPECT_EQ((s.values - want).cwiseAbs().maxCoeff(), 0.0);
+  // 9 mm: between 8 (at 8 mm) and 50 (at 9.5 mm); keeping sample 1 instead would give 9.
+  EXPECT_NEAR(s.values(9, 0), 8 + 42 / 1.5, 1e-9);
+}
+
 TEST(DspDomain, ToTimeSamplesAtPositions) {
   Eigen::MatrixXd prof(11, 1);
   for (int i = 0; i <= 10; ++i) prof(i, 0) = 3.0 * (5.0 + i * 0.5);  // 3 * position
@@ -543,10 +573,14 @@ TEST(DspDomain, StreamedToSpaceEqualsWholeSignalForAnyBlock) {
       const Eigen::MatrixXd s = stream_to_space(p, x, o, block, &start);
       EXPECT_EQ(start, whole.start);
       ASSERT_EQ(s.rows(), whole.values.rows());
-      // to_space drives the same stream: the same values to the bit, cubic too.
+      // to_space drives the same mapper: the same values to the bit where it visits the samples
+      // in the same order (increasing; linear either way).
       EXPECT_EQ(wrapped.start, start);
       ASSERT_EQ(wrapped.values.rows(), s.rows());
-      EXPECT_EQ((wrapped.values - s).cwiseAbs().maxCoeff(), 0.0);
+      if (o.interp == Interp::linear || w[6] != "1")
+        EXPECT_EQ((wrapped.values - s).cwiseAbs().maxCoeff(), 0.0);
+      else
+        EXPECT_LE((wrapped.values - s).cwiseAbs().maxCoeff(), 1e-12 * peak(golden));
       const double err = (s - whole.values).cwiseAbs().maxCoeff();
       if (o.interp == Interp::linear)
         EXPECT_EQ(err, 0.0);
@@ -586,11 +620,16 @@ TEST(DspDomain, StreamedToSpaceRowLimitChangesNothing) {
         ASSERT_EQ(cut.rows(), all.rows());
         EXPECT_EQ((cut - all).cwiseAbs().maxCoeff(), 0.0);
       }
-      // to_space takes no rows until the end (the knots of the whole signal wait).
+      // to_space takes no rows until the end (the knots of the whole signal wait); it visits a
+      // decreasing journey backwards (the cubic windows from the other end: to rounding).
       const SpaceSignal whole = to_space(q, x, o);
       EXPECT_EQ(whole.start, start);
       ASSERT_EQ(whole.values.rows(), all.rows());
-      EXPECT_EQ((whole.values - all).cwiseAbs().maxCoeff(), 0.0);
+      const double err = (whole.values - all).cwiseAbs().maxCoeff();
+      if (interp == Interp::linear || !decreasing)
+        EXPECT_EQ(err, 0.0);
+      else
+        EXPECT_LE(err, 1e-12);
     }
   }
 }

@@ -50,10 +50,11 @@ struct SpaceSignal {
 };
 
 // Maps time samples onto the uniform grid k * spacing covering the positions travelled: a
-// SpaceMapper (below: the rules) driven over the whole signal, with the direction of travel
-// that from the first to the last good sample; a journey in the decreasing direction comes out
-// reversed so that the grid increases. A grid of more than kMaxGridValues values is refused
-// before it is allocated.
+// SpaceMapper (below: the rules) over the whole signal. The whole signal is known, so the
+// direction of travel is that from the first to the last sample without a glitch, and a journey
+// in the decreasing direction is visited backwards (the grid increases; of a stop the last
+// sample in time stays, a step back is judged against the samples after it). A grid of more
+// than kMaxGridValues values is refused before it is allocated.
 SpaceSignal to_space(Eigen::Ref<const Eigen::VectorXd> position,
                      Eigen::Ref<const Eigen::MatrixXd> values, const ToSpaceOptions& o);
 
@@ -97,8 +98,11 @@ class SpaceMapper {
   // direction: +1 or -1 if known (to_space: first to last good sample), 0: from the data.
   SpaceMapper(const ToSpaceOptions& o, int channels, int direction = 0);
   // Time samples: positions (m) and the values' rows; returns up to max_rows grid rows ready.
+  // numbers (one per sample, without the glitch check only) are the samples' numbers in
+  // messages, if they are not the count from 0.
   Eigen::MatrixXd push(Eigen::Ref<const Eigen::VectorXd> position,
-                       Eigen::Ref<const Eigen::MatrixXd> values, Eigen::Index max_rows = kAll);
+                       Eigen::Ref<const Eigen::MatrixXd> values, Eigen::Index max_rows = kAll,
+                       const Eigen::Index* numbers = nullptr);
   // The end: throws the data's errors; returns up to max_rows of the rest (a decreasing
   // journey: at most a block).
   Eigen::MatrixXd finish(Eigen::Index max_rows = kAll);
@@ -131,7 +135,9 @@ class SpaceMapper {
 
   ToSpaceOptions o_;
   int ch_;
-  Eigen::Index n_ = 0, good_ = 0;  // samples seen, without a glitch
+  Eigen::Index n_ = 0, good_ = 0;          // samples seen, without a glitch
+  const Eigen::Index* numbers_ = nullptr;  // push's numbers, for samples numbers_from_ on
+  Eigen::Index numbers_from_ = 0;
   SpeedGlitches glitches_;
   std::vector<double> head_rows_;  // the rows of the samples the glitch test holds back
   Eigen::Index head_n_ = 0;

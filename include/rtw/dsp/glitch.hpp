@@ -82,11 +82,10 @@ class SpeedGlitches {
 class LineBridge {
  public:
   void push(double p, bool glitch);
-  // The end: a trailing run takes the last good sample. False if no sample was good (nothing
-  // comes out for the run then).
+  // The end: a trailing run takes the last good sample. False if there were glitches but no
+  // good sample (nothing comes out for them then).
   bool finish();
   std::vector<double>& ready() { return ready_; }  // the positions decided, in order
-  bool any_good() const { return have_last_; }
 
  private:
   bool have_last_ = false;
@@ -95,15 +94,18 @@ class LineBridge {
   std::vector<double> ready_;
 };
 
-// The jump rule's pieces (rtw-align): dt = 1 / rate; speed may be null (no speed channel).
-inline constexpr Eigen::Index kJumpRun = 32;
-// The step into sample i (i >= 1) is a jump: larger than max_jump + |speed[i]| dt.
-bool is_jump(const Eigen::VectorXd& x, const Eigen::VectorXd* speed, double dt, double max_jump,
-             Eigen::Index i);
-Eigen::Index count_jumps(const Eigen::VectorXd& x, const Eigen::VectorXd* speed, double dt,
-                         double max_jump);
-// The glitches around the jumps (one flag per sample; a clean segment costs one pass).
-std::vector<char> jump_glitches(const Eigen::VectorXd& x, const Eigen::VectorXd* speed, double dt,
-                                double max_jump);
+// The jump rule (rtw-align) over a segment x, sampled every dt: its glitches found and bridged
+// in place. speed may be null (no speed channel). The caller refuses a segment where more than
+// one step in 20 is a jump (then nothing is bridged), where most samples are glitches (then x is
+// left as it was), or where a jump remains (a step).
+inline constexpr Eigen::Index kJumpRun = 32;  // samples on each side of the median
+struct JumpGlitches {
+  Eigen::Index jumps = 0;              // steps larger than the rule allows, before bridging
+  std::vector<Eigen::Index> glitches;  // the samples bridged, increasing
+  std::vector<double> was;             // their positions before
+  Eigen::Index step = -1;              // the first sample of a jump that remains; -1: none
+};
+JumpGlitches bridge_jump_glitches(Eigen::VectorXd& x, const Eigen::VectorXd* speed, double dt,
+                                  double max_jump);
 
 }  // namespace rtw::dsp
