@@ -417,6 +417,17 @@ VectorXd golden_positions(const std::vector<std::string>& w) {
   return p;
 }
 
+// f must throw a DataError whose message contains `text`.
+template <class F>
+void expect_data_error(F&& f, const std::string& text) {
+  try {
+    f();
+    ADD_FAILURE() << "no error";
+  } catch (const rtw::DataError& e) {
+    EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
+  }
+}
+
 // The mapping written as the rule reads, over the whole signal (an oracle for SpaceMapper and
 // to_space): the samples visited in the order of increasing position (a decreasing journey,
 // first to last, backwards), a stop and a step back dropped, then interpolate() at the grid.
@@ -479,20 +490,12 @@ TEST(DspDomain, MonotoneRule) {
 // samples after it (here sample 1, behind sample 2 in the visiting order), and dropped as the
 // oracle drops it, to the bit.
 TEST(DspDomain, ToSpaceVisitsADecreasingJourneyBackwards) {
-  VectorXd p(6);
-  p << 0.010, 0.009, 0.0095, 0.008, 0.004, 0.0;
-  Eigen::MatrixXd x(6, 1);
-  x << 10, 9, 50, 8, 4, 0;
+  const std::vector<double> pv{0.010, 0.009, 0.0095, 0.008, 0.004, 0.0}, xv{10, 9, 50, 8, 4, 0};
+  const VectorXd p = Eigen::Map<const VectorXd>(pv.data(), 6);
+  const Eigen::MatrixXd x = Eigen::Map<const VectorXd>(xv.data(), 6);
   ToSpaceOptions o;
   o.spacing = 0.001;
-  try {
-    to_space(p, x, o);
-    ADD_FAILURE() << "no error";
-  } catch (const rtw::DataError& e) {
-    EXPECT_NE(std::string(e.what()).find("sample 1 at 0.009 m goes back past 0.0095 m"),
-              std::string::npos)
-        << e.what();
-  }
+  expect_data_error([&] { to_space(p, x, o); }, "sample 1 at 0.009 m goes back past 0.0095 m");
   o.drop_reversals = true;
   const SpaceSignal s = to_space(p, x, o);
   EXPECT_EQ(s.kept, 5);
@@ -706,14 +709,8 @@ TEST(DspDomain, StreamedToSpaceStopsAndBackwardSteps) {
   EXPECT_EQ((s - whole.values).cwiseAbs().maxCoeff(), 0.0);
   EXPECT_NEAR(s(1, 0), 2, 1e-12);  // 2 mm: between 1 (at 1 mm) and 3 (at 3 mm)
   p(3) = 0.0005;                   // moves back
-  try {
-    stream_to_space(p, x, o, 4, &start);
-    ADD_FAILURE() << "no error";
-  } catch (const rtw::DataError& e) {
-    EXPECT_NE(std::string(e.what()).find("sample 3 at 5e-04 m goes back past 0.001 m"),
-              std::string::npos)
-        << e.what();
-  }
+  expect_data_error([&] { stream_to_space(p, x, o, 4, &start); },
+                    "sample 3 at 5e-04 m goes back past 0.001 m");
   o.drop_reversals = true;
   s = stream_to_space(p, x, o, 4, &start);
   const SpaceSignal dropped = to_space(p, x, o);
