@@ -12,6 +12,7 @@
 
 #include "rtw/dsp/domain.hpp"
 #include "rtw/dsp/filter.hpp"
+#include "rtw/dsp/glitch.hpp"
 #include "rtw/dsp/integrate.hpp"
 #include "rtw/dsp/resample.hpp"
 #include "rtw/dsp/stages.hpp"
@@ -822,6 +823,44 @@ TEST(DspDomain, BridgedPositionsStream) {
               std::string::npos)
         << e.what();
   }
+}
+
+// The speed rule of rtw/dsp/glitch.hpp, against its statement: a step from the last good sample
+// beyond max_speed * elapsed + slack is a glitch, the first reference the median of five (so a
+// glitch at sample 0 is found), decisions in order; off without a rate or a speed. The line
+// bridge: a run between good samples on their straight line, a leading run the first good
+// sample, a trailing one the last.
+TEST(DspGlitch, SpeedRuleAndLineBridge) {
+  const double rate = 10, v = 2;  // 0.2 m per sample at most
+  const std::vector<double> p{50, 0.1, 0.2, 0.3, 0.4, 0.65, 0.6, 9, 0.7, 1.1};
+  SpeedGlitches g(rate, v, 0.01);
+  std::vector<Eigen::Index> order, bad;
+  auto decided = [&](Eigen::Index i, double, bool glitch) {
+    order.push_back(i);
+    if (glitch) bad.push_back(i);
+  };
+  for (double x : p) g.push(x, decided);
+  g.finish(decided);
+  // 50: 49.7 m from the median 0.3; 0.65 is 0.25 from 0.4 (> 0.21); 9 is far; 1.1 is 0.4 from
+  // 0.7 after one step (> 0.21), but 0.6 is 0.2 from 0.4 after two (< 0.41).
+  EXPECT_EQ(order, (std::vector<Eigen::Index>{0, 1, 2, 3, 4, 5, 6, 7, 8, 9}));
+  EXPECT_EQ(bad, (std::vector<Eigen::Index>{0, 5, 7, 9}));
+  EXPECT_EQ(g.count(), 4);
+  EXPECT_EQ(g.describe(),
+            "4 position samples jump faster than 2 m/s (--max-speed): sample 0 at "
+            "50 m, 5 at 0.65 m, 7 at 9 m, 9 at 1.1 m");
+  SpeedGlitches off(0, v, 0);
+  for (double x : p) off.push(x, [](Eigen::Index, double, bool glitch) { EXPECT_FALSE(glitch); });
+  EXPECT_EQ(off.count(), 0);
+  LineBridge line;
+  const std::vector<double> in{7, 1, 9, 9, 4, 8};
+  const std::vector<char> glitch{1, 0, 1, 1, 0, 1};
+  for (std::size_t i = 0; i < in.size(); ++i) line.push(in[i], glitch[i]);
+  EXPECT_TRUE(line.finish());
+  EXPECT_EQ(line.ready(), (std::vector<double>{1, 1, 2, 3, 4, 4}));
+  LineBridge none;
+  none.push(3, true);
+  EXPECT_FALSE(none.finish());
 }
 
 // The central difference: exact on polynomials of degree times + 1 inside, the odd reflection's

@@ -25,8 +25,9 @@ Eigen::MatrixXd interpolate(Eigen::Ref<const Eigen::VectorXd> x,
                             Eigen::Ref<const Eigen::MatrixXd> y,
                             Eigen::Ref<const Eigen::VectorXd> xq, Interp interp);
 
-// Most values (grid points x channels) a space grid may have: 2^25, 256 MB of doubles. A
-// longer grid comes from a position far beyond the journey, not from a journey.
+// Most values (grid points x channels) a space grid held in memory (to_space), or the grid
+// between two samples (SpaceMapper), may have: 2^25, 256 MB of doubles. A longer step comes
+// from a position far beyond the journey, not from a journey. (A streamed grid has no limit.)
 inline constexpr double kMaxGridValues = 33554432;
 
 struct ToSpaceOptions {
