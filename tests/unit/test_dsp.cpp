@@ -12,6 +12,7 @@
 
 #include "rtw/dsp/domain.hpp"
 #include "rtw/dsp/filter.hpp"
+#include "rtw/dsp/glitch.hpp"
 #include "rtw/dsp/integrate.hpp"
 #include "rtw/dsp/resample.hpp"
 #include "rtw/dsp/stages.hpp"
@@ -417,6 +418,41 @@ VectorXd golden_positions(const std::vector<std::string>& w) {
   return p;
 }
 
+// f must throw a DataError whose message contains `text`.
+template <class F>
+void expect_data_error(F&& f, const std::string& text) {
+  try {
+    f();
+    ADD_FAILURE() << "no error";
+  } catch (const rtw::DataError& e) {
+    EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
+  }
+}
+
+// The mapping written as the rule reads, over the whole signal (an oracle for SpaceMapper and
+// to_space): the samples visited in the order of increasing position (a decreasing journey,
+// first to last, backwards), a stop and a step back dropped, then interpolate() at the grid.
+// Glitch-free, monotone input only (the rules for the rest are tested on their own).
+Eigen::MatrixXd oracle_to_space(const VectorXd& position, const Eigen::MatrixXd& values,
+                                const ToSpaceOptions& o, double* start) {
+  const Index n = position.size();
+  const bool decreasing = position(n - 1) < position(0);
+  std::vector<Index> keep;
+  for (Index k = 0; k < n; ++k) {
+    const Index i = decreasing ? n - 1 - k : k;
+    if (keep.empty() || position(i) > position(keep.back())) keep.push_back(i);
+  }
+  VectorXd x(static_cast<Index>(keep.size()));
+  Eigen::MatrixXd y(x.size(), values.cols());
+  for (Index k = 0; k < x.size(); ++k) x(k) = position(keep[k]), y.row(k) = values.row(keep[k]);
+  const double k0 = std::ceil(x(0) / o.spacing - 1e-9),
+               k1 = std::floor(x(x.size() - 1) / o.spacing + 1e-9);
+  VectorXd grid(static_cast<Index>(k1 - k0) + 1);
+  for (Index i = 0; i < grid.size(); ++i) grid(i) = (k0 + static_cast<double>(i)) * o.spacing;
+  *start = k0 * o.spacing;
+  return interpolate(x, y, grid, o.interp);
+}
+
 TEST(DspDomain, ToSpaceMatchesNumpyInterpAndCubicSpline) {
   auto cs = cases("space");
   ASSERT_GE(cs.size(), 4u);
@@ -451,6 +487,28 @@ TEST(DspDomain, MonotoneRule) {
   EXPECT_EQ(to_space(p, x, o).kept, 4);
 }
 
+// A decreasing journey is visited backwards by to_space: a step back is judged against the
+// samples after it (here sample 1, behind sample 2 in the visiting order), and dropped as the
+// oracle drops it, to the bit.
+TEST(DspDomain, ToSpaceVisitsADecreasingJourneyBackwards) {
+  const std::vector<double> pv{0.010, 0.009, 0.0095, 0.008, 0.004, 0.0}, xv{10, 9, 50, 8, 4, 0};
+  const VectorXd p = Eigen::Map<const VectorXd>(pv.data(), 6);
+  const Eigen::MatrixXd x = Eigen::Map<const VectorXd>(xv.data(), 6);
+  ToSpaceOptions o;
+  o.spacing = 0.001;
+  expect_data_error([&] { to_space(p, x, o); }, "sample 1 at 0.009 m goes back past 0.0095 m");
+  o.drop_reversals = true;
+  const SpaceSignal s = to_space(p, x, o);
+  EXPECT_EQ(s.kept, 5);
+  double start = 0;
+  const Eigen::MatrixXd want = oracle_to_space(p, x, o, &start);
+  EXPECT_EQ(s.start, start);
+  ASSERT_EQ(s.values.rows(), want.rows());
+  EXPECT_EQ((s.values - want).cwiseAbs().maxCoeff(), 0.0);
+  // 9 mm: between 8 (at 8 mm) and 50 (at 9.5 mm); keeping sample 1 instead would give 9.
+  EXPECT_NEAR(s.values(9, 0), 8 + 42 / 1.5, 1e-9);
+}
+
 TEST(DspDomain, ToTimeSamplesAtPositions) {
   Eigen::MatrixXd prof(11, 1);
   for (int i = 0; i <= 10; ++i) prof(i, 0) = 3.0 * (5.0 + i * 0.5);  // 3 * position
@@ -468,15 +526,25 @@ TEST(DspDomain, ToTimeSamplesAtPositions) {
 // The streamed mapping (SpaceMapper), pushed in blocks of every size: equal to to_space (linear
 // bit for bit, cubic to rounding) and so to SciPy's golden vectors, in both directions.
 Eigen::MatrixXd stream_to_space(const VectorXd& p, const Eigen::MatrixXd& x,
-                                const ToSpaceOptions& o, Index block, double* start) {
+                                const ToSpaceOptions& o, Index block, double* start,
+                                Index max_rows = SpaceMapper::kAll) {
   SpaceMapper m(o, static_cast<int>(x.cols()));
   std::vector<Eigen::MatrixXd> parts;
+  // As the stage driver does: what a limited call holds back comes from drain.
+  auto drain = [&] {
+    for (Eigen::MatrixXd d = m.drain(max_rows); d.rows(); d = m.drain(max_rows)) {
+      EXPECT_LE(d.rows(), max_rows);
+      parts.push_back(d);
+    }
+  };
   for (Index i = 0; i < p.size(); i += block) {
     const Index n = std::min(block, p.size() - i);
-    parts.push_back(m.push(p.segment(i, n), x.middleRows(i, n)));
+    parts.push_back(m.push(p.segment(i, n), x.middleRows(i, n), max_rows));
+    EXPECT_LE(parts.back().rows(), max_rows);
+    drain();
   }
-  parts.push_back(m.finish());
-  for (Eigen::MatrixXd d = m.drain(); d.rows(); d = m.drain()) parts.push_back(d);
+  parts.push_back(m.finish(max_rows));
+  drain();
   Index rows = 0;
   for (const auto& q : parts) rows += q.rows();
   Eigen::MatrixXd all(rows, x.cols());
@@ -499,7 +567,9 @@ TEST(DspDomain, StreamedToSpaceEqualsWholeSignalForAnyBlock) {
     o.spacing = std::stod(w[5]);
     o.interp = parse_interp(w[1]);
     o.rate = rate;  // the glitch check on (none here)
-    const SpaceSignal whole = to_space(p, x, o);
+    SpaceSignal whole;
+    whole.values = oracle_to_space(p, x, o, &whole.start);
+    const SpaceSignal wrapped = to_space(p, x, o);
     const VectorXd golden = read_f64(w[9]);
     for (Index block : {Index{1}, Index{7}, Index{1000}, n}) {
       SCOPED_TRACE(w[1] + " decreasing " + w[6] + " block " + std::to_string(block));
@@ -507,12 +577,63 @@ TEST(DspDomain, StreamedToSpaceEqualsWholeSignalForAnyBlock) {
       const Eigen::MatrixXd s = stream_to_space(p, x, o, block, &start);
       EXPECT_EQ(start, whole.start);
       ASSERT_EQ(s.rows(), whole.values.rows());
+      // to_space drives the same mapper: the same values to the bit where it visits the samples
+      // in the same order (increasing; linear either way).
+      EXPECT_EQ(wrapped.start, start);
+      ASSERT_EQ(wrapped.values.rows(), s.rows());
+      if (o.interp == Interp::linear || w[6] != "1")
+        EXPECT_EQ((wrapped.values - s).cwiseAbs().maxCoeff(), 0.0);
+      else
+        EXPECT_LE((wrapped.values - s).cwiseAbs().maxCoeff(), 1e-12 * peak(golden));
       const double err = (s - whole.values).cwiseAbs().maxCoeff();
       if (o.interp == Interp::linear)
         EXPECT_EQ(err, 0.0);
       else
         EXPECT_LE(err, 1e-12 * peak(golden));
       EXPECT_LE(max_err(s.col(0), golden), 1e-9 * peak(golden));
+    }
+  }
+}
+
+// The rows per call limited (the grid of one push far longer than a block), or all taken at the
+// end (to_space): the same rows to the bit, in both directions, linear and cubic, several cubic
+// windows long.
+TEST(DspDomain, StreamedToSpaceRowLimitChangesNothing) {
+  const Index n = 12000;
+  VectorXd p(n);
+  Eigen::MatrixXd x(n, 2);
+  x.col(0) = splitmix(3, n);
+  for (Index i = 0; i < n; ++i) {
+    const double t = static_cast<double>(i) / 1000;
+    p(i) = 100 + 20 * t + 0.3 * std::sin(0.7 * t);
+    x(i, 1) = std::sin(3 * t);
+  }
+  for (bool decreasing : {false, true}) {
+    const VectorXd q = decreasing ? VectorXd(300 - p.array()) : p;
+    for (Interp interp : {Interp::linear, Interp::cubic}) {
+      ToSpaceOptions o;
+      o.spacing = 0.0005;  // 40 grid rows per sample
+      o.interp = interp;
+      o.rate = 1000;
+      double start = 0, start_limited = 0;
+      const Eigen::MatrixXd all = stream_to_space(q, x, o, 4096, &start);
+      for (Index max_rows : {Index{1000}, Index{65536}}) {
+        SCOPED_TRACE(std::to_string(decreasing) + " " + std::to_string(max_rows));
+        const Eigen::MatrixXd cut = stream_to_space(q, x, o, 4096, &start_limited, max_rows);
+        EXPECT_EQ(start_limited, start);
+        ASSERT_EQ(cut.rows(), all.rows());
+        EXPECT_EQ((cut - all).cwiseAbs().maxCoeff(), 0.0);
+      }
+      // to_space takes no rows until the end (the knots of the whole signal wait); it visits a
+      // decreasing journey backwards (the cubic windows from the other end: to rounding).
+      const SpaceSignal whole = to_space(q, x, o);
+      EXPECT_EQ(whole.start, start);
+      ASSERT_EQ(whole.values.rows(), all.rows());
+      const double err = (whole.values - all).cwiseAbs().maxCoeff();
+      if (interp == Interp::linear || !decreasing)
+        EXPECT_EQ(err, 0.0);
+      else
+        EXPECT_LE(err, 1e-12);
     }
   }
 }
@@ -589,14 +710,8 @@ TEST(DspDomain, StreamedToSpaceStopsAndBackwardSteps) {
   EXPECT_EQ((s - whole.values).cwiseAbs().maxCoeff(), 0.0);
   EXPECT_NEAR(s(1, 0), 2, 1e-12);  // 2 mm: between 1 (at 1 mm) and 3 (at 3 mm)
   p(3) = 0.0005;                   // moves back
-  try {
-    stream_to_space(p, x, o, 4, &start);
-    ADD_FAILURE() << "no error";
-  } catch (const rtw::DataError& e) {
-    EXPECT_NE(std::string(e.what()).find("sample 3 at 5e-04 m goes back past 0.001 m"),
-              std::string::npos)
-        << e.what();
-  }
+  expect_data_error([&] { stream_to_space(p, x, o, 4, &start); },
+                    "sample 3 at 5e-04 m goes back past 0.001 m");
   o.drop_reversals = true;
   s = stream_to_space(p, x, o, 4, &start);
   const SpaceSignal dropped = to_space(p, x, o);
@@ -708,6 +823,44 @@ TEST(DspDomain, BridgedPositionsStream) {
               std::string::npos)
         << e.what();
   }
+}
+
+// The speed rule of rtw/dsp/glitch.hpp, against its statement: a step from the last good sample
+// beyond max_speed * elapsed + slack is a glitch, the first reference the median of five (so a
+// glitch at sample 0 is found), decisions in order; off without a rate or a speed. The line
+// bridge: a run between good samples on their straight line, a leading run the first good
+// sample, a trailing one the last.
+TEST(DspGlitch, SpeedRuleAndLineBridge) {
+  const double rate = 10, v = 2;  // 0.2 m per sample at most
+  const std::vector<double> p{50, 0.1, 0.2, 0.3, 0.4, 0.65, 0.6, 9, 0.7, 1.1};
+  SpeedGlitches g(rate, v, 0.01);
+  std::vector<Eigen::Index> order, bad;
+  auto decided = [&](Eigen::Index i, double, bool glitch) {
+    order.push_back(i);
+    if (glitch) bad.push_back(i);
+  };
+  for (double x : p) g.push(x, decided);
+  g.finish(decided);
+  // 50: 49.7 m from the median 0.3; 0.65 is 0.25 from 0.4 (> 0.21); 9 is far; 1.1 is 0.4 from
+  // 0.7 after one step (> 0.21), but 0.6 is 0.2 from 0.4 after two (< 0.41).
+  EXPECT_EQ(order, (std::vector<Eigen::Index>{0, 1, 2, 3, 4, 5, 6, 7, 8, 9}));
+  EXPECT_EQ(bad, (std::vector<Eigen::Index>{0, 5, 7, 9}));
+  EXPECT_EQ(g.count(), 4);
+  EXPECT_EQ(g.describe(),
+            "4 position samples jump faster than 2 m/s (--max-speed): sample 0 at "
+            "50 m, 5 at 0.65 m, 7 at 9 m, 9 at 1.1 m");
+  SpeedGlitches off(0, v, 0);
+  for (double x : p) off.push(x, [](Eigen::Index, double, bool glitch) { EXPECT_FALSE(glitch); });
+  EXPECT_EQ(off.count(), 0);
+  LineBridge line;
+  const std::vector<double> in{7, 1, 9, 9, 4, 8};
+  const std::vector<char> glitch{1, 0, 1, 1, 0, 1};
+  for (std::size_t i = 0; i < in.size(); ++i) line.push(in[i], glitch[i]);
+  EXPECT_TRUE(line.finish());
+  EXPECT_EQ(line.ready(), (std::vector<double>{1, 1, 2, 3, 4, 4}));
+  LineBridge none;
+  none.push(3, true);
+  EXPECT_FALSE(none.finish());
 }
 
 // The central difference: exact on polynomials of degree times + 1 inside, the odd reflection's
