@@ -2,6 +2,7 @@
 // (rtw/io/io.hpp).
 #include "rtw/io/io.hpp"
 
+#include <dirent.h>
 #include <fcntl.h>
 #include <limits.h>
 #include <sys/stat.h>
@@ -13,9 +14,11 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <utility>
 
 #include "rtw/error.hpp"
+#include "rtw/io/tempdir.hpp"
 
 namespace rtw {
 namespace {
@@ -30,18 +33,51 @@ std::string errno_text() {
   return std::strerror(errno);
 }
 
-// The temporary output files of this process, for the signal handler: fixed storage and
-// lock-free flags, because a handler may only call async-signal-safe functions (unlink, raise).
+// The temporary output files and folders of this process, for the signal handler: fixed
+// storage and lock-free flags, because a handler may only call async-signal-safe functions
+// (unlink, raise, and the plain system calls of remove_tree_at).
 constexpr int kMaxTemps = 16;
 char g_temp_paths[kMaxTemps][PATH_MAX];
-std::atomic<bool> g_temp_used[kMaxTemps];
+std::atomic<bool> g_temp_used[kMaxTemps], g_temp_is_dir[kMaxTemps];
 static_assert(std::atomic<bool>::is_always_lock_free);
 
-// SIGINT, SIGTERM, SIGHUP: remove every temporary output file, then die of the same signal
-// with the default action, so the parent sees 128 + signal (as coreutils' sort and split do).
+// Removes the folder `name` (relative to the folder `parent`) and everything in it, up to
+// `depth` levels of subfolders, with system calls only: no allocation, no opendir. Read again
+// from the start until empty (removing entries while reading may skip some, and other threads
+// may still be adding files), a bounded number of times.
+void remove_tree_at(int parent, const char* name, int depth) {
+  const int fd = ::openat(parent, name, O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
+  if (fd < 0) return;
+  alignas(struct dirent64) char buf[4096];
+  for (int pass = 0; pass < 64; ++pass) {
+    ::lseek(fd, 0, SEEK_SET);
+    bool any = false;
+    for (ssize_t n; (n = ::getdents64(fd, buf, sizeof buf)) > 0;)
+      for (ssize_t off = 0; off < n;) {
+        const auto* d = reinterpret_cast<const struct dirent64*>(buf + off);
+        off += d->d_reclen;
+        if (std::strcmp(d->d_name, ".") == 0 || std::strcmp(d->d_name, "..") == 0) continue;
+        any = true;
+        if (::unlinkat(fd, d->d_name, 0) != 0 && depth > 0)
+          remove_tree_at(fd, d->d_name, depth - 1);
+      }
+    if (!any) break;
+  }
+  ::close(fd);
+  ::unlinkat(parent, name, AT_REMOVEDIR);
+}
+
+// SIGINT, SIGTERM, SIGHUP: remove every temporary output file and folder, then die of the same
+// signal with the default action, so the parent sees 128 + signal (as coreutils' sort and split
+// do).
 extern "C" void remove_temps_and_die(int sig) {
   for (int i = 0; i < kMaxTemps; ++i)
-    if (g_temp_used[i].load()) ::unlink(g_temp_paths[i]);
+    if (g_temp_used[i].load()) {
+      if (g_temp_is_dir[i].load())
+        remove_tree_at(AT_FDCWD, g_temp_paths[i], 4);
+      else
+        ::unlink(g_temp_paths[i]);
+    }
   ::signal(sig, SIG_DFL);
   ::raise(sig);
 }
@@ -64,12 +100,13 @@ void install_signal_handlers() {
 
 // A slot of the registry holding `path`, or -1 when all are taken (then only an orderly exit
 // removes the file).
-int register_temp(const std::string& path) {
+int register_temp(const std::string& path, bool is_dir = false) {
   install_signal_handlers();
   if (path.size() >= PATH_MAX) return -1;
   for (int i = 0; i < kMaxTemps; ++i) {
     if (g_temp_used[i].load()) continue;
     std::memcpy(g_temp_paths[i], path.c_str(), path.size() + 1);
+    g_temp_is_dir[i].store(is_dir);
     g_temp_used[i].store(true);  // after the path is complete
     return i;
   }
@@ -300,6 +337,28 @@ void SpillFile::read(std::size_t first, std::size_t n, double* dst) const {
     if (r <= 0) throw DataError("cannot read the temporary file: " + errno_text());
     done += static_cast<std::size_t>(r);
   }
+}
+
+TempDir::TempDir(const std::string& target) {
+  std::string tmpl = target + ".tmp.XXXXXX";
+  if (!::mkdtemp(tmpl.data()))
+    throw DataError(target, "cannot create the output folder: " + errno_text());
+  path_ = tmpl;
+  slot_ = register_temp(path_, true);
+}
+
+TempDir::~TempDir() {
+  unregister_temp(slot_);
+  if (!path_.empty()) {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+}
+
+void TempDir::release() {
+  unregister_temp(slot_);
+  slot_ = -1;
+  path_.clear();
 }
 
 }  // namespace rtw

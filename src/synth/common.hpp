@@ -16,6 +16,7 @@
 
 #include "rtw/error.hpp"
 #include "rtw/io/io.hpp"
+#include "rtw/io/tempdir.hpp"
 #include "rtw/stream/stream.hpp"
 #include "rtw/synth/synth.hpp"
 
@@ -77,29 +78,6 @@ struct Trolley {
 };
 Trolley trolley(const Grid& grid, const Eigen::VectorXd (&profile)[2], double start, double length,
                 bool ideal, Rng& rng);
-
-// A temporary folder that is removed unless released.
-class TempDir {
- public:
-  explicit TempDir(const std::string& target) {
-    std::string tmpl = target + ".tmp.XXXXXX";
-    if (!::mkdtemp(tmpl.data()))
-      throw DataError(target,
-                      std::string("cannot create the output folder: ") + std::strerror(errno));
-    path_ = tmpl;
-  }
-  ~TempDir() {
-    if (!path_.empty()) {
-      std::error_code ec;
-      fs::remove_all(path_, ec);
-    }
-  }
-  const std::string& path() const { return path_; }
-  void release() { path_.clear(); }
-
- private:
-  std::string path_;
-};
 
 void check_target(const std::string& dir);
 void csv_row(Output& out, const std::vector<std::string>& fields);

@@ -417,59 +417,6 @@ namespace rtw::synth {
 
 using namespace detail;
 
-void validate(const SynthOptions& o) {
-  if (!(o.length > 0) || !std::isfinite(o.length))
-    throw UsageError("--length must be a positive number of metres, not " +
-                     format_number(o.length));
-  if (o.length < 5) throw UsageError("--length must be at least 5 m");
-  if (o.length > 2000) throw UsageError("--length must be at most 2000 m");
-  if (o.journeys < 1)
-    throw UsageError("--journeys must be at least 1, not " + std::to_string(o.journeys));
-  if (o.journeys > 999) throw UsageError("--journeys must be at most 999");
-  if (!(o.rate >= 1000) || !(o.rate <= 100000))
-    throw UsageError("--rate must be between 1000 and 100000 Hz, not " + format_number(o.rate));
-  if (!std::isfinite(o.roughness_db) || std::abs(o.roughness_db) > 60)
-    throw UsageError("--roughness must be a level offset between -60 and 60 dB");
-  if (o.threads < 0) throw UsageError("--threads must not be negative");
-  if (o.line != 0) {
-    if (!(o.line >= 0.2) || !(o.line <= 1000))
-      throw UsageError("--line must be between 0.2 and 1000 km, not " + format_number(o.line));
-    if (o.length != SynthOptions{}.length || o.journeys != SynthOptions{}.journeys)
-      throw UsageError("--length and --journeys do not apply to --line (one journey)");
-  }
-  if (o.block < 1024 || o.block > (1 << 22))
-    throw UsageError("--block must be between 1024 and 4194304 frames");
-}
-
-std::string options_text(const SynthOptions& o) {
-  if (o.line != 0)
-    return "line=" + format_number(o.line) +
-           " track=" + (o.track == TrackClass::high ? "high" : "low") +
-           " rate=" + format_number(o.rate) + " roughness=" + format_number(o.roughness_db) +
-           " format=" + to_string(o.journey_format()) + (o.ideal ? " ideal" : "") +
-           " sensor=" + to_string(o.sensor);
-  return "length=" + format_number(o.length) + " journeys=" + std::to_string(o.journeys) +
-         " track=" + (o.track == TrackClass::high ? "high" : "low") +
-         " rate=" + format_number(o.rate) + " roughness=" + format_number(o.roughness_db) +
-         " format=" + to_string(o.journey_format()) + (o.ideal ? " ideal" : "") +
-         " sensor=" + to_string(o.sensor);
-}
-
-std::string canonical_command(const SynthOptions& o) {
-  if (o.line != 0)
-    return "rtw-synth --seed " + std::to_string(o.seed) + " --line " + format_number(o.line) +
-           " --track " + (o.track == TrackClass::high ? "high" : "low") + " --rate " +
-           format_number(o.rate) + " --roughness " + format_number(o.roughness_db) + " --format " +
-           to_string(o.journey_format()) + (o.ideal ? " --ideal" : "") + " --sensor " +
-           to_string(o.sensor);
-  return "rtw-synth --seed " + std::to_string(o.seed) + " --length " + format_number(o.length) +
-         " --journeys " + std::to_string(o.journeys) + " --track " +
-         (o.track == TrackClass::high ? "high" : "low") + " --rate " + format_number(o.rate) +
-         " --roughness " + format_number(o.roughness_db) + " --format " +
-         to_string(o.journey_format()) + (o.ideal ? " --ideal" : "") + " --sensor " +
-         to_string(o.sensor);
-}
-
 std::vector<std::string> split_journeys(int journeys, std::uint64_t seed) {
   // Groups of (direction, speed class): journey j is in group j % 6. The order in which the
   // groups and their members are visited is drawn from the seed; test takes the first of every

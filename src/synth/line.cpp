@@ -285,7 +285,7 @@ struct LineTruth {
 
 Header line_header(const Header& h0, const SynthOptions& o, const std::string& command_line) {
   Header h = base_header(h0, o, command_line);
-  h.set("synth_line", format_number(o.line) + " km");
+  h.set("synth_line", format_number(*o.line) + " km");
   return h;
 }
 
@@ -547,7 +547,7 @@ void write_line(const SynthOptions& o, const std::string& dir_in, const std::str
   if (!fs::create_directory(tmp.path() + "/truth"))
     throw DataError(dir, "cannot create the truth folder");
 
-  const double length = o.line * 1000;
+  const double length = *o.line * 1000;
   const Vehicle vehicle = make_vehicle(o);
   const LinePlan plan = plan_line(o.seed, length);
   const auto segments = line_segments(length);

@@ -233,3 +233,28 @@ PY
   [ "$i4" -lt $((i1 * 115 / 100 + 5000)) ] || die "rtw-integrate grows with the input: $i1 KB -> $i4 KB"
   [ "$((i4 * 100 / f4))" -le 250 ] || die "rtw-integrate $i4 KB is more than 2.5 x rtw-filter's $f4 KB"
 fi
+
+# --- synth ---
+# rtw-synth builds its data set in DIR.tmp.XXXXXX: SIGINT and SIGTERM remove that folder with
+# everything already in it (tens of MB after two seconds of --line 1000), and the program ends
+# by the signal.
+set -m  # background jobs get SIGINT like foreground ones
+for sig in INT TERM; do
+  rtw-synth --out long --line 1000 --threads 2 2>/dev/null &
+  pid=$!
+  for _ in $(seq 200); do [ -n "$(find long.tmp.* -name '*.rtw' 2>/dev/null)" ] && break; sleep 0.02; done
+  sleep 2
+  [ -n "$(ls -d long.tmp.* 2>/dev/null)" ] || die "SIG$sig: no temporary folder to interrupt"
+  kill -"$sig" "$pid"
+  status=0; wait "$pid" || status=$?
+  [ "$status" = $((128 + $(kill -l "$sig"))) ] || die "rtw-synth SIG$sig: exit $status"
+  [ -z "$(ls -d long.tmp.* 2>/dev/null)" ] || die "SIG$sig left $(du -sh long.tmp.*)"
+  no_file long
+done
+set +m
+# An explicit --line 0 is outside 0.2..1000 km like 0.1 and 1e6: refused, not taken for "no
+# --line" (the default data set).
+fails 2 "--line must be between 0.2 and 1000 km, not 0 \(" rtw-synth --out zero --line 0
+fails 2 "--line must be between 0.2 and 1000 km, not 0.1 \(" rtw-synth --out zero --line 0.1
+fails 2 "--line must be between 0.2 and 1000 km, not 1e\+06 \(" rtw-synth --out zero --line 1e6
+no_file zero

@@ -17,6 +17,10 @@
 #include "rtw/stream/stream.hpp"
 #include "rtw/synth/sensor.hpp"
 
+namespace rtw::cli {
+class Parser;
+}
+
 namespace rtw::synth {
 
 // Deterministic random numbers (SplitMix64 seeding a xoshiro256**), identical on every platform
@@ -252,8 +256,9 @@ struct SynthOptions {
   SensorModel sensor = SensorModel::iepe;
   IepeSensor iepe;
   // --line KM: one long journey along a line of KM km instead of journeys over one segment
-  // (line.hpp); 0: the segment data set. block: frames per block there (no effect on the bytes).
-  double line = 0;
+  // (line.hpp); unset: the segment data set. block: frames per block there (no effect on the
+  // bytes).
+  std::optional<double> line;
   int block = 65536;
   // The format the journey streams are written in: --format, or by default f32 for the segment
   // data set (finer than any ABA sensor; its positions, within a few hundred metres, to 30 um)
@@ -261,11 +266,23 @@ struct SynthOptions {
   // 4.1 km, 1.95 mm from 16.4 km) is larger than a frame's travel (0.54 mm at 40 km/h and
   // 20 625 Hz), so the positions would be a staircase.
   SampleFormat journey_format() const {
-    return format.value_or(line != 0 ? SampleFormat::f64 : SampleFormat::f32);
+    return format.value_or(line ? SampleFormat::f64 : SampleFormat::f32);
   }
 };
 // Throws UsageError for options out of range.
 void validate(const SynthOptions& o);
+
+// rtw-synth's command line: the options whose text the library parses, and SynthOptions.
+struct CommandOptions {
+  std::string out, seed = "1", track = "low", format, sensor = "iepe";
+  SynthOptions synth;
+  void register_on(cli::Parser& p);
+  // The options checked and converted; throws UsageError.
+  SynthOptions resolve() const;
+};
+// Writes the data set the options ask for (write_line with --line, else write_dataset), with the
+// canonical command as its history.
+void run(const CommandOptions& o);
 std::string options_text(const SynthOptions& o);
 // The command that reproduces a data set, without --out and --threads: the `history` line of
 // its files, so the same seed and options give the same bytes wherever the set is written.
