@@ -1,35 +1,19 @@
 // The data set of rtw-synth(1): track, vehicle, journeys, trolley, truth, written atomically.
-#include <sys/stat.h>
-#include <unistd.h>
-
+#include <algorithm>
 #include <atomic>
-#include <cerrno>
 #include <cmath>
-#include <cstdio>
-#include <cstring>
 #include <exception>
-#include <filesystem>
 #include <mutex>
-#include <numbers>
 #include <thread>
 
+#include "common.hpp"
 #include "rtw/cli/cli.hpp"
-#include "rtw/convert/csv.hpp"
 #include "rtw/error.hpp"
 #include "rtw/io/io.hpp"
 #include "rtw/stream/stream.hpp"
 #include "rtw/synth/synth.hpp"
-#include "rtw/version.hpp"
-
-#include "common.hpp"
 
 namespace rtw::synth::detail {
-
-std::string two_digits(int id) {
-  char buf[16];
-  std::snprintf(buf, sizeof buf, "%02d", id);
-  return buf;
-}
 
 struct World {
   Grid grid;
@@ -117,161 +101,90 @@ double oor_at(const Eigen::VectorXd& table, double angle) {
 
 struct JourneyTruth {
   ManifestRow row;
-  double start = 0, end = 0, cruise = 0, gnss_offset = 0, drift_amplitude = 0, drift_period = 0,
-         drift_phase = 0, scale_error = 0;
-  long steps[2] = {0, 0}, lost[2] = {0, 0};
-  double max_abs_aba[2] = {0, 0};
+  JourneyRow journey;
 };
 
-// The accelerometer as the files' headers record it.
-std::string sensor_text(const SynthOptions& o) {
-  if (o.sensor == SensorModel::iepe) return o.iepe.describe(o.rate);
-  return "ideal white=" + format_number(SensorParams{}.noise) +
-         "m/s^2 rms per sample, no high-pass, bias per sensor";
+// The samples of a plan's motion, counted by running it.
+Eigen::Index count_samples(const LinePlan& plan, double rate) {
+  LineMotion motion(plan, rate);
+  Eigen::Index n = 0;
+  for (double d, v; motion.next(d, v);) ++n;
+  return n;
 }
 
-Header base_header(const Header& h0, const SynthOptions& o, const std::string& command_line) {
-  Header h = h0;
-  h.set("synth_version", kVersion);
-  h.set("synth_seed", std::to_string(o.seed));
-  h.set("synth_options", options_text(o));
-  h.set("synth_sensor", sensor_text(o));
-  h.add_history(command_line);
-  return h;
-}
-
-void write_frames(const std::string& path, const Header& h,
-                  const std::vector<const Eigen::VectorXd*>& columns) {
-  Output out(path);
-  StreamWriter w(out, h);
-  const Eigen::Index n = columns.empty() ? 0 : columns[0]->size();
-  Frames block;
-  for (Eigen::Index i0 = 0; i0 < n; i0 += kBlockFrames) {
-    const Eigen::Index m = std::min(kBlockFrames, n - i0);
-    block.resize(m, static_cast<Eigen::Index>(columns.size()));
-    for (std::size_t c = 0; c < columns.size(); ++c)
-      block.col(static_cast<Eigen::Index>(c)) = columns[c]->segment(i0, m);
-    w.write(block);
-  }
-  out.commit();
-}
-
+// Journey j over the segment: the line's journey on a plan of one leg, from rest before the
+// segment to rest beyond it, forward or backward.
 JourneyTruth run_journey(const SynthOptions& o, const World& w, const Vehicle& veh, int j,
                          const std::string& split, const std::string& tmp,
                          const std::string& command_line) {
-  JourneyTruth jt;
   Rng rng(o.seed, kJourney, static_cast<std::uint64_t>(j));
   const bool forward = j % 2 == 0;
   const double speed_class = kSpeedClasses[(j / 2) % 3];
-  SpeedPlan plan;
-  plan.cruise = speed_class / 3.6 * std::clamp(1 + 0.02 * rng.normal(), 0.95, 1.05);
-  plan.fluctuation_period = rng.uniform(15, 30);
-  plan.phase = 2 * kPi * rng.uniform();
-  const double run_in = run_in_distance(plan), run_out = run_out_distance(plan);
-  const Motion m = plan_motion(plan, run_in + o.length + run_out, o.rate);
-  const Eigen::Index n = m.distance.size();
-  const double dir = forward ? 1.0 : -1.0;
-  const double x_start = forward ? -run_in : o.length + run_in;
-  Eigen::VectorXd position = Eigen::VectorXd::Constant(n, x_start) + dir * m.distance;
-
-  // Both wheels: the effective profile under the contact patch plus the wheel's out-of-roundness.
-  const IntegratorSettings settings;
-  Eigen::VectorXd aba[2];
-  const double radius = veh.sensor.wheel_radius;
-  for (int r = 0; r < 2; ++r) {
-    const double angle0 = 2 * kPi * rng.uniform();
-    const Eigen::VectorXd& dist = m.distance;
-    auto input = [&, r, angle0](double x, double t) {
-      double s = t * o.rate;
-      const auto i = std::min<Eigen::Index>(static_cast<Eigen::Index>(std::max(s, 0.0)), n - 1);
-      const Eigen::Index i1 = std::min<Eigen::Index>(i + 1, n - 1);
-      const double d = dist[i] + (s - static_cast<double>(i)) * (dist[i1] - dist[i]);
-      return interpolate(w.grid, w.effective[r], x) + oor_at(veh.oor[r], angle0 + d / radius);
-    };
-    SimulationResult sim = simulate_wheel(veh.track, settings, o.rate, position, input);
-    jt.steps[r] = sim.steps;
-    jt.lost[r] = sim.lost_contact_samples;
-    aba[r] = std::move(sim.aba);
-    jt.max_abs_aba[r] = aba[r].cwiseAbs().maxCoeff();
-  }
-
-  // The sensor: a speed-dependent gear-mesh tone (phase integrated from the wheel speed), the
-  // sensor low-pass, then either the IEPE chain (high-passes, 1/f and white noise, clipping) or
-  // the ideal sensor (a bias and white noise). Both take the same n normals of the journey's
-  // stream per rail, so everything drawn after them (georeferencing) is the same for both.
-  const auto& sp = veh.sensor;
-  const double tone_phase0 = 2 * kPi * rng.uniform(), v_ref = 7.0;
-  Eigen::VectorXd tone(n);
-  double phase = tone_phase0;
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const double v = m.speed[i];
-    tone[i] = sp.tone_amplitude * (v / v_ref) * (std::sin(phase) + 0.3 * std::sin(2 * phase + 1));
-    phase += 2 * kPi * sp.gear_teeth * v / (2 * kPi * radius) / o.rate;
-  }
-  const double cutoff = std::min(sp.lowpass, 0.4 * o.rate);
-  for (int r = 0; r < 2; ++r) {
-    Eigen::VectorXd a = sensor_lowpass(aba[r] + veh.tone_gain[r] * tone, cutoff, o.rate);
-    if (o.sensor == SensorModel::ideal) {
-      for (Eigen::Index i = 0; i < n; ++i) a[i] += veh.bias[r] + sp.noise * rng.normal();
-    } else {
-      Rng flicker(o.seed, kSensorFlicker + static_cast<std::uint64_t>(r),
-                  static_cast<std::uint64_t>(j));
-      a = iepe_record(o.iepe, a, o.rate, rng, flicker);
-    }
-    if (sp.enabled) aba[r] = std::move(a);
-  }
-
-  // Georeferencing: offset, slow drift, a speed scale error.
-  jt.gnss_offset = kGnssOffsetSigma * rng.normal();
-  jt.drift_amplitude = rng.uniform(0.2, 0.6);
-  jt.drift_period = rng.uniform(40, 120);
-  jt.drift_phase = 2 * kPi * rng.uniform();
-  jt.scale_error = 0.005 * rng.normal();
-  if (o.ideal) jt.gnss_offset = jt.drift_amplitude = jt.scale_error = 0;
-  Eigen::VectorXd gnss_pos(n), gnss_speed(n);
-  const double om = 2 * kPi / jt.drift_period;
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const double t = static_cast<double>(i) / o.rate;
-    const double drift =
-        jt.drift_amplitude * (std::sin(om * t + jt.drift_phase) - std::sin(jt.drift_phase));
-    gnss_pos[i] = position[i] + jt.gnss_offset + drift;
-    const double v =
-        m.speed[i] * (1 + jt.scale_error) +
-        (m.speed[i] > 0 ? dir * jt.drift_amplitude * om * std::cos(om * t + jt.drift_phase) : 0.0);
-    gnss_speed[i] = std::max(0.0, v);
-  }
+  SpeedPlan leg;
+  leg.cruise = speed_class / 3.6 * std::clamp(1 + 0.02 * rng.normal(), 0.95, 1.05);
+  leg.fluctuation_period = rng.uniform(15, 30);
+  leg.phase = 2 * kPi * rng.uniform();
+  const double run_in = run_in_distance(leg), run_out = run_out_distance(leg);
+  const LinePlan plan{{run_in + o.length + run_out}, {}, {leg}};
+  Route route;
+  route.plan = &plan;
+  route.dir = forward ? 1.0 : -1.0;
+  route.x_start = forward ? -run_in : o.length + run_in;
+  draw_start(route, rng);
+  // The journey's one stream gives, after the start, rail 0's sensor noise (one normal per
+  // sample), then rail 1's, then the georeferencing, as when the journey was made whole: each
+  // starts from a copy of the stream advanced past the draws before it.
+  const Eigen::Index n = count_samples(plan, o.rate);
+  Rng white[2] = {rng, rng};
+  for (Eigen::Index i = 0; i < n; ++i) white[1].normal();
+  Rng after = white[1];
+  for (Eigen::Index i = 0; i < n; ++i) after.normal();
+  route.gnss = draw_georeference(after, 40, 120, false, o.ideal);
+  Rng flicker[2] = {Rng(o.seed, kSensorFlicker, static_cast<std::uint64_t>(j)),
+                    Rng(o.seed, kSensorFlicker + 1, static_cast<std::uint64_t>(j))};
+  for (int r = 0; r < 2; ++r) route.white[r] = &white[r], route.flicker[r] = &flicker[r];
+  route.track = [&w](int r, double x) { return interpolate(w.grid, w.effective[r], x); };
 
   const int id = j + 1;
   const std::string name = "journey_" + two_digits(id) + ".rtw";
-  Header h = Header::make(4, Domain::time, o.rate, o.journey_format());
-  h.set_channels({"aba_left", "aba_right", "position", "speed"}, {"m/s^2", "m/s^2", "m", "m/s"});
-  h = base_header(h, o, command_line);
-  h.set("journey", std::to_string(id));
-  h.set("direction", forward ? "forward" : "backward");
-  h.set("speed_class", format_number(speed_class) + " km/h");
-  h.set("split", split);
-  write_frames(tmp + "/" + name, h, {&aba[0], &aba[1], &gnss_pos, &gnss_speed});
-
+  Output out(tmp + "/" + name);
+  StreamWriter writer(out, journey_header(o, command_line, id, forward ? "forward" : "backward",
+                                          format_number(speed_class) + " km/h", split));
   Header ht = Header::make(2, Domain::time, o.rate, SampleFormat::f64);
   ht.set_channels({"position", "speed"}, {"m", "m/s"});
   ht = base_header(ht, o, command_line);
   ht.set("journey", std::to_string(id));
-  write_frames(tmp + "/truth/" + name, ht, {&position, &m.speed});
-
+  Output truth_out(tmp + "/truth/" + name);
+  StreamWriter truth(truth_out, ht);
+  // The true positions and speeds, and the mean speed over the segment.
   double vsum = 0;
   long vn = 0;
-  for (Eigen::Index i = 0; i < n; ++i)
-    if (position[i] >= 0 && position[i] <= o.length) vsum += m.speed[i], ++vn;
+  Frames block;
+  route.truth = [&](Eigen::Index, Eigen::Index m, const double* x, const double* v) {
+    block.resize(m, 2);
+    for (Eigen::Index i = 0; i < m; ++i) {
+      block(i, 0) = x[i], block(i, 1) = v[i];
+      if (x[i] >= 0 && x[i] <= o.length) vsum += v[i], ++vn;
+    }
+    truth.write(block);
+  };
+  JourneyTruth jt;
+  jt.journey.totals = run_route(o, veh, route, writer);
+  out.commit();
+  truth_out.commit();
+
+  const auto frames = static_cast<double>(jt.journey.totals.frames);
   jt.row = {id,
             name,
             forward ? "forward" : "backward",
             split,
-            speed_class,
+            format_number(speed_class),
             vn ? vsum / static_cast<double>(vn) : 0.0,
-            static_cast<double>(n) / o.rate};
-  jt.start = x_start;
-  jt.end = position[n - 1];
-  jt.cruise = plan.cruise;
+            frames / o.rate};
+  jt.journey.id = id;
+  jt.journey.start = route.x_start;
+  jt.journey.speed = leg.cruise;
+  jt.journey.gnss = route.gnss;
   return jt;
 }
 
@@ -314,101 +227,6 @@ void write_reference(const SynthOptions& o, const World& w, const std::string& t
   h.set_channels({"profile_left", "profile_right"}, {"m", "m"});
   h = base_header(h, o, command_line);
   write_frames(tmp + "/reference.rtw", h, {&t.profile[0], &t.profile[1]});
-}
-
-bool is_dataset(const fs::path& p) {
-  return fs::is_regular_file(p / "manifest.csv") && fs::is_directory(p / "truth");
-}
-
-void check_target(const std::string& dir) {
-  std::error_code ec;
-  const fs::path p(dir);
-  if (!fs::exists(p, ec)) return;
-  if (!fs::is_directory(p, ec)) throw DataError(dir, "exists and is not a folder");
-  if (!fs::is_empty(p, ec) && !is_dataset(p))
-    throw DataError(dir, "exists and is not an rtw-synth data set; not replacing it");
-}
-
-void csv_row(Output& out, const std::vector<std::string>& fields) {
-  out.write(csv_line(fields));
-}
-
-void vehicle_rows(const Row& row, const Vehicle& vehicle, const SynthOptions& o) {
-  const auto& p = vehicle.track;
-  const auto& s = vehicle.sensor;
-  row("m_s", p.m_s, "kg");
-  row("m_w", p.m_w, "kg");
-  row("k_p", p.k_p, "N/m");
-  row("c_p", p.c_p, "N s/m");
-  row("c_h", p.c_h, "N/m^1.5");
-  row("k_lin", p.k_lin(), "N/m");
-  row("static_load", p.static_load(), "N");
-  row("static_deflection", p.static_deflection(), "m");
-  row("m_r", p.m_r, "kg");
-  row("k_pad", p.k_pad, "N/m");
-  row("c_pad", p.c_pad, "N s/m");
-  row("m_sl", p.m_sl, "kg");
-  row("k_b", p.k_b, "N/m");
-  row("c_b", p.c_b, "N s/m");
-  row("sleeper_spacing", p.sleeper_spacing, "m");
-  row("support_variation", p.support_variation, "-");
-  row("sensor_noise", s.noise, "m/s^2");
-  row("sensor_lowpass", std::min(s.lowpass, 0.4 * o.rate), "Hz");
-  row("sensor_bias_left", vehicle.bias[0], "m/s^2");
-  row("sensor_bias_right", vehicle.bias[1], "m/s^2");
-  row("tone_amplitude", s.tone_amplitude, "m/s^2 at 7 m/s");
-  row("tone_gain_left", vehicle.tone_gain[0], "-");
-  row("tone_gain_right", vehicle.tone_gain[1], "-");
-  row("gear_teeth", s.gear_teeth, "-");
-  row("wheel_radius", s.wheel_radius, "m");
-  row("oor_amplitude", s.oor_amplitude, "m");
-  row("oor_harmonics", s.oor_harmonics, "-");
-}
-
-void sensor_rows(Output& out, const SynthOptions& o) {
-  auto row = [&](const std::string& k, double v, const std::string& u) {
-    csv_row(out, {k, format_number(v), u});
-  };
-  csv_row(out, {"sensor_model", to_string(o.sensor), "-"});
-  if (o.sensor == SensorModel::iepe) {
-    const auto& q = o.iepe;
-    row("sensor_sensitivity", q.sensitivity, "V/g");
-    row("sensor_range", q.range, "g");
-    row("sensor_broadband_noise", q.broadband_noise, "g rms");
-    row("sensor_noise_band_low", q.noise_band_low, "Hz");
-    row("sensor_noise_band_high", q.noise_band_high, "Hz");
-    row("sensor_discharge_time_constant", q.discharge_time_constant, "s");
-    row("sensor_highpass", q.sensor_highpass(), "Hz");
-    row("sensor_white", q.sensor_white(), "(m/s^2)^2/Hz");
-    row("sensor_flicker_corner", q.flicker_corner, "Hz");
-    row("daq_noise_density", q.daq_noise_density, "V/sqrt(Hz)");
-    row("daq_white", q.daq_white(), "(m/s^2)^2/Hz");
-    row("daq_coupling", q.daq_coupling, "Hz");
-    row("flicker_lowest", q.flicker_lowest, "Hz");
-    row("flicker_top", q.flicker_top(o.rate), "Hz");
-    row("flicker_sections_per_decade", q.sections_per_decade, "-");
-  }
-}
-
-void publish(TempDir& tmp, const std::string& dir) {
-  // Present the data set only now, complete: mkdtemp made the folder 0700.
-  const mode_t mask = ::umask(0);
-  ::umask(mask);
-  ::chmod(tmp.path().c_str(), 0777 & ~mask);
-  ::chmod((tmp.path() + "/truth").c_str(), 0777 & ~mask);
-  check_target(dir);
-  std::error_code ec;
-  std::string old;
-  if (fs::exists(dir, ec)) {
-    old = dir + ".old.XXXXXX";
-    if (!::mkdtemp(old.data()) || ::rename(dir.c_str(), old.c_str()) != 0)
-      throw DataError(dir,
-                      std::string("cannot move the old data set aside: ") + std::strerror(errno));
-  }
-  if (::rename(tmp.path().c_str(), dir.c_str()) != 0)
-    throw DataError(dir, std::string("cannot rename into place: ") + std::strerror(errno));
-  tmp.release();
-  if (!old.empty()) fs::remove_all(old, ec);
 }
 
 }  // namespace rtw::synth::detail
@@ -504,71 +322,15 @@ void write_dataset(const SynthOptions& o, const std::string& dir_in,
                  {&world.profile[0], &world.profile[1], &world.irr[0], &world.irr[1],
                   &world.rough[0], &world.rough[1], &world.defects[0], &world.defects[1]});
   }
-  {
-    Output out(tmp.path() + "/truth/defects.csv");
-    csv_row(out, {"rail", "kind", "position", "length", "depth", "wavelength"});
-    for (const auto& d : world.defect_list)
-      csv_row(out, {d.rail == 0 ? "left" : "right", to_string(d.kind), format_number(d.position),
-                    format_number(d.length), format_number(d.depth), format_number(d.wavelength)});
-    out.commit();
-  }
-  {
-    Output out(tmp.path() + "/truth/journeys.csv");
-    csv_row(out, {"journey", "start_position", "end_position", "cruise_speed", "gnss_offset",
-                  "drift_amplitude", "drift_period", "drift_phase", "speed_scale_error",
-                  "cvode_steps_left", "cvode_steps_right", "lost_contact_left",
-                  "lost_contact_right", "max_abs_aba_left", "max_abs_aba_right"});
-    for (const auto& t : truth)
-      csv_row(out, {std::to_string(t.row.journey), format_number(t.start), format_number(t.end),
-                    format_number(t.cruise), format_number(t.gnss_offset),
-                    format_number(t.drift_amplitude), format_number(t.drift_period),
-                    format_number(t.drift_phase), format_number(t.scale_error),
-                    std::to_string(t.steps[0]), std::to_string(t.steps[1]),
-                    std::to_string(t.lost[0]), std::to_string(t.lost[1]),
-                    format_number(t.max_abs_aba[0]), format_number(t.max_abs_aba[1])});
-    out.commit();
-  }
-  {
-    Output out(tmp.path() + "/truth/parameters.csv");
-    csv_row(out, {"name", "value", "unit"});
-    auto row = [&](const std::string& k, double v, const std::string& u) {
-      csv_row(out, {k, format_number(v), u});
-    };
-    row("seed", static_cast<double>(o.seed), "-");
-    row("length", o.length, "m");
-    row("journeys", o.journeys, "-");
-    row("rate", o.rate, "Hz");
-    row("track_a_v", GermanSpectrum::of(o.track).a_v, "m rad");
-    row("track_w_c", GermanSpectrum::of(o.track).w_c, "rad/m");
-    row("track_w_r", GermanSpectrum::of(o.track).w_r, "rad/m");
-    row("irregularity_lambda_min", kIrregularityMin, "m");
-    row("irregularity_lambda_max", o.length, "m");
-    row("coherence_wavelength", kCoherenceWavelength, "m");
-    row("roughness_offset", o.roughness_db, "dB");
-    row("truth_spacing", kTruthSpacing, "m");
-    row("truth_start", world.grid.x0, "m");
-    row("contact_filter_length", kContactLength, "m");
-    vehicle_rows(row, vehicle, o);
-    row("trolley_spacing", kTrolleySpacing, "m");
-    row("trolley_noise", kTrolleyNoise, "m");
-    row("trolley_offset", trolley_offset, "m");
-    row("trolley_spikes_per_metre", kSpikesPerMetre, "1/m");
-    row("gnss_offset_sigma", kGnssOffsetSigma, "m");
-    // The accelerometer's parameters come last, so the rows above keep the layout of data sets
-    // made before the IEPE sensor.
-    sensor_rows(out, o);
-    out.commit();
-  }
-  {
-    Output out(tmp.path() + "/manifest.csv");
-    csv_row(out,
-            {"journey", "file", "direction", "speed_class", "mean_speed", "split", "duration"});
-    for (const auto& t : truth)
-      csv_row(out, {two_digits(t.row.journey), t.row.file, t.row.direction,
-                    format_number(t.row.speed_class), format_number(t.row.mean_speed), t.row.split,
-                    format_number(t.row.duration)});
-    out.commit();
-  }
+  write_defects(tmp.path() + "/truth/defects.csv", world.defect_list);
+  std::vector<JourneyRow> journeys;
+  std::vector<ManifestRow> manifest;
+  for (const auto& t : truth) journeys.push_back(t.journey), manifest.push_back(t.row);
+  write_journeys(tmp.path() + "/truth/journeys.csv", "cruise_speed", "drift_period", journeys);
+  write_parameters(tmp.path() + "/truth/parameters.csv", o, vehicle,
+                   {{"length", o.length, "m"}, {"journeys", static_cast<double>(o.journeys), "-"}},
+                   o.length, {{"truth_start", world.grid.x0, "m"}}, trolley_offset);
+  write_manifest(tmp.path() + "/manifest.csv", manifest);
 
   publish(tmp, dir);
 }

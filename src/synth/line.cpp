@@ -1,15 +1,13 @@
 // rtw-synth --line KM: one long journey along a line, in memory that does not depend on its
-// length (rtw-synth(1), LONG JOURNEYS): the track tile by tile, the wheels, the sensor and the
-// files block by block with every state carried, so the bytes do not depend on the block size or
-// the number of threads.
+// length (rtw-synth(1), LONG JOURNEYS): the track tile by tile, the plan of many legs, and the
+// journey of route.cpp (wheels, sensor, files block by block with every state carried), so the
+// bytes do not depend on the block size or the number of threads.
 #include "rtw/synth/line.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <memory>
 #include <numbers>
-#include <optional>
-#include <thread>
 
 #include "common.hpp"
 #include "rtw/cli/cli.hpp"
@@ -39,9 +37,8 @@ constexpr double kLegLength = 2250;                     // m, mean distance betw
 constexpr double kLegSpeeds[3] = {17, 25, 40};          // km/h, cruise speed classes of the legs
 constexpr double kSegmentSpacing = 4000;                // m of line per surveyed segment
 constexpr double kSegmentLengths[3] = {200, 500, 100};  // m
-constexpr double kPassageMargin = 20;    // m before and after a segment in truth/passage_NN.rtw
-constexpr double kTruthMargin = 10;      // m before and after a segment in truth/profile_NN.rtw
-constexpr Eigen::Index kLookahead = 64;  // samples of positions beyond a block (CVODE steps ahead)
+constexpr double kPassageMargin = 20;  // m before and after a segment in truth/passage_NN.rtw
+constexpr double kTruthMargin = 10;    // m before and after a segment in truth/profile_NN.rtw
 
 std::int64_t floor_div(std::int64_t a, std::int64_t b) {
   return a >= 0 ? a / b : -((-a + b - 1) / b);
@@ -271,11 +268,9 @@ struct Passage {
 };
 
 struct LineTruth {
-  long steps[2] = {0, 0}, lost[2] = {0, 0};
-  double max_abs_aba[2] = {0, 0};
-  Eigen::Index frames = 0;
-  double end = 0, gnss_offset = 0, drift_amplitude = 0, drift_wavelength = 0, drift_phase = 0,
-         scale_error = 0, mean_speed = 0;
+  JourneyTotals totals;
+  Georeference gnss;
+  double mean_speed = 0;
   struct Pass {
     int segment;
     Eigen::Index first, last;  // frames of the journey; -1 if never passed
@@ -283,160 +278,41 @@ struct LineTruth {
   std::vector<Pass> passages;
 };
 
-Header line_header(const Header& h0, const SynthOptions& o, const std::string& command_line) {
-  Header h = base_header(h0, o, command_line);
-  h.set("synth_line", format_number(*o.line) + " km");
-  return h;
-}
-
 LineTruth run_line_journey(const SynthOptions& o, const Vehicle& veh, const LinePlan& plan,
                            const std::vector<LineSegment>& segments, const std::string& tmp,
                            const std::string& command_line) {
   LineTruth lt;
   LineProfile line(o.seed, o.track, o.roughness_db);
-  LineMotion motion(plan, o.rate);
-  const Eigen::Index block = o.block;
-
+  Route route;
+  route.plan = &plan;
   // Georeferencing: an offset and a drift that runs with distance (a position fused with the
   // odometer holds still at rest), so the recorded positions never decrease: slope of the drift
   // at most 0.6 * 2 pi / 200 m = 0.019. A speed scale error as in the segment journeys.
   Rng rg(o.seed, kLineGnss);
-  lt.gnss_offset = kGnssOffsetSigma * rg.normal();
-  lt.drift_amplitude = rg.uniform(0.2, 0.6);
-  lt.drift_wavelength = rg.uniform(200, 600);
-  lt.drift_phase = 2 * kPi * rg.uniform();
-  lt.scale_error = 0.005 * rg.normal();
-  if (o.ideal) lt.gnss_offset = lt.drift_amplitude = lt.scale_error = 0;
-  const double kd = 2 * kPi / lt.drift_wavelength;
-
+  route.gnss = draw_georeference(rg, 200, 600, true, o.ideal);
   // The vehicle's random start: wheel angles and the tone's phase.
   Rng rt(o.seed, kLineTone);
-  const double angle0[2] = {2 * kPi * rt.uniform(), 2 * kPi * rt.uniform()};
-  const double tone_phase0 = 2 * kPi * rt.uniform();
-
-  Header h = Header::make(4, Domain::time, o.rate, o.journey_format());
-  h.set_channels({"aba_left", "aba_right", "position", "speed"}, {"m/s^2", "m/s^2", "m", "m/s"});
-  h = line_header(h, o, command_line);
-  h.set("journey", "1");
-  h.set("direction", "forward");
-  h.set("speed_class", "mixed");
-  h.set("split", "test");
-  Output out(tmp + "/journey_01.rtw");
-  StreamWriter writer(out, h);
+  draw_start(route, rt);
+  Rng white[2] = {Rng(o.seed, kLineWhite), Rng(o.seed, kLineWhite + 1)};
+  Rng flicker[2] = {Rng(o.seed, kLineFlicker), Rng(o.seed, kLineFlicker + 1)};
+  for (int r = 0; r < 2; ++r) route.white[r] = &white[r], route.flicker[r] = &flicker[r];
+  // The effective profile under every position of a block, with the interpolation's and the
+  // filter's neighbours.
+  EffectiveWindow eff;
+  eff.ideal = o.ideal;
+  route.prepare = [&](double lo, double hi) {
+    eff.fill(line, static_cast<Eigen::Index>(std::floor(lo / kTruthSpacing)) - 4,
+             static_cast<Eigen::Index>(std::floor(hi / kTruthSpacing)) + 6);
+  };
+  route.track = [&eff](int r, double x) { return eff.at(r, x); };
+  route.rail_threads = cli::resolve_threads(o.threads) >= 2;
 
   std::vector<Passage> passages;
   for (const auto& s : segments) passages.push_back({s, nullptr, nullptr});
-
-  // Positions and speeds from `first` on, `kLookahead` beyond the block being simulated.
-  std::vector<double> pos, spd;
-  PositionWindow window;
-  Eigen::Index first = 0;
-  bool done = false;
-  EffectiveWindow eff;
-  eff.ideal = o.ideal;
-  const IntegratorSettings settings;
-  const double radius = veh.sensor.wheel_radius;
-  std::unique_ptr<WheelSimulator> wheel[2];
-
-  const auto& sp = veh.sensor;
-  const double cutoff = std::min(sp.lowpass, 0.4 * o.rate), v_ref = 7.0;
-  SensorLowpass lowpass[2] = {SensorLowpass(cutoff, o.rate), SensorLowpass(cutoff, o.rate)};
-  Rng white[2] = {Rng(o.seed, kLineWhite), Rng(o.seed, kLineWhite + 1)};
-  Rng flicker[2] = {Rng(o.seed, kLineFlicker), Rng(o.seed, kLineFlicker + 1)};
-  std::optional<IepeRecorder> iepe[2];
-  if (o.sensor == SensorModel::iepe)
-    for (int r = 0; r < 2; ++r) iepe[r].emplace(o.iepe, o.rate, white[r], flicker[r]);
-  double phase = tone_phase0, speed_sum = 0;
-  const int threads = cli::resolve_threads(o.threads);
-
-  Frames frames;
-  Eigen::VectorXd aba[2];
-  for (Eigen::Index c0 = 0;; c0 += block) {
-    // Slide the position window: keep a few samples before the block, fill past its end.
-    if (done && c0 >= first + static_cast<Eigen::Index>(pos.size())) break;
-    const Eigen::Index keep = std::min<Eigen::Index>(c0 - first, 8);
-    if (c0 - keep > first) {
-      const auto drop = static_cast<std::ptrdiff_t>(c0 - keep - first);
-      pos.erase(pos.begin(), pos.begin() + drop);
-      spd.erase(spd.begin(), spd.begin() + drop);
-      first = c0 - keep;
-    }
-    while (!done && first + static_cast<Eigen::Index>(pos.size()) < c0 + block + kLookahead) {
-      double x, v;
-      if (motion.next(x, v))
-        pos.push_back(x), spd.push_back(v);
-      else
-        done = true;
-    }
-    const Eigen::Index end = first + static_cast<Eigen::Index>(pos.size());
-    const Eigen::Index c1 = std::min(c0 + block, end);
-    if (c1 <= c0) break;
-    window = {pos.data(), first, static_cast<Eigen::Index>(pos.size()),
-              done ? end : std::numeric_limits<Eigen::Index>::max()};
-    // The effective profile under every position of the window, with the interpolation's and
-    // the filter's neighbours.
-    eff.fill(line, static_cast<Eigen::Index>(std::floor(pos.front() / kTruthSpacing)) - 4,
-             static_cast<Eigen::Index>(std::floor(pos.back() / kTruthSpacing)) + 6);
-
-    for (int r = 0; r < 2; ++r)
-      if (!wheel[r])
-        wheel[r] = std::make_unique<WheelSimulator>(
-            veh.track, settings, o.rate, window,
-            [&eff, &veh, r, a0 = angle0[r], radius](double x, double) {
-              return eff.at(r, x) + oor_at(veh.oor[r], a0 + x / radius);
-            });
-    const Eigen::Index n = c1 - c0;
-    auto simulate = [&](int r) {
-      aba[r].resize(n);
-      for (Eigen::Index i = 0; i < n; ++i) {
-        const auto s = wheel[r]->next();
-        aba[r][i] = s.aba;
-        if (c0 + i > 0 && s.contact_force <= 0) ++lt.lost[r];
-        lt.max_abs_aba[r] = std::max(lt.max_abs_aba[r], std::abs(s.aba));
-      }
-    };
-    if (threads >= 2) {
-      std::exception_ptr error;
-      std::thread right([&] {
-        try {
-          simulate(1);
-        } catch (...) {
-          error = std::current_exception();
-        }
-      });
-      simulate(0);
-      right.join();
-      if (error) std::rethrow_exception(error);
-    } else {
-      simulate(0);
-      simulate(1);
-    }
-    for (int r = 0; r < 2; ++r)
-      if (wheel[r]->missed())
-        throw DataError("internal error: the integrator left the window of positions");
-
-    // The sensor and the georeferencing, sample by sample, states carried.
-    frames.resize(n, 4);
+  double speed_sum = 0;
+  route.truth = [&](Eigen::Index c0, Eigen::Index n, const double* xs, const double* vs) {
     for (Eigen::Index i = 0; i < n; ++i) {
-      const auto w = static_cast<std::size_t>(c0 + i - first);
-      const double x = pos[w], v = spd[w];
-      const double tone =
-          sp.tone_amplitude * (v / v_ref) * (std::sin(phase) + 0.3 * std::sin(2 * phase + 1));
-      phase += 2 * kPi * sp.gear_teeth * v / (2 * kPi * radius) / o.rate;
-      for (int r = 0; r < 2; ++r) {
-        double a = lowpass[r].step(aba[r][i] + veh.tone_gain[r] * tone);
-        if (o.sensor == SensorModel::ideal)
-          a += veh.bias[r] + sp.noise * white[r].normal();
-        else
-          a = iepe[r]->step(a);
-        frames(i, r) = sp.enabled ? a : aba[r][i];
-      }
-      const double drift =
-          lt.drift_amplitude * (std::sin(kd * x + lt.drift_phase) - std::sin(lt.drift_phase));
-      frames(i, 2) = x + lt.gnss_offset + drift;
-      frames(i, 3) =
-          std::max(0.0, v * (1 + lt.scale_error) +
-                            v * lt.drift_amplitude * kd * std::cos(kd * x + lt.drift_phase));
+      const double x = xs[i], v = vs[i];
       speed_sum += v;
       // The truth of each passage over a segment.
       for (auto& p : passages) {
@@ -455,7 +331,7 @@ LineTruth run_line_journey(const SynthOptions& o, const Vehicle& veh, const Line
           Header ht = Header::make(2, Domain::time, o.rate, SampleFormat::f64);
           ht.set_channels({"position", "speed"}, {"m", "m/s"});
           ht.set_start(static_cast<double>(c0 + i) / o.rate);
-          ht = line_header(ht, o, command_line);
+          ht = base_header(ht, o, command_line);
           ht.set("journey", "1");
           ht.set("segment", std::to_string(p.segment.id));
           ht.set("first_frame", std::to_string(c0 + i));
@@ -470,17 +346,18 @@ LineTruth run_line_journey(const SynthOptions& o, const Vehicle& veh, const Line
         p.last = c0 + i;
       }
     }
-    writer.write(frames);
-    lt.frames = c1;
-    lt.end = pos[static_cast<std::size_t>(c1 - 1 - first)];
-  }
+  };
+
+  Output out(tmp + "/journey_01.rtw");
+  StreamWriter writer(out, journey_header(o, command_line, 1, "forward", "mixed", "test"));
+  lt.totals = run_route(o, veh, route, writer);
   for (auto& p : passages) {
     if (p.out) p.out->commit(), p.writer.reset(), p.out.reset();
     lt.passages.push_back({p.segment.id, p.first, p.last});
   }
   out.commit();
-  for (int r = 0; r < 2; ++r) lt.steps[r] = wheel[r] ? wheel[r]->steps() : 0;
-  lt.mean_speed = lt.frames ? speed_sum / static_cast<double>(lt.frames) : 0;
+  lt.gnss = route.gnss;
+  lt.mean_speed = lt.totals.frames ? speed_sum / static_cast<double>(lt.totals.frames) : 0;
   return lt;
 }
 
@@ -498,7 +375,7 @@ double write_segment(const SynthOptions& o, const LineSegment& s, const std::str
     h.set_channels({"profile_left", "profile_right", "irregularity_left", "irregularity_right",
                     "roughness_left", "roughness_right", "defects_left", "defects_right"},
                    std::vector<std::string>(8, "m"));
-    h = line_header(h, o, command_line);
+    h = base_header(h, o, command_line);
     h.set("segment", std::to_string(s.id));
     Output out(tmp + "/truth/profile_" + two_digits(s.id) + ".rtw");
     StreamWriter w(out, h);
@@ -529,7 +406,7 @@ double write_segment(const SynthOptions& o, const LineSegment& s, const std::str
   Header h = Header::make(2, Domain::space, 1 / kTrolleySpacing, SampleFormat::f64);
   h.set_start(s.start);
   h.set_channels({"profile_left", "profile_right"}, {"m", "m"});
-  h = line_header(h, o, command_line);
+  h = base_header(h, o, command_line);
   h.set("segment", std::to_string(s.id));
   write_frames(tmp + "/reference_" + two_digits(s.id) + ".rtw", h, {&t.profile[0], &t.profile[1]});
   return t.offset;
@@ -556,7 +433,7 @@ void write_line(const SynthOptions& o, const std::string& dir_in, const std::str
   for (const auto& s : segments)
     trolley_offset.push_back(write_segment(o, s, tmp.path(), command_line));
   const LineTruth lt = run_line_journey(o, vehicle, plan, segments, tmp.path(), command_line);
-  const double duration = static_cast<double>(lt.frames) / o.rate;
+  const double duration = static_cast<double>(lt.totals.frames) / o.rate;
 
   {
     Output out(tmp.path() + "/segments.csv");
@@ -580,33 +457,16 @@ void write_line(const SynthOptions& o, const std::string& dir_in, const std::str
     out.commit();
   }
   {
-    Output out(tmp.path() + "/truth/defects.csv");
-    csv_row(out, {"rail", "kind", "position", "length", "depth", "wavelength"});
     LineProfile line(o.seed, o.track, o.roughness_db);
-    const std::int64_t k1 =
-        LineProfile::tile_of(static_cast<Eigen::Index>(std::ceil(lt.end / kTruthSpacing)) + 1);
+    const std::int64_t k1 = LineProfile::tile_of(
+        static_cast<Eigen::Index>(std::ceil(lt.totals.end / kTruthSpacing)) + 1);
+    std::vector<Defect> defects;
     for (std::int64_t k = 0; k <= k1; ++k)
-      for (const auto& d : line.tile_defects(k))
-        csv_row(out,
-                {d.rail == 0 ? "left" : "right", to_string(d.kind), format_number(d.position),
-                 format_number(d.length), format_number(d.depth), format_number(d.wavelength)});
-    out.commit();
+      for (const auto& d : line.tile_defects(k)) defects.push_back(d);
+    write_defects(tmp.path() + "/truth/defects.csv", defects);
   }
-  {
-    Output out(tmp.path() + "/truth/journeys.csv");
-    csv_row(out, {"journey", "start_position", "end_position", "mean_speed", "gnss_offset",
-                  "drift_amplitude", "drift_wavelength", "drift_phase", "speed_scale_error",
-                  "cvode_steps_left", "cvode_steps_right", "lost_contact_left",
-                  "lost_contact_right", "max_abs_aba_left", "max_abs_aba_right"});
-    csv_row(out,
-            {"1", "0", format_number(lt.end), format_number(lt.mean_speed),
-             format_number(lt.gnss_offset), format_number(lt.drift_amplitude),
-             format_number(lt.drift_wavelength), format_number(lt.drift_phase),
-             format_number(lt.scale_error), std::to_string(lt.steps[0]),
-             std::to_string(lt.steps[1]), std::to_string(lt.lost[0]), std::to_string(lt.lost[1]),
-             format_number(lt.max_abs_aba[0]), format_number(lt.max_abs_aba[1])});
-    out.commit();
-  }
+  const JourneyRow journey{1, 0, lt.mean_speed, lt.gnss, lt.totals};
+  write_journeys(tmp.path() + "/truth/journeys.csv", "mean_speed", "drift_wavelength", {journey});
   {
     Output out(tmp.path() + "/truth/passages.csv");
     csv_row(out, {"segment", "file", "first_frame", "last_frame", "start_time", "end_time"});
@@ -619,42 +479,14 @@ void write_line(const SynthOptions& o, const std::string& dir_in, const std::str
     }
     out.commit();
   }
-  {
-    Output out(tmp.path() + "/truth/parameters.csv");
-    csv_row(out, {"name", "value", "unit"});
-    auto row = [&](const std::string& k, double v, const std::string& u) {
-      csv_row(out, {k, format_number(v), u});
-    };
-    row("seed", static_cast<double>(o.seed), "-");
-    row("line", length, "m");
-    row("rate", o.rate, "Hz");
-    row("track_a_v", GermanSpectrum::of(o.track).a_v, "m rad");
-    row("track_w_c", GermanSpectrum::of(o.track).w_c, "rad/m");
-    row("track_w_r", GermanSpectrum::of(o.track).w_r, "rad/m");
-    row("irregularity_lambda_min", kIrregularityMin, "m");
-    row("irregularity_lambda_max", LineProfile::kLambdaMax, "m");
-    row("coherence_wavelength", kCoherenceWavelength, "m");
-    row("roughness_offset", o.roughness_db, "dB");
-    row("truth_spacing", kTruthSpacing, "m");
-    row("tile_length", static_cast<double>(LineProfile::kTile) * kTruthSpacing, "m");
-    row("tile_overlap", static_cast<double>(LineProfile::kOverlap) * kTruthSpacing, "m");
-    row("contact_filter_length", kContactLength, "m");
-    vehicle_rows(row, vehicle, o);
-    row("trolley_spacing", kTrolleySpacing, "m");
-    row("trolley_noise", kTrolleyNoise, "m");
-    row("trolley_spikes_per_metre", kSpikesPerMetre, "1/m");
-    row("gnss_offset_sigma", kGnssOffsetSigma, "m");
-    sensor_rows(out, o);
-    out.commit();
-  }
-  {
-    Output out(tmp.path() + "/manifest.csv");
-    csv_row(out,
-            {"journey", "file", "direction", "speed_class", "mean_speed", "split", "duration"});
-    csv_row(out, {"01", "journey_01.rtw", "forward", "mixed", format_number(lt.mean_speed), "test",
-                  format_number(duration)});
-    out.commit();
-  }
+  write_parameters(
+      tmp.path() + "/truth/parameters.csv", o, vehicle, {{"line", length, "m"}},
+      LineProfile::kLambdaMax,
+      {{"tile_length", static_cast<double>(LineProfile::kTile) * kTruthSpacing, "m"},
+       {"tile_overlap", static_cast<double>(LineProfile::kOverlap) * kTruthSpacing, "m"}},
+      std::nullopt);
+  write_manifest(tmp.path() + "/manifest.csv",
+                 {{1, "journey_01.rtw", "forward", "test", "mixed", lt.mean_speed, duration}});
   publish(tmp, dir);
 }
 

@@ -70,8 +70,10 @@ void CommandOptions::register_on(cli::Parser& p) {
   p.option("journeys", &synth.journeys, "N", "number of journeys");
   p.option("track", &track, "CLASS", "track irregularity class: low or high");
   p.rate("rate", &synth.rate, "HZ", "ABA sample rate");
-  p.option("roughness", &synth.roughness_db, "DB", "roughness level re the ISO 3095 limit spectrum");
-  p.option("format", &format, "F", "journey sample format: f32 or f64 (f32 for segments, f64 with --line)");
+  p.option("roughness", &synth.roughness_db, "DB",
+           "roughness level re the ISO 3095 limit spectrum");
+  p.option("format", &format, "F",
+           "journey sample format: f32 or f64 (f32 for segments, f64 with --line)");
   p.threads(&synth.threads);
   p.flag("ideal", &synth.ideal,
          "the paper's linear quarter car, rigid track, no noise: the same track truth");

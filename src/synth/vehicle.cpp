@@ -21,6 +21,27 @@ double VehicleTrackParams::k_lin() const {
   return 1.5 * c_h * std::sqrt(static_deflection());
 }
 
+// A request outside the window (never, with the lookahead the caller keeps) is clamped to it
+// and counted, so the caller can refuse the result.
+double window_sample(const PositionWindow& w, Eigen::Index i, long& missed) {
+  if (i < w.first || i >= w.first + w.size) {
+    ++missed;
+    i = std::clamp(i, w.first, w.first + w.size - 1);
+  }
+  return w.data[i - w.first];
+}
+
+double window_at(const PositionWindow& w, double rate, double t, long& missed) {
+  const double s = t * rate;
+  const Eigen::Index n = w.total;
+  if (!(s > 0)) return window_sample(w, 0, missed);
+  auto i = static_cast<Eigen::Index>(s);
+  if (i >= n - 1) return window_sample(w, n - 1, missed);
+  const double f = s - static_cast<double>(i);
+  return window_sample(w, i, missed) +
+         f * (window_sample(w, i + 1, missed) - window_sample(w, i, missed));
+}
+
 namespace {
 
 struct Model {
@@ -31,25 +52,8 @@ struct Model {
   double w, d0, s0, b0, klin;
   mutable long missed = 0;
 
-  // The contact position at time t, linear between samples and constant beyond the ends. A
-  // request outside the window (never, with the lookahead the caller keeps) is clamped to it
-  // and counted, so the caller can refuse the result.
-  double pos(Eigen::Index i) const {
-    if (i < position.first || i >= position.first + position.size) {
-      ++missed;
-      i = std::clamp(i, position.first, position.first + position.size - 1);
-    }
-    return position.data[i - position.first];
-  }
-  double x_at(double t) const {
-    const double s = t * rate;
-    const Eigen::Index n = position.total;
-    if (!(s > 0)) return pos(0);
-    auto i = static_cast<Eigen::Index>(s);
-    if (i >= n - 1) return pos(n - 1);
-    const double f = s - static_cast<double>(i);
-    return pos(i) + f * (pos(i + 1) - pos(i));
-  }
+  double pos(Eigen::Index i) const { return window_sample(position, i, missed); }
+  double x_at(double t) const { return window_at(position, rate, t, missed); }
   // Pad stiffness under the wheel: stiffest above a sleeper, softest mid-bay.
   double k_pad(double x) const {
     return p.k_pad *

@@ -158,6 +158,12 @@ struct PositionWindow {
   Eigen::Index first = 0, size = 0;
   Eigen::Index total = std::numeric_limits<Eigen::Index>::max();  // samples, once known
 };
+// Sample i of the window, and its value at time t (s) at `rate`: linear between samples,
+// constant beyond the ends (samples 0 and total - 1). WheelSimulator's contact position, and
+// the distance a wheel has rolled from a window kept beside it. A request outside the window is
+// clamped to it and counted in `missed`.
+double window_sample(const PositionWindow& w, Eigen::Index i, long& missed);
+double window_at(const PositionWindow& w, double rate, double t, long& missed);
 
 // simulate_wheel one sample at a time, with the integrator's state carried: the same samples
 // whatever the blocks the caller takes them in. The window must hold sample 0 at construction
@@ -291,9 +297,9 @@ std::string canonical_command(const SynthOptions& o);
 struct ManifestRow {
   int journey = 0;
   std::string file, direction, split;
-  double speed_class = 0;  // km/h
-  double mean_speed = 0;   // m/s over the segment
-  double duration = 0;     // s
+  std::string speed_class;  // km/h, or "mixed" (the line's legs)
+  double mean_speed = 0;    // m/s over the segment
+  double duration = 0;      // s
 };
 // The split of the paper: about 10/18 test, 2/18 validation, the rest training; every speed
 // class and direction in the test set once there are at least 6 test journeys.
