@@ -43,28 +43,28 @@ static_assert(std::atomic<bool>::is_always_lock_free);
 
 // Removes the folder `name` (relative to the folder `parent`) and everything in it, up to
 // `depth` levels of subfolders, with system calls only: no allocation, no opendir. Read again
-// from the start until empty (removing entries while reading may skip some, and other threads
-// may still be adding files), a bounded number of times.
-void remove_tree_at(int parent, const char* name, int depth) {
+// from the start while a pass removes something (removing entries while reading may skip some,
+// and other threads may still be adding files), at most 64 times. True if the folder is gone.
+bool remove_tree_at(int parent, const char* name, int depth) {
   const int fd = ::openat(parent, name, O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
-  if (fd < 0) return;
+  if (fd < 0) return false;
   alignas(struct dirent64) char buf[4096];
-  for (int pass = 0; pass < 64; ++pass) {
+  bool removed = true;
+  for (int pass = 0; removed && pass < 64; ++pass) {
+    removed = false;
     ::lseek(fd, 0, SEEK_SET);
-    bool any = false;
     for (ssize_t n; (n = ::getdents64(fd, buf, sizeof buf)) > 0;)
       for (ssize_t off = 0; off < n;) {
         const auto* d = reinterpret_cast<const struct dirent64*>(buf + off);
         off += d->d_reclen;
         if (std::strcmp(d->d_name, ".") == 0 || std::strcmp(d->d_name, "..") == 0) continue;
-        any = true;
-        if (::unlinkat(fd, d->d_name, 0) != 0 && depth > 0)
-          remove_tree_at(fd, d->d_name, depth - 1);
+        if (::unlinkat(fd, d->d_name, 0) == 0 ||
+            (depth > 0 && remove_tree_at(fd, d->d_name, depth - 1)))
+          removed = true;
       }
-    if (!any) break;
   }
   ::close(fd);
-  ::unlinkat(parent, name, AT_REMOVEDIR);
+  return ::unlinkat(parent, name, AT_REMOVEDIR) == 0;
 }
 
 // SIGINT, SIGTERM, SIGHUP: remove every temporary output file and folder, then die of the same

@@ -129,8 +129,7 @@ JourneyTotals run_route(const SynthOptions& o, const Vehicle& vehicle, const Rou
 // ---- Files ---------------------------------------------------------------------------------
 void check_target(const std::string& dir);
 void csv_row(Output& out, const std::vector<std::string>& fields);
-// The rows of truth/parameters.csv that describe the vehicle (m_s .. oor_harmonics) and the
-// accelerometer (sensor_model and the IEPE figures).
+// A row of truth/parameters.csv.
 struct Param {
   std::string name;
   double value;

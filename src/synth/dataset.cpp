@@ -132,8 +132,8 @@ JourneyTruth run_journey(const SynthOptions& o, const World& w, const Vehicle& v
   route.x_start = forward ? -run_in : o.length + run_in;
   draw_start(route, rng);
   // The journey's one stream gives, after the start, rail 0's sensor noise (one normal per
-  // sample), then rail 1's, then the georeferencing, as when the journey was made whole: each
-  // starts from a copy of the stream advanced past the draws before it.
+  // sample), then rail 1's, then the georeferencing (the order that defines the data set's
+  // bytes): each starts from a copy of the stream advanced past the draws before it.
   const Eigen::Index n = count_samples(plan, o.rate);
   Rng white[2] = {rng, rng};
   for (Eigen::Index i = 0; i < n; ++i) white[1].normal();
