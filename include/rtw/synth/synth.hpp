@@ -17,6 +17,10 @@
 #include "rtw/stream/stream.hpp"
 #include "rtw/synth/sensor.hpp"
 
+namespace rtw::cli {
+class Parser;
+}
+
 namespace rtw::synth {
 
 // Deterministic random numbers (SplitMix64 seeding a xoshiro256**), identical on every platform
@@ -154,6 +158,12 @@ struct PositionWindow {
   Eigen::Index first = 0, size = 0;
   Eigen::Index total = std::numeric_limits<Eigen::Index>::max();  // samples, once known
 };
+// Sample i of the window, and its value at time t (s) at `rate`: linear between samples,
+// constant beyond the ends (samples 0 and total - 1). WheelSimulator's contact position, and
+// the distance a wheel has rolled from a window kept beside it. A request outside the window is
+// clamped to it and counted in `missed`.
+double window_sample(const PositionWindow& w, Eigen::Index i, long& missed);
+double window_at(const PositionWindow& w, double rate, double t, long& missed);
 
 // simulate_wheel one sample at a time, with the integrator's state carried: the same samples
 // whatever the blocks the caller takes them in. The window must hold sample 0 at construction
@@ -252,8 +262,9 @@ struct SynthOptions {
   SensorModel sensor = SensorModel::iepe;
   IepeSensor iepe;
   // --line KM: one long journey along a line of KM km instead of journeys over one segment
-  // (line.hpp); 0: the segment data set. block: frames per block there (no effect on the bytes).
-  double line = 0;
+  // (line.hpp); unset: the segment data set. block: frames per block there (no effect on the
+  // bytes).
+  std::optional<double> line;
   int block = 65536;
   // The format the journey streams are written in: --format, or by default f32 for the segment
   // data set (finer than any ABA sensor; its positions, within a few hundred metres, to 30 um)
@@ -261,11 +272,23 @@ struct SynthOptions {
   // 4.1 km, 1.95 mm from 16.4 km) is larger than a frame's travel (0.54 mm at 40 km/h and
   // 20 625 Hz), so the positions would be a staircase.
   SampleFormat journey_format() const {
-    return format.value_or(line != 0 ? SampleFormat::f64 : SampleFormat::f32);
+    return format.value_or(line ? SampleFormat::f64 : SampleFormat::f32);
   }
 };
 // Throws UsageError for options out of range.
 void validate(const SynthOptions& o);
+
+// rtw-synth's command line: the options whose text the library parses, and SynthOptions.
+struct CommandOptions {
+  std::string out, seed = "1", track = "low", format, sensor = "iepe";
+  SynthOptions synth;
+  void register_on(cli::Parser& p);
+  // The options checked and converted; throws UsageError.
+  SynthOptions resolve() const;
+};
+// Writes the data set the options ask for (write_line with --line, else write_dataset), with the
+// canonical command as its history.
+void run(const CommandOptions& o);
 std::string options_text(const SynthOptions& o);
 // The command that reproduces a data set, without --out and --threads: the `history` line of
 // its files, so the same seed and options give the same bytes wherever the set is written.
@@ -274,9 +297,9 @@ std::string canonical_command(const SynthOptions& o);
 struct ManifestRow {
   int journey = 0;
   std::string file, direction, split;
-  double speed_class = 0;  // km/h
-  double mean_speed = 0;   // m/s over the segment
-  double duration = 0;     // s
+  std::string speed_class;  // km/h, or "mixed" (the line's legs)
+  double mean_speed = 0;    // m/s over the segment
+  double duration = 0;      // s
 };
 // The split of the paper: about 10/18 test, 2/18 validation, the rest training; every speed
 // class and direction in the test set once there are at least 6 test journeys.
