@@ -16,7 +16,7 @@ const char* kUsage =
     "polyphase FIR, equal to scipy.signal.resample_poly(x, up, down) (Kaiser beta 5, half length\n"
     "10 max(up, down)); up and down are at most 100000. The position channel (position, or\n"
     "--position NAME) is interpolated linearly instead, so that positions stay monotone.\n"
-    "--to-space: interpolates every other channel at the grid k * S (default 2 mm) of the\n"
+    "--to-space: interpolates every other channel at the grid k * S (S: --spacing) of the\n"
     "position channel (m); standstill samples are dropped, a reversal is an error.\n"
     "--to-time: samples this space-domain stream at the positions of every frame of FILE.\n";
 

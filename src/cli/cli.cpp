@@ -58,7 +58,47 @@ std::string shell_quote(const std::string& arg) {
   return out + "'";
 }
 
+std::string joined(const std::vector<std::string>& v) {
+  std::string out;
+  for (const auto& s : v) out += (out.empty() ? "" : " ") + s;
+  return out;
+}
+
 }  // namespace
+
+Default Default::value(double v) {
+  return Default(Kind::value, format_number(v));
+}
+
+Default Default::value(const std::string& v) {
+  return Default(Kind::value, v);
+}
+
+Default Default::value(const std::vector<std::string>& v) {
+  return Default(Kind::value, joined(v));
+}
+
+std::string Default::help(const std::string& help, const std::string* shown) const {
+  switch (kind_) {
+    case Kind::none:
+      return help;
+    case Kind::words:
+      return help + " (default: " + text_ + ")";
+    case Kind::value:
+      return text_.empty() ? help : help + " (default " + text_ + ")";
+    case Kind::target:
+      break;
+  }
+  return !shown || shown->empty() ? help : help + " (default " + *shown + ")";
+}
+
+// A command: its name and its own parser.
+struct Parser::Command {
+  Command(std::string n, const std::string& program, const std::string& usage)
+      : name(std::move(n)), parser(program, usage) {}
+  std::string name;
+  Parser parser;
+};
 
 double to_double(const std::string& option, const std::string& text) {
   auto v = parse_number(text);
@@ -89,9 +129,12 @@ int resolve_threads(int n) {
 Parser::Parser(std::string program, std::string usage)
     : program_(std::move(program)), usage_(std::move(usage)) {}
 
+Parser::~Parser() = default;
+
 void Parser::option(const std::string& names, int nargs, const std::string& metavar,
-                    const std::string& help, Handler handler) {
-  specs_.push_back({split_names(names), nargs, metavar, help, std::move(handler)});
+                    const std::string& help, Handler handler, const Default& shown) {
+  specs_.push_back(
+      {split_names(names), nargs, metavar, shown.help(help, nullptr), std::move(handler)});
 }
 
 void Parser::flag(const std::string& name, bool* target, const std::string& help) {
@@ -99,25 +142,30 @@ void Parser::flag(const std::string& name, bool* target, const std::string& help
 }
 
 void Parser::option(const std::string& names, std::string* target, const std::string& metavar,
-                    const std::string& help) {
-  option(names, 1, metavar, help, [target](auto v) { *target = v[0]; });
+                    const std::string& help, const Default& shown) {
+  option(names, 1, metavar, shown.help(help, target), [target](auto v) { *target = v[0]; });
 }
 
 void Parser::option(const std::string& names, double* target, const std::string& metavar,
-                    const std::string& help) {
+                    const std::string& help, const Default& shown) {
   auto n = dashed(split_names(names).back());
-  option(names, 1, metavar, help, [target, n](auto v) { *target = to_double(n, v[0]); });
+  const std::string text = format_number(*target);
+  option(names, 1, metavar, shown.help(help, &text),
+         [target, n](auto v) { *target = to_double(n, v[0]); });
 }
 
 void Parser::option(const std::string& names, int* target, const std::string& metavar,
-                    const std::string& help) {
+                    const std::string& help, const Default& shown) {
   auto n = dashed(split_names(names).back());
-  option(names, 1, metavar, help, [target, n](auto v) { *target = to_int(n, v[0]); });
+  const std::string text = std::to_string(*target);
+  option(names, 1, metavar, shown.help(help, &text),
+         [target, n](auto v) { *target = to_int(n, v[0]); });
 }
 
 void Parser::option(const std::string& names, std::vector<std::string>* target,
-                    const std::string& metavar, const std::string& help) {
-  option(names, 1, metavar, help, [target](auto v) { target->push_back(v[0]); });
+                    const std::string& metavar, const std::string& help, const Default& shown) {
+  const std::string text = joined(*target);
+  option(names, 1, metavar, shown.help(help, &text), [target](auto v) { target->push_back(v[0]); });
 }
 
 void Parser::files(const std::string& names, std::vector<std::string>* target,
@@ -129,28 +177,41 @@ void Parser::files(const std::string& names, std::vector<std::string>* target,
 void Parser::rate(const std::string& names, double* target, const std::string& metavar,
                   const std::string& help) {
   auto n = dashed(split_names(names).back());
-  option(names, 1, metavar, help, [target, n](auto v) { *target = to_rate(n, v[0]); });
+  option(
+      names, 1, metavar, help, [target, n](auto v) { *target = to_rate(n, v[0]); },
+      valid_rate(*target) ? Default::value(*target) : Default::none());
 }
 
 void Parser::threads(int* target) {
-  option("threads", 1, "N",
-         "worker threads, 0 = one per core (default " + std::to_string(*target) + ")",
-         [target](auto v) {
-           const int n = to_int("--threads", v[0]);
-           if (n < 0 || n > kMaxThreads)
-             throw UsageError("--threads must be 0 (one per core) to " +
-                              std::to_string(kMaxThreads) + ", not " + v[0]);
-           *target = n;
-         });
+  option(
+      "threads", 1, "N", "worker threads, 0 = one per core",
+      [target](auto v) {
+        const int n = to_int("--threads", v[0]);
+        if (n < 0 || n > kMaxThreads)
+          throw UsageError("--threads must be 0 (one per core) to " + std::to_string(kMaxThreads) +
+                           ", not " + v[0]);
+        *target = n;
+      },
+      Default::value(*target));
+}
+
+void Parser::subcommand(const std::string& name, const std::string& usage,
+                        const std::function<void(Parser&)>& register_fn) {
+  commands_.push_back(std::make_unique<Command>(name, program_, usage));
+  Parser& p = commands_.back()->parser;
+  p.command_ = name;
+  p.parent_ = this;
+  register_fn(p);
 }
 
 void Parser::input(std::string* path) {
-  option("i|input", path, "FILE", "read FILE instead of standard input");
+  // "-" is standard input, which the help already says.
+  option("i|input", path, "FILE", "read FILE instead of standard input", Default::none());
 }
 
 void Parser::output(std::string* path) {
   option("o|output", path, "FILE",
-         "write FILE instead of standard output (written whole or not at all)");
+         "write FILE instead of standard output (written whole or not at all)", Default::none());
 }
 
 void Parser::positional(std::vector<std::string>* target, const std::string& metavar, int min,
@@ -168,8 +229,44 @@ const Parser::Spec* Parser::find(const std::string& name) const {
   return nullptr;
 }
 
+std::string Parser::command_names(const std::string& separator) const {
+  std::string out;
+  for (const auto& c : commands_) out += (out.empty() ? "" : separator) + c->name;
+  return out;
+}
+
 bool Parser::parse(int argc, char** argv) {
-  std::vector<std::string> args(argv + 1, argv + argc);
+  const std::vector<std::string> args(argv + 1, argv + argc);
+  return commands_.empty() ? parse_args(args) : parse_command(args);
+}
+
+bool Parser::parse_command(const std::vector<std::string>& args) {
+  if (args.empty()) throw UsageError("missing " + command_names("|"));
+  const std::string& a = args[0];
+  if (a == "--help" || a == "-h") {
+    std::cout << help();
+    return false;
+  }
+  if (a == "--version") {
+    std::cout << program_ << " (rtw) " << kVersion << "\n";
+    return false;
+  }
+  if (a.size() > 1 && a[0] == '-') {
+    const std::string option = a.substr(0, a.find('='));
+    for (const auto& c : commands_)
+      if (c->parser.find(option.substr(option[1] == '-' ? 2 : 1)))
+        throw UsageError("give the command (" + command_names(", ") + ") before " + option);
+    throw UsageError("unknown option '" + a + "'");
+  }
+  for (const auto& c : commands_)
+    if (c->name == a) {
+      command_ = a;
+      return c->parser.parse_args({args.begin() + 1, args.end()});
+    }
+  throw UsageError("unknown command '" + a + "' (" + command_names(", ") + ")");
+}
+
+bool Parser::parse_args(const std::vector<std::string>& args) {
   // Positionals are stored as they come, so an option's handler can see how many came before it.
   std::vector<std::string> rest;
   if (positional_) positional_->clear();
@@ -213,6 +310,15 @@ bool Parser::parse(int argc, char** argv) {
       throw UsageError("unknown option '" + a + "'");
     }
     const Spec* spec = find(name);
+    if (!spec && parent_) {
+      // An option of another command: say whose, not just "unknown".
+      std::string owners;
+      for (const auto& c : parent_->commands_)
+        if (&c->parser != this && c->parser.find(name))
+          owners += (owners.empty() ? "" : ", ") + c->name;
+      if (!owners.empty())
+        throw UsageError(command_ + ": " + a.substr(0, a.find('=')) + " is for " + owners);
+    }
     if (!spec) throw UsageError("unknown option '" + a + "'");
     if (!values.empty() && spec->nargs != 1 && spec->nargs != kMany)
       throw UsageError(a + ": takes " + std::to_string(spec->nargs) + " values, not '='");
@@ -245,6 +351,9 @@ std::string Parser::help() const {
   std::ostringstream out;
   out << usage_;
   if (!usage_.empty() && usage_.back() != '\n') out << "\n";
+  if (!commands_.empty())
+    out << "\nCommands: " << command_names(", ") << " (" << program_
+        << " COMMAND --help: the options of one)\n";
   out << "\nOptions:\n";
   for (const auto& s : specs_) {
     std::string left;

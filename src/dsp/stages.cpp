@@ -38,10 +38,6 @@ class PadHint : public stage::Kernel {
   std::string hint_;
 };
 
-std::string default_text(int v) {
-  return " (default " + std::to_string(v) + ")";
-}
-
 }  // namespace
 
 void FilterOptions::register_on(cli::Parser& p) {
@@ -58,10 +54,11 @@ void FilterOptions::register_on(cli::Parser& p) {
   band_option("bandstop", 2, "LO HI", "band-stop from LO to HI");
   band_option("lowpass", 1, "F", "low-pass at F");
   band_option("highpass", 1, "F", "high-pass at F");
-  p.option("order", &order, "N", "order as scipy.signal.butter's N, 1..20" + default_text(order));
+  p.option("order", &order, "N", "order as scipy.signal.butter's N, 1..20");
   p.flag("causal", &causal, "filter forwards only (sosfilt, zero initial state)");
-  p.option("pad", &pad, "TYPE", "zero-phase edge extension: odd (default), even, constant, none");
-  p.option("padlen", &padlen, "N", "samples of extension at each end (default SciPy's)");
+  p.option("pad", &pad, "TYPE", "zero-phase edge extension: odd, even, constant, none");
+  p.option("padlen", &padlen, "N", "samples of extension at each end",
+           cli::Default::words("SciPy's"));
   p.option("channel", &channels, "NAME", "filter this channel (repeatable)");
   p.threads(&threads);
 }
@@ -100,25 +97,29 @@ std::unique_ptr<stage::Stage> filter_stage(const FilterOptions& o) {
 
 void IntegrateStageOptions::register_on(cli::Parser& p) {
   IntegrateOptions& i = integrate;
-  p.option("times", &i.times, "1|2", "integrate once (velocity, default) or twice (displacement)");
-  p.option("method", 1, "spectral|trapezoid",
-           "exact integration over the band (default) or the trapezoidal rule", [&i](auto v) {
-             if (v[0] == "spectral")
-               i.method = IntegrationMethod::spectral;
-             else if (v[0] == "trapezoid")
-               i.method = IntegrationMethod::trapezoid;
-             else
-               throw UsageError("--method must be spectral or trapezoid, not " + v[0]);
-           });
-  p.option("highpass", &i.cutoff, "F",
-           "drift high-pass cut-off (default: spectral " +
-               format_number(default_drift_cutoff(Domain::time, IntegrationMethod::spectral)) +
-               " Hz, " +
-               format_number(default_drift_cutoff(Domain::space, IntegrationMethod::spectral)) +
-               " cycles/m; trapezoid " + format_number(default_drift_cutoff(Domain::time)) +
-               " Hz, " + format_number(default_drift_cutoff(Domain::space)) +
-               " cycles/m; 0: none, trapezoid only)");
-  p.option("order", &i.order, "N", "order of the drift high-pass" + default_text(i.order));
+  p.option("times", &i.times, "1|2", "integrate once (velocity) or twice (displacement)");
+  p.option(
+      "method", 1, "spectral|trapezoid", "exact integration over the band or the trapezoidal rule",
+      [&i](auto v) {
+        if (v[0] == "spectral")
+          i.method = IntegrationMethod::spectral;
+        else if (v[0] == "trapezoid")
+          i.method = IntegrationMethod::trapezoid;
+        else
+          throw UsageError("--method must be spectral or trapezoid, not " + v[0]);
+      },
+      cli::Default::value(i.method == IntegrationMethod::spectral ? "spectral" : "trapezoid"));
+  // The cut-off's default depends on the method and the domain: stated in words, from the
+  // function that sets it.
+  p.option(
+      "highpass", &i.cutoff, "F", "drift high-pass cut-off; 0: none, trapezoid only",
+      cli::Default::words(
+          "spectral " +
+          format_number(default_drift_cutoff(Domain::time, IntegrationMethod::spectral)) + " Hz, " +
+          format_number(default_drift_cutoff(Domain::space, IntegrationMethod::spectral)) +
+          " cycles/m; trapezoid " + format_number(default_drift_cutoff(Domain::time)) + " Hz, " +
+          format_number(default_drift_cutoff(Domain::space)) + " cycles/m"));
+  p.option("order", &i.order, "N", "order of the drift high-pass");
   p.flag("differentiate", &differentiate,
          "differentiate instead: the central difference, once or twice (the inverse)");
   p.option("channel", &channels, "NAME", "integrate this channel (repeatable)");
@@ -179,9 +180,11 @@ std::unique_ptr<stage::Stage> integrate_stage(const IntegrateStageOptions& o) {
 
 void RateOptions::register_on(cli::Parser& p) {
   p.rate("rate", &rate, "R", "new sample rate (per second or per metre)");
-  p.option("window-beta", &fir.beta, "B", "Kaiser window beta of the FIR (default 5)");
-  p.option("half-length", 1, "N", "FIR taps each side of the centre (default 10 max(up, down))",
-           [this](auto v) { fir.half_length = cli::to_int("--half-length", v[0]); });
+  p.option("window-beta", &fir.beta, "B", "Kaiser window beta of the FIR");
+  p.option(
+      "half-length", 1, "N", "FIR taps each side of the centre",
+      [this](auto v) { fir.half_length = cli::to_int("--half-length", v[0]); },
+      cli::Default::words("10 max(up, down)"));
   p.threads(&threads);
 }
 
@@ -278,17 +281,19 @@ std::unique_ptr<stage::Stage> rate_stage(const RateOptions& o) {
 
 void DomainOptions::register_on(cli::Parser& p) {
   p.option("position", &position, "NAME",
-           "the position channel (m); with --rate interpolated, not filtered (default position)");
-  p.option("spacing", &to_space.spacing, "S", "grid spacing in metres (default 0.002)");
-  p.option("interp", &interp, "linear|cubic", "interpolation (default linear)");
+           "the position channel (m); with --rate interpolated, not filtered",
+           cli::Default::words("with --rate, the channel named position"));
+  p.option("spacing", &to_space.spacing, "S", "grid spacing in metres");
+  p.option("interp", &interp, "linear|cubic", "interpolation");
   p.flag("drop-reversals", &to_space.drop_reversals,
          "skip samples moving backwards instead of failing");
   p.option("max-speed", &to_space.max_speed, "V",
-           "a position step faster than V m/s is a glitch (default 100; 0: no check)");
+           "a position step faster than V m/s is a glitch; 0: no check");
   p.flag("bridge", &to_space.bridge,
          "skip position glitches (counted in the header and on stderr) instead of failing");
   p.option("reference", &reference, "FILE", "time-domain stream whose frames are sampled");
-  p.option("fill", &fill, "V", "value for positions outside the space stream (default: error)");
+  p.option("fill", &fill, "V", "value for positions outside the space stream",
+           cli::Default::words("an error"));
 }
 
 namespace {

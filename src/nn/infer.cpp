@@ -179,12 +179,11 @@ void CnnOptions::register_on(cli::Parser& p) {
   p.flag("decode", &decode, "profile in, channel 'aba_decoder' out");
   p.flag("both", &both,
          "ABA in: profile, aba_decoder, aba_physics, trust_decoder, trust_physics out");
-  p.option("channel", &run.channel, "NAME",
-           "input channel (default: the channel the model was trained on)");
+  p.option("channel", &run.channel, "NAME", "input channel",
+           cli::Default::words("the channel the model was trained on"));
   run.output.register_on(p, "output (--encode, --decode)");
   p.option("trust-window", &run.trust_window, "S",
-           "seconds of the trailing RMS of the trust channels (default " +
-               format_number(run.trust_window) + ")");
+           "seconds of the trailing RMS of the trust channels");
   p.threads(&run.threads);
 }
 

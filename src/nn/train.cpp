@@ -539,7 +539,6 @@ void train(Model& model, const TrainingSet& train_set, const TrainingSet& val_se
 
 void TrainerOptions::register_on(cli::Parser& p) {
   TrainOptions& t = training;
-  auto dflt = [](auto v) { return " (default " + format_number(static_cast<double>(v)) + ")"; };
   p.files("train", &train, "FILE...", "training streams (several after one flag, or repeated)");
   p.files("val", &val, "FILE...", "validation streams (several after one flag, or repeated)");
   p.files("train-journeys", &train_journeys, "FILE...",
@@ -548,39 +547,41 @@ void TrainerOptions::register_on(cli::Parser& p) {
   p.files("val-journeys", &val_journeys, "FILE...", "the same for the --val files");
   p.option("linear", &t.linear, "wiener|none",
            "linear paths beside the stacks, initialised from the Wiener filter (encoder) and the "
-           "second difference (decoder); none: the paper's plain networks (default " +
-               t.linear + ")");
+           "second difference (decoder); none: the paper's plain networks");
   p.option("linear-segment", &t.linear_segment, "S",
-           "seconds of the encoder's linear path (its Welch segment)" + dflt(t.linear_segment));
+           "seconds of the encoder's linear path (its Welch segment)");
   p.option("decoder-segment", &t.decoder_segment, "S",
-           "seconds of the decoder's linear path (its Welch segment)" + dflt(t.decoder_segment));
+           "seconds of the decoder's linear path (its Welch segment)");
   p.option("linear-lr", &t.linear_lr, "F",
-           "the linear paths' steps: lr * F * their largest initial tap" + dflt(t.linear_lr));
-  p.option("input", &input, "NAME", "ABA channel (default " + input + ")");
-  p.option("target", &target, "NAME", "profile channel (default " + target + ")");
-  p.option("lambda", &lambda, "L", "weight of the ABA terms" + dflt(lambda));
+           "the linear paths' steps: lr * F * their largest initial tap");
+  p.option("input", &input, "NAME", "ABA channel");
+  p.option("target", &target, "NAME", "profile channel");
+  p.option("lambda", &lambda, "L", "weight of the ABA terms");
   p.option("beta", &beta, "B",
-           "share of the decoder term in the ABA terms, 0..1" + dflt(beta) +
-               "; 1 removes the physics term, 0 the decoder term");
+           "share of the decoder term in the ABA terms, 0..1; 1 removes the physics term, 0 the "
+           "decoder term");
   p.flag("no-physics", &no_physics, "remove the physics term from the loss");
-  p.option("window", 1, "N", "samples per training window" + dflt(t.window),
-           [&t](auto v) { t.window = cli::to_int("--window", v[0]); });
-  p.option("batch", &t.batch, "N", "windows per batch" + dflt(t.batch));
-  p.option("epochs", &t.epochs, "N", "maximum number of epochs" + dflt(t.epochs));
-  p.option("lr", &t.lr, "R", "Adam learning rate" + dflt(t.lr));
+  p.option(
+      "window", 1, "N", "samples per training window",
+      [&t](auto v) { t.window = cli::to_int("--window", v[0]); },
+      cli::Default::value(static_cast<double>(t.window)));
+  p.option("batch", &t.batch, "N", "windows per batch");
+  p.option("epochs", &t.epochs, "N", "maximum number of epochs");
+  p.option("lr", &t.lr, "R", "Adam learning rate");
   p.option("patience", &t.patience, "P",
-           "stop after P epochs without a better validation loss; 0 never" + dflt(t.patience));
-  p.option("seed", 1, "S", "random seed of weights and windows" + dflt(t.seed), [&t](auto v) {
-    const int s = cli::to_int("--seed", v[0]);
-    if (s < 0) throw UsageError("--seed must be >= 0");
-    t.seed = static_cast<std::uint64_t>(s);
-  });
+           "stop after P epochs without a better validation loss; 0 never");
+  p.option(
+      "seed", 1, "S", "random seed of weights and windows",
+      [&t](auto v) {
+        const int s = cli::to_int("--seed", v[0]);
+        if (s < 0) throw UsageError("--seed must be >= 0");
+        t.seed = static_cast<std::uint64_t>(s);
+      },
+      cli::Default::value(static_cast<double>(t.seed)));
   p.threads(&t.threads);
-  p.option("encoder", &encoder, "ARCH",
-           "encoder layers CHANNELS:KERNEL:DILATION,... (default " + encoder + ")");
-  p.option("decoder", &decoder, "ARCH", "decoder layers (default as the encoder's default)");
-  p.option("activation", &activation, "tanh|relu|elu|gelu",
-           "hidden activation (default " + activation + ")");
+  p.option("encoder", &encoder, "ARCH", "encoder layers CHANNELS:KERNEL:DILATION,...");
+  p.option("decoder", &decoder, "ARCH", "decoder layers");
+  p.option("activation", &activation, "tanh|relu|elu|gelu", "hidden activation");
 }
 
 void TrainerOptions::validate() const {

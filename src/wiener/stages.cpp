@@ -10,18 +10,14 @@
 namespace rtw::wiener {
 
 void FitOptions::register_on(cli::Parser& p) {
-  p.files("train", &train, "FILE", "fit: training streams holding both channels (repeatable)");
-  p.option("input", &input, "CH", "fit: the input channel x");
-  p.option("target", &target, "CH", "fit: the target channel y, estimated as H x");
-  p.option(
-      "segment", &segment, "S",
-      "fit: Welch segment in seconds (metres in space) (default " + format_number(segment) + ")");
-  p.option(
-      "overlap", &overlap, "F",
-      "fit: overlap of consecutive segments, a fraction (default " + format_number(overlap) + ")");
+  p.files("train", &train, "FILE", "training streams holding both channels (repeatable)");
+  p.option("input", &input, "CH", "the input channel x");
+  p.option("target", &target, "CH", "the target channel y, estimated as H x");
+  p.option("segment", &segment, "S", "Welch segment in seconds (metres in space)");
+  p.option("overlap", &overlap, "F", "overlap of consecutive segments, a fraction");
   p.option("min-coherence", &regularisation.min_coherence, "C",
-           "fit: zero the response where the coherence is below C (default 0)");
-  p.flag("no-shrink", &no_shrink, "fit: no shrinkage of low-coherence bins (plain S_xy/S_xx)");
+           "zero the response where the coherence is below C");
+  p.flag("no-shrink", &no_shrink, "no shrinkage of low-coherence bins (plain S_xy/S_xx)");
 }
 
 void FitOptions::validate() const {
@@ -86,9 +82,9 @@ Response fit_streams(const FitOptions& o, const std::string& history) {
 }
 
 void ApplyOptions::register_on(cli::Parser& p) {
-  p.option("response", &response, "FILE", "apply: the response file (rtw-wiener(5))");
-  p.option("channel", &channels, "NAME",
-           "apply: filter this channel (repeatable; default the response's input)");
+  p.option("response", &response, "FILE", "the response file (rtw-wiener(5))");
+  p.option("channel", &channels, "NAME", "filter this channel (repeatable)",
+           cli::Default::words("the response's input"));
   output.register_on(p, "filtered (NAME_wiener)");
 }
 

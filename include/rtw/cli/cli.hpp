@@ -4,6 +4,7 @@
 #pragma once
 
 #include <functional>
+#include <memory>
 #include <span>
 #include <string>
 #include <string_view>
@@ -11,38 +12,81 @@
 
 namespace rtw::cli {
 
+// How --help shows an option's default. An option with a target shows it from *target at
+// registration, appended to the help as " (default X)" (Kaldi's Register), so that a default is
+// written once, in the option struct: numbers as format_number writes them, strings as they
+// are, lists joined by spaces, nothing for an empty string or list. Never type "(default ..." in
+// a help text; where the target's value is not the default to show, say so with one of:
+//   Default::none()          nothing (a sentinel such as 0 for "not given", -1 for "automatic");
+//   Default::words("text")   " (default: text)", a default that is not a literal value
+//                            ("the channel the model was trained on");
+//   Default::value(v)        " (default v)" for an option without a target (a handler).
+class Default {
+ public:
+  Default() = default;  // from the target
+  static Default none() { return Default(Kind::none, ""); }
+  static Default words(std::string text) { return Default(Kind::words, std::move(text)); }
+  static Default value(double v);
+  static Default value(const std::string& v);
+  static Default value(const std::vector<std::string>& v);
+  // The help text with the default appended; `shown` is the target's value as text (nullptr:
+  // no target).
+  std::string help(const std::string& help, const std::string* shown) const;
+
+ private:
+  enum class Kind { target, none, words, value };
+  Default(Kind kind, std::string text) : kind_(kind), text_(std::move(text)) {}
+  Kind kind_ = Kind::target;
+  std::string text_;
+};
+
 class Parser {
  public:
   using Handler = std::function<void(std::span<const std::string>)>;
   static constexpr int kMany = -1;
 
   Parser(std::string program, std::string usage);
+  ~Parser();
+  Parser(const Parser&) = delete;
+  Parser& operator=(const Parser&) = delete;
 
   // --name (no value).
   void flag(const std::string& name, bool* target, const std::string& help);
-  // --name VALUE; `names` may list aliases separated by '|', e.g. "i|input".
+  // --name VALUE; `names` may list aliases separated by '|', e.g. "i|input". The help gets the
+  // default from *target (see Default).
   void option(const std::string& names, std::string* target, const std::string& metavar,
-              const std::string& help);
+              const std::string& help, const Default& shown = {});
   void option(const std::string& names, double* target, const std::string& metavar,
-              const std::string& help);
+              const std::string& help, const Default& shown = {});
   void option(const std::string& names, int* target, const std::string& metavar,
-              const std::string& help);
+              const std::string& help, const Default& shown = {});
   // Repeatable --name VALUE, collected in order.
   void option(const std::string& names, std::vector<std::string>* target,
-              const std::string& metavar, const std::string& help);
+              const std::string& metavar, const std::string& help, const Default& shown = {});
   // Files: --name F1 [F2 ...] (every argument up to the next option, so globs work) as well as
   // the repeated form --name F1 --name F2, collected in order.
   void files(const std::string& names, std::vector<std::string>* target, const std::string& metavar,
              const std::string& help);
   // --name R, a sample rate (per second or per metre): kMinRate..kMaxRate, checked when given
   // (0, negative or out of range: UsageError saying so; *target keeps its default otherwise).
+  // A default is shown when *target is a valid rate (0 means "not given").
   void rate(const std::string& names, double* target, const std::string& metavar,
             const std::string& help);
   // --threads N, the same in every program: N worker threads, 0 one per core; 0..256.
   void threads(int* target);
   // --name V1 ... Vn with a handler (n may be 0; kMany: one or more, up to the next option).
+  // There is no target, so no default is shown unless `shown` gives one.
   void option(const std::string& names, int nargs, const std::string& metavar,
-              const std::string& help, Handler handler);
+              const std::string& help, Handler handler, const Default& shown = Default::none());
+  // A command of a program of commands (rtw-qcar fit, rtw-wiener apply): the first argument
+  // names it, `register_fn` registers its options on a parser of its own (at once, so that
+  // defaults are read now), and `PROGRAM NAME --help` prints `usage` and those options. An
+  // option of another command only is a usage error naming both ("fit: --states is for
+  // simulate"). A parser with commands takes no options or positionals of its own.
+  void subcommand(const std::string& name, const std::string& usage,
+                  const std::function<void(Parser&)>& register_fn);
+  // The command given (after parse; empty without commands).
+  const std::string& command() const { return command_; }
   // -i FILE / -o FILE, the input and output every stream program has.
   void input(std::string* path);
   void output(std::string* path);
@@ -63,9 +107,16 @@ class Parser {
     std::string metavar, help;
     Handler handler;
   };
+  struct Command;
   const Spec* find(const std::string& name) const;
+  bool parse_args(const std::vector<std::string>& args);
+  bool parse_command(const std::vector<std::string>& args);
+  std::string command_names(const std::string& separator) const;
   std::string program_, usage_;
   std::vector<Spec> specs_;
+  std::vector<std::unique_ptr<Command>> commands_;
+  std::string command_;
+  const Parser* parent_ = nullptr;  // the program's parser, for a command's parser
   std::vector<std::string>* positional_ = nullptr;
   std::string positional_metavar_;
   int positional_min_ = 0, positional_max_ = -1;
