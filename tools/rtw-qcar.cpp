@@ -5,39 +5,50 @@
 
 namespace {
 
-const char* kUsage =
-    "Usage: rtw-qcar params --example\n"
-    "       rtw-qcar simulate --params P [--channel NAME] [--method cvode|exact] [--states]\n"
-    "                         [--name NAME | --replace]\n"
-    "       rtw-qcar invert --params P [--channel NAME] [--method cvode|exact] [--regularize]\n"
-    "                       [--name NAME | --replace]\n"
-    "       rtw-qcar fit -i both.rtw [--u NAME] [--a NAME] [--params P] [--fix KEY]...\n"
+const char* kParams = "Usage: rtw-qcar params --example\n";
+const char* kSimulate =
+    "Usage: rtw-qcar simulate --params P [--channel NAME] [--method cvode|exact] [--states]\n"
+    "                         [--name NAME | --replace] [-i IN] [-o OUT]\n";
+const char* kInvert =
+    "Usage: rtw-qcar invert --params P [--channel NAME] [--method cvode|exact] [--regularize]\n"
+    "                       [--name NAME | --replace] [-i IN] [-o OUT]\n";
+const char* kFit =
+    "Usage: rtw-qcar fit -i both.rtw [--u NAME] [--a NAME] [--params P] [--fix KEY]...\n"
     "                    [--free-scale] [--fit-span S] [-o FITTED]\n"
-    "       rtw-qcar fit -i u.rtw --measured a.rtw [--params P] [-o FITTED]\n"
+    "       rtw-qcar fit -i u.rtw --measured a.rtw [--params P] [-o FITTED]\n";
+const char* kDescription =
     "The quarter-car model of the vehicle-track interaction. simulate: profile (m) in, the\n"
     "axle-box acceleration (m/s^2) appended as 'aba'. invert: acceleration in, the profile\n"
     "appended as 'profile'. fit: parameters from paired profile and acceleration, written\n"
     "as a parameter file (-o, default standard output).\n";
 
+// The command's synopsis as a continuation of the program's ("Usage: " becomes spaces).
+std::string continued(const std::string& usage) {
+  return "       " + usage.substr(7);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   namespace q = rtw::qcar;
-  rtw::cli::Tool tool("rtw-qcar", kUsage, argc, argv);
-  std::vector<std::string> command;
+  const std::string usage = std::string(kParams) + continued(kSimulate) + continued(kInvert) +
+                            continued(kFit) + kDescription;
+  rtw::cli::Tool tool("rtw-qcar", usage, argc, argv);
   q::QcarOptions o;
   rtw::stage::Pipe pipe;
-  tool.parser().positional(&command, "params|simulate|invert|fit", 1, 1);
-  o.register_on(tool.parser());
-  tool.parser().input(&pipe.input);
-  tool.parser().output(&pipe.output);
+  auto command = [&](const char* name, q::Command c, const std::string& text) {
+    tool.parser().subcommand(name, text + kDescription, [&](rtw::cli::Parser& p) {
+      o.register_on(p, c);
+      if (c != q::Command::params) p.input(&pipe.input);
+      p.output(&pipe.output);
+    });
+  };
+  command("params", q::Command::params, kParams);
+  command("simulate", q::Command::simulate, kSimulate);
+  command("invert", q::Command::invert, kInvert);
+  command("fit", q::Command::fit, kFit);
   return tool.run([&] {
-    const std::string& c = command[0];
-    if (c != "fit" &&
-        (o.fit.fixed != q::FitOptions{}.fixed || o.fit.free_scale || !o.bounds.empty()))
-      throw rtw::UsageError("--fix, --free-scale and --bounds are for fit");
-    if (c != "simulate" && o.states) throw rtw::UsageError("--states is for simulate");
-    if (c != "invert" && o.invert.regularize) throw rtw::UsageError("--regularize is for invert");
+    const std::string& c = tool.parser().command();
     if (c == "params" || c == "fit") {
       if (c == "params" && !o.example) throw rtw::UsageError("params: give --example");
       const std::string text = c == "params" ? q::example_params() : q::fit_streams(pipe.input, o);
@@ -46,8 +57,6 @@ int main(int argc, char** argv) {
       out.commit();
       return;
     }
-    if (c != "simulate" && c != "invert")
-      throw rtw::UsageError("unknown command '" + c + "' (params, simulate, invert, fit)");
     if (o.params.empty()) throw rtw::UsageError(c + " needs --params FILE");
     const q::QuarterCarParams p = q::read_params(o.params, o.allow_negative);
     auto stage = c == "simulate" ? q::simulate_stage(p, o) : q::invert_stage(p, o);

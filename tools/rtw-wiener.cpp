@@ -5,11 +5,13 @@
 
 namespace {
 
-const char* kUsage =
+const char* kFit =
     "Usage: rtw-wiener fit --train FILE... --input CH --target CH [--segment S] [--overlap F]\n"
-    "                      [--min-coherence C] [--no-shrink] [-o RESPONSE]\n"
-    "       rtw-wiener apply --response RESPONSE [--channel CH ...] [--name NAME | --replace]\n"
-    "                        [-i IN] [-o OUT]\n"
+    "                      [--min-coherence C] [--no-shrink] [-o RESPONSE]\n";
+const char* kApply =
+    "Usage: rtw-wiener apply --response RESPONSE [--channel CH ...] [--name NAME | --replace]\n"
+    "                        [-i IN] [-o OUT]\n";
+const char* kDescription =
     "fit: the response H(f) = S_xy(f) / S_xx(f) from Welch cross-spectra (Hann window, --segment\n"
     "seconds, --overlap 0.5, mean removed per segment) of the input x and the target y over all\n"
     "training streams, shrunk where the coherence is low; written as a response file\n"
@@ -20,22 +22,23 @@ const char* kUsage =
 
 int main(int argc, char** argv) {
   namespace w = rtw::wiener;
-  rtw::cli::Tool tool("rtw-wiener", kUsage, argc, argv);
-  std::vector<std::string> command;
+  rtw::cli::Tool tool("rtw-wiener", std::string(kFit) + "       " + (kApply + 7) + kDescription,
+                      argc, argv);
   w::FitOptions fit;
   w::ApplyOptions apply;
   rtw::stage::Pipe pipe;
-  tool.parser().positional(&command, "fit|apply", 1, 1);
-  fit.register_on(tool.parser());
-  apply.register_on(tool.parser());
-  tool.parser().input(&pipe.input);
-  tool.parser().output(&pipe.output);
+  // fit reads --train FILE..., so it has no -i (its --input names a channel).
+  tool.parser().subcommand("fit", std::string(kFit) + kDescription, [&](rtw::cli::Parser& p) {
+    fit.register_on(p);
+    p.output(&pipe.output);
+  });
+  tool.parser().subcommand("apply", std::string(kApply) + kDescription, [&](rtw::cli::Parser& p) {
+    apply.register_on(p);
+    p.input(&pipe.input);
+    p.output(&pipe.output);
+  });
   return tool.run([&] {
-    const std::string& c = command[0];
-    if (c == "fit") {
-      if (!apply.response.empty() || !apply.channels.empty())
-        throw rtw::UsageError("--response and --channel are for apply");
-      if (pipe.input != "-") throw rtw::UsageError("fit reads --train FILE..., not -i");
+    if (tool.parser().command() == "fit") {
       fit.validate();
       const std::string text = w::serialize(w::fit_streams(fit, tool.command_line()));
       rtw::Output out(pipe.output);
@@ -43,9 +46,6 @@ int main(int argc, char** argv) {
       out.commit();
       return;
     }
-    if (c != "apply") throw rtw::UsageError("unknown command '" + c + "' (fit, apply)");
-    if (!fit.train.empty() || !fit.input.empty() || !fit.target.empty())
-      throw rtw::UsageError("--train, --input and --target are for fit");
     pipe.history = tool.command_line();
     rtw::stage::run(*w::apply_stage(apply), pipe);
   });

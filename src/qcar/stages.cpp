@@ -9,75 +9,81 @@
 
 namespace rtw::qcar {
 
-void QcarOptions::register_on(cli::Parser& p) {
-  IntegratorOptions& io = integrator;
-  p.option("params", &params, "FILE", "parameters, `key: value` lines (see rtw-qcar(1))");
-  p.flag("example", &example, "params: print a documented starting set");
-  p.option("channel", &channel, "NAME",
-           "channel to read (default: profile resp. aba, or the only channel)");
-  output.register_on(p, "simulated (aba) or inverted (profile)");
-  p.option("method", &method, "cvode|exact",
-           "CVODE (default) or the exact discretisation (LTI only)");
-  p.option("multistep", &multistep, "adams|bdf", "CVODE method (default " + multistep + ")");
+void QcarOptions::register_on(cli::Parser& p, Command c) {
+  if (c == Command::params) {
+    p.flag("example", &example, "print a documented starting set");
+    return;
+  }
+  p.option("params", &params, "FILE", "parameters, `key: value` lines (see rtw-qcar(1))",
+           c == Command::fit ? cli::Default::words("the example set") : cli::Default{});
+  if (c == Command::fit) {
+    register_fit(p);
+    return;
+  }
+  const bool inverse = c == Command::invert;
+  const IntegratorOptions defaults = inverse ? inverse_integrator() : integrator;
+  p.option("channel", &channel, "NAME", "channel to read",
+           cli::Default::words(std::string(inverse ? "aba" : "profile") + ", or the only channel"));
+  output.register_on(p, inverse ? "inverted (profile)" : "simulated (aba)");
+  p.option("method", &method, "cvode|exact", "CVODE or the exact discretisation (LTI only)");
+  p.option("multistep", &multistep, "adams|bdf", "CVODE method");
   p.option("linear-solver", &solver, "none|dense|band",
-           "CVODE: none = fixed-point iteration (default " + solver +
-               "); dense or band = Newton with the Jacobian (stiff parameter sets, with bdf)");
-  p.option("input", &interpolant, "cubic|linear",
-           "CVODE: the input between samples, a C1 cubic (default " + interpolant +
-               ") or linear with a stop at every sample (slow)");
-  const IntegratorOptions inv = inverse_integrator();
-  p.option("rtol", 1, "R",
-           "CVODE relative tolerance (default " + format_number(io.rtol) + "; invert " +
-               format_number(inv.rtol) + ")",
-           [this](auto v) { rtol = cli::to_double("--rtol", v[0]); });
-  p.option("atol", 1, "A",
-           "CVODE absolute tolerance: simulate on the positions in m, on the velocities times "
-           "the wheel mode's angular frequency (default " +
-               format_number(io.atol) + "); invert on the profile in m (default " +
-               format_number(inv.atol) + ")",
-           [this](auto v) { atol = cli::to_double("--atol", v[0]); });
-  p.flag("states", &states, "simulate: also output x_s x_us v_s v_us f_contact");
+           "CVODE: none = fixed-point iteration; dense or band = Newton with the Jacobian (stiff "
+           "parameter sets, with bdf)");
+  // Not --input: that is -i FILE, which every command reads.
+  p.option("interpolant", &interpolant, "cubic|linear",
+           "CVODE: the input between samples, a C1 cubic or linear with a stop at every sample "
+           "(slow)");
+  p.option(
+      "rtol", 1, "R", "CVODE relative tolerance",
+      [this](auto v) { rtol = cli::to_double("--rtol", v[0]); },
+      cli::Default::value(defaults.rtol));
+  p.option(
+      "atol", 1, "A",
+      inverse ? "CVODE absolute tolerance, on the profile in m"
+              : "CVODE absolute tolerance: on the positions in m, on the velocities times the "
+                "wheel mode's angular frequency",
+      [this](auto v) { atol = cli::to_double("--atol", v[0]); },
+      cli::Default::value(defaults.atol));
   p.flag("allow-negative", &allow_negative,
          "accept negative LTI parameters (nonphysical; to study unstable inverses)");
-  p.option(
-      "highpass", &invert.highpass, "HZ",
-      "invert: drift suppression cut-off (default " + format_number(invert.highpass) + "; 0 off)");
-  p.option("zero-tol", &invert.zero_tol, "T",
-           "invert: |eigenvalue| <= T ||A*|| counts as zero (default " +
-               format_number(invert.zero_tol) + ")");
+  if (!inverse) {
+    p.flag("states", &states, "also output x_s x_us v_s v_us f_contact");
+    return;
+  }
+  p.option("highpass", &invert.highpass, "HZ", "drift suppression cut-off; 0 off");
+  p.option("zero-tol", &invert.zero_tol, "T", "|eigenvalue| <= T ||A*|| counts as zero");
   p.flag("regularize", &invert.regularize,
-         "invert: Tikhonov-regularised deconvolution instead (for unstable inverses)");
-  p.option("lambda", &invert.lambda, "L",
-           "invert --regularize: weight (default " + format_number(invert.lambda) + ")");
-  p.option("u", &u, "NAME", "fit: profile channel (default " + u + ")");
-  p.option("a", &a, "NAME", "fit: acceleration channel (default " + a + ")");
-  p.option("measured", &measured, "FILE",
-           "fit: the measured acceleration in a second stream (default: the input holds both)");
-  p.option("fix", 1, "KEY", "fit: hold KEY at its --params value (repeatable; default m_us)",
-           [this, first = true](auto v) mutable {
-             if (first) fit.fixed.clear(), first = false;
-             fit.fixed.push_back(v[0]);
-           });
-  p.flag("free-scale", &fit.free_scale, "fit: fix nothing, report the four identifiable ratios");
-  p.option("bounds", &bounds, "KEY=LO:HI", "fit: search range of KEY (repeatable)");
-  p.option("fit-span", &fit_span, "S",
-           "fit: fit on the first S seconds of the streams, skip the rest (default " +
-               format_number(fit_span) + ")");
-  p.option(
-      "global-evals", &fit.global_evals, "N",
-      "fit: evaluations of the global search (default " + std::to_string(fit.global_evals) + ")");
-  p.option(
-      "global-samples", 1, "N",
-      "fit: samples the global search uses (default " + std::to_string(fit.global_samples) + ")",
-      [this](auto v) { fit.global_samples = cli::to_int("--global-samples", v[0]); });
-  p.option(
-      "max-iterations", &fit.max_iterations, "N",
-      "fit: Levenberg-Marquardt iterations (default " + std::to_string(fit.max_iterations) + ")");
-  p.flag("quiet", &quiet, "fit: no progress and no report on stderr (warnings are still shown)");
-  p.flag("strict", &strict,
-         "fit: a warning (no better than zero, a parameter at its bound, a singular covariance) "
-         "is an error: exit 1, no parameter file");
+         "Tikhonov-regularised deconvolution instead (for unstable inverses)");
+  p.option("lambda", &invert.lambda, "L", "the weight of --regularize");
   p.threads(&threads);
+}
+
+void QcarOptions::register_fit(cli::Parser& p) {
+  p.option("u", &u, "NAME", "profile channel");
+  p.option("a", &a, "NAME", "acceleration channel");
+  p.option("measured", &measured, "FILE", "the measured acceleration in a second stream",
+           cli::Default::words("the input holds both"));
+  p.option(
+      "fix", 1, "KEY", "hold KEY at its --params value (repeatable)",
+      [this, first = true](auto v) mutable {
+        if (first) fit.fixed.clear(), first = false;
+        fit.fixed.push_back(v[0]);
+      },
+      cli::Default::value(fit.fixed));
+  p.flag("free-scale", &fit.free_scale, "fix nothing, report the four identifiable ratios");
+  p.option("bounds", &bounds, "KEY=LO:HI", "search range of KEY (repeatable)");
+  p.option("fit-span", &fit_span, "S", "fit on the first S seconds of the streams, skip the rest");
+  p.option("global-evals", &fit.global_evals, "N", "evaluations of the global search");
+  p.option(
+      "global-samples", 1, "N", "samples the global search uses",
+      [this](auto v) { fit.global_samples = cli::to_int("--global-samples", v[0]); },
+      cli::Default::value(static_cast<double>(fit.global_samples)));
+  p.option("max-iterations", &fit.max_iterations, "N", "Levenberg-Marquardt iterations");
+  p.flag("quiet", &quiet, "no progress and no report on stderr (warnings are still shown)");
+  p.flag("strict", &strict,
+         "a warning (no better than zero, a parameter at its bound, a singular covariance) is an "
+         "error: exit 1, no parameter file");
 }
 
 IntegratorOptions QcarOptions::integrator_options(bool inverse) const {
@@ -108,7 +114,7 @@ IntegratorOptions QcarOptions::integrator_options(bool inverse) const {
   else if (interpolant == "cubic")
     o.interpolant = Interpolant::cubic;
   else
-    throw UsageError("--input must be cubic or linear");
+    throw UsageError("--interpolant must be cubic or linear");
   if (!(o.rtol > 0 && o.rtol < 1)) throw UsageError("--rtol must be in (0, 1)");
   if (!(o.atol > 0)) throw UsageError("--atol must be positive");
   return o;

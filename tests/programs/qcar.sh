@@ -17,7 +17,7 @@ rel_rms() {  # rel_rms A B: relative RMS difference of the aba channels
   rtw-compare "$1" "$2" --channel aba --json > cmp.json
   sed -n 's/.*"rmse": *\([^,]*\),.*"rms_b": *\([^,}]*\).*/\1 \2/p' cmp.json | awk '{ print $1 / $2 }'
 }
-check rtw-qcar simulate --params p.txt --input linear --multistep bdf --linear-solver dense \
+check rtw-qcar simulate --params p.txt --interpolant linear --multistep bdf --linear-solver dense \
   --rtol 1e-10 --atol 1e-14 -i u.rtw -o a.rtw
 check rtw-qcar simulate --params p.txt --method exact -i u.rtw -o ae.rtw
 rel=$(rel_rms a.rtw ae.rtw)
@@ -28,7 +28,7 @@ awk -v r="$rel" 'BEGIN { exit !(r < 1e-6) }' || die "cvode vs exact relative RMS
 check rtw-qcar simulate --params p.txt -i u.rtw -o ac.rtw
 relc=$(rel_rms ac.rtw ae.rtw)
 awk -v r="$relc" 'BEGIN { exit !(r > 1e-5 && r < 5e-3) }' || die "cubic vs exact relative RMS $relc"
-fails 2 "--input must be cubic or linear" rtw-qcar simulate --params p.txt --input spline -i u.rtw
+fails 2 "--interpolant must be cubic or linear" rtw-qcar simulate --params p.txt --interpolant spline -i u.rtw
 rtw-info a.rtw > info.txt
 grep -q 'names: profile aba$' info.txt || die "output channels not profile aba"
 grep -q 'units: m m/s^2$' info.txt || die "output unit not m/s^2"

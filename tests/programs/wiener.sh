@@ -50,7 +50,7 @@ no_file bad.rtw
 fails 2 'fit needs --train' rtw-wiener fit --input x --target y -o bad.txt
 no_file bad.txt
 fails 2 "unknown command 'fitt'" rtw-wiener fitt --train train1.rtw
-fails 2 'are for fit' rtw-wiener apply --response r.txt --train train1.rtw -i apply.rtw
+fails 2 'apply: --train is for fit' rtw-wiener apply --response r.txt --train train1.rtw -i apply.rtw
 fails 1 'train1.rtw: .*no channel' rtw-wiener fit --train train1.rtw train2.rtw --input x --target z -o bad.txt
 no_file bad.txt
 fails 1 'train1.rtw: .*shorter than one segment' rtw-wiener fit --train train1.rtw --input x --target y --segment 30 -o bad.txt

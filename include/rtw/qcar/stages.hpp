@@ -16,6 +16,9 @@ class Parser;
 
 namespace rtw::qcar {
 
+// rtw-qcar's commands.
+enum class Command { params, simulate, invert, fit };
+
 // Every option of rtw-qcar, each default taken from the library's option structs.
 struct QcarOptions {
   std::string params, channel, method = "cvode", multistep = "adams", solver = "none",
@@ -32,12 +35,16 @@ struct QcarOptions {
   // memory (about 300 bytes a frame) follows the span, not the recording's length.
   double fit_span = 60;
   stage::OutputChannels output;
-  void register_on(cli::Parser& p);
+  // The options command `c` uses, on the parser of that command.
+  void register_on(cli::Parser& p, Command c);
   // The validated integrator (simulate's, or with `inverse` invert's default tolerances), inverse
   // and fit options (UsageError).
   IntegratorOptions integrator_options(bool inverse = false) const;
   InvertOptions invert_options() const;
   FitOptions fit_options() const;
+
+ private:
+  void register_fit(cli::Parser& p);
 };
 
 // The time-domain channel the quarter car computes on: `wanted`, else the one named `fallback`,
