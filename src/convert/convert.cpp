@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "rtw/cli/cli.hpp"
 #include "rtw/convert/csv.hpp"
 #include "rtw/error.hpp"
 
@@ -176,6 +177,115 @@ void stream_to_raw(StreamReader& in, Output& out, std::optional<SampleFormat> fo
   StreamWriter writer = StreamWriter::raw(out, layout, {.allow_nonfinite = true});
   Frames block;
   while (in.read(block)) writer.write(block);
+}
+
+void ConvertOptions::register_on(cli::Parser& p) {
+  p.option("from", &from, "csv|raw", "read CSV or raw samples, write a stream");
+  p.option("to", &to, "csv|raw", "read a stream, write CSV or raw samples");
+  p.rate("rate", &rate, "R", "samples per second (time) or per metre (space)");
+  p.option("domain", &domain, "time|space", "domain of the samples");
+  p.option("start", &start, "S", "time (s) or position (m) of the first sample",
+           cli::Default::words("0, with --axis its first value"));
+  p.option("format", &format, "f32|f64", "sample format written",
+           cli::Default::words("f64, or with --to raw the stream's"));
+  p.option("channels", &channels, "N", "channels per frame of raw input", cli::Default::none());
+  p.option("units", &units, "'U1 U2 ...'", "units of the channels, one per channel");
+  p.option("axis", &axis, "COLUMN",
+           "from csv: take start and rate from this uniformly spaced column and drop it; "
+           "to csv: write the time or position first, under this name");
+  p.option("axis-tolerance", &axis_tolerance, "T",
+           "allowed deviation of the axis from uniform spacing, in spacings");
+  p.option("scale", &scale, "NAME=FACTOR", "multiply column NAME by FACTOR (repeatable)");
+  p.option("rename", &rename, "OLD=NEW", "call column OLD channel NEW (repeatable)");
+  p.input(&input);
+  p.output(&output);
+}
+
+namespace {
+
+std::pair<std::string, std::string> split_pair(const std::string& option, const std::string& s) {
+  auto eq = s.find('=');
+  if (eq == std::string::npos || eq == 0 || eq + 1 == s.size())
+    throw UsageError(option + ": expected NAME=VALUE, not '" + s + "'");
+  return {s.substr(0, eq), s.substr(eq + 1)};
+}
+
+SampleFormat format_option(const std::string& s) {
+  if (s.empty()) return SampleFormat::f64;
+  if (auto f = parse_format(s)) return *f;
+  throw UsageError("--format must be f32 or f64, not '" + s + "'");
+}
+
+Domain domain_option(const std::string& s) {
+  if (auto d = parse_domain(s)) return *d;
+  throw UsageError("--domain must be time or space, not '" + s + "'");
+}
+
+CsvImportOptions csv_options(const ConvertOptions& o, const std::string& history) {
+  CsvImportOptions c;
+  if (o.rate != 0) {
+    if (!(o.rate > 0)) throw UsageError("--rate must be positive");
+    c.rate = o.rate;
+  }
+  if (!o.axis.empty() && o.rate != 0) throw UsageError("give --rate or --axis, not both");
+  if (!o.start.empty()) c.start = cli::to_double("--start", o.start);
+  c.domain = domain_option(o.domain);
+  c.format = format_option(o.format);
+  c.units = split_list(o.units);
+  c.axis = o.axis;
+  c.axis_tolerance = o.axis_tolerance;
+  for (const auto& s : o.scale) {
+    auto [name, factor] = split_pair("--scale", s);
+    c.scale.emplace_back(name, cli::to_double("--scale", factor));
+  }
+  for (const auto& s : o.rename) c.rename.push_back(split_pair("--rename", s));
+  c.history = history;
+  return c;
+}
+
+Header raw_layout(const ConvertOptions& o, const std::string& history) {
+  if (o.format.empty()) throw UsageError("--from raw needs --format f32|f64");
+  if (o.channels < 1 || o.channels > kMaxChannels)
+    throw UsageError("--from raw needs --channels from 1 to 4096");
+  if (!(o.rate > 0)) throw UsageError("--from raw needs a positive --rate");
+  Header h = Header::make(o.channels, domain_option(o.domain), o.rate, format_option(o.format));
+  if (!o.start.empty()) h.set_start(cli::to_double("--start", o.start));
+  if (!o.units.empty()) {
+    auto units = split_list(o.units);
+    if (static_cast<int>(units.size()) != o.channels)
+      throw UsageError("--units gives " + std::to_string(units.size()) + " units for " +
+                       std::to_string(o.channels) + " channels");
+    h.set_channels(h.names(), units);
+  }
+  h.add_history(history);
+  return h;
+}
+
+}  // namespace
+
+void convert(const ConvertOptions& o, const std::string& history) {
+  if (o.from.empty() == o.to.empty()) throw UsageError("give one of --from or --to");
+  if (!o.from.empty() && o.from != "csv" && o.from != "raw")
+    throw UsageError("--from must be csv or raw, not '" + o.from + "'");
+  if (!o.to.empty() && o.to != "csv" && o.to != "raw")
+    throw UsageError("--to must be csv or raw, not '" + o.to + "'");
+  CsvImportOptions csv;
+  Header layout;
+  if (o.from == "csv") csv = csv_options(o, history);
+  if (o.from == "raw") layout = raw_layout(o, history);
+  auto format = o.format.empty() ? std::nullopt : std::optional(format_option(o.format));
+  Input in(o.input);
+  Output out(o.output);
+  with_source(in.name(), [&] {
+    if (o.from == "csv") csv_to_stream(in, out, csv);
+    if (o.from == "raw") raw_to_stream(in, out, layout);
+    if (!o.to.empty()) {
+      StreamReader reader(in, {.allow_nonfinite = true});
+      if (o.to == "csv") stream_to_csv(reader, out, o.axis);
+      if (o.to == "raw") stream_to_raw(reader, out, format);
+    }
+  });
+  out.commit();
 }
 
 }  // namespace rtw

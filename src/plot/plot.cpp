@@ -9,6 +9,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "rtw/cli/cli.hpp"
 #include "rtw/convert/csv.hpp"
 #include "rtw/error.hpp"
 
@@ -253,6 +254,7 @@ std::vector<Trace> load_traces(const std::vector<SeriesSpec>& specs) {
       t.domain = h.domain();
       t.label = specs[mine[m]].label;
       t.unit = unit;
+      t.source = in.name();
       done[mine[m]] = true;
     }
   }
@@ -347,6 +349,7 @@ std::vector<Trace> reduce_traces(const std::vector<SeriesSpec>& specs, int colum
       t.domain = h.domain();
       t.label = specs[src.series[m]].label;
       t.unit = unit;
+      t.source = src.in->name();
     }
   }
   return traces;
@@ -378,6 +381,7 @@ Trace load_xy_trace(const std::string& spec) {
   t.x = Eigen::Map<Eigen::VectorXd>(xs.data(), static_cast<Eigen::Index>(xs.size()));
   t.y = Eigen::Map<Eigen::VectorXd>(ys.data(), static_cast<Eigen::Index>(ys.size()));
   t.label = part.size() == 4 ? part[3] : part[2];
+  t.source = in.name();
   return t;
 }
 
@@ -519,13 +523,17 @@ std::string tick_label(double v, double step) {
 
 cv::Mat render(const Figure& f) {
   if (f.panels.empty()) throw DataError("nothing to plot");
-  const Domain domain = f.panels[0].at(0).domain;
-  const bool xy = f.panels[0].at(0).is_xy();
+  const Trace& first = f.panels[0].at(0);
+  const Domain domain = first.domain;
+  const bool xy = first.is_xy();
   for (const auto& panel : f.panels)
     for (const auto& t : panel) {
-      if (t.is_xy() != xy) throw DataError("series '" + t.label + "': x-y and stream series mixed");
+      if (t.is_xy() != xy)
+        throw DataError(t.source, "series '" + t.label + "': x-y and stream series mixed");
       if (!xy && t.domain != domain)
-        throw DataError("series '" + t.label + "' is in another domain than the first");
+        throw DataError(t.source, "series '" + t.label + "' is in another domain (" +
+                                      to_string(t.domain) + ") than the first, from " +
+                                      first.source + " (" + to_string(first.domain) + ")");
     }
   if ((f.log_x || f.reverse_x) && !xy)
     throw DataError("a logarithmic or reversed x axis needs x-y series");
@@ -563,6 +571,61 @@ void write_png(const cv::Mat& image, Output& out) {
   std::vector<unsigned char> bytes;
   if (!cv::imencode(".png", image, bytes)) throw DataError(out.name(), "PNG encoding failed");
   out.write(bytes.data(), bytes.size());
+}
+
+void PlotOptions::register_on(cli::Parser& p) {
+  p.option("o|output", &output, "FIG.png", "the PNG file to write (required)");
+  p.option("title", &title, "T", "title above the figure");
+  p.option(
+      "range", 2, "A B", "x range shown (s or m)",
+      [this](auto v) {
+        range = {{cli::to_double("--range", v[0]), cli::to_double("--range", v[1])}};
+      },
+      cli::Default::words("the span of the series"));
+  p.option("panel", 0, "", "start a new panel with the series that follow",
+           [this](auto) { panel_starts.push_back(series.size()); });
+  p.option("width", &width, "PX", "figure width in pixels");
+  p.option("panel-height", &panel_height, "PX", "height of each panel");
+  p.flag("xy", &xy, "series are x-y columns of CSV files: FILE.csv:XCOLUMN:YCOLUMN[:label]");
+  p.flag("log-x", &log_x, "logarithmic x axis (with --xy)");
+  p.flag("reverse-x", &reverse_x, "x decreasing to the right (with --xy)");
+  p.option("x-label|xlabel", &x_label, "TEXT", "label of the x axis",
+           cli::Default::words("time (s) or distance (m); with --xy 'x'"));
+  p.option("y-label|ylabel", &y_label, "TEXT", "y axis label of x-y series");
+  p.positional(&series, "SERIES", 1);
+}
+
+void PlotOptions::validate() const {
+  if (output.empty()) throw UsageError("-o FIG.png is required");
+  if (range && !(range->second > range->first)) throw UsageError("--range A B needs A < B");
+  if (width < 300 || width > 20000 || panel_height < 100 || panel_height > 5000)
+    throw UsageError("--width must be 300..20000 and --panel-height 100..5000");
+  if ((log_x || reverse_x) && !xy) throw UsageError("--log-x and --reverse-x need --xy");
+}
+
+void plot(const PlotOptions& o) {
+  o.validate();
+  std::vector<SeriesSpec> specs;
+  if (!o.xy)
+    for (const auto& s : o.series) specs.push_back(parse_series(s));
+  Figure figure{o.title, o.range, {{}}, o.width, o.panel_height, o.x_label, o.log_x, o.reverse_x};
+  std::vector<Trace> traces;
+  if (o.xy)
+    for (const auto& s : o.series) {
+      traces.push_back(load_xy_trace(s));
+      traces.back().unit = o.y_label;
+    }
+  else
+    traces = reduce_traces(specs, plot_columns(o.width), o.range);
+  for (std::size_t i = 0; i < traces.size(); ++i) {
+    if (std::find(o.panel_starts.begin(), o.panel_starts.end(), i) != o.panel_starts.end() &&
+        !figure.panels.back().empty())
+      figure.panels.emplace_back();
+    figure.panels.back().push_back(std::move(traces[i]));
+  }
+  Output out(o.output);
+  write_png(render(figure), out);
+  out.commit();
 }
 
 }  // namespace rtw::plot

@@ -5,6 +5,7 @@
 #include <limits>
 #include <sstream>
 
+#include "rtw/cli/cli.hpp"
 #include "rtw/error.hpp"
 #include "rtw/io/json.hpp"
 
@@ -60,8 +61,10 @@ StreamSummary summarize(StreamReader& in) {
 std::string summary_text(const StreamSummary& s) {
   std::ostringstream out;
   const Header& h = s.header;
-  out << s.source << ":\n";
-  for (const auto& e : h.entries()) out << "  " << e.key << ": " << e.value << "\n";
+  // Escaped: a header value (or a file name) must not send control sequences to a terminal.
+  out << cli::printable(s.source) << ":\n";
+  for (const auto& e : h.entries())
+    out << "  " << cli::printable(e.key) << ": " << cli::printable(e.value) << "\n";
   const double extent = static_cast<double>(s.frames) / h.rate();
   out << "  frames " << s.frames << ", " << (h.domain() == Domain::time ? "duration " : "length ")
       << num(extent) << " " << h.axis_unit() << "\n";
@@ -70,9 +73,9 @@ std::string summary_text(const StreamSummary& s) {
   auto units = h.units();
   for (std::size_t c = 0; c < s.channels.size(); ++c) {
     const auto& st = s.channels[c];
-    out << "  " << names[c] << " " << units[c] << " " << st.count() << " " << num(st.min()) << " "
-        << num(st.max()) << " " << num(st.mean()) << " " << num(st.rms()) << " " << st.nonfinite()
-        << "\n";
+    out << "  " << cli::printable(names[c]) << " " << cli::printable(units[c]) << " " << st.count()
+        << " " << num(st.min()) << " " << num(st.max()) << " " << num(st.mean()) << " "
+        << num(st.rms()) << " " << st.nonfinite() << "\n";
   }
   return out.str();
 }
@@ -189,6 +192,57 @@ std::string comparison_json(const std::vector<ChannelComparison>& cs) {
   }
   out << "]\n";
   return out.str();
+}
+
+void InfoOptions::register_on(cli::Parser& p) {
+  p.flag("json", &json, "print one JSON object per stream, one per line");
+  p.positional(&files, "FILE");
+}
+
+void info(const InfoOptions& o, Output& out) {
+  for (const auto& file : o.files.empty() ? std::vector<std::string>{"-"} : o.files) {
+    Input in(file);
+    StreamReader reader(in, {.allow_nonfinite = true});
+    const StreamSummary summary = summarize(reader);
+    out.write(o.json ? summary_json(summary) : summary_text(summary));
+  }
+}
+
+void CompareOptions::register_on(cli::Parser& p) {
+  p.option("channel", &channel, "NAME", "compare channel NAME of A with NAME of B");
+  p.option("channels", 2, "NAME_A NAME_B", "compare NAME_A of A with NAME_B of B",
+           [this](auto v) { channel_a = v[0], channel_b = v[1]; });
+  p.option("within", &within, "C", "compare only where stream C has frames too");
+  p.flag("json", &json, "print JSON");
+  p.positional(&files, "A B", 2, 2);
+}
+
+void CompareOptions::validate() const {
+  if (!channel.empty() && !channel_a.empty())
+    throw UsageError("give --channel or --channels, not both");
+  if (files.size() == 2 && files[0] == "-" && files[1] == "-")
+    throw UsageError("only one of A and B can be standard input");
+}
+
+std::string compare(const CompareOptions& o) {
+  o.validate();
+  Input in_a(o.files[0]), in_b(o.files[1]);
+  StreamReader a(in_a), b(in_b);
+  auto index = [](const StreamReader& r, const std::string& name) {
+    return with_source(r.source(), [&] { return r.header().channel_index(name); });
+  };
+  std::vector<ChannelPair> pairs;
+  if (!o.channel.empty())
+    pairs.push_back({index(a, o.channel), index(b, o.channel)});
+  else if (!o.channel_a.empty())
+    pairs.push_back({index(a, o.channel_a), index(b, o.channel_b)});
+  else
+    pairs = with_source(a.source() + " and " + b.source(),
+                        [&] { return default_pairs(a.header(), b.header()); });
+  std::optional<Span> span;
+  if (!o.within.empty()) span = stream_span(o.within);
+  const auto result = compare_streams(a, b, pairs, span);
+  return o.json ? comparison_json(result) : comparison_text(result);
 }
 
 }  // namespace rtw

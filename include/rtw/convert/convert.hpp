@@ -9,6 +9,10 @@
 #include "rtw/io/io.hpp"
 #include "rtw/stream/stream.hpp"
 
+namespace rtw::cli {
+class Parser;
+}
+
 namespace rtw {
 
 struct CsvImportOptions {
@@ -40,5 +44,19 @@ void stream_to_raw(StreamReader& in, Output& out, std::optional<SampleFormat> fo
 
 // "a b c" or "a,b,c" to words.
 std::vector<std::string> split_list(const std::string& text);
+
+// rtw-convert's options, as given (checked and turned into CsvImportOptions or a raw layout by
+// convert()).
+struct ConvertOptions {
+  std::string from, to, input = "-", output = "-", domain = "time", format, units, axis;
+  std::string start;
+  double rate = 0, axis_tolerance = CsvImportOptions{}.axis_tolerance;
+  int channels = 0;
+  std::vector<std::string> scale, rename;
+  void register_on(cli::Parser& p);
+};
+// rtw-convert: one conversion from o.input to o.output; `history` is the command line recorded
+// in a stream it writes.
+void convert(const ConvertOptions& o, const std::string& history);
 
 }  // namespace rtw

@@ -14,6 +14,10 @@
 #include "rtw/io/io.hpp"
 #include "rtw/stream/stream.hpp"
 
+namespace rtw::cli {
+class Parser;
+}
+
 namespace rtw::plot {
 
 // A series spec FILE:CHANNEL[:label]. Throws UsageError when malformed.
@@ -75,6 +79,7 @@ struct Trace {
   double start = 0, rate = 1;
   Domain domain = Domain::time;
   std::string label, unit;  // unit as displayed
+  std::string source;       // the file it was read from, for error messages
   std::int64_t size() const { return bins ? bins->samples : static_cast<std::int64_t>(y.size()); }
   double x_end() const { return start + static_cast<double>(size()) / rate; }
   bool is_xy() const { return x.size() > 0; }
@@ -137,5 +142,20 @@ std::string tick_label(double v, double step);
 cv::Mat render(const Figure& figure);
 // Encodes as PNG into out (committed by the caller).
 void write_png(const cv::Mat& image, Output& out);
+
+// rtw-plot's options.
+struct PlotOptions {
+  std::string output, title;
+  std::vector<std::string> series;
+  std::vector<std::size_t> panel_starts;  // index into series where each new panel begins
+  std::optional<std::pair<double, double>> range;
+  int width = Figure{}.width, panel_height = Figure{}.panel_height;
+  bool xy = false, log_x = false, reverse_x = false;
+  std::string x_label, y_label;
+  void register_on(cli::Parser& p);
+  void validate() const;  // UsageError
+};
+// rtw-plot: reads the series (reduced as they are read), draws them and writes the PNG.
+void plot(const PlotOptions& o);
 
 }  // namespace rtw::plot

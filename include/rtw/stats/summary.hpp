@@ -6,8 +6,13 @@
 #include <string>
 #include <vector>
 
+#include "rtw/io/io.hpp"
 #include "rtw/stats/stats.hpp"
 #include "rtw/stream/stream.hpp"
+
+namespace rtw::cli {
+class Parser;
+}
 
 namespace rtw {
 
@@ -49,5 +54,26 @@ std::vector<ChannelComparison> compare_streams(StreamReader& a, StreamReader& b,
 std::vector<ChannelPair> default_pairs(const Header& a, const Header& b);
 std::string comparison_text(const std::vector<ChannelComparison>& c);
 std::string comparison_json(const std::vector<ChannelComparison>& c);
+
+// rtw-info's options.
+struct InfoOptions {
+  bool json = false;
+  std::vector<std::string> files;  // none: standard input
+  void register_on(cli::Parser& p);
+};
+// rtw-info: the summary of every file written to `out` as it is read, as text or one JSON
+// object per line.
+void info(const InfoOptions& o, Output& out);
+
+// rtw-compare's options.
+struct CompareOptions {
+  bool json = false;
+  std::string channel, channel_a, channel_b, within;
+  std::vector<std::string> files;  // A and B
+  void register_on(cli::Parser& p);
+  void validate() const;  // UsageError
+};
+// rtw-compare: the comparison of the two files, as text or JSON.
+std::string compare(const CompareOptions& o);
 
 }  // namespace rtw
