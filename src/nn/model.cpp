@@ -69,6 +69,13 @@ std::string format_linear(const Network<float>& n) {
 
 Model Model::make(const std::vector<LayerSpec>& encoder_arch,
                   const std::vector<LayerSpec>& decoder_arch, Activation act) {
+  // Refused before anything is allocated: a model that its file (4 bytes a weight, at most
+  // 2 GiB) could not hold.
+  const std::uint64_t n = arch_parameters(encoder_arch) + arch_parameters(decoder_arch);
+  if (n > kMaxModelBytes / 4)
+    throw std::length_error(std::to_string(n) + " parameters, more than the " +
+                            std::to_string(kMaxModelBytes / 4) +
+                            " a model file holds (its limit is 2 GiB)");
   Model m;
   m.activation = act;
   m.encoder = Network<float>(1, encoder_arch, act);

@@ -620,7 +620,13 @@ Model TrainerOptions::make_model() const {
   } catch (const std::invalid_argument& e) {
     throw UsageError(std::string("--activation: ") + e.what());
   }
-  Model model = Model::make(arch("--encoder", encoder), arch("--decoder", decoder), act);
+  const auto enc = arch("--encoder", encoder), dec = arch("--decoder", decoder);
+  Model model;
+  try {
+    model = Model::make(enc, dec, act);
+  } catch (const std::length_error& e) {
+    throw UsageError(std::string("--encoder and --decoder: ") + e.what());
+  }
   model.input_name = input;
   model.target_name = target;
   model.lambda = lambda;
