@@ -15,6 +15,97 @@ for tool in "$RTW_BIN"/rtw-*; do
 done
 [ "$n" -ge 3 ] || die "found only $n programs in $RTW_BIN"
 
+# Every default --help shows (cli::Parser appends "(default X)" or "(default: words)" from the
+# option's target) is stated the same way in the OPTIONS entry of that option in the man page,
+# for each command of a program of commands too. The code's value is the truth. The programs
+# of other branches are compared and their differences printed, not failed, until their help
+# strings lose their hand-written defaults.
+command -v groff >/dev/null || die "groff is not installed (scripts/install-deps --test)"
+/usr/bin/python3 - "$RTW_BIN" "$RTW_SOURCE/man" "rtw-align rtw-defects rtw-roughness rtw-synth" \
+  > defaults.txt <<'PY' || die "man page defaults differ from --help: $(cat defaults.txt)"
+import os, re, subprocess, sys
+
+bin_dir, man_dir = sys.argv[1], sys.argv[2]
+lenient = set(sys.argv[3].split()) if len(sys.argv) > 3 else set()
+
+def help_defaults(cmd):
+    out = subprocess.run(cmd + ['--help'], capture_output=True, text=True, check=True).stdout
+    entries, cur = [], None
+    for line in out.split('\n'):
+        if re.match(r'^  -', line):
+            cur = [line[2:]]
+            entries.append(cur)
+        elif cur is not None and re.match(r'^ {28}\S', line):
+            cur.append(line.strip())
+        else:
+            cur = None
+    result = []
+    for e in entries:
+        first = e[0]
+        left, text = (first[:26], first[26:]) if len(first) > 26 and first[25] == ' ' else (first, '')
+        text = ' '.join([text.strip()] + e[1:]).strip()
+        names = re.findall(r'(?:^|, )(--?[A-Za-z0-9][-A-Za-z0-9]*)', left.strip())
+        at = text.rfind(' (default')
+        if at < 0 or not text.endswith(')'):
+            continue
+        result.append((names, text[at + 1:]))
+    commands = []
+    m = re.search(r'^Commands: (.*) \(', out, re.M)
+    if m:
+        commands = m.group(1).split(', ')
+    return result, commands
+
+def man_entries(page):
+    text = subprocess.run(['groff', '-man', '-Tascii', '-rLL=300n', '-rHY=0', page],
+                          capture_output=True, text=True, check=True).stdout
+    text = re.sub(r'.\x08', '', text)
+    lines = text.split('\n')
+    try:
+        start = next(i for i, l in enumerate(lines) if l.strip() == 'OPTIONS' and not l.startswith(' '))
+    except StopIteration:
+        return []
+    entries, cur = [], None
+    for l in lines[start + 1:]:
+        if l and not l.startswith(' '):
+            break
+        if re.match(r'^ {7}-', l):
+            cur = [l.strip(), l.strip()]
+            entries.append(cur)
+        elif cur is not None and l.strip():
+            cur[1] += ' ' + l.strip()
+    return [(t, re.sub(r'\s+', ' ', b)) for t, b in entries]
+
+bad = reported = checked = 0
+for tool in sorted(os.listdir(bin_dir)):
+    if not tool.startswith('rtw-'):
+        continue
+    path = os.path.join(bin_dir, tool)
+    top, commands = help_defaults([path])
+    runs = [([path], top, tool)] + [([path, c], help_defaults([path, c])[0], tool + ' ' + c)
+                                    for c in commands]
+    entries = man_entries(os.path.join(man_dir, tool + '.1'))
+    for cmd, defaults, label in runs:
+        for names, shown in defaults:
+            checked += 1
+            long = [n for n in names if n.startswith('--')] or names
+            tag = re.compile(r'(^|[ ,])(' + '|'.join(map(re.escape, long)) + r')(?![-\w])')
+            mine = [b for t, b in entries if tag.search(t)]
+            if any(shown in b for b in mine):
+                continue
+            why = ('no OPTIONS entry for ' + long[0]) if not mine else 'its man entry does not say ' + shown
+            msg = f'{label} {long[0]}: --help says {shown}; {why}'
+            if tool in lenient:
+                reported += 1
+                print('not failed (another branch converts ' + tool + '): ' + msg, file=sys.stderr)
+            else:
+                bad += 1
+                print('FAIL: ' + msg, file=sys.stderr)
+print(f'{checked} defaults compared, {bad} wrong, {reported} reported for {" ".join(sorted(lenient))}')
+sys.exit(1 if bad else 0)
+PY
+read -r compared _ < defaults.txt
+[ "$compared" -ge 80 ] || die "only $compared defaults found in --help: $(cat defaults.txt)"
+
 # Writing to a full device is an error, never a silent success.
 printf 'a\n1\n2\n' > in.csv
 fails 1 'stdout: write failed: No space left on device' sh -c 'rtw-convert --from csv --rate 1 < in.csv > /dev/full'
