@@ -233,3 +233,38 @@ PY
   [ "$i4" -lt $((i1 * 115 / 100 + 5000)) ] || die "rtw-integrate grows with the input: $i1 KB -> $i4 KB"
   [ "$((i4 * 100 / f4))" -le 250 ] || die "rtw-integrate $i4 KB is more than 2.5 x rtw-filter's $f4 KB"
 fi
+
+# --- opts ---
+# rtw-train: an architecture no model file can hold is refused before anything is allocated,
+# naming the limit (it was "out of memory").
+fails 2 '--encoder and --decoder: [0-9]+ parameters, more than the 536870912 a model file holds' \
+  rtw-train --train wide_nn.rtw --val wide_nn.rtw --encoder 4096:4095:1,4096:4095:1,1:9:1 -o m.rtwm
+no_file m.rtwm
+# rtw-compare without a common channel and rtw-plot on mixed domains name the files.
+printf 'a,b\n1,2\n3,4\n' > ab.csv
+printf 'c,d\n1,2\n3,4\n' > cd.csv
+check rtw-convert --from csv --rate 1 -i ab.csv -o ab.rtw
+check rtw-convert --from csv --rate 1 -i cd.csv -o cd.rtw
+check rtw-convert --from csv --rate 1 --domain space -i cd.csv -o cd_space.rtw
+fails 1 'rtw-compare: error: ab.rtw and cd.rtw: the streams have no channel name in common' \
+  rtw-compare ab.rtw cd.rtw
+fails 1 "rtw-plot: error: cd_space.rtw: series 'c' is in another domain .*from ab.rtw" \
+  rtw-plot -o mixed.png ab.rtw:a cd_space.rtw:c
+no_file mixed.png
+# rtw-info escapes the control bytes of a header value in its text; JSON has them as \u001b.
+printf 'RTW1\nchannels: 1\nformat: f64\ndomain: time\nrate: 1\nnote: \033[31mred\n\n' > esc_value.rtw
+rtw-info esc_value.rtw > esc_value.txt || die "rtw-info esc_value.rtw failed"
+! grep -q "$(printf '\033')" esc_value.txt || die "rtw-info printed a raw ESC: $(cat -v esc_value.txt)"
+grep -qF 'note: \x1b[31mred' esc_value.txt || die "rtw-info: $(cat -v esc_value.txt)"
+rtw-info --json esc_value.rtw | grep -qF '"note", "\u001b[31mred"' || die "rtw-info --json"
+# rtw-qcar fit -i/--input FILE reads FILE (its CVODE --input, now --interpolant, once took the
+# name and fit read standard input); an option of another command is a usage error.
+awk 'BEGIN { print "profile"; for (i = 0; i < 2000; i++) printf "%.17g\n", 1e-4 * sin(i / 7) }' \
+  > fit_u.csv
+check rtw-convert --from csv --rate 1000 --units m -i fit_u.csv -o fit_u.rtw
+check rtw-qcar simulate --params car.params --method exact -i fit_u.rtw -o fit_both.rtw
+check rtw-qcar fit --input fit_both.rtw --quiet --global-evals 100 --max-iterations 10 \
+  -o fit_input.params < /dev/null
+grep -q '^m_s: ' fit_input.params || die "fit --input: $(cat fit_input.params)"
+fails 2 'fit: --interpolant is for simulate, invert' rtw-qcar fit --interpolant cubic -i fit_both.rtw
+fails 2 'simulate: --u is for fit' rtw-qcar simulate --params car.params --u x -i fit_u.rtw
