@@ -64,6 +64,17 @@ std::string joined(const std::vector<std::string>& v) {
   return out;
 }
 
+// Prints the help for --help or -h, the version for --version; false for any other argument.
+bool answered(const Parser& p, const std::string& arg) {
+  if (arg == "--help" || arg == "-h")
+    std::cout << p.help();
+  else if (arg == "--version")
+    std::cout << p.program() << " (rtw) " << kVersion << "\n";
+  else
+    return false;
+  return true;
+}
+
 }  // namespace
 
 Default Default::value(double v) {
@@ -243,14 +254,7 @@ bool Parser::parse(int argc, char** argv) {
 bool Parser::parse_command(const std::vector<std::string>& args) {
   if (args.empty()) throw UsageError("missing " + command_names("|"));
   const std::string& a = args[0];
-  if (a == "--help" || a == "-h") {
-    std::cout << help();
-    return false;
-  }
-  if (a == "--version") {
-    std::cout << program_ << " (rtw) " << kVersion << "\n";
-    return false;
-  }
+  if (answered(*this, a)) return false;
   if (a.size() > 1 && a[0] == '-') {
     const std::string option = a.substr(0, a.find('='));
     for (const auto& c : commands_)
@@ -287,14 +291,7 @@ bool Parser::parse_args(const std::vector<std::string>& args) {
       only_positional = true;
       continue;
     }
-    if (a == "--help" || a == "-h") {
-      std::cout << help();
-      return false;
-    }
-    if (a == "--version") {
-      std::cout << program_ << " (rtw) " << kVersion << "\n";
-      return false;
-    }
+    if (answered(*this, a)) return false;
     std::string name = a.substr(a[1] == '-' ? 2 : 1);
     std::vector<std::string> values;
     if (auto eq = name.find('='); a[1] == '-' && eq != std::string::npos) {
@@ -418,7 +415,9 @@ int Tool::run(const std::function<void()>& body) {
     body();
     return 0;
   } catch (const UsageError& e) {
-    say(std::string(e.what()) + " (see " + p + " --help)");
+    // A command's options are in its own help.
+    const std::string& c = parser_.command();
+    say(std::string(e.what()) + " (see " + p + (c.empty() ? "" : " " + c) + " --help)");
     return 2;
   } catch (const DataError& e) {
     say((e.source().empty() ? "" : e.source() + ": ") + e.what());
