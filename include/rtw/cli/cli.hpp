@@ -85,7 +85,8 @@ class Parser {
   // simulate"). A parser with commands takes no options or positionals of its own.
   void subcommand(const std::string& name, const std::string& usage,
                   const std::function<void(Parser&)>& register_fn);
-  // The command given (after parse; empty without commands).
+  // The command given (after parse; empty without commands). A command's own parser holds its
+  // name.
   const std::string& command() const { return command_; }
   // -i FILE / -o FILE, the input and output every stream program has.
   void input(std::string* path);
