@@ -1,5 +1,6 @@
 # One folder per concern of librtw (headers in include/rtw/<concern>/); each adds its sources
-# and the libraries it uses.
+# and the libraries it uses. The parallel loop, which several concerns use, sits at the top.
+target_sources(rtw PRIVATE parallel.cpp)
 add_subdirectory(io)
 add_subdirectory(stream)
 add_subdirectory(convert)

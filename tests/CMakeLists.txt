@@ -21,6 +21,7 @@ rtw_add_unit_test(test_io unit/test_stream.cpp unit/test_csv.cpp unit/test_stats
 rtw_add_unit_test(test_hardening unit/test_hardening.cpp)
 rtw_add_unit_test(test_stage unit/test_stage.cpp)
 rtw_add_unit_test(test_dependencies unit/test_dependencies.cpp)
+rtw_add_unit_test(test_parallel unit/test_parallel.cpp)
 target_link_libraries(test_dependencies PRIVATE ${RTW_SUNDIALS_TARGETS} ${RTW_NLOPT_TARGET}
                       Ceres::ceres opencv_core)
 

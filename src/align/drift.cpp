@@ -14,12 +14,12 @@
 #include <opencv2/core.hpp>
 #include <optional>
 #include <sstream>
-#include <thread>
 
 #include "rtw/align/drift.hpp"
 #include "rtw/align/xcorr.hpp"
 #include "rtw/cli/cli.hpp"
 #include "rtw/error.hpp"
+#include "rtw/parallel.hpp"
 #include "rtw/stream/stream.hpp"
 
 namespace rtw::align {
@@ -209,12 +209,8 @@ std::vector<DriftWindow> local_shifts(const std::vector<Eigen::VectorXd>& signal
       found[k] = w;
     }
   };
-  const std::size_t threads = std::clamp<std::size_t>(starts.size() / 64, 1, kThreads);
-  std::vector<std::thread> pool;
-  for (std::size_t t = 1; t < threads; ++t)
-    pool.emplace_back(work, starts.size() * t / threads, starts.size() * (t + 1) / threads);
-  work(0, starts.size() / threads);
-  for (auto& t : pool) t.join();
+  parallel_ranges(starts.size(),
+                  static_cast<int>(std::clamp<std::size_t>(starts.size() / 64, 1, kThreads)), work);
   std::vector<DriftWindow> out;
   for (auto& w : found)
     if (w) out.push_back(std::move(*w));

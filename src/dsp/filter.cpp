@@ -10,14 +10,13 @@
 #include <cstdlib>
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <complex>
 #include <numbers>
 #include <numeric>
-#include <thread>
 
 #include "rtw/error.hpp"
+#include "rtw/parallel.hpp"
 #include "rtw/stream/stream.hpp"
 
 namespace rtw::dsp {
@@ -728,18 +727,8 @@ void ZeroPhaseFilter::run_jobs(const std::vector<Job>& jobs) {
   auto& work = *work_;
   if (work.size() < static_cast<std::size_t>(std::max(1, nthreads)))
     work.resize(std::max(1, nthreads));  // kept between batches: no fresh pages each time
-  if (nthreads <= 1) {
-    for (const auto& t : tasks) do_task(t, work[0]);
-    return;
-  }
-  std::atomic<std::size_t> next{0};
-  auto worker = [&](int id) {
-    for (std::size_t i; (i = next++) < tasks.size();) do_task(tasks[i], work[id]);
-  };
-  std::vector<std::thread> pool;
-  for (int i = 1; i < nthreads; ++i) pool.emplace_back(worker, i);
-  worker(0);
-  for (auto& th : pool) th.join();
+  parallel_queue(tasks.size(), nthreads,
+                 [&](std::size_t i, std::size_t worker) { do_task(tasks[i], work[worker]); });
 }
 
 // ---- CausalFilter ----

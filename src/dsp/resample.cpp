@@ -8,9 +8,9 @@
 #include <cmath>
 #include <numbers>
 #include <numeric>
-#include <thread>
 
 #include "rtw/error.hpp"
+#include "rtw/parallel.hpp"
 #include "rtw/stream/stream.hpp"
 
 namespace rtw::dsp {
@@ -181,16 +181,10 @@ void PolyphaseResampler::compute(Eigen::Index avail_end) {
       }
     }
   };
-  const int nt = count > 16384 ? threads_ : 1;
-  if (nt <= 1) {
-    work(n0, n_end);
-  } else {
-    std::vector<std::thread> pool;
-    for (int i = 1; i < nt; ++i)
-      pool.emplace_back(work, n0 + count * i / nt, n0 + count * (i + 1) / nt);
-    work(n0, n0 + count / nt);
-    for (auto& t : pool) t.join();
-  }
+  parallel_ranges(static_cast<std::size_t>(count), count > 16384 ? threads_ : 1,
+                  [&](std::size_t lo, std::size_t hi) {
+                    work(n0 + static_cast<Eigen::Index>(lo), n0 + static_cast<Eigen::Index>(hi));
+                  });
   next_out_ = n_end;
   // Drop input no later output needs.
   const Eigen::Index jmax = 2 * half_ / up_ + 1;

@@ -7,7 +7,7 @@
 
 #include "rtw/cli/cli.hpp"
 #include "rtw/error.hpp"
-#include "rtw/nn/parallel.hpp"
+#include "rtw/parallel.hpp"
 
 namespace rtw::nn {
 

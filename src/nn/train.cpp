@@ -8,6 +8,7 @@
 #include "rtw/cli/cli.hpp"
 #include "rtw/error.hpp"
 #include "rtw/nn/parallel.hpp"
+#include "rtw/parallel.hpp"
 #include "rtw/stream/stream.hpp"
 #include "rtw/wiener/wiener.hpp"
 

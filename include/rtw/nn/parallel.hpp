@@ -1,18 +1,11 @@
-// Small deterministic helpers of the nn concern: a static-partition parallel loop over a
-// persistent pool of std::threads (persistent, so per-thread scratch buffers survive between
-// batches) and a seeded random generator whose sequence is fixed by the code, not the library.
+// The seeded random generator of the nn concern, whose sequence is fixed by the code, not the
+// library. (The parallel loop that shared this header is rtw/parallel.hpp now, for every
+// concern; the header keeps its name for the code that includes it.)
 #pragma once
 
-#include <cstddef>
 #include <cstdint>
-#include <functional>
 
 namespace rtw::nn {
-
-// Runs fn(i) for i in [0, n) on up to `threads` threads: thread t takes i = t, t + threads, ...
-// Results must go to slot i, so the outcome does not depend on scheduling. The first exception
-// is rethrown. Not reentrant: fn must not call parallel_for.
-void parallel_for(std::size_t n, int threads, const std::function<void(std::size_t)>& fn);
 
 // splitmix64.
 inline std::uint64_t next_random(std::uint64_t& state) {
