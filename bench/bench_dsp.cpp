@@ -1,8 +1,12 @@
-// Samples per second of the dsp kernels on 10 million samples (Google Benchmark). Whole-command
-// ratios against SciPy and cat: bench/dsp_vs_scipy.sh.
+// Samples per second of the dsp kernels on 10 million samples (Google Benchmark), and the FFT
+// (dsp/fft.hpp, Eigen's) against OpenCV's DFT, the other library it could have been built on.
+// Whole-command ratios against SciPy and cat: bench/dsp_vs_scipy.sh.
 #include <benchmark/benchmark.h>
 
+#include <opencv2/core.hpp>
+
 #include "rtw/dsp/channels.hpp"
+#include "rtw/dsp/fft.hpp"
 #include "rtw/dsp/filter.hpp"
 #include "rtw/dsp/resample.hpp"
 
@@ -70,6 +74,36 @@ BENCHMARK(BM_Resample20625To2667)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(2)
     ->UseRealTime();
+
+// A real forward and inverse transform of state.range(0) points: dsp::rfft / irfft.
+void BM_FftRoundTrip(benchmark::State& state) {
+  const Eigen::Index n = state.range(0);
+  const Eigen::VectorXd x = signal().head(n);
+  for (auto _ : state) benchmark::DoNotOptimize(rtw::dsp::irfft(rtw::dsp::rfft(x), n));
+  state.SetItemsProcessed(state.iterations() * n);
+}
+
+// The same by OpenCV's DFT in its packed (CCS) layout, as the callers used it before.
+void BM_OpenCvDftRoundTrip(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const cv::Mat x(1, n, CV_64F, const_cast<double*>(signal().data()));
+  cv::Mat s, y;
+  for (auto _ : state) {
+    cv::dft(x, s);
+    cv::dft(s, y, cv::DFT_INVERSE | cv::DFT_SCALE | cv::DFT_REAL_OUTPUT);
+    benchmark::DoNotOptimize(y.data);
+  }
+  state.SetItemsProcessed(state.iterations() * n);
+}
+
+// 4096 and 4320: overlap-save blocks (fast_size and OpenCV's optimal size of 4097 differ);
+// 4100 = 4 x 5^2 x 41: a length that is not fast;
+// 2^14..2^20: whole-signal correlations and spectral filters.
+void fft_sizes(benchmark::internal::Benchmark* b) {
+  for (int n : {4096, 4100, 4320, 16384, 65536, 1 << 20}) b->Arg(n);
+}
+BENCHMARK(BM_FftRoundTrip)->Apply(fft_sizes)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_OpenCvDftRoundTrip)->Apply(fft_sizes)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

@@ -22,6 +22,7 @@ rtw_add_unit_test(test_hardening unit/test_hardening.cpp)
 rtw_add_unit_test(test_stage unit/test_stage.cpp)
 rtw_add_unit_test(test_dependencies unit/test_dependencies.cpp)
 rtw_add_unit_test(test_parallel unit/test_parallel.cpp)
+rtw_add_unit_test(test_fft unit/test_fft.cpp)
 target_link_libraries(test_dependencies PRIVATE ${RTW_SUNDIALS_TARGETS} ${RTW_NLOPT_TARGET}
                       Ceres::ceres opencv_core)
 

@@ -1,10 +1,12 @@
-// Long FIR filters defined by a frequency response: the taps of a sampled response and their
-// application by FFT overlap-save in bounded memory (OpenCV's DFT). Used by the spectral
-// integrator (dsp/integrate.hpp) and the Wiener filter (wiener/wiener.hpp).
+// Long FIR filters defined by a frequency response: the taps of a sampled response, the odd
+// extension that keeps their ends free of transients, and the direct sum that tests the FFT
+// route (OverlapSave, dsp/fft.hpp). Used by the spectral integrator (dsp/integrate.hpp) and the
+// Wiener filter (wiener/wiener.hpp).
 #pragma once
 
 #include <Eigen/Core>
 
+#include "rtw/dsp/fft.hpp"
 #include "rtw/stage/stage.hpp"
 
 namespace rtw::dsp {
@@ -14,23 +16,6 @@ namespace rtw::dsp {
 // parts of the DC and Nyquist bins are ignored). Applied with lead n / 2 (below), its response
 // at the bins is h.
 Eigen::VectorXd centred_taps(const Eigen::VectorXcd& h, int n);
-
-// y[n] = sum_j g[j] x[n + lead - j] on several channels, x zero outside the signal, by FFT
-// overlap-save with blocks of about eight FIR lengths: memory is bounded by the block whatever
-// the stream's length, and the output has as many frames as the input.
-class OverlapSave : public stage::Kernel {
- public:
-  OverlapSave(const Eigen::VectorXd& taps, int lead, int channels);
-  Eigen::MatrixXd push(const Eigen::Ref<const Eigen::MatrixXd>& x) override;
-  Eigen::MatrixXd finish() override;
-
- private:
-  Eigen::MatrixXd drain(bool final);
-  int taps_, lead_, fft_, step_;
-  std::vector<double> spectrum_;  // the taps' DFT in OpenCV's packed (CCS) layout
-  Eigen::MatrixXd buffer_;        // the last taps_ - 1 inputs (history), then the pending ones
-  Eigen::Index in_ = 0, out_ = 0, skip_ = 0;
-};
 
 // A kernel run on the signal extended at both ends by odd reflection about its end samples,
 // 2 x[0] - x[pad..1] before and 2 x[n-1] - x[n-2..n-1-pad] after (scipy.signal.filtfilt's
