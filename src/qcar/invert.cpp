@@ -3,8 +3,8 @@
 #include <Eigen/LU>
 #include <cmath>
 #include <complex>
-#include <unsupported/Eigen/FFT>
 
+#include "rtw/dsp/fft.hpp"
 #include "rtw/dsp/filter.hpp"
 #include "rtw/error.hpp"
 #include "rtw/qcar/qcar.hpp"
@@ -34,13 +34,9 @@ Eigen::VectorXd deconvolve(const QuarterCarParams& p, const Eigen::VectorXd& y, 
   const Eigen::Index n = y.size();
   if (n == 0) return y;
   // Zero-padding to a power of two >= 2n keeps the circular convolution from wrapping around.
-  std::size_t nfft = 1;
-  while (nfft < static_cast<std::size_t>(2 * n)) nfft *= 2;
-  std::vector<double> in(nfft, 0.0);
-  for (Eigen::Index i = 0; i < n; ++i) in[i] = y[i];
-  Eigen::FFT<double> fft;
-  std::vector<std::complex<double>> Y;
-  fft.fwd(Y, in);
+  Eigen::Index nfft = 1;
+  while (nfft < 2 * n) nfft *= 2;
+  Eigen::VectorXcd Y = dsp::rfft(y, nfft);
   // Frequency response of the exact (first-order hold) discretisation, the operator simulate
   // --method exact applies: H(z) = C (zI - Phi)^-1 (G0 + G1 z) + D.
   const Discrete d = discretise(state_space(p), 1.0 / rate, Hold::linear);
@@ -52,18 +48,14 @@ Eigen::VectorXd deconvolve(const QuarterCarParams& p, const Eigen::VectorXd& y, 
     CV g = d.G0.cast<std::complex<double>>() + z * d.G1.cast<std::complex<double>>();
     return (d.C.cast<std::complex<double>>() * m.partialPivLu().solve(g))(0) + d.D;
   };
-  std::vector<std::complex<double>> H(nfft);
-  for (std::size_t k = 0; k <= nfft / 2; ++k) {
-    H[k] = response(2.0 * M_PI * k / nfft);
-    if (k > 0) H[nfft - k] = std::conj(H[k]);
-  }
   // The gain falls as omega^2 towards DC (the double integration): a weight relative to the
   // gain at the reference frequency (the drift suppression's cut-off) damps only below it.
   const double reg = lambda * std::norm(response(2.0 * M_PI * reference_hz / rate));
-  for (std::size_t k = 0; k < nfft; ++k) Y[k] = std::conj(H[k]) * Y[k] / (std::norm(H[k]) + reg);
-  std::vector<double> out;
-  fft.inv(out, Y);
-  return Eigen::Map<const Eigen::VectorXd>(out.data(), n);
+  for (Eigen::Index k = 0; k <= nfft / 2; ++k) {
+    const std::complex<double> H = response(2.0 * M_PI * static_cast<double>(k) / nfft);
+    Y[k] = std::conj(H) * Y[k] / (std::norm(H) + reg);
+  }
+  return dsp::irfft(Y, nfft).head(n);
 }
 
 void check_invertible(const QuarterCarParams& p, const InvertOptions& opt) {

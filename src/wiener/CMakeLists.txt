@@ -1,3 +1,2 @@
-# The Wiener filter: Welch cross-spectra, the response file, FFT overlap-save (OpenCV's DFT).
+# The Wiener filter: Welch cross-spectra, the response file, FFT overlap-save (dsp/fft.hpp).
 target_sources(rtw PRIVATE wiener.cpp stages.cpp)
-target_link_libraries(rtw PUBLIC opencv_core)
