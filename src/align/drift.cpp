@@ -11,13 +11,13 @@
 #include <complex>
 #include <limits>
 #include <numbers>
+#include <opencv2/core.hpp>
 #include <optional>
 #include <sstream>
 
 #include "rtw/align/drift.hpp"
 #include "rtw/align/xcorr.hpp"
 #include "rtw/cli/cli.hpp"
-#include "rtw/dsp/fft.hpp"
 #include "rtw/error.hpp"
 #include "rtw/parallel.hpp"
 #include "rtw/stream/stream.hpp"
@@ -242,17 +242,25 @@ int reject_inconsistent(std::vector<DriftWindow>& windows, const DriftCurve& cur
 }
 
 // x zero-padded by at least `pad` samples, its spectrum multiplied by g(f) (f the bin's
-// frequency, 0 .. rate / 2, in the units of `rate`), transformed back. The bins at 0 and
-// rate / 2 are those of a real signal: g's real part is used there.
+// frequency, 0 .. rate / 2, in the units of `rate`), transformed back: a real DFT in OpenCV's
+// packed format, where the bins at 0 and rate / 2 are real (g's real part is used there).
 template <class G>
 Eigen::VectorXd filter_spectrum(const Eigen::VectorXd& x, double rate, Eigen::Index pad, G g) {
-  const Eigen::Index size = dsp::fast_size(x.size() + pad);
-  Eigen::VectorXcd s = dsp::rfft(x, size);
-  const double df = rate / static_cast<double>(size);
+  const int size = cv::getOptimalDFTSize(static_cast<int>(x.size() + pad));
+  cv::Mat m = cv::Mat::zeros(1, size, CV_64F);
+  std::copy(x.data(), x.data() + x.size(), m.ptr<double>());
+  cv::dft(m, m);
+  double* s = m.ptr<double>();
+  const double df = rate / size;
   s[0] *= g(0.0).real();
-  for (Eigen::Index k = 1; 2 * k < size; ++k) s[k] *= g(static_cast<double>(k) * df);
-  if (size % 2 == 0) s[size / 2] *= g(0.5 * rate).real();
-  return dsp::irfft(s, size).head(x.size());
+  for (int k = 1; 2 * k < size; ++k) {
+    const std::complex<double> c = std::complex<double>(s[2 * k - 1], s[2 * k]) * g(k * df);
+    s[2 * k - 1] = c.real();
+    s[2 * k] = c.imag();
+  }
+  if (size % 2 == 0) s[size - 1] *= g(0.5 * rate).real();
+  cv::dft(m, m, cv::DFT_INVERSE | cv::DFT_SCALE | cv::DFT_REAL_OUTPUT);
+  return Eigen::Map<const Eigen::VectorXd>(m.ptr<double>(), x.size());
 }
 
 }  // namespace

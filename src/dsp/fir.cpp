@@ -1,7 +1,10 @@
-// Long FIR filters from a sampled response (rtw/dsp/fir.hpp).
+// Long FIR filters from a sampled response (rtw/dsp/fir.hpp). The taps come from OpenCV's
+// inverse DFT, as does OverlapSave's block transform (dsp/fft.cpp): the published demo tables
+// depend on their exact bits.
 #include "rtw/dsp/fir.hpp"
 
 #include <algorithm>
+#include <opencv2/core.hpp>
 #include <stdexcept>
 
 namespace rtw::dsp {
@@ -9,9 +12,16 @@ namespace rtw::dsp {
 Eigen::VectorXd centred_taps(const Eigen::VectorXcd& h, int n) {
   if (n < 2 || n % 2 || h.size() != n / 2 + 1)
     throw std::invalid_argument("centred_taps: n / 2 + 1 bins of an even n expected");
-  const Eigen::VectorXd t = irfft(h, n);
+  // The Hermitian spectrum of a real signal, then an inverse complex DFT (numpy.fft.irfft).
+  cv::Mat full(1, n, CV_64FC2), t;
+  for (int k = 0; k <= n / 2; ++k) {
+    const double im = (k == 0 || k == n / 2) ? 0.0 : h[k].imag();
+    full.at<cv::Vec2d>(0, k) = {h[k].real(), im};
+    if (k > 0 && k < n / 2) full.at<cv::Vec2d>(0, n - k) = {h[k].real(), -im};
+  }
+  cv::dft(full, t, cv::DFT_INVERSE | cv::DFT_SCALE | cv::DFT_REAL_OUTPUT);
   Eigen::VectorXd g(n);
-  for (int j = 0; j < n; ++j) g[j] = t[(j - n / 2 + n) % n];
+  for (int j = 0; j < n; ++j) g[j] = t.at<double>(0, (j - n / 2 + n) % n);
   return g;
 }
 

@@ -9,9 +9,9 @@
 #include <type_traits>
 
 #include <atomic>
+#include <opencv2/core.hpp>
 
 #include "conv_avx2.hpp"
-#include "rtw/dsp/fft.hpp"
 
 namespace rtw::nn {
 
@@ -406,15 +406,33 @@ namespace {
 constexpr int kDirectTaps = 64;
 
 template <typename S>
-using Spectrum = Eigen::Matrix<std::complex<S>, Eigen::Dynamic, 1>;
+constexpr int cv_type() {
+  return std::is_same_v<S, float> ? CV_32F : CV_64F;
+}
 
-// x rows [begin, begin + len) of column 0, zero outside [0, x.rows()).
+// x rows [begin, begin + len) of column 0, zero outside [0, x.rows()), into a 1 x size row
+// (zero beyond len).
 template <typename S>
-Vec<S> padded_rows(const Mat<S>& x, Eigen::Index begin, Eigen::Index len) {
-  Vec<S> r = Vec<S>::Zero(len);
+cv::Mat padded_row(const Mat<S>& x, Eigen::Index begin, Eigen::Index len, int size) {
+  cv::Mat r = cv::Mat::zeros(1, size, cv_type<S>());
+  S* p = r.ptr<S>();
   const Eigen::Index lo = std::max<Eigen::Index>(0, -begin);
   const Eigen::Index hi = std::min<Eigen::Index>(len, x.rows() - begin);
-  for (Eigen::Index i = lo; i < hi; ++i) r(i) = x(begin + i, 0);
+  for (Eigen::Index i = lo; i < hi; ++i) p[i] = x(begin + i, 0);
+  return r;
+}
+
+template <typename S>
+cv::Mat spectrum(const cv::Mat& row) {
+  cv::Mat f;
+  cv::dft(row, f);  // real input: OpenCV's packed (CCS) spectrum
+  return f;
+}
+
+template <typename S>
+cv::Mat inverse(const cv::Mat& f) {
+  cv::Mat r;
+  cv::dft(f, r, cv::DFT_INVERSE | cv::DFT_SCALE | cv::DFT_REAL_OUTPUT);
   return r;
 }
 
@@ -422,24 +440,28 @@ Vec<S> padded_rows(const Mat<S>& x, Eigen::Index begin, Eigen::Index len) {
 // (path, size) pairs and recomputed when the taps changed: inference computes it once, not per
 // chunk, and training once per step and thread.
 template <typename S>
-const Spectrum<S>& taps_spectrum(const LinearPath<S>& p, Eigen::Index size) {
+const cv::Mat& taps_spectrum(const LinearPath<S>& p, int size) {
   struct Entry {
     const void* owner;
-    Eigen::Index size;
+    int size;
     Vec<S> g;
-    Spectrum<S> spectrum;
+    cv::Mat spectrum;
   };
   thread_local std::vector<Entry> cache;
   for (auto& e : cache)
     if (e.owner == &p && e.size == size && e.g.size() == p.g.size()) {
       if (e.g != p.g) {
         e.g = p.g;
-        e.spectrum = dsp::rfft(p.g, size);
+        cv::Mat r = cv::Mat::zeros(1, size, cv_type<S>());
+        for (int j = 0; j < p.taps(); ++j) r.ptr<S>()[j] = p.g(j);
+        e.spectrum = spectrum<S>(r);
       }
       return e.spectrum;
     }
   if (cache.size() >= 8) cache.erase(cache.begin());
-  cache.push_back({&p, size, p.g, dsp::rfft(p.g, size)});
+  cv::Mat r = cv::Mat::zeros(1, size, cv_type<S>());
+  for (int j = 0; j < p.taps(); ++j) r.ptr<S>()[j] = p.g(j);
+  cache.push_back({&p, size, p.g, spectrum<S>(r)});
   return cache.back().spectrum;
 }
 
@@ -464,10 +486,12 @@ Vec<S> LinearPath<S>::apply(const Mat<S>& x, Eigen::Index off, Eigen::Index n) c
   // Linear convolution of the input slice xs = x[off - left, off + n + right) with g; its
   // samples K-1 .. K-1+n-1 are the outputs (no circular wrap reaches them).
   const Eigen::Index M = n + K - 1;
-  const Eigen::Index N = dsp::fast_size(M);
-  const Vec<S> full = dsp::irfft(
-      dsp::rfft(padded_rows(x, off - left(), M), N).cwiseProduct(taps_spectrum(*this, N)), N);
-  for (Eigen::Index i = 0; i < n; ++i) y(i) += full(i + K - 1);
+  const int N = cv::getOptimalDFTSize(static_cast<int>(M));
+  cv::Mat prod;
+  cv::mulSpectrums(spectrum<S>(padded_row(x, off - left(), M, N)), taps_spectrum(*this, N), prod,
+                   0);
+  const cv::Mat full = inverse<S>(prod);
+  for (Eigen::Index i = 0; i < n; ++i) y(i) += full.ptr<S>()[i + K - 1];
   return y;
 }
 
@@ -490,19 +514,21 @@ void LinearPath<S>::backward(const Mat<S>& x, Eigen::Index off, const Vec<S>& dy
   // With D = dy placed at K-1 .. K-1+n-1: dL/dg[j] = sum_m D[m] xs[m - j] (a correlation,
   // D * conj(X) in frequency) and dL/dxs[k] = sum_m D[m] g[m - k] (D * conj(G)).
   const Eigen::Index M = n + K - 1;
-  const Eigen::Index N = dsp::fast_size(M);
-  Vec<S> d = Vec<S>::Zero(N);
-  d.segment(K - 1, n) = dy;
-  const Spectrum<S> D = dsp::rfft(d, N);
-  const Vec<S> dg =
-      dsp::irfft(D.cwiseProduct(dsp::rfft(padded_rows(x, off - left(), M), N).conjugate()), N);
-  for (int j = 0; j < K; ++j) grad[j] += dg(j);
+  const int N = cv::getOptimalDFTSize(static_cast<int>(M));
+  cv::Mat d = cv::Mat::zeros(1, N, cv_type<S>());
+  for (Eigen::Index i = 0; i < n; ++i) d.ptr<S>()[i + K - 1] = dy(i);
+  const cv::Mat D = spectrum<S>(d);
+  cv::Mat prod;
+  cv::mulSpectrums(D, spectrum<S>(padded_row(x, off - left(), M, N)), prod, 0, true);
+  const cv::Mat dg = inverse<S>(prod);
+  for (int j = 0; j < K; ++j) grad[j] += dg.ptr<S>()[j];
   if (!dx) return;
-  const Vec<S> dxs = dsp::irfft(D.cwiseProduct(taps_spectrum(*this, N).conjugate()), N);
+  cv::mulSpectrums(D, taps_spectrum(*this, N), prod, 0, true);
+  const cv::Mat dxs = inverse<S>(prod);
   const Eigen::Index begin = off - left();
   for (Eigen::Index k = 0; k < M; ++k) {
     const Eigen::Index t = begin + k;
-    if (t >= 0 && t < T) (*dx)(t, 0) += dxs(k);
+    if (t >= 0 && t < T) (*dx)(t, 0) += dxs.ptr<S>()[k];
   }
 }
 

@@ -1,2 +1,3 @@
-# The Wiener filter: Welch cross-spectra, the response file, FFT overlap-save (dsp/fft.hpp).
+# The Wiener filter: Welch cross-spectra, the response file, FFT overlap-save (OpenCV's DFT).
 target_sources(rtw PRIVATE wiener.cpp stages.cpp)
+target_link_libraries(rtw PUBLIC opencv_core)

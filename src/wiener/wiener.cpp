@@ -6,9 +6,9 @@
 #include <cmath>
 #include <fstream>
 #include <numbers>
+#include <opencv2/core.hpp>
 #include <sstream>
 
-#include "rtw/dsp/fft.hpp"
 #include "rtw/dsp/fir.hpp"
 #include "rtw/error.hpp"
 
@@ -23,6 +23,19 @@ Eigen::VectorXd hann(int n) {
   Eigen::VectorXd w(n);
   for (int i = 0; i < n; ++i) w[i] = 0.5 - 0.5 * std::cos(2 * std::numbers::pi * i / n);
   return w;
+}
+
+// The one-sided spectrum (bins 0..n/2) of a real vector, by OpenCV's DFT.
+Eigen::VectorXcd rfft(const Eigen::VectorXd& v) {
+  cv::Mat m(1, static_cast<int>(v.size()), CV_64F, const_cast<double*>(v.data())), s;
+  cv::dft(m, s, cv::DFT_COMPLEX_OUTPUT);
+  const int bins = static_cast<int>(v.size()) / 2 + 1;
+  Eigen::VectorXcd out(bins);
+  for (int k = 0; k < bins; ++k) {
+    const auto c = s.at<cv::Vec2d>(0, k);
+    out[k] = {c[0], c[1]};
+  }
+  return out;
 }
 
 }  // namespace
@@ -51,7 +64,7 @@ void CrossSpectra::add_segment(const double* x, const double* y) {
                   b = Eigen::Map<const Eigen::VectorXd>(y, n);
   a = (a.array() - a.mean()) * window_.array();
   b = (b.array() - b.mean()) * window_.array();
-  const Eigen::VectorXcd fa = dsp::rfft(a), fb = dsp::rfft(b);
+  const Eigen::VectorXcd fa = rfft(a), fb = rfft(b);
   sxx_ += fa.cwiseAbs2();
   syy_ += fb.cwiseAbs2();
   sxy_ += (fa.conjugate().array() * fb.array()).matrix();

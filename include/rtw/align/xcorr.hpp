@@ -8,7 +8,7 @@
 namespace rtw::align {
 
 // Normalised cross-correlation c(k) = sum_n a[n + k] b[n] / (|a| |b|) for lags
-// k = -max_lag..max_lag (element k + max_lag), computed by FFT (dsp/fft.hpp). The means are
+// k = -max_lag..max_lag (element k + max_lag), computed with OpenCV's DFT. The means are
 // removed first, so c lies in [-1, 1].
 Eigen::VectorXd cross_correlation(const Eigen::VectorXd& a, const Eigen::VectorXd& b, int max_lag);
 
@@ -33,7 +33,7 @@ Shift estimate_shift(const std::vector<Eigen::VectorXd>& signals,
 // Windowed normalised cross-correlation: for lags k = -max_lag..max_lag (element k + max_lag),
 // c(k) = sum_n b[n] a[n + max_lag + k] / (|b| |a[k + max_lag .. k + max_lag + len(b))|), so each
 // lag is normalised by the reference samples it covers (a has b.size() + 2 max_lag samples).
-// Used on band-passed signals, whose means are zero: no mean is removed. Computed by FFT.
+// Used on band-passed signals, whose means are zero: no mean is removed. Computed with one DFT.
 Eigen::VectorXd local_correlation(const Eigen::Ref<const Eigen::VectorXd>& a,
                                   const Eigen::Ref<const Eigen::VectorXd>& b, int max_lag);
 

@@ -1,7 +1,8 @@
-// The one FFT of librtw (Eigen's FFT, KISS FFT underneath): real and complex transforms, the
-// next efficient length, correlation and convolution, and overlap-save for long FIR filters.
-// No other file calls an FFT library. Plans (twiddle tables) are cached per thread and length
-// for the thread's life, so repeated lengths cost no set-up and threads share nothing.
+// The FFT of librtw (Eigen's FFT, KISS FFT underneath): real and complex transforms, the next
+// efficient length, correlation and convolution, and overlap-save for long FIR filters. Eigen's
+// is the library because the default synthetic data set is drawn with it (OpenCV's DFT changes
+// its bytes). Plans (twiddle tables) are cached per thread and length for the thread's life, so
+// repeated lengths cost no set-up and threads share nothing.
 #pragma once
 
 #include <Eigen/Core>
@@ -46,7 +47,8 @@ Eigen::VectorXd convolve(const Eigen::Ref<const Eigen::VectorXd>& x,
 
 // y[n] = sum_j g[j] x[n + lead - j] on several channels, x zero outside the signal, by FFT
 // overlap-save with blocks of about eight FIR lengths: memory is bounded by the block whatever
-// the stream's length, and the output has as many frames as the input.
+// the stream's length, and the output has as many frames as the input. (Still by OpenCV's DFT,
+// whose exact bits the README's demo tables depend on; see fft.cpp.)
 class OverlapSave : public stage::Kernel {
  public:
   OverlapSave(const Eigen::VectorXd& taps, int lead, int channels);
@@ -56,8 +58,8 @@ class OverlapSave : public stage::Kernel {
  private:
   Eigen::MatrixXd drain(bool final);
   int taps_, lead_, fft_, step_;
-  Eigen::VectorXcd spectrum_;  // the taps' one-sided spectrum at length fft_
-  Eigen::MatrixXd buffer_;     // the last taps_ - 1 inputs (history), then the pending ones
+  std::vector<double> spectrum_;  // the taps' DFT in OpenCV's packed (CCS) layout
+  Eigen::MatrixXd buffer_;        // the last taps_ - 1 inputs (history), then the pending ones
   Eigen::Index in_ = 0, out_ = 0, skip_ = 0;
 };
 

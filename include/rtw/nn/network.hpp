@@ -50,7 +50,7 @@ struct Conv1d {
 // channel to its output, y[i] = bias + sum_j g[j] x[i + lead - j], x zero outside the signal.
 // It can represent the linear optimum (the Wiener filter the encoder's path is initialised
 // from, or the second difference a = d^2u/dt^2 of eq. 9 for the decoder's) while the stack
-// learns the residual. Long paths run by FFT (dsp/fft.hpp), short ones directly.
+// learns the residual. Long paths run by FFT (OpenCV's DFT), short ones directly.
 template <typename S>
 struct LinearPath {
   Vec<S> g;  // taps
