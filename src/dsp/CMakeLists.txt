@@ -1,3 +1,3 @@
-# dsp: the FFT (the one FFT library is behind fft.cpp), Butterworth filtering, polyphase resampling, integration, time <-> space mapping.
+# dsp: the FFT (fft.cpp), Butterworth filtering, polyphase resampling, integration, time <-> space mapping.
 target_sources(rtw PRIVATE fft.cpp fir.cpp filter.cpp resample.cpp integrate.cpp domain.cpp domain_stream.cpp channels.cpp stages.cpp)
 target_link_libraries(rtw PUBLIC opencv_core)

@@ -1,6 +1,6 @@
-// The one FFT of librtw, by Eigen's FFT (rtw/dsp/fft.hpp). OverlapSave keeps OpenCV's DFT for
-// now: the README's demo tables depend on the exact bits of the streams it filters (integration,
-// the Wiener filter), and Eigen's transform changes their last digits.
+// The FFT of librtw, by Eigen's FFT (rtw/dsp/fft.hpp). OverlapSave keeps OpenCV's DFT for now:
+// with Eigen's transform at every call site on the demo's path (this one among them) four cells
+// of the README's demo tables changed in the last digit, so those sites keep their exact bits.
 #include "rtw/dsp/fft.hpp"
 
 #include <algorithm>

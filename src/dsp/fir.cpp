@@ -1,6 +1,5 @@
 // Long FIR filters from a sampled response (rtw/dsp/fir.hpp). The taps come from OpenCV's
-// inverse DFT, as does OverlapSave's block transform (dsp/fft.cpp): the published demo tables
-// depend on their exact bits.
+// inverse DFT for now, as OverlapSave's blocks do (dsp/fft.cpp, which says why).
 #include "rtw/dsp/fir.hpp"
 
 #include <algorithm>
