@@ -45,29 +45,34 @@ void validate(const AlignOptions& o, double rate, double spacing) {
 }
 
 void AlignOptions::register_on(cli::Parser& p) {
-  p.option("channel", &channels, "ABA",
-           "ABA channel to align (repeatable; default aba_left and aba_right, or the first)");
-  p.option("ref-channel", &ref_channels, "NAME",
-           "reference channel for each --channel (default profile_SIDE, or the first)");
-  p.option("out-name", &out_names, "NAME",
-           "name of each added channel (default the reference channel's name)");
+  p.option("channel", &channels, "ABA", "ABA channel to align (repeatable)",
+           cli::Default::words("aba_left and aba_right, or the first"));
+  p.option("ref-channel", &ref_channels, "NAME", "reference channel for each --channel",
+           cli::Default::words("profile_SIDE, or the first"));
+  p.option("out-name", &out_names, "NAME", "name of each added channel",
+           cli::Default::words("the reference channel's name"));
   p.option("position", &position, "NAME", "position channel in m");
   p.option("max-shift", &max_shift, "M", "largest shift searched, in m");
-  // Two options of the same shape: a band as two numbers (the parser cannot show the default of
-  // an option it does not store itself, so the help does, from the values here).
-  auto band = [&p](const std::string& name, double* lo, auto* hi, const std::string& help) {
-    p.option(name, 2, "LO HI", help, [name, lo, hi](auto v) {
-      *lo = cli::to_double("--" + name, v[0]);
-      *hi = cli::to_double("--" + name, v[1]);
-    });
+  // Two options of the same shape: a band as two numbers, stored by a handler (so their
+  // defaults are given to the parser from the values here).
+  auto band = [&p](const std::string& name, double* lo, auto* hi, const std::string& help,
+                   const cli::Default& shown) {
+    p.option(
+        name, 2, "LO HI", help,
+        [name, lo, hi](auto v) {
+          *lo = cli::to_double("--" + name, v[0]);
+          *hi = cli::to_double("--" + name, v[1]);
+        },
+        shown);
   };
   band("wavelengths", &wavelength_min, &wavelength_max,
-       "wavelength band (m) both are limited to for the correlation (default " +
-           format_number(wavelength_min) + " " + format_number(wavelength_max) + ")");
-  band("bandpass", &band_lo, &band_hi,
-       "band-pass (Hz) of the aligned reference in the time domain (default " +
-           format_number(band_lo) + " and the lower of " + format_number(kBandHi) +
-           " and 3/4 of the Nyquist frequency)");
+       "wavelength band (m) both are limited to for the correlation",
+       cli::Default::value(
+           std::vector<std::string>{format_number(wavelength_min), format_number(wavelength_max)}));
+  band("bandpass", &band_lo, &band_hi, "band-pass (Hz) of the aligned reference in the time domain",
+       cli::Default::words(format_number(band_lo) + " " + format_number(kBandHi) +
+                           ", or 3/4 of the Nyquist frequency where " + format_number(kBandHi) +
+                           " is not below it"));
   p.flag("per-channel", &per_channel, "estimate one shift (and curve) per channel pair");
   p.flag("rigid", &rigid, "apply the single shift only (the paper's method), no drift");
   p.option("drift-window", &drift.window, "M", "drift: correlation window");
@@ -82,10 +87,12 @@ void AlignOptions::register_on(cli::Parser& p) {
            "calibration (instead of --delay)",
            [this](auto v) { phase_delay = parse_phase_delay(v[0]); });
   p.option("sleepers", &sleepers, "M",
-           "sleeper spacing whose passing lines are notched out of the correlation (0: none)");
+           "sleeper spacing whose passing lines are notched out of the correlation",
+           cli::Default::words("0, none"));
   p.option("drift-knots", &drift.knots, "M", "drift: knot spacing of the curve");
   p.option("drift-curvature", &drift.curvature, "PER_M",
-           "drift: curvature scale of the smoothness penalty (0: by cross-validation)");
+           "drift: curvature scale of the smoothness penalty",
+           cli::Default::words("0, by cross-validation"));
   p.option("max-jump", &max_jump, "M",
            "position step beyond the speed's reach that marks a glitch");
   p.flag("all-frames", &all_frames,

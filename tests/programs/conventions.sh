@@ -17,12 +17,9 @@ done
 
 # Every default --help shows (cli::Parser appends "(default X)" or "(default: words)" from the
 # option's target) is stated the same way in the OPTIONS entry of that option in the man page,
-# for each command of a program of commands too. The code's value is the truth. The programs
-# of other branches are compared and their differences printed, not failed, until their help
-# strings lose their hand-written defaults.
+# for each command of a program of commands too. The code's value is the truth.
 command -v groff >/dev/null || die "groff is not installed (scripts/install-deps --test)"
-/usr/bin/python3 - "$RTW_BIN" "$RTW_SOURCE/man" "rtw-align rtw-defects rtw-roughness rtw-synth" \
-  > defaults.txt <<'PY' || die "man page defaults differ from --help: $(cat defaults.txt)"
+/usr/bin/python3 - "$RTW_BIN" "$RTW_SOURCE/man" > defaults.txt <<'PY' || die "man page defaults differ from --help: $(cat defaults.txt)"
 import os, re, subprocess, sys
 
 bin_dir, man_dir = sys.argv[1], sys.argv[2]
