@@ -242,6 +242,8 @@ for solver in "" "--multistep adams --linear-solver dense" "--linear-solver band
   # shellcheck disable=SC2086
   fails 1 "prof.rtw: the model's fastest mode \(.* Hz\) is more than 10000 times the sample rate" \
     timeout 60 rtw-qcar simulate --params stiff.params $solver -i prof.rtw
+done
+
 # --- align ---
 # A 2 kHz journey (rtw-synth makes 1 kHz and up) aligns without --bandpass: the default band-pass
 # ends at 3/4 of the Nyquist frequency where 1000 Hz does not fit, and a given HI above the
@@ -294,6 +296,7 @@ assert any("reversed in position" in w for w in r["warnings"]), r["warnings"]
 ' a$f.json $want || die "$want reference report: $(head -c 600 a$f.json)"
   rtw-info a$f.out | grep -qx "  align_reference_match: $want" || die "$want reference: header key"
 done
+
 # --- formats ---
 # The response (rtw-wiener(5)) and model (rtwm(5)) readers refuse what their pages exclude,
 # naming the file and the line, and a filter that would overflow is blamed on its file, not on
@@ -337,6 +340,7 @@ fails 1 'w_huge.txt: line 22: bin 1: the filter.s gain' \
 check rtw-cnn --model w_model.rtwm --encode --channel x -i wx.rtw -o w_out.rtw
 fails 1 "w_taps.rtwm: the encoder's linear path has a gain" \
   rtw-cnn --model w_taps.rtwm --encode --channel x -i wx.rtw -o w_out.rtw
+
 # --- cond ---
 # rtw-roughness names a section by the start meant, not k x section's rounding (9 x 0.016 m is
 # 0.14400000000000002 in binary).
@@ -358,6 +362,7 @@ fails 2 '^rtw-defects: error: --spacing 1e-09 m is too fine .*: at least 3.8e-06
 grep -q 'cut-off' "$WORK/stderr" && die "names a cut-off: $(cat "$WORK/stderr")"
 fails 2 'drift-wavelength.*at least' rtw-defects --drift-wavelength 1e9 fine_j.rtw -o fine2.csv
 no_file fine2.csv
+
 # --- pos ---
 # rtw-resample --to-space streams its grid: a 16 KB, 10 m journey mapped at 1e-5 and at 1e-6 m
 # (1e6 and 1e7 grid points, 8 and 80 MB of output) peaks at the same RSS, in both directions
@@ -386,6 +391,7 @@ for dir in up down; do
     die "fine grid ($dir): $(rtw-info fine_$dir.rtw)"
   rm fine_$dir.rtw
 done
+
 # --- synth ---
 # rtw-synth builds its data set in DIR.tmp.XXXXXX: SIGINT and SIGTERM remove that folder with
 # everything already in it (tens of MB after two seconds of --line 1000), and the program ends
@@ -410,6 +416,7 @@ fails 2 "--line must be between 0.2 and 1000 km, not 0 \(" rtw-synth --out zero 
 fails 2 "--line must be between 0.2 and 1000 km, not 0.1 \(" rtw-synth --out zero --line 0.1
 fails 2 "--line must be between 0.2 and 1000 km, not 1e\+06 \(" rtw-synth --out zero --line 1e6
 no_file zero
+
 # --- opts ---
 # rtw-train: an architecture no model file can hold is refused before anything is allocated,
 # naming the limit (it was "out of memory").
