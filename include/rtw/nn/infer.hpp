@@ -42,8 +42,6 @@ class Runner {
   Frames push(const Frames& block);
   // The remaining output frames, at the end of the input.
   Frames finish();
-  // Input samples each side an output depends on.
-  int margin() const { return margin_; }
 
  private:
   Frames emit(Eigen::Index out_end, bool at_end);

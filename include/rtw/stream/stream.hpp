@@ -149,7 +149,6 @@ class StreamWriter {
   static StreamWriter raw(Output& out, const Header& header, Options options = {});
   const Header& header() const { return header_; }
   void write(const Eigen::Ref<const Frames>& block);
-  Eigen::Index frames_written() const { return frames_written_; }
 
  private:
   [[noreturn]] void refuse(Eigen::Index row, Eigen::Index col, double v) const;

@@ -47,9 +47,6 @@ struct IepeSensor {
   double sensor_white() const;
   double daq_white() const;  // (daq_noise_density / sensitivity)^2 in (m/s^2)^2/Hz
   double flicker_level() const { return sensor_white() * flicker_corner; }  // S_f(f) = this / f
-  // The model noise density before the acquisition's AC coupling: the white of sensor and
-  // acquisition plus the sensor's 1/f.
-  double noise_psd(double f) const { return sensor_white() + daq_white() + flicker_level() / f; }
   // Hz, where the 1/f cascade ends: flicker_top_factor * flicker_corner, at most a quarter of
   // the rate (above it the 1/f part stays at its level there, below 1 % of the white).
   double flicker_top(double rate) const;
