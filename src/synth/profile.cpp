@@ -3,8 +3,8 @@
 #include <cmath>
 #include <complex>
 #include <numbers>
-#include <unsupported/Eigen/FFT>
 
+#include "rtw/dsp/fft.hpp"
 #include "rtw/synth/synth.hpp"
 
 namespace rtw::synth {
@@ -26,17 +26,16 @@ std::uint64_t rotl(std::uint64_t x, int k) {
 // given as c_k = a_k e^{i phi_k} for k = 0..N/2.
 Eigen::VectorXd synthesize(const std::vector<std::complex<double>>& c, std::size_t nfft,
                            Eigen::Index n) {
-  std::vector<std::complex<double>> spectrum(nfft, {0.0, 0.0}), out;
-  const double half = 0.5 * static_cast<double>(nfft);  // Eigen's inv() divides by N
+  // The whole (Hermitian) spectrum through the complex inverse, as the data sets were drawn, so
+  // their bytes stay the same.
+  Eigen::VectorXcd spectrum = Eigen::VectorXcd::Zero(static_cast<Eigen::Index>(nfft));
+  const double half = 0.5 * static_cast<double>(nfft);  // the inverse divides by N
   for (std::size_t k = 1; k < c.size() && k < nfft / 2; ++k) {
-    spectrum[k] = half * c[k];
-    spectrum[nfft - k] = std::conj(spectrum[k]);
+    const auto i = static_cast<Eigen::Index>(k);
+    spectrum[i] = half * c[k];
+    spectrum[static_cast<Eigen::Index>(nfft) - i] = std::conj(spectrum[i]);
   }
-  Eigen::FFT<double> fft;
-  fft.inv(out, spectrum);
-  Eigen::VectorXd z(n);
-  for (Eigen::Index i = 0; i < n; ++i) z[i] = out[static_cast<std::size_t>(i)].real();
-  return z;
+  return dsp::ifft(spectrum).real().head(n);
 }
 
 std::size_t fft_size(Eigen::Index n) {
