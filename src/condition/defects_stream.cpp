@@ -9,11 +9,11 @@
 #include <functional>
 #include <limits>
 #include <memory>
-#include <unsupported/Eigen/FFT>
 
 #include "defects_detail.hpp"
 #include "rtw/condition/defects.hpp"
 #include "rtw/dsp/domain.hpp"
+#include "rtw/dsp/fft.hpp"
 #include "rtw/dsp/filter.hpp"
 #include "rtw/dsp/integrate.hpp"
 #include "rtw/error.hpp"
@@ -188,15 +188,8 @@ class BlockDepths {
     nfft_ = 1;
     while (nfft_ < std::max<Eigen::Index>(nfft, 4 * (half_ + reach_))) nfft_ <<= 1;
     span_ = nfft_ - 2 * (half_ + reach_);
-    fft_.SetFlag(Eigen::FFT<double>::HalfSpectrum);
-    std::vector<double> k(static_cast<std::size_t>(nfft_));
-    for (const auto& m : bank_) {
-      std::fill(k.begin(), k.end(), 0.0);
-      // The template (symmetric) at 0..2 half: a convolution delayed by `half`.
-      for (Eigen::Index j = 0; j < m.t.size(); ++j) k[static_cast<std::size_t>(j)] = m.t[j];
-      kf_.emplace_back();
-      fft_.fwd(kf_.back(), k);
-    }
+    // The templates (symmetric) at 0..2 half: a convolution delayed by `half`.
+    for (const auto& m : bank_) kf_.push_back(dsp::rfft(m.t, nfft_));
   }
   Eigen::Index span() const { return span_; }
   Eigen::Index blocks() const { return (n_ + span_ - 1) / span_; }
@@ -217,20 +210,19 @@ class BlockDepths {
     const Eigen::Index len = B.zhi - B.zlo;
     zbuf_.assign(static_cast<std::size_t>(nfft_), 0.0);
     z_.read(static_cast<std::size_t>(B.zlo), static_cast<std::size_t>(len), zbuf_.data());
-    fft_.fwd(zf_, zbuf_);
+    zf_ = dsp::rfft(Eigen::Map<const Eigen::VectorXd>(zbuf_.data(), nfft_), nfft_);
     const Eigen::Index m = B.hi - B.lo;
     depth_.resize(bank_.size());
     for (std::size_t k = 0; k < bank_.size(); ++k) {
       const Template& t = bank_[k];
       prod_.resize(zf_.size());
-      for (std::size_t i = 0; i < zf_.size(); ++i) prod_[i] = kf_[k][i] * zf_[i];
-      fft_.inv(out_, prod_, static_cast<std::size_t>(nfft_));
+      for (Eigen::Index i = 0; i < zf_.size(); ++i) prod_[i] = kf_[k][i] * zf_[i];
+      out_ = dsp::irfft(prod_, nfft_);
       Eigen::VectorXd& d = depth_[k];
       d.resize(m);
       for (Eigen::Index i = B.lo; i < B.hi; ++i)
-        d[i - B.lo] = i >= t.half && i + t.half < n_
-                          ? -out_[static_cast<std::size_t>(i - B.zlo + t.half)] / t.norm2
-                          : std::numeric_limits<double>::quiet_NaN();
+        d[i - B.lo] = i >= t.half && i + t.half < n_ ? -out_[i - B.zlo + t.half] / t.norm2
+                                                     : std::numeric_limits<double>::quiet_NaN();
     }
     zseg_ = Eigen::Map<const Eigen::VectorXd>(zbuf_.data(), len);
     return B;
@@ -242,10 +234,10 @@ class BlockDepths {
   const std::vector<Template>& bank_;
   const SpillFile& z_;
   Eigen::Index n_, half_ = 0, reach_ = 0, nfft_ = 0, span_ = 0;
-  Eigen::FFT<double> fft_;
-  std::vector<std::vector<std::complex<double>>> kf_;
-  std::vector<std::complex<double>> zf_, prod_;
-  std::vector<double> zbuf_, out_;
+  std::vector<Eigen::VectorXcd> kf_;
+  Eigen::VectorXcd zf_, prod_;
+  std::vector<double> zbuf_;
+  Eigen::VectorXd out_;
   std::vector<Eigen::VectorXd> depth_;
   Eigen::VectorXd zseg_;
 };

@@ -8,10 +8,10 @@
 #include <limits>
 #include <map>
 #include <numbers>
-#include <unsupported/Eigen/FFT>
 
 #include "rtw/convert/csv.hpp"
 #include "rtw/dsp/domain.hpp"
+#include "rtw/dsp/fft.hpp"
 #include "rtw/error.hpp"
 #include "rtw/synth/synth.hpp"
 
@@ -55,9 +55,7 @@ Eigen::VectorXd band_levels(const Eigen::Ref<const Eigen::VectorXd>& stretch, do
     w2 += w * w;
     y[static_cast<std::size_t>(i)] = w * (z[i] - mean - slope * (static_cast<double>(i) - mean_u));
   }
-  std::vector<std::complex<double>> spec;
-  Eigen::FFT<double> fft;
-  fft.fwd(spec, y);
+  const Eigen::VectorXcd spec = dsp::rfft(Eigen::Map<const Eigen::VectorXd>(y.data(), n));
   // One-sided periodogram: the mean squares of the bins add up to that of the stretch.
   const double scale = 2.0 / (nn * w2), period = nn * spacing;
   for (std::size_t b = 0; b < bands.size(); ++b) {
@@ -66,7 +64,8 @@ Eigen::VectorXd band_levels(const Eigen::Ref<const Eigen::VectorXd>& stretch, do
     const auto k_hi = std::min(static_cast<std::size_t>(std::ceil(period / bands[b].shortest)),
                                static_cast<std::size_t>(n / 2));
     double power = 0;
-    for (std::size_t k = k_lo; k < k_hi; ++k) power += scale * std::norm(spec[k]);
+    for (std::size_t k = k_lo; k < k_hi; ++k)
+      power += scale * std::norm(spec[static_cast<Eigen::Index>(k)]);
     out[static_cast<Eigen::Index>(b)] = 10 * std::log10(std::max(power, 1e-300) / 1e-12);
   }
   return out;
