@@ -2,14 +2,12 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
-#include <exception>
-#include <mutex>
-#include <thread>
 
 #include "common.hpp"
 #include "rtw/cli/cli.hpp"
 #include "rtw/error.hpp"
 #include "rtw/io/io.hpp"
+#include "rtw/parallel.hpp"
 #include "rtw/stream/stream.hpp"
 #include "rtw/synth/synth.hpp"
 
@@ -285,28 +283,19 @@ void write_dataset(const SynthOptions& o, const std::string& dir_in,
   const auto split = split_journeys(o.journeys, o.seed);
 
   std::vector<JourneyTruth> truth(static_cast<std::size_t>(o.journeys));
-  std::atomic<int> next{0};
-  std::exception_ptr error;
-  std::mutex error_mutex;
-  auto worker = [&] {
-    for (int j; (j = next++) < o.journeys;) {
-      try {
-        truth[static_cast<std::size_t>(j)] = run_journey(
-            o, world, vehicle, j, split[static_cast<std::size_t>(j)], tmp.path(), command_line);
-      } catch (...) {
-        std::lock_guard lock(error_mutex);
-        if (!error) error = std::current_exception();
-        next = o.journeys;  // stop the others
-      }
-    }
-  };
-  int threads = cli::resolve_threads(o.threads);
-  threads = std::clamp(threads, 1, o.journeys);
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
-  worker();
-  for (auto& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
+  std::atomic<bool> failed{false};  // one failed journey fails the set: skip the rest
+  parallel_queue(static_cast<std::size_t>(o.journeys),
+                 std::clamp(cli::resolve_threads(o.threads), 1, o.journeys),
+                 [&](std::size_t j, std::size_t) {
+                   if (failed) return;
+                   try {
+                     truth[j] = run_journey(o, world, vehicle, static_cast<int>(j), split[j],
+                                            tmp.path(), command_line);
+                   } catch (...) {
+                     failed = true;
+                     throw;
+                   }
+                 });
 
   double trolley_offset = 0;
   write_reference(o, world, tmp.path(), command_line, trolley_offset);

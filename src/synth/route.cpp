@@ -3,14 +3,13 @@
 // block with every state carried.
 #include <algorithm>
 #include <cmath>
-#include <exception>
 #include <limits>
 #include <memory>
 #include <optional>
-#include <thread>
 
 #include "common.hpp"
 #include "rtw/error.hpp"
+#include "rtw/parallel.hpp"
 
 namespace rtw::synth::detail {
 
@@ -160,17 +159,7 @@ JourneyTotals run_route(const SynthOptions& o, const Vehicle& veh, const Route& 
       }
     };
     if (route.rail_threads) {
-      std::exception_ptr error;
-      std::thread right([&] {
-        try {
-          simulate(1);
-        } catch (...) {
-          error = std::current_exception();
-        }
-      });
-      simulate(0);
-      right.join();
-      if (error) std::rethrow_exception(error);
+      parallel_jobs(2, [&](std::size_t r) { simulate(static_cast<int>(r)); });
     } else {
       simulate(0);
       simulate(1);
