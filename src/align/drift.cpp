@@ -11,13 +11,13 @@
 #include <complex>
 #include <limits>
 #include <numbers>
-#include <opencv2/core.hpp>
 #include <optional>
 #include <sstream>
 
 #include "rtw/align/drift.hpp"
 #include "rtw/align/xcorr.hpp"
 #include "rtw/cli/cli.hpp"
+#include "rtw/dsp/fft.hpp"
 #include "rtw/error.hpp"
 #include "rtw/parallel.hpp"
 #include "rtw/stream/stream.hpp"
@@ -246,11 +246,9 @@ int reject_inconsistent(std::vector<DriftWindow>& windows, const DriftCurve& cur
 // packed format, where the bins at 0 and rate / 2 are real (g's real part is used there).
 template <class G>
 Eigen::VectorXd filter_spectrum(const Eigen::VectorXd& x, double rate, Eigen::Index pad, G g) {
-  const int size = cv::getOptimalDFTSize(static_cast<int>(x.size() + pad));
-  cv::Mat m = cv::Mat::zeros(1, size, CV_64F);
-  std::copy(x.data(), x.data() + x.size(), m.ptr<double>());
-  cv::dft(m, m);
-  double* s = m.ptr<double>();
+  const int size = dsp::cv_fast_size(static_cast<int>(x.size() + pad));
+  Eigen::VectorXd m = dsp::cv_packed_rfft(x, size);
+  double* s = m.data();
   const double df = rate / size;
   s[0] *= g(0.0).real();
   for (int k = 1; 2 * k < size; ++k) {
@@ -259,8 +257,7 @@ Eigen::VectorXd filter_spectrum(const Eigen::VectorXd& x, double rate, Eigen::In
     s[2 * k] = c.imag();
   }
   if (size % 2 == 0) s[size - 1] *= g(0.5 * rate).real();
-  cv::dft(m, m, cv::DFT_INVERSE | cv::DFT_SCALE | cv::DFT_REAL_OUTPUT);
-  return Eigen::Map<const Eigen::VectorXd>(m.ptr<double>(), x.size());
+  return dsp::cv_packed_irfft(m).head(x.size());
 }
 
 }  // namespace

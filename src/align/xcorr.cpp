@@ -1,23 +1,19 @@
-// Normalised cross-correlation by OpenCV's DFT and the sub-sample shift between signals
-// (rtw/align/xcorr.hpp).
+// Normalised cross-correlation by OpenCV's DFT (dsp/fft.hpp: the study's numbers depend on its
+// bits) and the sub-sample shift between signals (rtw/align/xcorr.hpp).
 #include <cmath>
 #include <limits>
-#include <opencv2/core.hpp>
 #include <stdexcept>
 
 #include "rtw/align/xcorr.hpp"
+#include "rtw/dsp/fft.hpp"
 #include "rtw/error.hpp"
 
 namespace rtw::align {
 namespace {
 
-cv::Mat padded_spectrum(const Eigen::VectorXd& x, int size) {
-  cv::Mat m = cv::Mat::zeros(1, size, CV_64F);
+Eigen::VectorXcd padded_spectrum(const Eigen::VectorXd& x, int size) {
   const double mean = x.mean();
-  for (Eigen::Index i = 0; i < x.size(); ++i) m.at<double>(0, static_cast<int>(i)) = x[i] - mean;
-  cv::Mat spectrum;
-  cv::dft(m, spectrum, cv::DFT_COMPLEX_OUTPUT);
-  return spectrum;
+  return dsp::cv_fft((x.array() - mean).matrix(), size);
 }
 
 double centred_norm(const Eigen::VectorXd& x) {
@@ -37,15 +33,13 @@ std::pair<Eigen::Index, Eigen::Index> main_lobe(const Eigen::VectorXd& c, Eigen:
 Eigen::VectorXd cross_correlation(const Eigen::VectorXd& a, const Eigen::VectorXd& b, int max_lag) {
   if (a.size() < 2 || b.size() < 2)
     throw DataError("cross-correlation needs two signals of 2+ samples");
-  const int size = cv::getOptimalDFTSize(static_cast<int>(a.size() + b.size()) + 2 * max_lag);
-  cv::Mat A = padded_spectrum(a, size), B = padded_spectrum(b, size), C, r;
-  cv::mulSpectrums(A, B, C, 0, /*conjB=*/true);
-  cv::dft(C, r, cv::DFT_INVERSE | cv::DFT_REAL_OUTPUT | cv::DFT_SCALE);
+  const int size = dsp::cv_fast_size(static_cast<int>(a.size() + b.size()) + 2 * max_lag);
+  const Eigen::VectorXd r = dsp::cv_ifft_real(
+      dsp::cv_multiply(padded_spectrum(a, size), padded_spectrum(b, size), /*conj_b=*/true));
   const double norm = centred_norm(a) * centred_norm(b);
   if (!(norm > 0)) throw DataError("cannot correlate a flat signal");
   Eigen::VectorXd c(2 * max_lag + 1);
-  for (int k = -max_lag; k <= max_lag; ++k)
-    c[k + max_lag] = r.at<double>(0, (k + size) % size) / norm;
+  for (int k = -max_lag; k <= max_lag; ++k) c[k + max_lag] = r[(k + size) % size] / norm;
   return c;
 }
 
@@ -54,16 +48,10 @@ Eigen::VectorXd local_correlation(const Eigen::Ref<const Eigen::VectorXd>& a,
   const Eigen::Index n = b.size(), lags = 2 * static_cast<Eigen::Index>(max_lag) + 1;
   if (n < 2 || a.size() != n + lags - 1)
     throw std::invalid_argument("local_correlation: a needs b.size() + 2 max_lag samples");
-  const int size = cv::getOptimalDFTSize(static_cast<int>(a.size() + n));
-  auto spectrum = [size](const Eigen::Ref<const Eigen::VectorXd>& x) {
-    cv::Mat m = cv::Mat::zeros(1, size, CV_64F), s;
-    for (Eigen::Index i = 0; i < x.size(); ++i) m.at<double>(0, static_cast<int>(i)) = x[i];
-    cv::dft(m, s);  // real input: the packed (CCS) spectrum, half the work of a complex one
-    return s;
-  };
-  cv::Mat A = spectrum(a), B = spectrum(b), C, r;
-  cv::mulSpectrums(A, B, C, 0, /*conjB=*/true);
-  cv::dft(C, r, cv::DFT_INVERSE | cv::DFT_REAL_OUTPUT | cv::DFT_SCALE);
+  const int size = dsp::cv_fast_size(static_cast<int>(a.size() + n));
+  // Packed real spectra: half the work of complex ones.
+  const Eigen::VectorXd r = dsp::cv_packed_irfft(dsp::cv_packed_multiply(
+      dsp::cv_packed_rfft(a, size), dsp::cv_packed_rfft(b, size), /*conj_b=*/true));
   // The energy of a under each lag from a running sum of squares.
   Eigen::VectorXd cumulative(a.size() + 1);
   cumulative[0] = 0;
@@ -72,7 +60,7 @@ Eigen::VectorXd local_correlation(const Eigen::Ref<const Eigen::VectorXd>& a,
   Eigen::VectorXd c(lags);
   for (Eigen::Index k = 0; k < lags; ++k) {
     const double na = std::sqrt(std::max(0.0, cumulative[k + n] - cumulative[k]));
-    c[k] = na > 0 && nb > 0 ? r.at<double>(0, static_cast<int>(k)) / (na * nb) : 0.0;
+    c[k] = na > 0 && nb > 0 ? r[k] / (na * nb) : 0.0;
   }
   return c;
 }

@@ -1,11 +1,13 @@
-// The FFT of librtw, by Eigen's FFT (rtw/dsp/fft.hpp). OverlapSave keeps OpenCV's DFT for now:
-// with Eigen's transform at every call site on the demo's path (this one among them) four cells
-// of the README's demo tables changed in the last digit, so those sites keep their exact bits.
+// The FFT of librtw (rtw/dsp/fft.hpp): Eigen's FFT, and OpenCV's DFT for the `cv_` functions
+// and OverlapSave. With Eigen's transform at every call site on the demo's path four cells of
+// the README's demo tables changed in the last digit, so those sites keep OpenCV's exact bits.
 #include "rtw/dsp/fft.hpp"
 
 #include <algorithm>
+#include <cstring>
 #include <opencv2/core.hpp>
 #include <stdexcept>
+#include <type_traits>
 #include <unsupported/Eigen/FFT>
 
 namespace rtw::dsp {
@@ -106,6 +108,118 @@ Eigen::VectorXd convolve(const Eigen::Ref<const Eigen::VectorXd>& x,
   if (x.size() < 1 || g.size() < 1) throw std::invalid_argument("convolve: two signals");
   const Eigen::Index m = x.size() + g.size() - 1, N = fast_size(m);
   return irfft(rfft(x, N).cwiseProduct(rfft(g, N)), N).head(m);
+}
+
+// The OpenCV functions: each builds the rows the call sites built before (zero-padded rows of
+// cv::Mat, cv::dft with the same flags) so the bits are OpenCV's, then copies the result out.
+namespace {
+
+template <typename S>
+constexpr int cv_type() {
+  return std::is_same_v<S, float> ? CV_32F : CV_64F;
+}
+
+template <typename S>
+using CvVec = Eigen::Matrix<S, Eigen::Dynamic, 1>;
+
+template <typename S>
+CvVec<S> from_row(const cv::Mat& m) {
+  CvVec<S> v(static_cast<Eigen::Index>(m.total()));
+  std::memcpy(v.data(), m.ptr<S>(), v.size() * sizeof(S));
+  return v;
+}
+
+// A row header on x's samples: OpenCV only reads them.
+template <typename S>
+cv::Mat row_of(const Eigen::Ref<const CvVec<S>>& x) {
+  return cv::Mat(1, static_cast<int>(x.size()), cv_type<S>(), const_cast<S*>(x.data()));
+}
+
+cv::Mat complex_row_of(const Eigen::Ref<const Eigen::VectorXcd>& x) {
+  return cv::Mat(1, static_cast<int>(x.size()), CV_64FC2,
+                 const_cast<std::complex<double>*>(x.data()));
+}
+
+template <typename S>
+CvVec<S> packed_rfft(const Eigen::Ref<const CvVec<S>>& x, int n) {
+  if (n < 1 || x.size() > n) throw std::invalid_argument("cv_packed_rfft: x.size() <= n expected");
+  cv::Mat m = cv::Mat::zeros(1, n, cv_type<S>()), s;
+  std::copy(x.data(), x.data() + x.size(), m.ptr<S>());
+  cv::dft(m, s);
+  return from_row<S>(s);
+}
+
+template <typename S>
+CvVec<S> packed_irfft(const Eigen::Ref<const CvVec<S>>& X) {
+  if (X.size() < 1) throw std::invalid_argument("cv_packed_irfft: an empty spectrum");
+  cv::Mat r;
+  cv::dft(row_of<S>(X), r, cv::DFT_INVERSE | cv::DFT_SCALE | cv::DFT_REAL_OUTPUT);
+  return from_row<S>(r);
+}
+
+template <typename S>
+CvVec<S> packed_multiply(const Eigen::Ref<const CvVec<S>>& A, const Eigen::Ref<const CvVec<S>>& B,
+                         bool conj_b) {
+  if (A.size() != B.size()) throw std::invalid_argument("cv_packed_multiply: sizes differ");
+  cv::Mat C;
+  cv::mulSpectrums(row_of<S>(A), row_of<S>(B), C, 0, conj_b);
+  return from_row<S>(C);
+}
+
+Eigen::VectorXcd from_complex_row(const cv::Mat& m) {
+  Eigen::VectorXcd v(static_cast<Eigen::Index>(m.total()));
+  std::memcpy(static_cast<void*>(v.data()), m.ptr<double>(), v.size() * sizeof(v[0]));
+  return v;
+}
+
+}  // namespace
+
+int cv_fast_size(int n) {
+  return cv::getOptimalDFTSize(n);
+}
+
+Eigen::VectorXd cv_packed_rfft(const Eigen::Ref<const Eigen::VectorXd>& x, int n) {
+  return packed_rfft<double>(x, n);
+}
+Eigen::VectorXf cv_packed_rfft(const Eigen::Ref<const Eigen::VectorXf>& x, int n) {
+  return packed_rfft<float>(x, n);
+}
+Eigen::VectorXd cv_packed_irfft(const Eigen::Ref<const Eigen::VectorXd>& X) {
+  return packed_irfft<double>(X);
+}
+Eigen::VectorXf cv_packed_irfft(const Eigen::Ref<const Eigen::VectorXf>& X) {
+  return packed_irfft<float>(X);
+}
+Eigen::VectorXd cv_packed_multiply(const Eigen::Ref<const Eigen::VectorXd>& A,
+                                   const Eigen::Ref<const Eigen::VectorXd>& B, bool conj_b) {
+  return packed_multiply<double>(A, B, conj_b);
+}
+Eigen::VectorXf cv_packed_multiply(const Eigen::Ref<const Eigen::VectorXf>& A,
+                                   const Eigen::Ref<const Eigen::VectorXf>& B, bool conj_b) {
+  return packed_multiply<float>(A, B, conj_b);
+}
+
+Eigen::VectorXcd cv_fft(const Eigen::Ref<const Eigen::VectorXd>& x, int n) {
+  if (n < 1 || x.size() > n) throw std::invalid_argument("cv_fft: x.size() <= n expected");
+  cv::Mat m = cv::Mat::zeros(1, n, CV_64F), s;
+  std::copy(x.data(), x.data() + x.size(), m.ptr<double>());
+  cv::dft(m, s, cv::DFT_COMPLEX_OUTPUT);
+  return from_complex_row(s);
+}
+
+Eigen::VectorXcd cv_multiply(const Eigen::Ref<const Eigen::VectorXcd>& A,
+                             const Eigen::Ref<const Eigen::VectorXcd>& B, bool conj_b) {
+  if (A.size() != B.size()) throw std::invalid_argument("cv_multiply: sizes differ");
+  cv::Mat C;
+  cv::mulSpectrums(complex_row_of(A), complex_row_of(B), C, 0, conj_b);
+  return from_complex_row(C);
+}
+
+Eigen::VectorXd cv_ifft_real(const Eigen::Ref<const Eigen::VectorXcd>& X) {
+  if (X.size() < 1) throw std::invalid_argument("cv_ifft_real: an empty spectrum");
+  cv::Mat r;
+  cv::dft(complex_row_of(X), r, cv::DFT_INVERSE | cv::DFT_SCALE | cv::DFT_REAL_OUTPUT);
+  return from_row<double>(r);
 }
 
 OverlapSave::OverlapSave(const Eigen::VectorXd& taps, int lead, int channels)
