@@ -1,10 +1,11 @@
 // Long FIR filters from a sampled response (rtw/dsp/fir.hpp). The taps come from OpenCV's
-// inverse DFT for now, as OverlapSave's blocks do (dsp/fft.cpp, which says why).
+// inverse DFT, as OverlapSave's blocks do (dsp/fft.hpp says why).
 #include "rtw/dsp/fir.hpp"
 
 #include <algorithm>
-#include <opencv2/core.hpp>
 #include <stdexcept>
+
+#include "rtw/dsp/fft.hpp"
 
 namespace rtw::dsp {
 
@@ -12,15 +13,15 @@ Eigen::VectorXd centred_taps(const Eigen::VectorXcd& h, int n) {
   if (n < 2 || n % 2 || h.size() != n / 2 + 1)
     throw std::invalid_argument("centred_taps: n / 2 + 1 bins of an even n expected");
   // The Hermitian spectrum of a real signal, then an inverse complex DFT (numpy.fft.irfft).
-  cv::Mat full(1, n, CV_64FC2), t;
+  Eigen::VectorXcd full(n);
   for (int k = 0; k <= n / 2; ++k) {
     const double im = (k == 0 || k == n / 2) ? 0.0 : h[k].imag();
-    full.at<cv::Vec2d>(0, k) = {h[k].real(), im};
-    if (k > 0 && k < n / 2) full.at<cv::Vec2d>(0, n - k) = {h[k].real(), -im};
+    full[k] = {h[k].real(), im};
+    if (k > 0 && k < n / 2) full[n - k] = {h[k].real(), -im};
   }
-  cv::dft(full, t, cv::DFT_INVERSE | cv::DFT_SCALE | cv::DFT_REAL_OUTPUT);
+  const Eigen::VectorXd t = cv_ifft_real(full);
   Eigen::VectorXd g(n);
-  for (int j = 0; j < n; ++j) g[j] = t.at<double>(0, (j - n / 2 + n) % n);
+  for (int j = 0; j < n; ++j) g[j] = t[(j - n / 2 + n) % n];
   return g;
 }
 

@@ -7,9 +7,9 @@
 #include <fstream>
 #include <limits>
 #include <numbers>
-#include <opencv2/core.hpp>
 #include <sstream>
 
+#include "rtw/dsp/fft.hpp"
 #include "rtw/dsp/fir.hpp"
 #include "rtw/error.hpp"
 #include "rtw/io/keyvalues.hpp"
@@ -27,17 +27,10 @@ Eigen::VectorXd hann(int n) {
   return w;
 }
 
-// The one-sided spectrum (bins 0..n/2) of a real vector, by OpenCV's DFT.
+// The one-sided spectrum (bins 0..n/2) of a real vector, by OpenCV's DFT (dsp/fft.hpp says why).
 Eigen::VectorXcd rfft(const Eigen::VectorXd& v) {
-  cv::Mat m(1, static_cast<int>(v.size()), CV_64F, const_cast<double*>(v.data())), s;
-  cv::dft(m, s, cv::DFT_COMPLEX_OUTPUT);
-  const int bins = static_cast<int>(v.size()) / 2 + 1;
-  Eigen::VectorXcd out(bins);
-  for (int k = 0; k < bins; ++k) {
-    const auto c = s.at<cv::Vec2d>(0, k);
-    out[k] = {c[0], c[1]};
-  }
-  return out;
+  const int n = static_cast<int>(v.size());
+  return dsp::cv_fft(v, n).head(n / 2 + 1);
 }
 
 }  // namespace
