@@ -9,9 +9,9 @@
 #include <type_traits>
 
 #include <atomic>
-#include <opencv2/core.hpp>
 
 #include "conv_avx2.hpp"
+#include "rtw/dsp/fft.hpp"
 
 namespace rtw::nn {
 
@@ -405,63 +405,45 @@ namespace {
 // Paths longer than this run by FFT.
 constexpr int kDirectTaps = 64;
 
+// x rows [begin, begin + len) of column 0, zero outside [0, x.rows()), into a row of `size`
+// samples (zero beyond len).
 template <typename S>
-constexpr int cv_type() {
-  return std::is_same_v<S, float> ? CV_32F : CV_64F;
-}
-
-// x rows [begin, begin + len) of column 0, zero outside [0, x.rows()), into a 1 x size row
-// (zero beyond len).
-template <typename S>
-cv::Mat padded_row(const Mat<S>& x, Eigen::Index begin, Eigen::Index len, int size) {
-  cv::Mat r = cv::Mat::zeros(1, size, cv_type<S>());
-  S* p = r.ptr<S>();
+Vec<S> padded_row(const Mat<S>& x, Eigen::Index begin, Eigen::Index len, int size) {
+  Vec<S> r = Vec<S>::Zero(size);
   const Eigen::Index lo = std::max<Eigen::Index>(0, -begin);
   const Eigen::Index hi = std::min<Eigen::Index>(len, x.rows() - begin);
-  for (Eigen::Index i = lo; i < hi; ++i) p[i] = x(begin + i, 0);
+  for (Eigen::Index i = lo; i < hi; ++i) r[i] = x(begin + i, 0);
   return r;
 }
 
+// Real input: OpenCV's packed (CCS) spectrum (dsp/fft.hpp says why OpenCV's).
 template <typename S>
-cv::Mat spectrum(const cv::Mat& row) {
-  cv::Mat f;
-  cv::dft(row, f);  // real input: OpenCV's packed (CCS) spectrum
-  return f;
-}
-
-template <typename S>
-cv::Mat inverse(const cv::Mat& f) {
-  cv::Mat r;
-  cv::dft(f, r, cv::DFT_INVERSE | cv::DFT_SCALE | cv::DFT_REAL_OUTPUT);
-  return r;
+Vec<S> spectrum(const Vec<S>& row) {
+  return dsp::cv_packed_rfft(row, static_cast<int>(row.size()));
 }
 
 // The spectrum of a path's taps at DFT size `size`, remembered per thread for the last few
 // (path, size) pairs and recomputed when the taps changed: inference computes it once, not per
 // chunk, and training once per step and thread.
 template <typename S>
-const cv::Mat& taps_spectrum(const LinearPath<S>& p, int size) {
+const Vec<S>& taps_spectrum(const LinearPath<S>& p, int size) {
   struct Entry {
     const void* owner;
     int size;
     Vec<S> g;
-    cv::Mat spectrum;
+    Vec<S> spectrum;
   };
   thread_local std::vector<Entry> cache;
   for (auto& e : cache)
     if (e.owner == &p && e.size == size && e.g.size() == p.g.size()) {
       if (e.g != p.g) {
         e.g = p.g;
-        cv::Mat r = cv::Mat::zeros(1, size, cv_type<S>());
-        for (int j = 0; j < p.taps(); ++j) r.ptr<S>()[j] = p.g(j);
-        e.spectrum = spectrum<S>(r);
+        e.spectrum = dsp::cv_packed_rfft(p.g, size);
       }
       return e.spectrum;
     }
   if (cache.size() >= 8) cache.erase(cache.begin());
-  cv::Mat r = cv::Mat::zeros(1, size, cv_type<S>());
-  for (int j = 0; j < p.taps(); ++j) r.ptr<S>()[j] = p.g(j);
-  cache.push_back({&p, size, p.g, spectrum<S>(r)});
+  cache.push_back({&p, size, p.g, dsp::cv_packed_rfft(p.g, size)});
   return cache.back().spectrum;
 }
 
@@ -486,12 +468,10 @@ Vec<S> LinearPath<S>::apply(const Mat<S>& x, Eigen::Index off, Eigen::Index n) c
   // Linear convolution of the input slice xs = x[off - left, off + n + right) with g; its
   // samples K-1 .. K-1+n-1 are the outputs (no circular wrap reaches them).
   const Eigen::Index M = n + K - 1;
-  const int N = cv::getOptimalDFTSize(static_cast<int>(M));
-  cv::Mat prod;
-  cv::mulSpectrums(spectrum<S>(padded_row(x, off - left(), M, N)), taps_spectrum(*this, N), prod,
-                   0);
-  const cv::Mat full = inverse<S>(prod);
-  for (Eigen::Index i = 0; i < n; ++i) y(i) += full.ptr<S>()[i + K - 1];
+  const int N = dsp::cv_fast_size(static_cast<int>(M));
+  const Vec<S> full = dsp::cv_packed_irfft(dsp::cv_packed_multiply(
+      spectrum<S>(padded_row(x, off - left(), M, N)), taps_spectrum(*this, N)));
+  for (Eigen::Index i = 0; i < n; ++i) y(i) += full[i + K - 1];
   return y;
 }
 
@@ -514,21 +494,20 @@ void LinearPath<S>::backward(const Mat<S>& x, Eigen::Index off, const Vec<S>& dy
   // With D = dy placed at K-1 .. K-1+n-1: dL/dg[j] = sum_m D[m] xs[m - j] (a correlation,
   // D * conj(X) in frequency) and dL/dxs[k] = sum_m D[m] g[m - k] (D * conj(G)).
   const Eigen::Index M = n + K - 1;
-  const int N = cv::getOptimalDFTSize(static_cast<int>(M));
-  cv::Mat d = cv::Mat::zeros(1, N, cv_type<S>());
-  for (Eigen::Index i = 0; i < n; ++i) d.ptr<S>()[i + K - 1] = dy(i);
-  const cv::Mat D = spectrum<S>(d);
-  cv::Mat prod;
-  cv::mulSpectrums(D, spectrum<S>(padded_row(x, off - left(), M, N)), prod, 0, true);
-  const cv::Mat dg = inverse<S>(prod);
-  for (int j = 0; j < K; ++j) grad[j] += dg.ptr<S>()[j];
+  const int N = dsp::cv_fast_size(static_cast<int>(M));
+  Vec<S> d = Vec<S>::Zero(N);
+  d.segment(K - 1, n) = dy;
+  const Vec<S> D = spectrum<S>(d);
+  const Vec<S> dg = dsp::cv_packed_irfft(
+      dsp::cv_packed_multiply(D, spectrum<S>(padded_row(x, off - left(), M, N)), true));
+  for (int j = 0; j < K; ++j) grad[j] += dg[j];
   if (!dx) return;
-  cv::mulSpectrums(D, taps_spectrum(*this, N), prod, 0, true);
-  const cv::Mat dxs = inverse<S>(prod);
+  const Vec<S> dxs =
+      dsp::cv_packed_irfft(dsp::cv_packed_multiply(D, taps_spectrum(*this, N), true));
   const Eigen::Index begin = off - left();
   for (Eigen::Index k = 0; k < M; ++k) {
     const Eigen::Index t = begin + k;
-    if (t >= 0 && t < T) (*dx)(t, 0) += dxs.ptr<S>()[k];
+    if (t >= 0 && t < T) (*dx)(t, 0) += dxs[k];
   }
 }
 
