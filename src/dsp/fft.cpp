@@ -226,12 +226,9 @@ OverlapSave::OverlapSave(const Eigen::VectorXd& taps, int lead, int channels)
     : taps_(static_cast<int>(taps.size())), lead_(lead) {
   if (taps_ < 1 || lead < 0 || lead >= taps_) throw std::invalid_argument("OverlapSave: taps");
   // Blocks of about eight FIR lengths: the cost per output sample is near its minimum there.
-  fft_ = cv::getOptimalDFTSize(std::max(8 * taps_, 4096));
+  fft_ = cv_fast_size(std::max(8 * taps_, 4096));
   step_ = fft_ - taps_ + 1;
-  cv::Mat g = cv::Mat::zeros(1, fft_, CV_64F), s;
-  for (int j = 0; j < taps_; ++j) g.at<double>(0, j) = taps[j];
-  cv::dft(g, s);  // packed CCS, as mulSpectrums takes it
-  spectrum_.assign(s.begin<double>(), s.end<double>());
+  spectrum_ = cv_packed_rfft(taps, fft_);
   // The history before the signal is zero; the first `lead` full-convolution outputs precede
   // output 0.
   buffer_ = Eigen::MatrixXd::Zero(taps_ - 1, channels);
@@ -262,21 +259,14 @@ Eigen::MatrixXd OverlapSave::drain(bool final) {
   const Eigen::Index channels = buffer_.cols();
   std::vector<Eigen::MatrixXd> parts;
   Eigen::Index produced = 0;
-  cv::Mat block(1, fft_, CV_64F), spec, prod, y;
-  const cv::Mat g(1, fft_, CV_64F, spectrum_.data());
   while (buffer_.rows() - (taps_ - 1) > 0 && (buffer_.rows() >= fft_ || final)) {
     const Eigen::Index avail = std::min<Eigen::Index>(step_, buffer_.rows() - (taps_ - 1));
     Eigen::MatrixXd out(avail, channels);
     for (Eigen::Index c = 0; c < channels; ++c) {
-      block.setTo(0);
       const Eigen::Index len = std::min<Eigen::Index>(fft_, buffer_.rows());
-      for (Eigen::Index i = 0; i < len; ++i)
-        block.at<double>(0, static_cast<int>(i)) = buffer_(i, c);
-      cv::dft(block, spec);
-      cv::mulSpectrums(spec, g, prod, 0);
-      cv::dft(prod, y, cv::DFT_INVERSE | cv::DFT_SCALE);
-      for (Eigen::Index i = 0; i < avail; ++i)
-        out(i, c) = y.at<double>(0, static_cast<int>(taps_ - 1 + i));
+      const Eigen::VectorXd y = cv_packed_irfft(
+          cv_packed_multiply(cv_packed_rfft(buffer_.col(c).head(len), fft_), spectrum_));
+      out.col(c) = y.segment(taps_ - 1, avail);
     }
     // Drop the consumed inputs, keeping taps_ - 1 of history.
     buffer_ = buffer_.bottomRows(buffer_.rows() - avail).eval();

@@ -94,8 +94,8 @@ class OverlapSave : public stage::Kernel {
  private:
   Eigen::MatrixXd drain(bool final);
   int taps_, lead_, fft_, step_;
-  std::vector<double> spectrum_;  // the taps' DFT in OpenCV's packed (CCS) layout
-  Eigen::MatrixXd buffer_;        // the last taps_ - 1 inputs (history), then the pending ones
+  Eigen::VectorXd spectrum_;  // the taps' DFT in OpenCV's packed (CCS) layout
+  Eigen::MatrixXd buffer_;    // the last taps_ - 1 inputs (history), then the pending ones
   Eigen::Index in_ = 0, out_ = 0, skip_ = 0;
 };
 
