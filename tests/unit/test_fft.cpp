@@ -1,5 +1,6 @@
 // The FFT module (rtw/dsp/fft.hpp) against the definitions: the DFT as a sum on small sizes of
-// every parity, correlation and convolution as direct sums, a convolution worked by hand.
+// every parity (both backends), correlation and convolution as direct sums, a convolution worked
+// by hand.
 #include "rtw/dsp/fft.hpp"
 
 #include <gtest/gtest.h>
@@ -134,6 +135,80 @@ TEST(Fft, SinglePrecisionTransformsRoundTrip) {
   Eigen::VectorXf padded = Eigen::VectorXf::Zero(30);
   padded.head(24) = x;
   EXPECT_LT((rtw::dsp::irfft(X, 30) - padded).cwiseAbs().maxCoeff(), 1e-5);
+}
+
+// The bins 0..n/2 of OpenCV's packed (CCS) layout of n reals.
+Eigen::VectorXcd unpack(const Eigen::VectorXd& p) {
+  const Eigen::Index n = p.size();
+  Eigen::VectorXcd X(n / 2 + 1);
+  X[0] = p[0];
+  for (Eigen::Index k = 1; 2 * k < n; ++k) X[k] = {p[2 * k - 1], p[2 * k]};
+  if (n % 2 == 0 && n > 1) X[n / 2] = p[n - 1];
+  return X;
+}
+
+TEST(Fft, OpenCvFastSizesAreTheNextProductsOfTwoThreeFive) {
+  // The smallest 2^a 3^b 5^c >= n, worked out by hand (and by a three-line Python loop).
+  EXPECT_EQ(rtw::dsp::cv_fast_size(1), 1);
+  EXPECT_EQ(rtw::dsp::cv_fast_size(7), 8);
+  EXPECT_EQ(rtw::dsp::cv_fast_size(13), 15);
+  EXPECT_EQ(rtw::dsp::cv_fast_size(17), 18);
+  EXPECT_EQ(rtw::dsp::cv_fast_size(4097), 4320);
+  EXPECT_EQ(rtw::dsp::cv_fast_size(10007), 10125);
+}
+
+TEST(Fft, OpenCvTransformsMatchTheDefinitionAtEverySmallLength) {
+  for (int n = 1; n <= 26; ++n)
+    for (Eigen::Index len :
+         {static_cast<Eigen::Index>(n), static_cast<Eigen::Index>((n + 1) / 2)}) {
+      const Eigen::VectorXd x = signal(len, 0.41 + 0.01 * n), y = signal(len, 0.23 + 0.02 * n);
+      Eigen::VectorXcd px = Eigen::VectorXcd::Zero(n), py = Eigen::VectorXcd::Zero(n);
+      px.head(len) = x.cast<cd>();
+      py.head(len) = y.cast<cd>();
+      const Eigen::VectorXcd X = dft(px), Y = dft(py);
+      const double tol = 1e-12 * (1 + n);
+      // Packed: the spectrum, the products of bins, the inverse.
+      const Eigen::VectorXd P = rtw::dsp::cv_packed_rfft(x, n), Q = rtw::dsp::cv_packed_rfft(y, n);
+      ASSERT_EQ(P.size(), n);
+      EXPECT_LT((unpack(P) - X.head(n / 2 + 1)).cwiseAbs().maxCoeff(), tol) << n << " " << len;
+      const Eigen::VectorXcd XY = X.cwiseProduct(Y), XcY = X.cwiseProduct(Y.conjugate());
+      EXPECT_LT(
+          (unpack(rtw::dsp::cv_packed_multiply(P, Q)) - XY.head(n / 2 + 1)).cwiseAbs().maxCoeff(),
+          10 * tol * (1 + XY.cwiseAbs().maxCoeff()))
+          << n;
+      EXPECT_LT((unpack(rtw::dsp::cv_packed_multiply(P, Q, true)) - XcY.head(n / 2 + 1))
+                    .cwiseAbs()
+                    .maxCoeff(),
+                10 * tol * (1 + XcY.cwiseAbs().maxCoeff()))
+          << n;
+      EXPECT_LT((rtw::dsp::cv_packed_irfft(P) - px.real()).cwiseAbs().maxCoeff(), tol) << n;
+      // Whole spectra: every bin, the products, back to the real signal.
+      const Eigen::VectorXcd F = rtw::dsp::cv_fft(x, n), G = rtw::dsp::cv_fft(y, n);
+      ASSERT_EQ(F.size(), n);
+      EXPECT_LT((F - X).cwiseAbs().maxCoeff(), tol) << n << " " << len;
+      EXPECT_LT((rtw::dsp::cv_multiply(F, G, true) - XcY).cwiseAbs().maxCoeff(),
+                10 * tol * (1 + XcY.cwiseAbs().maxCoeff()))
+          << n;
+      EXPECT_LT((rtw::dsp::cv_multiply(F, G) - XY).cwiseAbs().maxCoeff(),
+                10 * tol * (1 + XY.cwiseAbs().maxCoeff()))
+          << n;
+      EXPECT_LT((rtw::dsp::cv_ifft_real(F) - px.real()).cwiseAbs().maxCoeff(), tol) << n;
+    }
+  EXPECT_THROW(rtw::dsp::cv_packed_rfft(signal(5, 1), 4), std::invalid_argument);
+  EXPECT_THROW(rtw::dsp::cv_fft(signal(5, 1), 4), std::invalid_argument);
+}
+
+TEST(Fft, OpenCvSinglePrecisionPackedTransformsRoundTrip) {
+  const Eigen::VectorXf x = signal(24, 0.5).cast<float>();
+  const Eigen::VectorXf P = rtw::dsp::cv_packed_rfft(x, 30);
+  const Eigen::VectorXd want = rtw::dsp::cv_packed_rfft(x.cast<double>(), 30);
+  EXPECT_LT((P.cast<double>() - want).cwiseAbs().maxCoeff(), 1e-4);
+  Eigen::VectorXf padded = Eigen::VectorXf::Zero(30);
+  padded.head(24) = x;
+  EXPECT_LT((rtw::dsp::cv_packed_irfft(P) - padded).cwiseAbs().maxCoeff(), 1e-5);
+  const Eigen::VectorXf PP = rtw::dsp::cv_packed_multiply(P, P);
+  EXPECT_LT((PP.cast<double>() - rtw::dsp::cv_packed_multiply(want, want)).cwiseAbs().maxCoeff(),
+            1e-3 * want.cwiseAbs2().maxCoeff());
 }
 
 TEST(Fft, OverlapSaveEqualsTheDirectSumAcrossBlocks) {
