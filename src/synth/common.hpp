@@ -128,6 +128,10 @@ JourneyTotals run_route(const SynthOptions& o, const Vehicle& vehicle, const Rou
 
 // ---- Files ---------------------------------------------------------------------------------
 void check_target(const std::string& dir);
+// The --out folder without trailing slashes, checked (check_target) before anything is made.
+std::string output_folder(const std::string& dir);
+// The truth/ folder of a data set being made in tmp (for `dir`, named in the error).
+void make_truth_folder(const TempDir& tmp, const std::string& dir);
 void csv_row(Output& out, const std::vector<std::string>& fields);
 // A row of truth/parameters.csv.
 struct Param {

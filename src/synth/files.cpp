@@ -84,6 +84,19 @@ void check_target(const std::string& dir) {
     throw DataError(dir, "exists and is not an rtw-synth data set; not replacing it");
 }
 
+std::string output_folder(const std::string& dir_in) {
+  std::string dir = dir_in;
+  while (dir.size() > 1 && dir.back() == '/') dir.pop_back();
+  if (dir.empty()) throw UsageError("--out needs a folder name");
+  check_target(dir);
+  return dir;
+}
+
+void make_truth_folder(const TempDir& tmp, const std::string& dir) {
+  if (!fs::create_directory(tmp.path() + "/truth"))
+    throw DataError(dir, "cannot create the truth folder");
+}
+
 void csv_row(Output& out, const std::vector<std::string>& fields) {
   out.write(csv_line(fields));
 }

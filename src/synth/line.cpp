@@ -416,13 +416,9 @@ double write_segment(const SynthOptions& o, const LineSegment& s, const std::str
 
 void write_line(const SynthOptions& o, const std::string& dir_in, const std::string& command_line) {
   validate(o);
-  std::string dir = dir_in;
-  while (dir.size() > 1 && dir.back() == '/') dir.pop_back();
-  if (dir.empty()) throw UsageError("--out needs a folder name");
-  check_target(dir);
+  const std::string dir = output_folder(dir_in);
   TempDir tmp(dir);
-  if (!fs::create_directory(tmp.path() + "/truth"))
-    throw DataError(dir, "cannot create the truth folder");
+  make_truth_folder(tmp, dir);
 
   const double length = *o.line * 1000;
   const Vehicle vehicle = make_vehicle(o);
