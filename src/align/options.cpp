@@ -1,9 +1,12 @@
 // rtw-align's options: their registration on the parser and their checks (rtw/align/align.hpp).
 #include <cmath>
+#include <iostream>
+#include <optional>
 
 #include "rtw/align/align.hpp"
 #include "rtw/cli/cli.hpp"
 #include "rtw/error.hpp"
+#include "rtw/io/io.hpp"
 
 namespace rtw::align {
 
@@ -98,6 +101,29 @@ void AlignOptions::register_on(cli::Parser& p) {
   p.flag("all-frames", &all_frames,
          "write every frame, the reference channels NaN outside the segments (the default with "
          "several references)");
+}
+
+void AlignRun::register_on(cli::Parser& p) {
+  p.option("reference", &references, "REF",
+           "a surveyed segment's reference profile (space domain); repeat for each segment, "
+           "required");
+  align.register_on(p);
+  p.option("report", &report, "FILE", "write each segment's shift, drift and confidence as JSON");
+}
+
+void run_align(const AlignRun& run, const stage::Pipe& pipe) {
+  SegmentsReport report;
+  // Made first: it checks the options before any file is opened.
+  const auto stage = align_stage(run.references, run.align, report);
+  std::optional<Output> report_file;
+  if (!run.report.empty()) report_file.emplace(run.report);
+  stage::run(*stage, pipe);
+  for (const auto& w : report.warnings(Input::name_of(pipe.input)))
+    std::cerr << "rtw-align: warning: " << w << "\n";
+  if (report_file) {
+    report_file->write(report.json());
+    report_file->commit();
+  }
 }
 
 }  // namespace rtw::align

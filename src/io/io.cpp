@@ -119,10 +119,14 @@ void unregister_temp(int slot) {
 
 }  // namespace
 
+std::string Input::name_of(const std::string& path) {
+  return is_stdio(path) ? "stdin" : path;
+}
+
 Input::Input(const std::string& path) : buffer_(kBufferBytes) {
   if (is_stdio(path)) {
     fd_ = STDIN_FILENO;
-    name_ = "stdin";
+    name_ = name_of(path);
     struct stat st {};
     if (::fstat(fd_, &st) == 0 && S_ISDIR(st.st_mode)) throw DataError(name_, "is a directory");
     return;

@@ -134,4 +134,15 @@ inline constexpr double kContext = 10;
 std::unique_ptr<stage::Stage> align_stage(const std::vector<std::string>& references,
                                           const AlignOptions& options, SegmentsReport& report);
 
+// rtw-align as a program: the surveyed segments' references, the report file and the options.
+struct AlignRun {
+  std::vector<std::string> references;
+  std::string report;
+  AlignOptions align;
+  void register_on(cli::Parser& p);
+};
+// Aligns the pipe's stream (align_stage), then writes the report (opened before the work, so a
+// bad path fails first) and each warning on standard error.
+void run_align(const AlignRun& run, const stage::Pipe& pipe);
+
 }  // namespace rtw::align

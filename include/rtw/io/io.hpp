@@ -18,6 +18,8 @@ class Input {
 
   // Name used in messages: the path, or "stdin".
   const std::string& name() const { return name_; }
+  // The name an Input of `path` has, without opening it (a FIFO would block).
+  static std::string name_of(const std::string& path);
 
   // Reads up to n bytes; returns fewer only at the end of input. Throws DataError on failure.
   std::size_t read(void* dst, std::size_t n);
