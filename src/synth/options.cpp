@@ -82,7 +82,8 @@ void CommandOptions::register_on(cli::Parser& p) {
            "one long journey along a line of KM km (0.2 to 1000; about 2.8 min per km) with "
            "stops and surveyed segments, instead of journeys over one segment",
            [this](auto v) { synth.line = cli::to_double("--line", v[0]); });
-  p.option("block", &synth.block, "N", "frames per block of a journey (does not change the output)");
+  p.option("block", &synth.block, "N",
+           "frames per block of a journey (does not change the output)");
   p.option("sensor", &sensor, "MODEL",
            "accelerometer: iepe (datasheet 1/f and white noise, analog high-passes) "
            "or ideal (white noise, no high-pass: data sets made before, bit for bit)");
