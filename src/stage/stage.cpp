@@ -6,6 +6,7 @@
 
 #include "rtw/cli/cli.hpp"
 #include "rtw/error.hpp"
+#include "rtw/stage/companions.hpp"
 
 namespace rtw::stage {
 
@@ -96,7 +97,7 @@ std::vector<int> select_channels(const Header& h, const std::vector<std::string>
   if (names.empty()) {
     const auto all = h.names();
     for (int c = 0; c < h.channels(); ++c)
-      if (all[c] != "position") idx.push_back(c);
+      if (all[c] != "position" && !is_companion(all[c])) idx.push_back(c);
   } else {
     for (const auto& n : names) {
       const int c = h.channel_index(n);

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "rtw/error.hpp"
+#include "rtw/stage/companions.hpp"
 #include "rtw/stage/stage.hpp"
 #include "test_util.hpp"
 
@@ -130,6 +131,21 @@ TEST(ChannelStage, DefaultSelectionLeavesThePositionAlone) {
   Header p = Header::make(1, Domain::time, 100);
   p.set_channels({"position"}, {"m"});
   EXPECT_THROW(stage::select_channels(p, {}), DataError);
+}
+
+TEST(ChannelStage, DefaultSelectionLeavesTheCompanionsAlone) {
+  Header h = Header::make(5, Domain::time, 100);
+  h.set_channels({"profile", "profile_valid", "profile_sd", "sd", "valid"},
+                 {"m", "-", "m", "m", "-"});
+  EXPECT_EQ(stage::select_channels(h, {}), (std::vector<int>{0, 3, 4}));
+  EXPECT_EQ(stage::select_channels(h, {"profile_sd"}), (std::vector<int>{2}));
+  EXPECT_EQ(stage::valid_column(h, 0), 1);
+  EXPECT_EQ(stage::sd_column(h, 0), 2);
+  EXPECT_FALSE(stage::valid_column(h, 3).has_value());
+  EXPECT_FALSE(stage::sd_column(h, 7).has_value());
+  EXPECT_TRUE(stage::is_valid(1.0));
+  EXPECT_FALSE(stage::is_valid(0.5));
+  EXPECT_FALSE(stage::is_valid(std::nan("")));
 }
 
 TEST(Stage, WorkedExampleOfHacking) {

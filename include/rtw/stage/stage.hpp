@@ -101,8 +101,8 @@ std::vector<int> place_channels(Header& h, const std::vector<int>& from,
 
 // The columns of the named channels (by name, or by index as a fallback), in stream order;
 // with no names, every channel except those called "position" (a position is never filtered,
-// integrated or inverted). Throws DataError (no source) for an unknown channel or when nothing
-// is left.
+// integrated or inverted) and the trust companions NAME_valid and NAME_sd (companions.hpp). Throws
+// DataError (no source) for an unknown channel or when nothing is left.
 std::vector<int> select_channels(const Header& h, const std::vector<std::string>& names);
 
 // A per-channel operation on the columns of a matrix (frames x channels). Its output may lag its
