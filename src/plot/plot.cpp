@@ -12,24 +12,34 @@
 #include "rtw/cli/cli.hpp"
 #include "rtw/convert/csv.hpp"
 #include "rtw/error.hpp"
+#include "rtw/stage/companions.hpp"
 
 namespace rtw::plot {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 const int kLeft = 110, kRight = 30, kTop = 50, kBottom = 60, kGap = 30;
+// The room a panel title takes above its panel (only in figures that have panel titles).
+const int kTitle = 26;
 const cv::Scalar kBlack(0, 0, 0), kGrid(225, 225, 225), kWhite(255, 255, 255);
+// Invalid spans: a grey the grid lines (lighter) still cross; the zoom range's marks.
+const cv::Scalar kShade(212, 212, 212), kMark(90, 90, 90);
+// The +-2 SD band: its series' colour at this opacity over what lies below.
+constexpr double kBandAlpha = 0.28;
+// The opacity of the invalid spans' shade over the series drawn in them.
+constexpr double kFade = 0.6;
 // Series colours (BGR): blue, black, red, green, orange, purple: the first is the prediction.
 const cv::Scalar kColours[] = {{180, 110, 30}, {40, 40, 40},   {40, 40, 210},
                                {60, 150, 60},  {20, 130, 240}, {150, 60, 140}};
 const int kFont = cv::FONT_HERSHEY_SIMPLEX;
 
-void text(cv::Mat& img, const std::string& s, cv::Point at, double scale = 0.5, int align = 0) {
+void text(cv::Mat& img, const std::string& s, cv::Point at, double scale = 0.5, int align = 0,
+          int thickness = 1) {
   int base = 0;
-  cv::Size size = cv::getTextSize(s, kFont, scale, 1, &base);
+  cv::Size size = cv::getTextSize(s, kFont, scale, thickness, &base);
   if (align == 1) at.x -= size.width / 2;  // centred
   if (align == 2) at.x -= size.width;      // right aligned
-  cv::putText(img, s, at, kFont, scale, kBlack, 1, cv::LINE_AA);
+  cv::putText(img, s, at, kFont, scale, kBlack, thickness, cv::LINE_AA);
 }
 
 std::pair<double, double> x_span(const Figure& f) {
@@ -83,19 +93,49 @@ std::pair<double, double> y_span(const std::vector<Envelope>& envs) {
   return {std::max(-top, lo - pad), std::min(top, hi + pad)};
 }
 
-// Legend in the top-left corner of the panel, on white so the data does not hide it.
-void draw_legend(cv::Mat& img, const std::vector<Trace>& traces, cv::Rect box) {
+cv::Scalar colour_of(std::size_t series) {
+  return kColours[series % std::size(kColours)];
+}
+
+// The series' line width: the first of a panel wider, so that those drawn on it stay visible.
+int width_of(std::size_t series) {
+  return series == 0 ? 2 : 1;
+}
+
+// `colour` at opacity `alpha` over white: the band's colour as it shows on an empty panel.
+cv::Scalar over_white(const cv::Scalar& colour, double alpha) {
+  return colour * alpha + kWhite * (1 - alpha);
+}
+
+// Legend in the top-left corner of the panel, on white so the data does not hide it: each
+// series, its +-2 SD band where it has one, and the shading where the panel shows some.
+void draw_legend(cv::Mat& img, const std::vector<Trace>& traces, cv::Rect box, bool shaded) {
+  struct Row {
+    std::string label;
+    cv::Scalar colour;
+    int line;  // line width; 0: a filled swatch
+  };
+  std::vector<Row> rows;
+  for (std::size_t s = 0; s < traces.size(); ++s) {
+    rows.push_back({traces[s].label, colour_of(s), width_of(s) + 1});
+    if (traces[s].band)
+      rows.push_back({traces[s].label + " +-2 SD", over_white(colour_of(s), kBandAlpha), 0});
+  }
+  if (shaded) rows.push_back({"not valid", kShade, 0});
   int widest = 0, base = 0;
-  for (const auto& t : traces)
-    widest = std::max(widest, cv::getTextSize(t.label, kFont, 0.5, 1, &base).width);
-  cv::Rect area(box.x + 6, box.y + 6, widest + 50, 20 * static_cast<int>(traces.size()) + 8);
+  for (const auto& r : rows)
+    widest = std::max(widest, cv::getTextSize(r.label, kFont, 0.5, 1, &base).width);
+  cv::Rect area(box.x + 6, box.y + 6, widest + 50, 20 * static_cast<int>(rows.size()) + 8);
   cv::rectangle(img, area, kWhite, cv::FILLED);
   cv::rectangle(img, area, kGrid);
-  for (std::size_t s = 0; s < traces.size(); ++s) {
-    cv::Point at(area.x + 8, area.y + 19 + 20 * static_cast<int>(s));
-    cv::line(img, at + cv::Point(0, -5), at + cv::Point(24, -5), kColours[s % std::size(kColours)],
-             2);
-    text(img, traces[s].label, at + cv::Point(32, 0), 0.5);
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    cv::Point at(area.x + 8, area.y + 19 + 20 * static_cast<int>(k));
+    if (rows[k].line > 0)
+      cv::line(img, at + cv::Point(0, -5), at + cv::Point(24, -5), rows[k].colour, rows[k].line);
+    else
+      cv::rectangle(img, {at + cv::Point(0, -11), at + cv::Point(24, 1)}, rows[k].colour,
+                    cv::FILLED);
+    text(img, rows[k].label, at + cv::Point(32, 0), 0.5);
   }
 }
 
@@ -116,19 +156,78 @@ Envelope points(const Trace& t) {
   return e;
 }
 
+// The envelope of bins (Trace::bins or Trace::band) of a series at start + i / rate.
+Envelope bins_envelope(const Bins& b, double start, double rate, double x0, double x1, int columns);
+
+// The pixel columns an x span [a, b) overlaps, each column c covering [x0 + c w, x0 + (c + 1) w)
+// as envelope() counts them.
+std::pair<int, int> columns_of(std::pair<double, double> span, double x0, double x1, int columns) {
+  const double w = (x1 - x0) / columns;
+  const double a = std::floor((span.first - x0) / w), b = std::ceil((span.second - x0) / w) - 1;
+  const int ca = static_cast<int>(std::clamp(a, 0.0, columns - 1.0));
+  return {ca, std::max(ca, static_cast<int>(std::clamp(b, 0.0, columns - 1.0)))};
+}
+
+// The columns apart that two neighbouring samples of a series may lie: further apart, the
+// line has a gap (NaN samples) there. 1 for a series with a sample in every column.
+int join_columns(const Trace& t, double x0, double x1, int columns) {
+  const double per_sample = columns / (x1 - x0) / t.rate;
+  return std::max(1, static_cast<int>(std::min(1e6, std::ceil(per_sample - 1e-9))));
+}
+
 void draw_panel(cv::Mat& img, const std::vector<Trace>& traces, cv::Rect box, double x0, double x1,
-                bool x_labels, const std::string& x_name, const XAxis& axis) {
-  std::vector<Envelope> envs;
+                bool x_labels, const std::string& x_name, const XAxis& axis,
+                const std::string& title, const std::optional<std::pair<double, double>>& mark) {
+  const int columns = box.width;
+  std::vector<Envelope> envs, bands;
+  for (const auto& t : traces) {
+    envs.push_back(t.is_xy() ? points(t) : envelope(t, x0, x1, columns));
+    bands.push_back(t.band && !t.is_xy() ? bins_envelope(*t.band, t.start, t.rate, x0, x1, columns)
+                                         : Envelope{});
+  }
+  // The columns any series' invalid spans touch.
+  std::vector<bool> shaded(static_cast<std::size_t>(columns), false);
+  bool any_shaded = false;
   for (const auto& t : traces)
-    envs.push_back(t.is_xy() ? points(t) : envelope(t, x0, x1, box.width));
+    for (const auto& span : t.invalid) {
+      if (!(span.second > x0 && span.first < x1)) continue;
+      const auto [ca, cb] = columns_of(span, x0, x1, columns);
+      for (int c = ca; c <= cb; ++c) shaded[static_cast<std::size_t>(c)] = true;
+      any_shaded = true;
+    }
+  // The y axis fits the series and bands outside the shaded columns (where there are any with
+  // samples), so that an invalid end ringing to many times the signal does not flatten it.
   auto [y0, y1] = y_span(envs);
+  {
+    std::vector<Envelope> fit;
+    for (const auto& group : {envs, bands})
+      for (const auto& e : group) {
+        if (e.lo.size() != static_cast<std::size_t>(columns)) {  // x-y points: as they are
+          fit.push_back(e);
+          continue;
+        }
+        Envelope kept = e;
+        for (std::size_t c = 0; c < kept.lo.size(); ++c)
+          if (shaded[c]) kept.lo[c] = kept.hi[c] = kNaN;
+        fit.push_back(std::move(kept));
+      }
+    bool any = false;
+    for (const auto& e : fit)
+      for (double v : e.lo) any = any || !std::isnan(v);
+    if (any) std::tie(y0, y1) = y_span(fit);
+  }
   auto px = [&](double x) {
     return box.x + static_cast<int>(std::lround(axis.fraction(x) * box.width));
   };
+  // Values outside the axis (an invalid end, a band) are drawn clipped at the panel's edge;
+  // held within 20 panel heights so that the pixel stays an int.
   auto py = [&](double y) {
-    return box.y + box.height -
-           static_cast<int>(std::lround((y / 2 - y0 / 2) / (y1 / 2 - y0 / 2) * box.height));
+    const double f = std::clamp((y / 2 - y0 / 2) / (y1 / 2 - y0 / 2), -20.0, 20.0);
+    return box.y + box.height - static_cast<int>(std::lround(f * box.height));
   };
+  cv::Mat plot = img(box);
+  for (int c = 0; c < columns; ++c)
+    if (shaded[static_cast<std::size_t>(c)]) cv::line(plot, {c, 0}, {c, box.height - 1}, kShade);
   auto xt = axis.log ? log_ticks(x0, x1) : nice_ticks(x0, x1, 10), yt = nice_ticks(y0, y1, 5);
   for (double x : xt)
     if (x >= x0 && x <= x1) {
@@ -144,15 +243,35 @@ void draw_panel(cv::Mat& img, const std::vector<Trace>& traces, cv::Rect box, do
     }
   cv::rectangle(img, box, kBlack);
   if (x_labels) text(img, x_name, {box.x + box.width / 2, box.y + box.height + 45}, 0.55, 1);
+  if (!title.empty()) text(img, title, {box.x, box.y - 9}, 0.6, 0, 1);
   std::string unit = units_label(traces);
   cv::Mat label_img(30, box.height, CV_8UC3, kWhite);
   text(label_img, unit, {box.height / 2, 20}, 0.55, 1);
   cv::rotate(label_img, label_img, cv::ROTATE_90_COUNTERCLOCKWISE);
   label_img.copyTo(img(cv::Rect(8, box.y, 30, box.height)));
 
-  cv::Mat plot = img(box);
-  for (std::size_t s = envs.size(); s-- > 0;) {  // the first series (the prediction) on top
-    const cv::Scalar colour = kColours[s % std::size(kColours)];
+  // The bands behind every series, each translucent over what lies below.
+  for (std::size_t s = 0; s < bands.size(); ++s) {
+    const auto& e = bands[s];
+    if (e.lo.empty()) continue;
+    cv::Mat overlay = plot.clone();
+    const int join = join_columns(traces[s], x0, x1, columns);
+    int prev = -1;
+    for (int c = 0; c < columns; ++c) {
+      if (std::isnan(e.lo[c])) continue;
+      const int top = py(e.hi[c]) - box.y, bottom = py(e.lo[c]) - box.y;
+      cv::line(overlay, {c, top}, {c, bottom}, colour_of(s), 1);
+      if (prev >= 0 && c - prev <= join) {
+        const cv::Point quad[] = {
+            {prev, py(e.hi[prev]) - box.y}, {c, top}, {c, bottom}, {prev, py(e.lo[prev]) - box.y}};
+        cv::fillConvexPoly(overlay, quad, 4, colour_of(s));
+      }
+      prev = c;
+    }
+    cv::addWeighted(overlay, kBandAlpha, plot, 1 - kBandAlpha, 0, plot);
+  }
+  for (std::size_t s = 0; s < envs.size(); ++s) {  // in order: each on top of those before
+    const cv::Scalar colour = colour_of(s);
     if (traces[s].is_xy()) {  // points joined in row order, a gap at NaN
       const Trace& t = traces[s];
       cv::Point prev(-1, -1);
@@ -170,19 +289,34 @@ void draw_panel(cv::Mat& img, const std::vector<Trace>& traces, cv::Rect box, do
       continue;
     }
     const auto& e = envs[s];
+    const int join = join_columns(traces[s], x0, x1, columns);
     cv::Point prev(-1, -1);
-    for (int c = 0; c < box.width; ++c) {
-      if (std::isnan(e.lo[c])) {
-        prev = {-1, -1};
-        continue;
-      }
+    for (int c = 0; c < columns; ++c) {
+      if (std::isnan(e.lo[c])) continue;
       cv::Point lo(c, py(e.lo[c]) - box.y), hi(c, py(e.hi[c]) - box.y);
       cv::line(plot, lo, hi, colour, 1);  // the column's envelope
-      if (prev.x >= 0) cv::line(plot, prev, {c, (lo.y + hi.y) / 2}, colour, 1, cv::LINE_AA);
-      prev = {c, (lo.y + hi.y) / 2};
+      const cv::Point mid(c, (lo.y + hi.y) / 2);
+      if (prev.x >= 0 && c - prev.x <= join)
+        cv::line(plot, prev, mid, colour, width_of(s), cv::LINE_AA);
+      prev = mid;
     }
   }
-  draw_legend(img, traces, box);
+  // The invalid spans once more, translucent over the series: what is drawn there is faded, so
+  // that an end ringing across the whole panel still reads as "not valid".
+  if (any_shaded) {
+    cv::Mat overlay = plot.clone();
+    for (int c = 0; c < columns; ++c)
+      if (shaded[static_cast<std::size_t>(c)])
+        cv::line(overlay, {c, 0}, {c, box.height - 1}, kShade);
+    cv::addWeighted(overlay, kFade, plot, 1 - kFade, 0, plot);
+  }
+  if (mark)  // the zoom panel's range, dashed
+    for (double x : {mark->first, mark->second})
+      if (x >= x0 && x <= x1)
+        for (int y = 0; y < box.height; y += 8)
+          cv::line(plot, {px(x) - box.x, y}, {px(x) - box.x, std::min(box.height - 1, y + 4)},
+                   kMark, 1);
+  draw_legend(img, traces, box, any_shaded);
 }
 
 }  // namespace
@@ -266,7 +400,8 @@ int plot_columns(int width) {
 }
 
 std::vector<Trace> reduce_traces(const std::vector<SeriesSpec>& specs, int columns,
-                                 const std::optional<std::pair<double, double>>& range) {
+                                 const std::optional<std::pair<double, double>>& range,
+                                 Companions companions) {
   // Every file opened and its header read first: its series, and the span of its samples if
   // that is known before they are read (a regular file: its size less the header).
   struct Source {
@@ -274,7 +409,8 @@ std::vector<Trace> reduce_traces(const std::vector<SeriesSpec>& specs, int colum
     std::unique_ptr<StreamReader> reader;
     std::vector<std::size_t> series;
     std::vector<int> channel;
-    std::optional<std::int64_t> frames;  // from the file's size
+    std::vector<std::optional<int>> valid, sd;  // the companions drawn
+    std::optional<std::int64_t> frames;         // from the file's size
   };
   std::vector<Source> sources;
   std::vector<std::size_t> source_of(specs.size());
@@ -299,6 +435,10 @@ std::vector<Trace> reduce_traces(const std::vector<SeriesSpec>& specs, int colum
     src.series.push_back(k);
     src.channel.push_back(with_source(
         src.in->name(), [&] { return src.reader->header().channel_index(specs[k].channel); }));
+    const Header& h = src.reader->header();
+    src.valid.push_back(companions.shade ? stage::valid_column(h, src.channel.back())
+                                         : std::nullopt);
+    src.sd.push_back(companions.band ? stage::sd_column(h, src.channel.back()) : std::nullopt);
     source_of[k] = s;
   }
   // The x axis as x_span() will find it from the traces, if it is known now.
@@ -317,22 +457,46 @@ std::vector<Trace> reduce_traces(const std::vector<SeriesSpec>& specs, int colum
   std::vector<Trace> traces(specs.size());
   for (auto& src : sources) {
     const Header& h = src.reader->header();
-    std::vector<Reducer> reducers;
-    for (std::size_t m = 0; m < src.series.size(); ++m)
-      reducers.push_back(
-          axis ? Reducer::on_columns(axis->first, axis->second, columns, h.start(), h.rate())
-               : Reducer::on_grid(static_cast<std::size_t>(kGridPerColumn) * columns));
+    const std::size_t grid = static_cast<std::size_t>(kGridPerColumn) * columns;
+    // Each series' reduction: on its own range (a zoom), on the axis, or on the grid.
+    std::vector<Reducer> reducers, band_lo, band_hi;
+    std::vector<std::optional<SpanRecorder>> spans;
+    for (std::size_t m = 0; m < src.series.size(); ++m) {
+      const auto& on = specs[src.series[m]].range ? specs[src.series[m]].range : axis;
+      auto reducer = [&] {
+        return on ? Reducer::on_columns(on->first, on->second, columns, h.start(), h.rate())
+                  : Reducer::on_grid(grid);
+      };
+      reducers.push_back(reducer());
+      if (src.sd[m]) band_lo.push_back(reducer()), band_hi.push_back(reducer());
+      spans.emplace_back();
+      if (src.valid[m])
+        spans.back() =
+            on ? SpanRecorder::on_columns(on->first, on->second, columns, h.start(), h.rate())
+               : SpanRecorder::on_grid(grid);
+    }
     Frames block;
     while (Eigen::Index n = src.reader->read(block))
-      for (std::size_t m = 0; m < src.series.size(); ++m) {
+      for (std::size_t m = 0, b = 0; m < src.series.size(); ++m) {
         Reducer& r = reducers[m];
         const int c = src.channel[m];
         for (Eigen::Index i = 0; i < n; ++i) r.push(block(i, c));
+        if (spans[m])
+          for (Eigen::Index i = 0; i < n; ++i)
+            spans[m]->push(stage::is_valid(block(i, *src.valid[m])));
+        if (src.sd[m]) {
+          const int d = *src.sd[m];
+          for (Eigen::Index i = 0; i < n; ++i) {
+            band_lo[b].push(block(i, c) - 2 * block(i, d));
+            band_hi[b].push(block(i, c) + 2 * block(i, d));
+          }
+          ++b;
+        }
       }
     if (src.reader->frames_read() == 0) throw DataError(src.in->name(), "no samples");
     if (from_sizes && src.reader->frames_read() != *src.frames)
       throw DataError(src.in->name(), "changed while it was read");
-    for (std::size_t m = 0; m < src.series.size(); ++m) {
+    for (std::size_t m = 0, band = 0; m < src.series.size(); ++m) {
       Bins b = reducers[m].take();
       auto [unit, factor] = display_unit(h.units()[src.channel[m]]);
       // Shown in mm only where that stays finite (finite data are drawn finite).
@@ -350,6 +514,14 @@ std::vector<Trace> reduce_traces(const std::vector<SeriesSpec>& specs, int colum
       t.label = specs[src.series[m]].label;
       t.unit = unit;
       t.source = src.in->name();
+      if (spans[m]) t.invalid = spans[m]->spans(h.start(), h.rate());
+      if (src.sd[m]) {  // lo from y - 2 sd, hi from y + 2 sd: the same bins, sample for sample
+        Bins lo = band_lo[band].take(), hi = band_hi[band].take();
+        ++band;
+        lo.hi = std::move(hi.hi);
+        for (std::size_t k = 0; k < lo.size(); ++k) lo.lo[k] *= factor, lo.hi[k] *= factor;
+        t.band = std::move(lo);
+      }
     }
   }
   return traces;
@@ -402,26 +574,33 @@ std::int64_t first_index(double x0, double start, double rate) {
 
 }  // namespace
 
+namespace {
+Envelope bins_envelope(const Bins& b, double start, double rate, double x0, double x1,
+                       int columns) {
+  Envelope e{std::vector<double>(columns, kNaN), std::vector<double>(columns, kNaN)};
+  const double per_column = (x1 - x0) / columns;
+  const std::int64_t first = first_index(x0, start, rate);
+  auto x_of = [&](std::int64_t i) { return start + static_cast<double>(i) / rate; };
+  for (std::size_t k = 0; k < b.size(); ++k) {
+    if (b.last[k] < first) continue;
+    const double xa = x_of(std::max(first, b.first[k])), xb = x_of(b.last[k]);
+    if (xa >= x1) break;
+    const int cb = xb >= x1 ? columns - 1 : static_cast<int>((xb - x0) / per_column);
+    if (cb < 0) continue;
+    const int ca = std::max(0, std::min(columns - 1, static_cast<int>((xa - x0) / per_column)));
+    for (int c = ca; c <= std::min(columns - 1, cb); ++c) widen(e.lo[c], e.hi[c], b.lo[k], b.hi[k]);
+  }
+  return e;
+}
+}  // namespace
+
 Envelope envelope(const Trace& t, double x0, double x1, int columns) {
+  if (t.bins) return bins_envelope(*t.bins, t.start, t.rate, x0, x1, columns);
   Envelope e{std::vector<double>(columns, kNaN), std::vector<double>(columns, kNaN)};
   const double per_column = (x1 - x0) / columns;
   // Only the samples inside [x0, x1) are visited.
   const std::int64_t first = first_index(x0, t.start, t.rate);
   auto x_of = [&](std::int64_t i) { return t.start + static_cast<double>(i) / t.rate; };
-  if (t.bins) {
-    const Bins& b = *t.bins;
-    for (std::size_t k = 0; k < b.size(); ++k) {
-      if (b.last[k] < first) continue;
-      const double xa = x_of(std::max(first, b.first[k])), xb = x_of(b.last[k]);
-      if (xa >= x1) break;
-      const int cb = xb >= x1 ? columns - 1 : static_cast<int>((xb - x0) / per_column);
-      if (cb < 0) continue;
-      const int ca = std::max(0, std::min(columns - 1, static_cast<int>((xa - x0) / per_column)));
-      for (int c = ca; c <= std::min(columns - 1, cb); ++c)
-        widen(e.lo[c], e.hi[c], b.lo[k], b.hi[k]);
-    }
-    return e;
-  }
   for (Eigen::Index i = first; i < t.y.size(); ++i) {
     const double x = x_of(i);
     if (x >= x1) break;
@@ -490,6 +669,58 @@ void Reducer::push(double v) {
   open(v, i), fill_ = 1;
 }
 
+SpanRecorder SpanRecorder::on_columns(double x0, double x1, int columns, double start,
+                                      double rate) {
+  SpanRecorder r;
+  r.columns_ = true;
+  r.x1_ = x1, r.start_ = start, r.rate_ = rate;
+  r.skip_ = first_index(x0, start, rate);
+  const double per_column = (x1 - x0) / columns * rate;  // samples
+  r.gap_ = static_cast<std::int64_t>(std::clamp(std::floor(per_column), 1.0, 1e15));
+  return r;
+}
+
+SpanRecorder SpanRecorder::on_grid(std::size_t capacity) {
+  SpanRecorder r;
+  r.capacity_ = std::max<std::size_t>(2, capacity);
+  return r;
+}
+
+void SpanRecorder::push(bool valid) {
+  const std::int64_t i = samples_++;
+  if (valid) return;
+  if (columns_ && (i < skip_ || start_ + static_cast<double>(i) / rate_ >= x1_)) return;
+  join(i);
+}
+
+void SpanRecorder::join(std::int64_t i) {
+  if (!runs_.empty() && i - runs_.back().last <= gap_) {
+    runs_.back().last = i;
+    return;
+  }
+  runs_.push_back({i, i});
+  if (columns_ || runs_.size() <= capacity_) return;
+  // Too many: the gap doubles, and runs now closer than it merge, until half the room is free.
+  while (runs_.size() > capacity_ / 2) {
+    gap_ *= 2;
+    std::size_t k = 0;
+    for (std::size_t j = 1; j < runs_.size(); ++j)
+      if (runs_[j].first - runs_[k].last <= gap_)
+        runs_[k].last = runs_[j].last;
+      else
+        runs_[++k] = runs_[j];
+    runs_.resize(k + 1);
+  }
+}
+
+std::vector<std::pair<double, double>> SpanRecorder::spans(double start, double rate) const {
+  std::vector<std::pair<double, double>> out;
+  for (const auto& r : runs_)
+    out.emplace_back(start + static_cast<double>(r.first) / rate,
+                     start + static_cast<double>(r.last + 1) / rate);
+  return out;
+}
+
 std::vector<double> nice_ticks(double lo, double hi, int target) {
   if (!(hi > lo)) return {lo};
   const double raw = (hi / 2 - lo / 2) / std::max(1, target) * 2;  // halves: no overflow
@@ -552,7 +783,15 @@ cv::Mat render(const Figure& f) {
   XAxis axis{f.log_x ? std::log10(x0) : x0, f.log_x ? std::log10(x1) : x1, f.log_x};
   if (f.reverse_x) std::swap(axis.a0, axis.a1);
   const int n = static_cast<int>(f.panels.size());
-  const int height = kTop + n * f.panel_height + (n - 1) * kGap + kBottom;
+  if (f.zoom && (n < 2 || xy || !(f.zoom->second > f.zoom->first)))
+    throw DataError("a zoom panel needs stream series, a panel before it and a range A < B");
+  // Room for the panel titles above each panel where any has one; the zoom panel, below the
+  // last of the others, has its own x axis: an axis' room more before it.
+  bool titled = false;
+  for (const auto& t : f.panel_titles) titled = titled || !t.empty();
+  const int top = kTop + (titled ? kTitle : 0), gap = kGap + (titled ? kTitle : 0);
+  const int zoom_gap = f.zoom ? kBottom - kGap + 10 : 0;
+  const int height = top + n * f.panel_height + (n - 1) * gap + zoom_gap + kBottom;
   cv::Mat img(height, f.width, CV_8UC3, kWhite);
   if (!f.title.empty()) text(img, f.title, {f.width / 2, 30}, 0.7, 1);
   const std::string x_name = !f.x_label.empty()       ? f.x_label
@@ -560,9 +799,17 @@ cv::Mat render(const Figure& f) {
                              : domain == Domain::time ? "time (s)"
                                                       : "distance (m)";
   for (int p = 0; p < n; ++p) {
-    cv::Rect box(kLeft, kTop + p * (f.panel_height + kGap), f.width - kLeft - kRight,
-                 f.panel_height);
-    draw_panel(img, f.panels[p], box, x0, x1, p == n - 1, x_name, axis);
+    const bool zoom = f.zoom && p == n - 1;
+    cv::Rect box(kLeft, top + p * (f.panel_height + gap) + (zoom ? zoom_gap : 0),
+                 f.width - kLeft - kRight, f.panel_height);
+    const std::string& title =
+        p < static_cast<int>(f.panel_titles.size()) ? f.panel_titles[p] : std::string();
+    if (zoom)
+      draw_panel(img, f.panels[p], box, f.zoom->first, f.zoom->second, true, x_name,
+                 XAxis{f.zoom->first, f.zoom->second, false}, title, std::nullopt);
+    else
+      draw_panel(img, f.panels[p], box, x0, x1, p == n - 1 - (f.zoom ? 1 : 0), x_name, axis, title,
+                 p == 0 ? f.zoom : std::nullopt);
   }
   return img;
 }

@@ -23,6 +23,8 @@ namespace rtw::plot {
 // A series spec FILE:CHANNEL[:label]. Throws UsageError when malformed.
 struct SeriesSpec {
   std::string file, channel, label;
+  // The x range this series is reduced on when it is not the figure's: a zoom panel's series.
+  std::optional<std::pair<double, double>> range = {};
 };
 SeriesSpec parse_series(const std::string& spec);
 
@@ -69,6 +71,38 @@ class Reducer {
   Bins bins_;
 };
 
+// The spans where a series is not valid (its CHANNEL_valid is anything but exactly 1),
+// recorded as the samples stream, memory bounded: runs of consecutive invalid samples (first
+// and last index), a run joining the one before when fewer than `gap` valid samples lie between
+// them (a valid gap narrower than a pixel column cannot be drawn anyway).
+// - on_columns: the samples inside [x0, x1) only, `gap` the samples of one pixel column (at
+//   least 1): at most about two runs per column, whatever the length.
+// - on_grid: every sample, `gap` 1 at first (the runs exact); when the runs outgrow `capacity`,
+//   `gap` doubles and they merge again until at most capacity / 2 remain.
+class SpanRecorder {
+ public:
+  struct Run {
+    std::int64_t first, last;
+  };
+  static SpanRecorder on_columns(double x0, double x1, int columns, double start, double rate);
+  static SpanRecorder on_grid(std::size_t capacity);
+  void push(bool valid);
+  const std::vector<Run>& runs() const { return runs_; }
+  std::int64_t gap() const { return gap_; }
+  // The runs as x spans [start + first / rate, start + (last + 1) / rate): sample i covers
+  // [x_i, x_i + 1 / rate), as Trace::x_end counts it.
+  std::vector<std::pair<double, double>> spans(double start, double rate) const;
+
+ private:
+  SpanRecorder() = default;
+  void join(std::int64_t i);
+  bool columns_ = false;
+  double x1_ = 0, start_ = 0, rate_ = 1;
+  std::int64_t skip_ = 0, gap_ = 1, samples_ = 0;
+  std::size_t capacity_ = 2;
+  std::vector<Run> runs_;
+};
+
 // One channel in display units: profiles (m) are shown in mm.
 struct Trace {
   Eigen::VectorXd y;
@@ -80,6 +114,13 @@ struct Trace {
   Domain domain = Domain::time;
   std::string label, unit;  // unit as displayed
   std::string source;       // the file it was read from, for error messages
+  // The x spans where the series is not valid (its stream's CHANNEL_valid, reduce_traces),
+  // shaded in its panel; empty: valid throughout or no validity channel.
+  std::vector<std::pair<double, double>> invalid;
+  // The +-2 SD band (its stream's CHANNEL_sd, reduce_traces) reduced like `bins`, in display
+  // units: lo the minimum of y - 2 sd, hi the maximum of y + 2 sd over each bin (NaN where
+  // every sample's sd or y is NaN: no band there).
+  std::optional<Bins> band;
   std::int64_t size() const { return bins ? bins->samples : static_cast<std::int64_t>(y.size()); }
   double x_end() const { return start + static_cast<double>(size()) / rate; }
   bool is_xy() const { return x.size() > 0; }
@@ -98,9 +139,16 @@ std::vector<Trace> load_traces(const std::vector<SeriesSpec>& specs);
 // several series can come from "-"), memory bounded whatever their length: on the pixel columns
 // (Reducer::on_columns, the exact envelope) when `range` is given or every file is a regular
 // file (the x span then follows from the headers and the file sizes), else on a grid of
-// kGridPerColumn x `columns` bins. `columns`: plot_columns(width).
+// kGridPerColumn x `columns` bins. A spec with its own range (a zoom) is reduced on the columns
+// of that range. `columns`: plot_columns(width). With `shade`, a series whose stream has
+// CHANNEL_valid gets its invalid spans (Trace::invalid, a SpanRecorder reduced the same way);
+// with `band`, one with CHANNEL_sd its +-2 SD band (Trace::band).
+struct Companions {
+  bool shade = true, band = true;
+};
 std::vector<Trace> reduce_traces(const std::vector<SeriesSpec>& specs, int columns,
-                                 const std::optional<std::pair<double, double>>& range);
+                                 const std::optional<std::pair<double, double>>& range,
+                                 Companions companions = {});
 // Bins per pixel column of the grid reduction: each bin of a series that spans the x axis is at
 // most 2 / kGridPerColumn of a column (1/16) after the last merge.
 inline constexpr int kGridPerColumn = 32;
@@ -120,6 +168,11 @@ struct Figure {
   // x-y figures (spectra): a logarithmic x axis, optionally decreasing (long wavelengths left).
   // Every trace must then be an x-y trace.
   bool log_x = false, reverse_x = false;
+  // A title per panel, drawn above it at the left ("" or missing: none).
+  std::vector<std::string> panel_titles;
+  // The last panel is a zoom (rtw-plot --zoom): drawn over this x range, below the others, with
+  // its own x axis; the first panel marks the range.
+  std::optional<std::pair<double, double>> zoom;
 };
 
 // Per pixel column over [x0, x1): the min and max of the samples falling in it (NaN where none).
@@ -138,7 +191,12 @@ std::vector<double> nice_ticks(double lo, double hi, int target = 6);
 // decimals the step needs, scientific beyond 1e6 and below 1e-6 ("1e+308", not 309 digits).
 std::string tick_label(double v, double step);
 
-// Draws the figure. Throws DataError if the panels mix time and space domains.
+// Draws the figure. Throws DataError if the panels mix time and space domains. In each panel:
+// the invalid spans of its series shaded light grey (the y axis then fitted to the columns
+// outside them, so that an end ringing to 1000 times the signal does not flatten the rest),
+// the +-2 SD bands translucent in their series' colours, then the series in the order given,
+// each on top of those before: the first 2 px wide, the others 1 px, so that a measured or true
+// series listed after the prediction shows as a thin dark line on it.
 cv::Mat render(const Figure& figure);
 // Encodes as PNG into out (committed by the caller).
 void write_png(const cv::Mat& image, Output& out);
@@ -152,6 +210,10 @@ struct PlotOptions {
   int width = Figure{}.width, panel_height = Figure{}.panel_height;
   bool xy = false, log_x = false, reverse_x = false;
   std::string x_label, y_label;
+  // (the index into series where the titled panel begins, its title), in the order given.
+  std::vector<std::pair<std::size_t, std::string>> panel_titles;
+  std::optional<std::pair<double, double>> zoom;  // --zoom START:LENGTH as (start, length)
+  bool no_shade = false, no_band = false;
   void register_on(cli::Parser& p);
   void validate() const;  // UsageError
 };
