@@ -395,6 +395,20 @@ std::vector<Trace> load_traces(const std::vector<SeriesSpec>& specs) {
   return traces;
 }
 
+namespace {
+// As StreamReader refuses a non-finite sample, in the channels `columns` only.
+void check_finite(const Frames& block, Eigen::Index n, std::int64_t first,
+                  const std::vector<int>& columns, const Header& h, const std::string& source) {
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (int c : columns)
+      if (!std::isfinite(block(i, c)))
+        throw DataError(source, "channel " + h.names()[static_cast<std::size_t>(c)] + " sample " +
+                                    std::to_string(first + i) + " is " +
+                                    (std::isnan(block(i, c)) ? "NaN" : "infinite") +
+                                    " (rtw-info counts non-finite values)");
+}
+}  // namespace
+
 int plot_columns(int width) {
   return width - kLeft - kRight;
 }
@@ -420,7 +434,9 @@ std::vector<Trace> reduce_traces(const std::vector<SeriesSpec>& specs, int colum
     if (s == sources.size()) {
       Source src;
       src.in = std::make_unique<Input>(specs[k].file);
-      src.reader = std::make_unique<StreamReader>(*src.in);
+      // NaN is refused in every channel but the companions, where it means "not valid" (in
+      // NAME_valid) or "unknown" (in NAME_sd): checked below, block by block.
+      src.reader = std::make_unique<StreamReader>(*src.in, StreamReader::Options{true});
       std::error_code ec;
       const std::filesystem::path path(specs[k].file);
       if (specs[k].file != "-" && std::filesystem::is_regular_file(path, ec)) {
@@ -476,7 +492,11 @@ std::vector<Trace> reduce_traces(const std::vector<SeriesSpec>& specs, int colum
                : SpanRecorder::on_grid(grid);
     }
     Frames block;
-    while (Eigen::Index n = src.reader->read(block))
+    std::vector<int> finite;  // the channels that must be finite: all but the companions
+    for (int c = 0; c < static_cast<int>(h.names().size()); ++c)
+      if (!stage::is_companion(h.names()[static_cast<std::size_t>(c)])) finite.push_back(c);
+    while (Eigen::Index n = src.reader->read(block)) {
+      check_finite(block, n, src.reader->frames_read() - n, finite, h, src.in->name());
       for (std::size_t m = 0, b = 0; m < src.series.size(); ++m) {
         Reducer& r = reducers[m];
         const int c = src.channel[m];
@@ -493,6 +513,7 @@ std::vector<Trace> reduce_traces(const std::vector<SeriesSpec>& specs, int colum
           ++b;
         }
       }
+    }
     if (src.reader->frames_read() == 0) throw DataError(src.in->name(), "no samples");
     if (from_sizes && src.reader->frames_read() != *src.frames)
       throw DataError(src.in->name(), "changed while it was read");

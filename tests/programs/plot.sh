@@ -24,4 +24,41 @@ fails 1 "missing.rtw: cannot open" rtw-plot -o x.png missing.rtw:a
 fails 2 "-o FIG.png is required" rtw-plot s.rtw:aba
 fails 2 "needs A < B" rtw-plot -o x.png --range 5 1 s.rtw:aba
 no_file x.png
+# The trust companions: profile_valid 0 over 4..5 s and NaN at one sample (not valid), profile_sd
+# NaN at one sample (unknown: no band there); the same data without them in plain.rtw.
+/usr/bin/python3 -c '
+import math
+print("profile,profile_valid,profile_sd,profile_left")
+for i in range(5000):
+    t = i / 500
+    valid = "nan" if i == 3000 else (0 if 4 <= t < 5 else 1)
+    sd = "nan" if i == 4200 else repr(2e-5 * (1 + (i % 97) / 97))
+    print(f"{1e-4 * math.sin(i / 80) + 3e-6 * math.sin(i * 1.3)!r},{valid},{sd},{1e-4 * math.sin(i / 80)!r}")
+' > trust.csv
+rtw-convert --from csv --rate 500 --units 'm - m m' < trust.csv > trust.rtw
+cut -d, -f1,4 trust.csv | rtw-convert --from csv --rate 500 --units 'm m' > plain.rtw
+check rtw-plot -o all.png --title 'Trust' --panel-title 'Profile: predicted and true' \
+  trust.rtw:profile:predicted trust.rtw:profile_left:true \
+  --panel --panel-title 'True alone' trust.rtw:profile_left:true --zoom 4.5:1
+# 1400 x (50 + 26 + 3*340 + 2*(30 + 26) + 40 + 60): titles above the panels, the zoom's axis.
+[ "$(od -An -tu1 -j16 -N8 all.png | tr -s ' ')" = " 0 0 5 120 0 0 5 28" ] || die "size $(od -An -tu1 -j16 -N8 all.png)"
+# Without the shading and the band the figure is that of the data without companions.
+check rtw-plot -o off.png trust.rtw:profile:predicted trust.rtw:profile_left:true --no-shade --no-band
+check rtw-plot -o plain.png plain.rtw:profile:predicted plain.rtw:profile_left:true
+same off.png plain.png
+check rtw-plot -o on.png trust.rtw:profile:predicted trust.rtw:profile_left:true
+cmp -s on.png plain.png && die "the shading and the band changed nothing"
+# From standard input (reduced on the grid) the companions are drawn as well.
+check sh -c 'rtw-plot -o on_stdin.png -:profile:predicted -:profile_left:true < trust.rtw'
+cmp -s on_stdin.png plain.png && die "from standard input the shading and the band are missing"
+# NaN only where the convention allows it: in the plotted channel it is refused.
+printf 'profile,profile_valid,profile_sd,profile_left\nnan,1,1e-5,0\n0,1,1e-5,0\n' > nan.csv
+rtw-convert --from csv --rate 500 --units 'm - m m' < nan.csv > nan.rtw
+fails 1 "nan.rtw: channel profile sample 0 is NaN" rtw-plot -o x.png nan.rtw:profile
+fails 2 "is not START:LENGTH" rtw-plot -o x.png --zoom 4.5 trust.rtw:profile
+fails 2 "LENGTH > 0" rtw-plot -o x.png --zoom 4.5:0 trust.rtw:profile
+fails 2 "not --xy" rtw-plot -o x.png --xy --zoom 1:1 a.csv:x:y
+fails 2 "two --panel-title for one panel" rtw-plot -o x.png --panel-title A --panel-title B trust.rtw:profile
+fails 2 "a panel with no series" rtw-plot -o x.png trust.rtw:profile --panel --panel-title A
+no_file x.png
 echo "plot: ok"

@@ -395,5 +395,215 @@ TEST(Reduce, FilesAreCheckedAsLoadTracesChecksThem) {
   EXPECT_EQ(t[0].size(), 10);
 }
 
+// The trust companions (rtw-stream(5) "Trust channels"): a stream of a profile with its
+// profile_valid and profile_sd, 5000 samples at 500 Hz (10 s from 2 s).
+struct TrustStream {
+  test::TempFile file;
+  Eigen::VectorXd y, valid, sd;
+  static constexpr double kStart = 2, kRate = 500;
+  TrustStream() : y(5000), valid(5000), sd(5000) {
+    std::mt19937_64 rng(3);
+    std::normal_distribution<double> noise(0, 1);
+    for (Eigen::Index i = 0; i < y.size(); ++i) {
+      y[i] = 1e-4 * std::sin(static_cast<double>(i) / 80) + 1e-6 * noise(rng);
+      sd[i] = 2e-6 * (1 + static_cast<double>(i % 97) / 97);
+      valid[i] = 1;
+    }
+    for (Eigen::Index i = 1000; i < 1500; ++i) valid[i] = 0;  // a span of 1 s
+    valid[3000] = kNaN;                                       // NaN and 0.5 mean not valid
+    valid[3001] = 0.5;
+    sd[4200] = kNaN;  // unknown: no band from this sample
+    Header h = Header::make(3, Domain::time, kRate);
+    h.set_start(kStart);
+    h.set_channels({"profile", "profile_valid", "profile_sd"}, {"m", "-", "m"});
+    Frames f(y.size(), 3);
+    f << y, valid, sd;
+    test::write_stream(file.path(), h, f);
+  }
+  double x(Eigen::Index i) const { return kStart + static_cast<double>(i) / kRate; }
+};
+
+TEST(Companions, TheInvalidSpansAreThoseSamplesXRanges) {
+  TrustStream s;
+  const auto t = reduce_traces({{s.file.path(), "profile", "p"}}, plot_columns(1400), {});
+  ASSERT_EQ(t[0].invalid.size(), 2u);
+  // Sample i covers [x_i, x_i + 1 / rate): the span of samples 1000..1499 is [4 s, 5 s).
+  EXPECT_EQ(t[0].invalid[0], std::make_pair(s.x(1000), s.x(1500)));
+  EXPECT_EQ(t[0].invalid[1], std::make_pair(s.x(3000), s.x(3002)));
+  EXPECT_DOUBLE_EQ(t[0].invalid[0].first, 4.0);
+  EXPECT_DOUBLE_EQ(t[0].invalid[0].second, 5.0);
+  // Within a zoom's range: only the part inside it.
+  SeriesSpec zoom{s.file.path(), "profile", "p", std::pair<double, double>{4.5, 6.5}};
+  const auto z = reduce_traces({zoom}, plot_columns(1400), {});
+  ASSERT_EQ(z[0].invalid.size(), 1u);
+  EXPECT_EQ(z[0].invalid[0], std::make_pair(s.x(1250), s.x(1500)));
+  // --no-shade; and a series without a companion (the validity channel itself) has none.
+  EXPECT_TRUE(reduce_traces({{s.file.path(), "profile", "p"}}, plot_columns(1400), {},
+                            {.shade = false, .band = true})[0]
+                  .invalid.empty());
+  EXPECT_TRUE(reduce_traces({{s.file.path(), "profile_sd", "p"}}, plot_columns(1400), {})[0]
+                  .invalid.empty());
+}
+
+TEST(Companions, InvalidRunsMergePerColumnAndStayBounded) {
+  // Every other sample invalid, 10^6 samples over 100 columns (10^4 samples each): the runs
+  // merge into one span that covers every invalid sample.
+  SpanRecorder c = SpanRecorder::on_columns(0, 1000, 100, 0, 1000);
+  for (int i = 0; i < 1000000; ++i) c.push(i % 2 == 0);
+  ASSERT_EQ(c.runs().size(), 1u);
+  EXPECT_EQ(c.runs()[0].first, 1);
+  EXPECT_EQ(c.runs()[0].last, 999999);
+  // Runs farther apart than a column stay apart: one invalid sample every 2.5 columns.
+  SpanRecorder apart = SpanRecorder::on_columns(0, 1000, 100, 0, 1000);
+  for (int i = 0; i < 1000000; ++i) apart.push(i % 25000 != 7);
+  ASSERT_EQ(apart.runs().size(), 40u);
+  for (std::size_t k = 0; k < 40; ++k)
+    EXPECT_EQ(apart.runs()[k].first, static_cast<std::int64_t>(25000 * k + 7)) << k;
+  // On the grid: exact while they fit, then at most `capacity`, every invalid sample inside a
+  // run, and the valid gaps merged over shorter than the gap.
+  SpanRecorder grid = SpanRecorder::on_grid(64);
+  std::vector<std::int64_t> invalid;
+  std::mt19937_64 rng(5);
+  for (std::int64_t i = 0; i < 200000; ++i) {
+    const bool bad = rng() % 1000 == 0;
+    if (bad) invalid.push_back(i);
+    grid.push(!bad);
+    ASSERT_LE(grid.runs().size(), 64u) << i;
+  }
+  std::size_t k = 0;
+  for (std::int64_t i : invalid) {
+    while (k < grid.runs().size() && grid.runs()[k].last < i) ++k;
+    ASSERT_LT(k, grid.runs().size()) << i;
+    EXPECT_GE(i, grid.runs()[k].first) << i;
+  }
+  for (std::size_t r = 1; r < grid.runs().size(); ++r)
+    EXPECT_GT(grid.runs()[r].first - grid.runs()[r - 1].last, grid.gap());
+  SpanRecorder few = SpanRecorder::on_grid(64);
+  for (int i = 0; i < 100; ++i) few.push(i != 10 && i != 11 && i != 50);
+  ASSERT_EQ(few.runs().size(), 2u);
+  EXPECT_EQ(few.runs()[0].first, 10);
+  EXPECT_EQ(few.runs()[0].last, 11);
+  EXPECT_EQ(few.runs()[1].first, 50);
+}
+
+TEST(Companions, TheBandIsTheEnvelopeOfYPlusMinusTwoSdPerColumn) {
+  TrustStream s;
+  const int columns = plot_columns(1400);
+  for (const auto& range : std::vector<std::optional<std::pair<double, double>>>{
+           std::nullopt, std::pair<double, double>{5.3, 6.1}}) {
+    SeriesSpec spec{s.file.path(), "profile", "p", range};
+    const Trace t = reduce_traces({spec}, columns, {})[0];
+    ASSERT_TRUE(t.band);
+    const double x0 = range ? range->first : s.kStart, x1 = range ? range->second : t.x_end();
+    // The reference: y - 2 sd and y + 2 sd in mm, whole, as envelope() reduces a series.
+    Trace lo = trace((s.y - 2 * s.sd) * 1e3, s.kRate, Domain::time),
+          hi = trace((s.y + 2 * s.sd) * 1e3, s.kRate, Domain::time);
+    lo.start = hi.start = s.kStart;
+    const Envelope lo_env = envelope(lo, x0, x1, columns), hi_env = envelope(hi, x0, x1, columns);
+    Trace band = t;
+    band.bins = t.band;
+    const Envelope drawn = envelope(band, x0, x1, columns);
+    int differ = 0, filled = 0;
+    for (int c = 0; c < columns; ++c) {
+      if (std::isnan(lo_env.lo[c])) {  // no sample in the column, or only the one NaN sd
+        EXPECT_TRUE(std::isnan(drawn.lo[c])) << c;
+        continue;
+      }
+      ++filled;
+      if (drawn.lo[c] != lo_env.lo[c] || drawn.hi[c] != hi_env.hi[c]) ++differ;
+    }
+    EXPECT_EQ(differ, 0);
+    EXPECT_EQ(filled, range ? 400 : columns);  // 400 samples in the range: a column each
+    // The band holds the series: y - 2 sd <= y <= y + 2 sd.
+    const Envelope y = envelope(t, x0, x1, columns);
+    for (int c = 0; c < columns; ++c)
+      if (!std::isnan(drawn.lo[c])) {
+        EXPECT_LT(drawn.lo[c], y.lo[c]) << c;
+        EXPECT_GT(drawn.hi[c], y.hi[c]) << c;
+      }
+  }
+  EXPECT_FALSE(reduce_traces({{s.file.path(), "profile", "p"}}, columns, {},
+                             {.shade = true, .band = false})[0]
+                   .band);
+}
+
+TEST(Companions, TheZoomSelectsExactlyTheSamplesInItsRange) {
+  TrustStream s;
+  const int columns = plot_columns(1400);
+  // [5.3, 6.1) holds samples 1650 (x = 5.3) to 2049 (x = 6.098).
+  SeriesSpec zoom{s.file.path(), "profile", "p", std::pair<double, double>{5.3, 6.1}};
+  const auto t = reduce_traces({{s.file.path(), "profile", "p"}, zoom}, columns, {});
+  const Bins& b = *t[1].bins;
+  ASSERT_GT(b.size(), 0u);
+  EXPECT_EQ(b.first.front(), 1650);
+  EXPECT_EQ(b.last.back(), 2049);
+  EXPECT_EQ(b.samples, 5000);  // the whole series was read, the zoom's bins are its range only
+  // Every sample there in one of the 400 columns' bins (fewer samples than columns: one each).
+  EXPECT_EQ(b.size(), 400u);
+  Trace whole = trace(s.y * 1e3, s.kRate, Domain::time);
+  whole.start = s.kStart;
+  expect_same(envelope(t[1], 5.3, 6.1, columns), envelope(whole, 5.3, 6.1, columns), "zoom");
+  // The first series on the figure's axis, unchanged by the zoom beside it.
+  expect_same(envelope(t[0], s.kStart, t[0].x_end(), columns),
+              envelope(whole, s.kStart, whole.x_end(), columns), "axis");
+}
+
+TEST(Render, ShadingTitlesAndTheZoomPanel) {
+  TrustStream s;
+  auto traces =
+      reduce_traces({{s.file.path(), "profile", "p"},
+                     {s.file.path(), "profile", "p", std::pair<double, double>{4.5, 5.5}}},
+                    plot_columns(1400), {});
+  Figure f;
+  f.panels = {{traces[0]}, {traces[1]}};
+  f.zoom = {{4.5, 5.5}};
+  f.panel_titles = {"Profile", "Profile, zoom: 4.5 to 5.5 s"};
+  const cv::Mat img = render(f);
+  // Titles take 26 px above each panel; the zoom's own x axis 40 px more.
+  const int top = 50 + 26, zoom_top = top + f.panel_height + 30 + 26 + 40;
+  EXPECT_EQ(img.rows, zoom_top + f.panel_height + 60);
+  // The first panel, 2..12 s: the invalid span [4, 5) s at columns 252..377 of 1260, shaded
+  // to the bottom; in the zoom panel, [4.5, 5.5) s, its left half: columns 0..629.
+  auto grey = [&](int row, int column) {
+    const auto p = img.at<cv::Vec3b>(row, 110 + column);
+    return p[0] == p[1] && p[1] == p[2] && p[0] > 190 && p[0] < 230;
+  };
+  EXPECT_TRUE(grey(top + f.panel_height - 3, 300));
+  EXPECT_FALSE(grey(top + f.panel_height - 3, 500));
+  EXPECT_TRUE(grey(zoom_top + f.panel_height - 3, 300));
+  EXPECT_FALSE(grey(zoom_top + f.panel_height - 3, 900));
+  // The titles: dark pixels in the strip above each panel, at the left.
+  auto dark_above = [&](int panel_top) {
+    int dark = 0;
+    for (int row = panel_top - 26; row < panel_top; ++row)
+      for (int col = 110; col < 300; ++col)
+        if (img.at<cv::Vec3b>(row, col)[0] < 100) ++dark;
+    return dark;
+  };
+  EXPECT_GT(dark_above(top), 50);
+  EXPECT_GT(dark_above(zoom_top), 50);
+  f.panel_titles = {"", ""};  // no title: nothing there
+  f.zoom.reset();
+  f.panels.pop_back();
+  EXPECT_EQ(render(f).rows, 50 + f.panel_height + 60);
+}
+
+TEST(Render, TheLaterSeriesIsDrawnOnTop) {
+  // Two equal series: the second (black, 1 px) covers the middle of the first (blue, 2 px).
+  const Trace a = trace(Eigen::VectorXd::LinSpaced(3000, -1, 1), 100);
+  Figure f;
+  f.panels = {{a, a}};
+  const cv::Mat img = render(f);
+  const int x = 110 + 900;  // far from the legend
+  int dark = 0, blue = 0;
+  for (int row = 50; row < 50 + f.panel_height; ++row) {
+    const auto p = img.at<cv::Vec3b>(row, x);
+    if (p[0] < 90 && p[1] < 90 && p[2] < 90) ++dark;
+    if (p[0] > 120 && p[2] < 100) ++blue;
+  }
+  EXPECT_GT(dark, 0);
+  EXPECT_GT(blue, 0);
+}
+
 }  // namespace
 }  // namespace rtw::plot
