@@ -399,13 +399,15 @@ namespace {
 // As StreamReader refuses a non-finite sample, in the channels `columns` only.
 void check_finite(const Frames& block, Eigen::Index n, std::int64_t first,
                   const std::vector<int>& columns, const Header& h, const std::string& source) {
-  for (Eigen::Index i = 0; i < n; ++i)
-    for (int c : columns)
+  for (int c : columns) {
+    if (block.col(c).head(n).allFinite()) continue;  // the usual case, vectorised
+    for (Eigen::Index i = 0; i < n; ++i)
       if (!std::isfinite(block(i, c)))
         throw DataError(source, "channel " + h.names()[static_cast<std::size_t>(c)] + " sample " +
                                     std::to_string(first + i) + " is " +
                                     (std::isnan(block(i, c)) ? "NaN" : "infinite") +
                                     " (rtw-info counts non-finite values)");
+  }
 }
 }  // namespace
 
