@@ -124,6 +124,7 @@ void IntegrateStageOptions::register_on(cli::Parser& p) {
          "differentiate instead: the central difference, once or twice (the inverse)");
   p.option("channel", &channels, "NAME", "integrate this channel (repeatable)");
   output.register_on(p, "integrated");
+  trust.register_on(p);
   p.threads(&threads);
 }
 
@@ -149,23 +150,42 @@ std::string differentiated_name(const std::string& name, int times) {
   return name + (times == 1 ? "_derivative" : "_derivative2");
 }
 
+std::unique_ptr<stage::Kernel> integrate_kernel(const IntegrateStageOptions& o, const Header& in,
+                                                int channels) {
+  if (o.differentiate)
+    return std::make_unique<CentralDifference>(in.rate(), o.integrate.times, channels);
+  if (o.integrate.method == IntegrationMethod::spectral)
+    return spectral_integrator(in.rate(), in.domain(), channels, o.integrate);
+  return std::make_unique<PadHint>(
+      std::make_unique<Integrator>(in.rate(), in.domain(), channels, o.integrate, o.threads),
+      " of the drift high-pass (--highpass 0 turns it off)");
+}
+
+namespace {
+// The integrator's impulse response, measured over a probe that holds it (16 time constants of
+// the drift high-pass, the spectral FIR's length at least).
+Eigen::VectorXd integrate_response(const IntegrateStageOptions& o, const Header& in) {
+  const double fc = o.integrate.cutoff < 0 ? default_drift_cutoff(in.domain(), o.integrate.method)
+                                           : o.integrate.cutoff;
+  const double seconds = fc > 0 ? 16 / fc : 60;
+  auto n = std::max<Eigen::Index>(
+      1024, 2 * static_cast<Eigen::Index>(std::ceil(seconds * in.rate() / 2)));
+  if (o.integrate.method == IntegrationMethod::spectral && !o.differentiate)
+    n = std::max<Eigen::Index>(n, 2 * spectral_taps(in.rate(), fc));
+  if (o.differentiate) n = 64;
+  auto k = integrate_kernel(o, in, 1);
+  return trust::impulse_response(*k, n);
+}
+}  // namespace
+
 std::unique_ptr<stage::Stage> integrate_stage(const IntegrateStageOptions& o) {
   o.validate();
   stage::ChannelStage::Spec s;
   s.channels = o.channels;
   s.output = o.output;
   const int times = o.integrate.times;
-  s.kernel = [o](const Header& in, const std::vector<int>& cols) -> std::unique_ptr<stage::Kernel> {
-    if (o.differentiate)
-      return std::make_unique<CentralDifference>(in.rate(), o.integrate.times,
-                                                 static_cast<int>(cols.size()));
-    if (o.integrate.method == IntegrationMethod::spectral)
-      return spectral_integrator(in.rate(), in.domain(), static_cast<int>(cols.size()),
-                                 o.integrate);
-    return std::make_unique<PadHint>(
-        std::make_unique<Integrator>(in.rate(), in.domain(), static_cast<int>(cols.size()),
-                                     o.integrate, o.threads),
-        " of the drift high-pass (--highpass 0 turns it off)");
+  s.kernel = [o](const Header& in, const std::vector<int>& cols) {
+    return integrate_kernel(o, in, static_cast<int>(cols.size()));
   };
   s.derive = [times, diff = o.differentiate](const Header& in, const stage::Channel& c) {
     stage::Channel d{diff ? differentiated_name(c.name, times) : integrated_name(c.name, times),
@@ -175,7 +195,9 @@ std::unique_ptr<stage::Stage> integrate_stage(const IntegrateStageOptions& o) {
                     : integrated_unit(d.unit, in.axis_unit());
     return d;
   };
-  return std::make_unique<stage::ChannelStage>(std::move(s));
+  trust::Method method{.response = [o](const Header& in) { return integrate_response(o, in); }};
+  return trust::with_trust(std::make_unique<stage::ChannelStage>(std::move(s)), std::move(method),
+                           o.trust);
 }
 
 void RateOptions::register_on(cli::Parser& p) {

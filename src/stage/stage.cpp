@@ -206,6 +206,12 @@ Frames ChannelStage::finish() {
   return f;
 }
 
+std::vector<Stage::Derived> ChannelStage::derived() const {
+  std::vector<Derived> d;
+  for (std::size_t k = 0; k < from_.size(); ++k) d.push_back({from_[k], to_[k]});
+  return d;
+}
+
 Header WholeSignalStage::header(const Header& in) {
   in_ = in;
   return header_fn_(in);

@@ -12,6 +12,7 @@
 #include "rtw/dsp/integrate.hpp"
 #include "rtw/dsp/resample.hpp"
 #include "rtw/stage/stage.hpp"
+#include "rtw/trust/trust.hpp"
 
 namespace rtw::cli {
 class Parser;
@@ -44,6 +45,7 @@ struct IntegrateStageOptions {
   int threads = 0;
   std::vector<std::string> channels;
   stage::OutputChannels output;
+  trust::TrustOptions trust;  // NAME_valid, NAME_sd (rtw/trust/trust.hpp)
   void register_on(cli::Parser& p);
   void validate() const;
 };
@@ -52,7 +54,12 @@ struct IntegrateStageOptions {
 std::string integrated_name(const std::string& name, int times);
 // With --differentiate: NAME_derivative (once) or NAME_derivative2 (twice).
 std::string differentiated_name(const std::string& name, int times);
+// The stage with the trust companions of each derived channel; the extent is the measured
+// impulse response's (trust::energy_extent).
 std::unique_ptr<stage::Stage> integrate_stage(const IntegrateStageOptions& o);
+// The kernel of integrate_stage for a stream and a number of channels.
+std::unique_ptr<stage::Kernel> integrate_kernel(const IntegrateStageOptions& o, const Header& in,
+                                                int channels);
 
 // rtw-resample --rate: every channel to a new sample rate (resample_poly).
 // rtw-resample --rate. The position channel (`position`, or the one named by --position, which

@@ -43,6 +43,12 @@ class Stage {
   virtual std::optional<Header> late_header() const { return std::nullopt; }
   // A stage that marks missing values NaN (rtw-align outside its segments) has them written.
   virtual bool writes_nonfinite() const { return false; }
+  // An estimator's derived channels: each output column and the input column it is estimated
+  // from (trust::with_trust appends their companions). Known after header().
+  struct Derived {
+    int input = 0, output = 0;
+  };
+  virtual std::vector<Derived> derived() const { return {}; }
 };
 
 // Where the driver reads and writes, and what it records.
@@ -165,6 +171,7 @@ class ChannelStage : public Stage {
   Header header(const Header& in) override;
   Frames push(const Frames& in) override;
   Frames finish() override;
+  std::vector<Derived> derived() const override;
 
  private:
   Frames merge(const Eigen::MatrixXd& y);

@@ -1,0 +1,223 @@
+// The trust decorator of every estimator (rtw/trust/trust.hpp, with_trust): NAME_valid and
+// NAME_sd beside each derived channel, streamed.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "rtw/error.hpp"
+#include "rtw/stage/companions.hpp"
+#include "rtw/trust/trust.hpp"
+
+namespace rtw::trust {
+
+namespace {
+
+// Runs of flawed input samples [begin, end), merged, oldest first.
+class FlawRuns {
+ public:
+  void add(Eigen::Index i) {
+    if (!runs_.empty() && runs_.back().second == i)
+      ++runs_.back().second;
+    else
+      runs_.push_back({i, i + 1});
+  }
+  // Whether a flaw lies in [lo, hi]; forgets runs that end before lo (lo never decreases).
+  bool any(Eigen::Index lo, Eigen::Index hi) {
+    while (!runs_.empty() && runs_.front().second <= lo) runs_.pop_front();
+    return !runs_.empty() && runs_.front().first <= hi;
+  }
+
+ private:
+  std::deque<std::pair<Eigen::Index, Eigen::Index>> runs_;
+};
+
+// One derived channel: where its input and output are, its flaws and its SD features.
+struct Estimate {
+  stage::Stage::Derived at;
+  std::optional<int> input_valid;
+  FlawRuns flaws;
+  std::unique_ptr<LocalPower> input_power, estimate_power;
+  stage::FrameQueue input_features, estimate_features;
+  std::vector<int> input_k, estimate_k;  // the model's feature index of each power column
+};
+
+Frames to_frames(const Eigen::MatrixXd& m) {
+  return Frames(m);
+}
+
+class TrustStage : public stage::Stage {
+ public:
+  TrustStage(std::unique_ptr<Stage> inner, Method method, TrustOptions o)
+      : inner_(std::move(inner)), method_(std::move(method)), o_(std::move(o)) {}
+
+  Header header(const Header& in) override {
+    Header out = inner_->header(in);
+    extent_ = method_.response ? band_extent(method_.response(in), in.rate(), o_.validity.band_low)
+                               : method_.extent(in);
+    if (!o_.sd_model.empty())
+      model_ = read_sd_model(o_.sd_model);
+    else if (method_.own_sd)
+      model_ = method_.own_sd(in);
+    speed_ = o_.validity.min_speed > 0 ? in.find_channel("speed") : std::nullopt;
+    const auto in_units = in.units();
+    const auto names = out.names();
+    const auto units = out.units();
+    for (const Derived& d : inner_->derived()) {
+      auto e = std::make_unique<Estimate>();
+      e->at = d;
+      e->input_valid = stage::valid_column(in, d.input);
+      if (model_) check_units(*model_, in_units[d.input], units[d.output]);
+      add(out, names[d.output] + stage::kValidSuffix, "-");
+      if (model_) {
+        add(out, names[d.output] + stage::kSdSuffix, units[d.output]);
+        features(*e, in.rate());
+      }
+      estimates_.push_back(std::move(e));
+    }
+    in_channels_ = in.channels();
+    inner_channels_ = static_cast<int>(names.size());
+    out_channels_ = out.channels();
+    return out;
+  }
+
+  Frames push(const Frames& in) override {
+    look_at_input(in);
+    take(inner_->push(in));
+    return emit(false);
+  }
+
+  Frames finish() override {
+    final_ = true;
+    for (auto& e : estimates_) {
+      if (e->input_power) e->input_features.push(to_frames(e->input_power->finish()));
+    }
+    take(inner_->finish());
+    for (auto& e : estimates_)
+      if (e->estimate_power) e->estimate_features.push(to_frames(e->estimate_power->finish()));
+    return emit(true);
+  }
+
+  Frames drain() override {
+    Frames f = inner_->drain();
+    if (f.rows() == 0) return emit(final_);
+    take(f);
+    return emit(final_);
+  }
+
+  std::optional<Header> late_header() const override { return std::nullopt; }
+  bool writes_nonfinite() const override { return inner_->writes_nonfinite(); }
+  std::vector<Derived> derived() const override { return inner_->derived(); }
+
+ private:
+  static void check_units(const SdModel& m, const std::string& input, const std::string& unit) {
+    if (m.input_unit != input || m.unit != unit)
+      throw DataError("the SD model is for " + m.input_unit + " -> " + m.unit +
+                      ", the estimate is " + input + " -> " + unit);
+  }
+
+  static void add(Header& h, const std::string& name, const std::string& unit) {
+    const auto names = h.names();
+    if (std::find(names.begin(), names.end(), name) != names.end())
+      throw DataError("the stream has a channel '" + name + "' already (remove it, or --no-trust)");
+    h.add_channel(name, unit);
+  }
+
+  void features(Estimate& e, double rate) {
+    std::vector<std::pair<double, double>> in_bands, est_bands;
+    for (std::size_t k = 0; k < model_->features.size(); ++k) {
+      const SdFeature& f = model_->features[k];
+      const bool input = f.source == SdFeature::Source::input;
+      (input ? in_bands : est_bands).push_back({f.low, f.high});
+      (input ? e.input_k : e.estimate_k).push_back(static_cast<int>(k));
+    }
+    if (!in_bands.empty())
+      e.input_power = std::make_unique<LocalPower>(rate, model_->window, in_bands);
+    if (!est_bands.empty())
+      e.estimate_power = std::make_unique<LocalPower>(rate, model_->window, est_bands);
+  }
+
+  // The input's flaws and its SD features.
+  void look_at_input(const Frames& in) {
+    for (auto& e : estimates_) {
+      const int c = e->at.input;
+      for (Eigen::Index i = 0; i < in.rows(); ++i) {
+        const double x = in(i, c);
+        bool flaw = !std::isfinite(x) || (o_.validity.clip > 0 && std::abs(x) >= o_.validity.clip);
+        if (speed_) flaw = flaw || !(in(i, *speed_) >= o_.validity.min_speed);
+        if (e->input_valid) flaw = flaw || !stage::is_valid(in(i, *e->input_valid));
+        if (flaw) e->flaws.add(seen_ + i);
+      }
+      if (e->input_power) e->input_features.push(to_frames(e->input_power->push(in.col(c))));
+    }
+    seen_ += in.rows();
+  }
+
+  // The estimator's output frames, queued until their companions are known.
+  void take(const Frames& out) {
+    if (out.rows() == 0) return;
+    for (auto& e : estimates_)
+      if (e->estimate_power)
+        e->estimate_features.push(to_frames(e->estimate_power->push(out.col(e->at.output))));
+    outputs_.push(out);
+  }
+
+  Frames emit(bool final) {
+    Eigen::Index n = outputs_.size();
+    for (auto& e : estimates_) {
+      if (e->input_power) n = std::min(n, e->input_features.size());
+      if (e->estimate_power) n = std::min(n, e->estimate_features.size());
+    }
+    // Output j needs the input up to j + after (known flaws) unless the input has ended.
+    if (!final) n = std::min(n, std::max<Eigen::Index>(0, seen_ - extent_.after - next_));
+    if (n == 0) return Frames(0, out_channels_);
+    Frames f(n, out_channels_);
+    f.leftCols(inner_channels_) = outputs_.pop(n, inner_channels_);
+    int col = inner_channels_;
+    for (auto& e : estimates_) {
+      for (Eigen::Index i = 0; i < n; ++i) {
+        const Eigen::Index j = next_ + i;
+        const bool inside = j - extent_.before >= 0 && j + extent_.after < seen_;
+        f(i, col) = inside && !e->flaws.any(j - extent_.before, j + extent_.after) ? 1.0 : 0.0;
+      }
+      ++col;
+      if (!model_) continue;
+      const Frames pin = e->input_power ? e->input_features.pop(n, e->input_k.size()) : Frames();
+      const Frames pest =
+          e->estimate_power ? e->estimate_features.pop(n, e->estimate_k.size()) : Frames();
+      Eigen::VectorXd p(static_cast<Eigen::Index>(model_->features.size()));
+      for (Eigen::Index i = 0; i < n; ++i) {
+        for (std::size_t k = 0; k < e->input_k.size(); ++k)
+          p(e->input_k[k]) = pin(i, static_cast<Eigen::Index>(k));
+        for (std::size_t k = 0; k < e->estimate_k.size(); ++k)
+          p(e->estimate_k[k]) = pest(i, static_cast<Eigen::Index>(k));
+        f(i, col) = model_->sd(p);
+      }
+      ++col;
+    }
+    next_ += n;
+    return f;
+  }
+
+  std::unique_ptr<Stage> inner_;
+  Method method_;
+  TrustOptions o_;
+  Extent extent_;
+  std::optional<SdModel> model_;
+  std::optional<int> speed_;
+  std::vector<std::unique_ptr<Estimate>> estimates_;
+  stage::FrameQueue outputs_;
+  int in_channels_ = 0, inner_channels_ = 0, out_channels_ = 0;
+  Eigen::Index seen_ = 0, next_ = 0;
+  bool final_ = false;
+};
+
+}  // namespace
+
+std::unique_ptr<stage::Stage> with_trust(std::unique_ptr<stage::Stage> estimator, Method method,
+                                         const TrustOptions& o) {
+  o.validate();
+  if (o.none) return estimator;
+  return std::make_unique<TrustStage>(std::move(estimator), std::move(method), o);
+}
+
+}  // namespace rtw::trust
