@@ -9,7 +9,8 @@ const char* kUsage =
     "Prints RMSE, MAE, max abs error, correlation coefficient and the RMS of each (A - B, B the\n"
     "reference) over the span both streams cover (and stream C too, with --within). Without a\n"
     "channel option it compares the channels of the same name in both, or the only channel of\n"
-    "each.\n";
+    "each. Where a compared channel has a NAME_valid companion, only the samples valid in both\n"
+    "are scored, and the valid fraction is printed.\n";
 
 }  // namespace
 

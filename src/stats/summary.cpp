@@ -8,6 +8,7 @@
 #include "rtw/cli/cli.hpp"
 #include "rtw/error.hpp"
 #include "rtw/io/json.hpp"
+#include "rtw/stage/companions.hpp"
 
 namespace rtw {
 namespace {
@@ -35,14 +36,54 @@ std::pair<Eigen::Index, Eigen::Index> common_start(const Header& a, const Header
                 : std::pair<Eigen::Index, Eigen::Index>{0, -k};
 }
 
-void skip(StreamReader& r, Eigen::Index n) {
-  Frames block;
-  while (n > 0) {
-    Eigen::Index got = r.read(block, std::min(n, kBlockFrames));
-    if (got == 0) return;
-    n -= got;
+// A stream read for comparison: a non-finite sample refused with StreamReader's own message,
+// except in a trust companion (an SD may be NaN where unknown, a NaN validity means not valid)
+// and in a compared channel where its validity companion marks the sample invalid (an
+// estimator may leave garbage there).
+class ComparedReader {
+ public:
+  ComparedReader(StreamReader& r, const std::vector<int>& compared) : r_(r) {
+    const Header& h = r.header();
+    names_ = h.names();
+    valid_of_.assign(names_.size(), -1);
+    for (int c : compared)
+      if (const auto v = stage::valid_column(h, c)) valid_of_[static_cast<std::size_t>(c)] = *v;
   }
-}
+  // The column of compared channel c's validity companion, or -1.
+  int valid_of(int c) const { return valid_of_[static_cast<std::size_t>(c)]; }
+  const std::string& source() const { return r_.source(); }
+  Eigen::Index read(Frames& block, Eigen::Index max_frames) {
+    const Eigen::Index first = r_.frames_read(), n = r_.read(block, max_frames);
+    if (!block.topRows(n).allFinite()) check(block, n, first);
+    return n;
+  }
+  void skip(Eigen::Index n) {
+    Frames block;
+    while (n > 0) {
+      const Eigen::Index got = read(block, std::min(n, kBlockFrames));
+      if (got == 0) return;
+      n -= got;
+    }
+  }
+
+ private:
+  void check(const Frames& block, Eigen::Index n, Eigen::Index first) const {
+    for (Eigen::Index i = 0; i < n; ++i)
+      for (Eigen::Index c = 0; c < block.cols(); ++c) {
+        const double v = block(i, c);
+        if (std::isfinite(v) || stage::is_companion(names_[static_cast<std::size_t>(c)])) continue;
+        const int vc = valid_of_[static_cast<std::size_t>(c)];
+        if (vc >= 0 && !stage::is_valid(block(i, vc))) continue;
+        throw DataError(r_.source(), "channel " + names_[static_cast<std::size_t>(c)] + " sample " +
+                                         std::to_string(first + i) + " is " +
+                                         (std::isnan(v) ? "NaN" : "infinite") +
+                                         " (rtw-info counts non-finite values)");
+      }
+  }
+  StreamReader& r_;
+  std::vector<std::string> names_;
+  std::vector<int> valid_of_;
+};
 
 }  // namespace
 
@@ -119,7 +160,8 @@ std::vector<ChannelPair> default_pairs(const Header& a, const Header& b) {
   auto nb = b.names();
   for (std::size_t i = 0; i < na.size(); ++i)
     for (std::size_t j = 0; j < nb.size(); ++j)
-      if (na[i] == nb[j]) pairs.push_back({static_cast<int>(i), static_cast<int>(j)});
+      if (na[i] == nb[j] && !stage::is_companion(na[i]))
+        pairs.push_back({static_cast<int>(i), static_cast<int>(j)});
   if (pairs.empty())
     throw DataError("the streams have no channel name in common; choose with --channels A B");
   return pairs;
@@ -135,68 +177,109 @@ Span stream_span(const std::string& path) {
   return {r.header().start(), r.header().axis(r.frames_read() - 1)};
 }
 
-std::vector<ChannelComparison> compare_streams(StreamReader& a, StreamReader& b,
+std::vector<ChannelComparison> compare_streams(StreamReader& reader_a, StreamReader& reader_b,
                                                const std::vector<ChannelPair>& pairs,
                                                std::optional<Span> within) {
-  auto [skip_a, skip_b] = common_start(a.header(), b.header(), a.source(), b.source());
+  std::vector<int> cols_a, cols_b;
+  for (const auto& p : pairs) cols_a.push_back(p.a), cols_b.push_back(p.b);
+  ComparedReader a(reader_a, cols_a), b(reader_b, cols_b);
+  const Header &ha = reader_a.header(), &hb = reader_b.header();
+  auto [skip_a, skip_b] = common_start(ha, hb, a.source(), b.source());
   // Frames of a's grid (from the common start) before and inside `within`; a sample on a
   // boundary (to 1e-6 of a sample) is inside.
   Eigen::Index limit = std::numeric_limits<Eigen::Index>::max();
   if (within) {
-    const double rate = a.header().rate(), t0 = a.header().axis(skip_a);
+    const double rate = ha.rate(), t0 = ha.axis(skip_a);
     const auto before =
         static_cast<Eigen::Index>(std::max(0.0, std::ceil((within->start - t0) * rate - 1e-6)));
     skip_a += before;
     skip_b += before;
-    const double last = (within->end - a.header().axis(skip_a)) * rate + 1e-6;
+    const double last = (within->end - ha.axis(skip_a)) * rate + 1e-6;
     limit = last < 0 ? 0 : static_cast<Eigen::Index>(std::floor(last)) + 1;
   }
-  skip(a, skip_a);
-  skip(b, skip_b);
+  a.skip(skip_a);
+  b.skip(skip_b);
   std::vector<ComparisonAccumulator> acc(pairs.size());
+  std::int64_t frames = 0;
   Frames ba, bb;
   for (Eigen::Index done = 0; done < limit;) {
     const Eigen::Index na = a.read(ba, std::min(limit - done, kBlockFrames));
     done += na;
     if (na == 0) break;
     const Eigen::Index nb = b.read(bb, na);  // b in lockstep with a
-    for (std::size_t p = 0; p < pairs.size(); ++p)
-      for (Eigen::Index i = 0; i < nb; ++i) acc[p].add(ba(i, pairs[p].a), bb(i, pairs[p].b));
+    frames += nb;
+    for (std::size_t p = 0; p < pairs.size(); ++p) {
+      const int va = a.valid_of(pairs[p].a), vb = b.valid_of(pairs[p].b);
+      for (Eigen::Index i = 0; i < nb; ++i)
+        if ((va < 0 || stage::is_valid(ba(i, va))) && (vb < 0 || stage::is_valid(bb(i, vb))))
+          acc[p].add(ba(i, pairs[p].a), bb(i, pairs[p].b));
+    }
     if (nb < na) break;
   }
-  std::vector<ChannelComparison> out;
-  auto names_a = a.header().names(), names_b = b.header().names(), units = a.header().units();
-  for (std::size_t p = 0; p < pairs.size(); ++p)
-    out.push_back({names_a[pairs[p].a], names_b[pairs[p].b], units[pairs[p].a], acc[p].result()});
-  if (out.empty() || out[0].stats.count == 0)
+  if (pairs.empty() || frames == 0)
     throw DataError(a.source() + " and " + b.source() + ": no common span");
+  std::vector<ChannelComparison> out;
+  auto names_a = ha.names(), names_b = hb.names(), units = ha.units();
+  for (std::size_t p = 0; p < pairs.size(); ++p) {
+    const int va = a.valid_of(pairs[p].a), vb = b.valid_of(pairs[p].b);
+    ChannelComparison c{names_a[pairs[p].a], names_b[pairs[p].b], units[pairs[p].a],
+                        acc[p].result(),     va >= 0 || vb >= 0,  frames};
+    if (c.has_valid && c.stats.count == 0) {
+      const std::string source = va >= 0 && vb >= 0 ? a.source() + " and " + b.source()
+                                 : va >= 0          ? a.source()
+                                                    : b.source();
+      const std::string companions = va >= 0 && vb >= 0 ? names_a[va] + " and " + names_b[vb]
+                                                        : (va >= 0 ? names_a[va] : names_b[vb]);
+      throw DataError(source, "no sample of the compared span (" + std::to_string(frames) +
+                                  " frames) is valid by " + companions + ": nothing to score");
+    }
+    out.push_back(std::move(c));
+  }
   return out;
 }
 
+namespace {
+bool any_valid(const std::vector<ChannelComparison>& cs) {
+  for (const auto& c : cs)
+    if (c.has_valid) return true;
+  return false;
+}
+}  // namespace
+
 std::string comparison_text(const std::vector<ChannelComparison>& cs) {
   std::ostringstream out;
-  out << "channel_a channel_b count rmse mae max_abs_error correlation rms_a rms_b\n";
-  for (const auto& c : cs)
+  // The valid fraction only where a companion exists: without one the table is as it always was.
+  const bool valid = any_valid(cs);
+  out << "channel_a channel_b count rmse mae max_abs_error correlation rms_a rms_b"
+      << (valid ? " valid_fraction" : "") << "\n";
+  for (const auto& c : cs) {
     out << c.name_a << " " << c.name_b << " " << c.stats.count << " " << num(c.stats.rmse) << " "
         << num(c.stats.mae) << " " << num(c.stats.max_abs_error) << " " << num(c.stats.correlation)
-        << " " << num(c.stats.rms_a) << " " << num(c.stats.rms_b) << "\n";
+        << " " << num(c.stats.rms_a) << " " << num(c.stats.rms_b);
+    if (valid) out << " " << num(c.valid_fraction());
+    out << "\n";
+  }
   return out.str();
 }
 
 std::string comparison_json(const std::vector<ChannelComparison>& cs) {
   json::Array out;
-  for (const auto& c : cs)
-    out.add(json::Object()
-                .add("channel_a", c.name_a)
-                .add("channel_b", c.name_b)
-                .add("unit", c.unit)
-                .add("count", c.stats.count)
-                .add("rmse", c.stats.rmse)
-                .add("mae", c.stats.mae)
-                .add("max_abs_error", c.stats.max_abs_error)
-                .add("correlation", c.stats.correlation)
-                .add("rms_a", c.stats.rms_a)
-                .add("rms_b", c.stats.rms_b));
+  const bool valid = any_valid(cs);
+  for (const auto& c : cs) {
+    json::Object o;
+    o.add("channel_a", c.name_a)
+        .add("channel_b", c.name_b)
+        .add("unit", c.unit)
+        .add("count", c.stats.count)
+        .add("rmse", c.stats.rmse)
+        .add("mae", c.stats.mae)
+        .add("max_abs_error", c.stats.max_abs_error)
+        .add("correlation", c.stats.correlation)
+        .add("rms_a", c.stats.rms_a)
+        .add("rms_b", c.stats.rms_b);
+    if (valid) o.add("valid_frames", c.stats.count).add("valid_fraction", c.valid_fraction());
+    out.add(o);
+  }
   return out.str() + "\n";
 }
 
@@ -233,7 +316,8 @@ void CompareOptions::validate() const {
 std::string compare(const CompareOptions& o) {
   o.validate();
   Input in_a(o.files[0]), in_b(o.files[1]);
-  StreamReader a(in_a), b(in_b);
+  // Non-finite samples are judged by compare_streams: a companion's, or an invalid sample's, pass.
+  StreamReader a(in_a, {.allow_nonfinite = true}), b(in_b, {.allow_nonfinite = true});
   auto index = [](const StreamReader& r, const std::string& name) {
     return with_source(r.source(), [&] { return r.header().channel_index(name); });
   };

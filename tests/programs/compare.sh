@@ -45,4 +45,31 @@ rtw-compare wa.rtw wb.rtw --within span.rtw --json | grep -q '"count": 3, "rmse"
   die "--within: $(rtw-compare wa.rtw wb.rtw --within span.rtw --json)"
 printf 'p\n0\n' | rtw-convert --from csv --rate 10 --start 5 > late.rtw
 fails 1 'no common span' rtw-compare wa.rtw wb.rtw --within late.rtw
+# Validity companions: only the samples valid in both are scored (A: sample 2 invalid, its value
+# garbage, sample 4's validity NaN; B: sample 1 invalid), so samples 0 3 5 of 6: errors -1 0 0.
+printf 'p,p_valid,p_sd\n1,1,nan\n2,1,0.1\nnan,0,nan\n4,1,0.1\n5,nan,0.1\n6,1,0.1\n' |
+  rtw-convert --from csv --rate 10 > va.rtw
+printf 'p,p_valid\n2,1\n2,0\n9,1\n4,1\n7,1\n6,1\n' | rtw-convert --from csv --rate 10 > vb.rtw
+out=$(rtw-compare va.rtw vb.rtw --json)
+/usr/bin/python3 -c '
+import json, sys, math
+r = json.loads(sys.argv[1])
+assert len(r) == 1 and r[0]["channel_a"] == "p", r  # the companions are not compared
+r = r[0]
+assert r["count"] == 3 and r["valid_frames"] == 3 and r["valid_fraction"] == 0.5, r
+assert math.isclose(r["rmse"], math.sqrt(1 / 3)) and r["max_abs_error"] == 1, r
+' "$out" || die "compare over valid samples: $out"
+rtw-compare va.rtw vb.rtw | head -1 | grep -q ' rms_b valid_fraction$' || die "valid_fraction column"
+rtw-compare va.rtw vb.rtw | grep -q '^p p 3 .* 0.5$' || die "valid fraction text: $(rtw-compare va.rtw vb.rtw)"
+# only A's companion: B's invalid sample 1 is scored now; a plain B against A
+rtw-compare va.rtw a.rtw --channel p --json | grep -q '"count": 3, .*"valid_fraction": 0.6' ||
+  die "A's companion only: $(rtw-compare va.rtw a.rtw --channel p --json)"
+# without companions the table has no valid_fraction
+rtw-compare a.rtw b.rtw | head -1 | grep -q ' rms_b$' || die "plain header"
+rtw-compare a.rtw b.rtw --json | grep -q valid && die "plain JSON has valid keys"
+printf 'p,p_valid\n1,0\n2,nan\n' | rtw-convert --from csv --rate 10 > noval.rtw
+fails 1 'noval.rtw: no sample of the compared span \(2 frames\) is valid by p_valid' \
+  rtw-compare noval.rtw a.rtw --channel p
+printf 'p,p_valid\n1,1\nnan,1\n' | rtw-convert --from csv --rate 10 > badval.rtw
+fails 1 'badval.rtw: channel p sample 1 is NaN' rtw-compare badval.rtw a.rtw --channel p
 echo "compare: ok"

@@ -2,6 +2,7 @@
 // between the channels of two streams over their common span.
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -34,7 +35,14 @@ struct ChannelPair {
 
 struct ChannelComparison {
   std::string name_a, name_b, unit;
-  Comparison stats;
+  Comparison stats;  // over the samples scored (valid in both, where a companion says)
+  // Whether A's or B's channel has a validity companion (NAME_valid, rtw/stage/companions.hpp),
+  // and the frames of the compared span: stats.count of them were valid in both and scored.
+  bool has_valid = false;
+  std::int64_t frames = 0;
+  double valid_fraction() const {
+    return frames > 0 ? static_cast<double>(stats.count) / static_cast<double>(frames) : 0.0;
+  }
 };
 
 // An axis span [start, end] (s or m), both ends included.
@@ -46,11 +54,16 @@ Span stream_span(const std::string& path);
 
 // Compares the given channel pairs sample by sample over the span both streams cover (and, if
 // given, `within` covers too: a score kept to where a reference exists). Refuses streams whose
-// domain or rate differ, or whose sample grids are offset by part of a sample.
+// domain or rate differ, or whose sample grids are offset by part of a sample. Where a compared
+// channel has a validity companion in its stream (A's, B's or both), only the samples valid in
+// both are scored (DataError naming the file when none is). A non-finite sample is refused (as
+// StreamReader refuses it, the readers may allow them) except in a companion channel and where
+// the compared channel's companion marks it invalid.
 std::vector<ChannelComparison> compare_streams(StreamReader& a, StreamReader& b,
                                                const std::vector<ChannelPair>& pairs,
                                                std::optional<Span> within = std::nullopt);
-// The pairs rtw-compare takes by default: channels of the same name in both (or the only ones).
+// The pairs rtw-compare takes by default: channels of the same name in both but the trust
+// companions (NAME_valid, NAME_sd: they go with their channel), or the only channel of each.
 std::vector<ChannelPair> default_pairs(const Header& a, const Header& b);
 std::string comparison_text(const std::vector<ChannelComparison>& c);
 std::string comparison_json(const std::vector<ChannelComparison>& c);
