@@ -7,6 +7,7 @@
 
 #include "rtw/dsp/domain.hpp"
 #include "rtw/error.hpp"
+#include "rtw/stage/companions.hpp"
 #include "rtw/stream/stream.hpp"
 
 namespace rtw::dsp {
@@ -36,6 +37,15 @@ double cubic(double xl, double yl, double ml, double xh, double yh, double mh, d
 }
 
 }  // namespace
+
+std::vector<Carry> carry_of(const std::vector<std::string>& names) {
+  std::vector<Carry> out;
+  for (const auto& n : names)
+    out.push_back(stage::is_validity(n) ? Carry::validity
+                  : stage::is_sd(n)     ? Carry::linear
+                                        : Carry::signal);
+  return out;
+}
 
 // ---- SpaceMapper ----
 
@@ -134,10 +144,24 @@ void SpaceMapper::keep(double u, const double* row) {
 // The value of channel c at t (in u) on the interval from knot `left`, in the journey's own
 // orientation, so that the arithmetic is to_space's (which visits a decreasing journey
 // backwards: x = -u ascending).
+Carry SpaceMapper::carry(Eigen::Index c) const {
+  return c < static_cast<Eigen::Index>(o_.carry.size()) ? o_.carry[static_cast<std::size_t>(c)]
+                                                        : Carry::signal;
+}
+
 double SpaceMapper::value(double t, Eigen::Index left, Eigen::Index c) const {
   const Eigen::Index a = left - base_, b = a + 1;
   const double ya = y_[a * ch_ + c], yb = y_[b * ch_ + c];
-  const bool cub = o_.interp == Interp::cubic;
+  const Carry k = carry(c);
+  if (k == Carry::validity) {
+    // The knots the point is interpolated from: the one it falls on, else both.
+    const double at = dir_ > 0 ? t : -t, pa = dir_ > 0 ? u_[a] : -u_[a],
+                 pb = dir_ > 0 ? u_[b] : -u_[b];
+    if (at == pa) return stage::is_valid(ya) ? 1.0 : 0.0;
+    if (at == pb) return stage::is_valid(yb) ? 1.0 : 0.0;
+    return stage::is_valid(ya) && stage::is_valid(yb) ? 1.0 : 0.0;
+  }
+  const bool cub = o_.interp == Interp::cubic && k == Carry::signal;
   if (dir_ > 0) {
     if (t == u_[a]) return ya;
     if (!cub) return linear(u_[a], ya, u_[b], yb, t);
@@ -162,6 +186,7 @@ void SpaceMapper::window(Eigen::Index left, Eigen::Index last_final, bool final)
   Eigen::VectorXd x(n), y(n);
   m_.assign(static_cast<std::size_t>(ch_), {});
   for (int c = 0; c < ch_; ++c) {
+    if (carry(c) != Carry::signal) continue;  // (never a spline)
     for (Eigen::Index k = 0; k < n; ++k) {
       // Ascending position: u itself, or reversed and negated (decreasing journeys).
       const Eigen::Index g = dir_ > 0 ? w0_ + k : w1_ - 1 - k;

@@ -11,6 +11,7 @@
 
 #include "rtw/error.hpp"
 #include "rtw/parallel.hpp"
+#include "rtw/stage/companions.hpp"
 #include "rtw/stream/stream.hpp"
 
 namespace rtw::dsp {
@@ -250,6 +251,52 @@ Eigen::MatrixXd LinearRateResampler::finish() {
     const Eigen::Index t = next_out_ * down_;
     const double f = static_cast<double>(t - (n_in_ - 1) * up_) / static_cast<double>(up_);
     y.row(i) = prev_ + f * step;
+  }
+  return y;
+}
+
+ValidityRateResampler::ValidityRateResampler(long up, long down, int channels,
+                                             const ResampleOptions& o)
+    : channels_(channels), invalid_(static_cast<std::size_t>(channels)) {
+  if (up < 1 || down < 1) throw UsageError("up and down must be >= 1");
+  const long g = std::gcd(up, down);
+  up_ = up / g, down_ = down / g;
+  // The half-length PolyphaseResampler's filter has (resample_filter); none for the identity,
+  // which copies its input.
+  half_ = up_ == 1 && down_ == 1 ? 0
+          : o.half_length >= 0   ? o.half_length
+                                 : 10 * std::max(up_, down_);
+}
+
+Eigen::MatrixXd ValidityRateResampler::push(const Eigen::Ref<const Eigen::MatrixXd>& x) {
+  if (finished_) throw DataError("ValidityRateResampler: push after finish");
+  if (x.cols() != channels_) throw DataError("ValidityRateResampler: wrong number of channels");
+  for (int c = 0; c < channels_; ++c)
+    for (Eigen::Index i = 0; i < x.rows(); ++i)
+      if (!stage::is_valid(x(i, c))) invalid_[static_cast<std::size_t>(c)].push_back(n_in_ + i);
+  n_in_ += x.rows();
+  // Output j is decided once its last input sample, floor((j down + half) / up), has come.
+  const Eigen::Index t = n_in_ * up_ - half_;  // j down < t
+  return emit(t > 0 ? (t - 1) / down_ + 1 : 0);
+}
+
+Eigen::MatrixXd ValidityRateResampler::finish() {
+  if (finished_) return Eigen::MatrixXd(0, channels_);
+  finished_ = true;
+  return emit(resample_length(n_in_, up_, down_));
+}
+
+Eigen::MatrixXd ValidityRateResampler::emit(Eigen::Index end) {
+  Eigen::MatrixXd y(std::max<Eigen::Index>(0, end - next_out_), channels_);
+  for (Eigen::Index i = 0; next_out_ < end; ++next_out_, ++i) {
+    const Eigen::Index t = next_out_ * down_;
+    const Eigen::Index kmin = -floor_div(half_ - t, up_), kmax = floor_div(t + half_, up_);
+    const bool inside = kmin >= 0 && kmax < n_in_;
+    for (int c = 0; c < channels_; ++c) {
+      auto& bad = invalid_[static_cast<std::size_t>(c)];
+      while (!bad.empty() && bad.front() < kmin) bad.pop_front();
+      y(i, c) = inside && (bad.empty() || bad.front() > kmax) ? 1.0 : 0.0;
+    }
   }
   return y;
 }

@@ -4,10 +4,12 @@
 #include <algorithm>
 #include <cmath>
 #include <iostream>
+#include <limits>
 #include <optional>
 
 #include "rtw/cli/cli.hpp"
 #include "rtw/error.hpp"
+#include "rtw/stage/companions.hpp"
 
 namespace rtw::dsp {
 namespace {
@@ -197,9 +199,12 @@ void RateOptions::validate() const {
 namespace {
 
 // Every channel through the polyphase resampler but the position channel, which is interpolated
-// (LinearRateResampler: a filtered position steps backwards); the rate changes, the start stays
-// (output sample 0 is at input sample 0). Both give resample_length(n) samples, at the same
-// instants; the position's come first, so they wait in a queue for the filter's.
+// (LinearRateResampler: a filtered position steps backwards), and the trust companions: a
+// validity channel by ValidityRateResampler (valid where the filter's whole span is), an SD
+// channel interpolated (an error bar is not a band-limited signal: filtered, it rings below 0).
+// The rate changes, the start stays (output sample 0 is at input sample 0). Every part gives
+// resample_length(n) samples, at the same instants, each part at its own pace, so the parts'
+// outputs wait in queues until all have reached a frame.
 class RateStage : public stage::Stage {
  public:
   explicit RateStage(RateOptions o) : o_(std::move(o)) {}
@@ -211,65 +216,93 @@ class RateStage : public stage::Stage {
     else if (const auto names = in.names();
              std::find(names.begin(), names.end(), "position") != names.end())
       pc = in.channel_index("position");
-    if (pc) {
-      pc_ = *pc;
-      lin_.emplace(r.up, r.down, 1);
+    Part position, signal, validity, sd;
+    const auto names = in.names();
+    for (int c = 0; c < in.channels(); ++c) {
+      const std::string& name = names[static_cast<std::size_t>(c)];
+      if (pc && c == *pc)
+        position.cols.push_back(c);
+      else if (stage::is_validity(name))
+        validity.cols.push_back(c);
+      else if (stage::is_sd(name))
+        sd.cols.push_back(c);
+      else
+        signal.cols.push_back(c);
     }
-    for (int c = 0; c < in.channels(); ++c)
-      if (c != pc_) cols_.push_back(c);
-    if (!cols_.empty())
-      rs_.emplace(r.up, r.down, static_cast<int>(cols_.size()), o_.fir, o_.threads);
+    auto width = [](const Part& p) { return static_cast<int>(p.cols.size()); };
+    if (!position.cols.empty())
+      position.kernel = std::make_unique<LinearRateResampler>(r.up, r.down, 1);
+    if (!signal.cols.empty())
+      signal.kernel =
+          std::make_unique<PolyphaseResampler>(r.up, r.down, width(signal), o_.fir, o_.threads);
+    if (!validity.cols.empty())
+      validity.kernel =
+          std::make_unique<ValidityRateResampler>(r.up, r.down, width(validity), o_.fir);
+    if (!sd.cols.empty()) {
+      sd.kernel = std::make_unique<LinearRateResampler>(r.up, r.down, width(sd));
+      sd.nonnegative = true;
+    }
+    for (Part* p : {&position, &signal, &validity, &sd})
+      if (p->kernel) parts_.push_back(std::move(*p));
+    channels_ = in.channels();
     Header h = in;
     h.set_rate(o_.rate);
     return h;
   }
   Frames push(const Frames& in) override {
-    if (pc_ < 0) return Frames(rs_->push(in));
-    queue(lin_->push(in.col(pc_)), cols_.empty() ? Eigen::MatrixXd() : rs_->push(columns(in)));
+    if (parts_.size() == 1 && parts_[0].cols.size() == static_cast<std::size_t>(in.cols()))
+      return Frames(parts_[0].kernel->push(in));  // one part, the channels in order
+    for (auto& p : parts_) queue(p, p.kernel->push(columns(in, p.cols)));
     return take();
   }
   Frames finish() override {
-    if (pc_ < 0) return Frames(rs_->finish());
-    queue(lin_->finish(), cols_.empty() ? Eigen::MatrixXd() : rs_->finish());
+    if (parts_.size() == 1 && parts_[0].cols.size() == static_cast<std::size_t>(channels_))
+      return Frames(parts_[0].kernel->finish());
+    for (auto& p : parts_) queue(p, p.kernel->finish());
     return take();
   }
 
  private:
-  Eigen::MatrixXd columns(const Frames& in) const {
-    Eigen::MatrixXd x(in.rows(), static_cast<Eigen::Index>(cols_.size()));
-    for (std::size_t i = 0; i < cols_.size(); ++i)
-      x.col(static_cast<Eigen::Index>(i)) = in.col(cols_[i]);
+  struct Part {
+    std::vector<int> cols;  // the input's channels, in stream order
+    std::unique_ptr<stage::Kernel> kernel;
+    bool nonnegative = false;  // an SD: an extrapolated end held at 0 rather than below
+    Eigen::MatrixXd pending;   // output frames not yet written
+  };
+  static Eigen::MatrixXd columns(const Frames& in, const std::vector<int>& cols) {
+    Eigen::MatrixXd x(in.rows(), static_cast<Eigen::Index>(cols.size()));
+    for (std::size_t i = 0; i < cols.size(); ++i)
+      x.col(static_cast<Eigen::Index>(i)) = in.col(cols[i]);
     return x;
   }
-  void queue(const Eigen::MatrixXd& p, const Eigen::MatrixXd& f) {
-    pos_.insert(pos_.end(), p.data(), p.data() + p.rows());
+  static void queue(Part& p, const Eigen::MatrixXd& f) {
     if (f.rows() == 0) return;
-    Eigen::MatrixXd both(other_.rows() + f.rows(), f.cols());
-    if (other_.rows() > 0) both.topRows(other_.rows()) = other_;  // (other_ starts as 0 x 0)
+    Eigen::MatrixXd both(p.pending.rows() + f.rows(), f.cols());
+    if (p.pending.rows() > 0) both.topRows(p.pending.rows()) = p.pending;
     both.bottomRows(f.rows()) = f;
-    other_ = std::move(both);
+    p.pending = std::move(both);
   }
-  // The frames both parts have reached, in the input's channel order.
+  // The frames every part has reached, in the input's channel order.
   Frames take() {
-    const Eigen::Index m = static_cast<Eigen::Index>(cols_.size());
-    const Eigen::Index have = static_cast<Eigen::Index>(pos_.size());
-    const Eigen::Index n = m == 0 ? have : std::min(have, other_.rows());
-    Frames y(n, m + 1);
-    for (Eigen::Index i = 0; i < n; ++i) {
-      y(i, pc_) = pos_[static_cast<std::size_t>(i)];
-      for (Eigen::Index c = 0; c < m; ++c) y(i, cols_[static_cast<std::size_t>(c)]) = other_(i, c);
+    Eigen::Index n = std::numeric_limits<Eigen::Index>::max();
+    for (const auto& p : parts_) n = std::min(n, p.pending.rows());
+    Frames y(n, channels_);
+    for (auto& p : parts_) {
+      for (std::size_t k = 0; k < p.cols.size(); ++k) {
+        const auto kc = static_cast<Eigen::Index>(k);
+        y.col(p.cols[k]) = p.pending.col(kc).head(n);
+        if (p.nonnegative)
+          y.col(p.cols[k]) = y.col(p.cols[k]).unaryExpr([](double v) {
+            return v < 0 ? 0.0 : v;  // (NaN, an unknown SD, stays NaN)
+          });
+      }
+      p.pending = p.pending.bottomRows(p.pending.rows() - n).eval();
     }
-    pos_.erase(pos_.begin(), pos_.begin() + n);
-    if (m > 0) other_ = other_.bottomRows(other_.rows() - n).eval();
     return y;
   }
   RateOptions o_;
-  int pc_ = -1;
-  std::vector<int> cols_;
-  std::optional<PolyphaseResampler> rs_;
-  std::optional<LinearRateResampler> lin_;
-  std::vector<double> pos_;  // interpolated positions not yet written
-  Eigen::MatrixXd other_;    // filtered frames not yet written
+  int channels_ = 0;
+  std::vector<Part> parts_;
 };
 
 }  // namespace
@@ -311,9 +344,10 @@ class ToSpaceStage : public stage::Stage {
     pc_ = in.channel_index(position_);
     if (in.channels() < 2) throw DataError("no channel besides the position");
     o_.rate = o_.max_speed > 0 ? in.rate() : 0;
-    mapper_.emplace(o_, in.channels() - 1);
     out_ = in;
     out_.remove_channel(pc_);
+    o_.carry = carry_of(out_.names());  // companions carried as such, not as signals
+    mapper_.emplace(o_, in.channels() - 1);
     out_.set_domain(Domain::space);
     out_.set_rate(1.0 / o_.spacing);
     return out_;

@@ -28,7 +28,15 @@ std::optional<int> sd_column(const Header& h, int column) {
 }
 
 bool is_companion(const std::string& name) {
-  return ends_with(name, kValidSuffix) || ends_with(name, kSdSuffix);
+  return is_validity(name) || is_sd(name);
+}
+
+bool is_validity(const std::string& name) {
+  return ends_with(name, kValidSuffix);
+}
+
+bool is_sd(const std::string& name) {
+  return ends_with(name, kSdSuffix);
 }
 
 }  // namespace rtw::stage

@@ -45,4 +45,15 @@ check rtw-filter --bandpass 1 1000 --padlen 5 -i short.rtw -o out.rtw  # shorter
 rm out.rtw
 fails 1 "no channel 'nosuch'|nosuch" rtw-filter --lowpass 10 --channel nosuch -i in.rtw -o out.rtw
 no_file out.rtw
+# Trust companions pass through by default (a validity and an SD are not signals to filter); named
+# with --channel, one is filtered like any channel.
+rtw-convert --to csv -i in.rtw |
+  awk -F, 'NR == 1 { print $0 ",aba_valid,aba_sd"; next } { print $0 "," (NR % 7 > 0) "," (NR % 2 ? 0.5 : 0.75) }' |
+  rtw-convert --from csv --rate 2667 > comp.rtw
+check rtw-filter --lowpass 100 -i comp.rtw -o compf.rtw
+rtw-convert --to csv -i compf.rtw | awk -F, 'NR > 1 && ($(NF - 1) != (NR % 7 > 0) || $NF != (NR % 2 ? 0.5 : 0.75)) { exit 1 }' ||
+  die "companions were filtered by default"
+check rtw-filter --lowpass 100 --channel aba_sd -i comp.rtw -o compsd.rtw
+rtw-convert --to csv -i compsd.rtw | awk -F, 'NR > 1 && $NF != 0.5 && $NF != 0.75 { n++ } END { exit n == 0 }' ||
+  die "--channel aba_sd was not filtered"
 exit 0

@@ -54,4 +54,39 @@ no_file out.rtw
 fails 1 'outside the space-domain stream' \
   rtw-resample --to-time --position position --reference goback.rtw -i s.rtw -o out.rtw
 no_file out.rtw
+# Trust companions: a validity is carried as 0/1 (never filtered or interpolated in between), an
+# SD linearly; the signal is the same as without them, bit for bit.
+/usr/bin/python3 -c '
+import math
+print("aba,aba_valid,aba_sd,position")
+for i in range(600):
+    v = 0 if 200 <= i < 210 else 1
+    print(f"{math.sin(i / 9)!r},{v},{0.01 + 0.001 * (i >= 300)!r},{i * 0.01!r}")
+' | rtw-convert --from csv --rate 1000 --units 'm/s^2 - m/s^2 m' > tc.rtw
+rtw-convert --to csv -i tc.rtw | cut -d, -f1,4 | rtw-convert --from csv --rate 1000 --units 'm/s^2 m' > tp.rtw
+for mode in '--rate 500' '--to-space --position position --spacing 0.004' \
+            '--to-space --position position --spacing 0.004 --interp cubic'; do
+  check rtw-resample $mode -i tc.rtw -o tco.rtw
+  check rtw-resample $mode -i tp.rtw -o tpo.rtw
+  rtw-convert --to csv -i tco.rtw > tco.csv
+  rtw-convert --to csv -i tpo.rtw > tpo.csv
+  [ "$(cut -d, -f1 tco.csv)" = "$(cut -d, -f1 tpo.csv)" ] || die "$mode: the signal changed beside companions"
+  /usr/bin/python3 -c '
+import csv, sys
+rows = list(csv.DictReader(open("tco.csv")))
+vals = [float(r["aba_valid"]) for r in rows]
+assert set(vals) <= {0.0, 1.0}, sorted(set(vals))
+bad = [i for i, v in enumerate(vals) if v == 0]
+mode = sys.argv[1]
+if "rate" in mode:
+    # 1/2, half 20: output j valid iff inputs 2j-20 .. 2j+20 are inside and valid
+    want = [j for j in range(300) if 2 * j - 20 < 0 or 2 * j + 20 >= 600 or (2 * j + 20 >= 200 and 2 * j - 20 <= 209)]
+else:
+    # grid x = 0.004 k, samples every 0.01 m: invalid where a neighbour is one of samples 200..209
+    want = [k for k in range(len(vals)) if 1.99 < 0.004 * k < 2.10]
+assert bad == want, (mode, bad, want)
+sd = [float(r["aba_sd"]) for r in rows]
+assert min(sd) >= 0.01 - 1e-9 and max(sd) <= 0.011 + 1e-9, (min(sd), max(sd))
+' "$mode" || die "companions with $mode"
+done
 exit 0

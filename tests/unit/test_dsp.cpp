@@ -918,3 +918,157 @@ TEST(DspIntegrate, StreamingEqualsWholeSignalOverManyBlocks) {
     EXPECT_LE(max_err(r.col(c), w), 1e-12 * peak(w));
   }
 }
+
+// ---- trust companions: validity and SD channels carried, not filtered ----
+
+// The validity of a rate change by its definition: output j (at upsampled index j down) is valid
+// when every input k with |k up - j down| <= half lies inside the input and is valid.
+std::vector<double> validity_by_definition(const std::vector<bool>& valid, long up, long down,
+                                           long half) {
+  const auto n = static_cast<Index>(valid.size());
+  std::vector<double> out;
+  for (Index j = 0; j < resample_length(n, up, down); ++j) {
+    bool ok = true;
+    for (Index k = -3 * half - 3; k <= n + 3 * half + 3; ++k)
+      if (std::abs(k * up - j * down) <= half)
+        ok = ok && k >= 0 && k < n && valid[static_cast<std::size_t>(k)];
+    out.push_back(ok ? 1.0 : 0.0);
+  }
+  return out;
+}
+
+TEST(DspCompanions, ValidityRateChangeIsOneOnlyWhereTheFilterSpanIsValid) {
+  const Index n = 300;
+  VectorXd v = VectorXd::Ones(n);
+  v.segment(100, 7).setZero();  // an invalid span
+  v(200) = 0.5;                 // a careless resample's value: not valid
+  v(250) = std::nan("");        // not valid either
+  std::vector<bool> valid(static_cast<std::size_t>(n));
+  for (Index i = 0; i < n; ++i) valid[static_cast<std::size_t>(i)] = v(i) == 1.0;
+  struct Case {
+    long up, down, half;
+  };
+  for (const Case c : {Case{1, 2, 3}, Case{3, 2, -1}, Case{2, 5, 7}, Case{1, 1, -1}}) {
+    ResampleOptions o;
+    o.half_length = c.half;
+    // The filter's half-length as PolyphaseResampler has it: 10 max(up, down), 0 for the
+    // identity.
+    const long half = c.up == c.down ? 0 : c.half >= 0 ? c.half : 10 * std::max(c.up, c.down);
+    const auto want = validity_by_definition(valid, c.up, c.down, half);
+    for (Index block : {Index{1}, Index{7}, Index{64}, n}) {
+      ValidityRateResampler r(c.up, c.down, 1, o);
+      const Eigen::MatrixXd y = rtw::stage::run_kernel(r, v, block);
+      ASSERT_EQ(y.rows(), static_cast<Index>(want.size())) << c.up << "/" << c.down;
+      Index zeros = 0;
+      for (Index j = 0; j < y.rows(); ++j) {
+        EXPECT_EQ(y(j, 0), want[static_cast<std::size_t>(j)]) << c.up << "/" << c.down << " " << j;
+        zeros += y(j, 0) == 0;
+      }
+      EXPECT_GT(zeros, 0);  // (the invalid spans reached the output)
+      // As many outputs as the signal's resampler gives.
+      PolyphaseResampler p(c.up, c.down, 1, o, 1);
+      EXPECT_EQ(rtw::stage::run_kernel(p, v, block).rows(), y.rows());
+    }
+  }
+  // 1/2 with half 3, written out: output j valid iff inputs 2j-3 .. 2j+3 are inside and valid:
+  // j = 0, 1 reach before the start; j = 49..54 touch 100..106; 99..101 the 200th, 124..126
+  // the 250th, 149 the end.
+  ResampleOptions o3;
+  o3.half_length = 3;
+  ValidityRateResampler r(1, 2, 1, o3);
+  const Eigen::MatrixXd y = rtw::stage::run_kernel(r, v, 50);
+  ASSERT_EQ(y.rows(), 150);
+  for (Index j = 0; j < 150; ++j) {
+    const bool invalid = j < 2 || (j >= 49 && j <= 54) || (j >= 99 && j <= 101) ||
+                         (j >= 124 && j <= 126) || j >= 149;
+    EXPECT_EQ(y(j, 0), invalid ? 0.0 : 1.0) << j;
+  }
+}
+
+TEST(DspCompanions, ToSpaceCarriesValidityAndSdWhateverTheInterpolation) {
+  // Knots at 0, 1, ..., 10 m, a grid of 0.25 m: points 4.25 .. 5.75 lie between a knot and the
+  // invalid knot 5 (and 5.0 on it); 4.0 and 6.0 fall on valid knots.
+  const Index n = 11;
+  VectorXd p(n);
+  Eigen::MatrixXd x(n, 3);
+  for (Index i = 0; i < n; ++i) {
+    p(i) = static_cast<double>(i);
+    x(i, 0) = std::sin(static_cast<double>(i));  // a signal
+    x(i, 1) = i == 5 ? 0.0 : 1.0;                // its validity
+    x(i, 2) = i < 5 ? 1e-3 : 4e-3;               // its SD, a step
+  }
+  for (Interp interp : {Interp::linear, Interp::cubic}) {
+    ToSpaceOptions o{.spacing = 0.25, .interp = interp};
+    ToSpaceOptions plain = o;
+    o.carry = {Carry::signal, Carry::validity, Carry::linear};
+    for (Index block : {Index{1}, Index{4}, n}) {
+      double start = 0, start_plain = 0;
+      const Eigen::MatrixXd g = stream_to_space(p, x, o, block, &start);
+      const Eigen::MatrixXd s = stream_to_space(p, x, plain, block, &start_plain);
+      ASSERT_EQ(g.rows(), 41);
+      for (Index j = 0; j < g.rows(); ++j) {
+        const double at = 0.25 * static_cast<double>(j);
+        EXPECT_EQ(g(j, 1), at > 4 && at < 6 ? 0.0 : 1.0) << at;
+        // The SD linearly, the signal as without companions (bit for bit).
+        const double k = std::floor(at), f = at - k;
+        const double lo = k < 5 ? 1e-3 : 4e-3, hi = k + 1 < 5 ? 1e-3 : 4e-3;
+        EXPECT_NEAR(g(j, 2), at == 10 ? 4e-3 : lo + f * (hi - lo), 1e-18) << at;
+        EXPECT_EQ(g(j, 0), s(j, 0)) << at;
+      }
+    }
+    // The whole-signal mapping (and a decreasing journey) the same.
+    const SpaceSignal w = to_space(p, x, o);
+    ASSERT_EQ(w.values.rows(), 41);
+    const VectorXd back = -p;
+    const SpaceSignal d = to_space(back, x, o);
+    ASSERT_EQ(d.values.rows(), 41);
+    for (Index j = 0; j < 41; ++j) {
+      const double at = 0.25 * static_cast<double>(j);
+      EXPECT_EQ(w.values(j, 1), at > 4 && at < 6 ? 0.0 : 1.0) << at;
+      // decreasing: grid from -10 up; the invalid knot at -5
+      const double dat = -10 + 0.25 * static_cast<double>(j);
+      EXPECT_EQ(d.values(j, 1), dat > -6 && dat < -4 ? 0.0 : 1.0) << dat;
+    }
+  }
+}
+
+// rtw-resample --rate over companions: the validity by ValidityRateResampler, the SD
+// interpolated (never below 0), the signal bit for bit as without companions.
+TEST(DspCompanions, RateStageResamplesCompanionsAsSuch) {
+  const Index n = 401;  // (the last output lies past the last input: extrapolated)
+  rtw::Header h = rtw::Header::make(3, rtw::Domain::time, 300);
+  h.set_channels({"profile", "profile_valid", "profile_sd"}, {"m", "-", "m"});
+  rtw::Frames f(n, 3);
+  for (Index i = 0; i < n; ++i) {
+    f(i, 0) = std::sin(0.05 * static_cast<double>(i));
+    f(i, 1) = i >= 150 && i < 160 ? 0.0 : 1.0;
+    f(i, 2) = i < n - 1 ? 1e-3 : 0.0;  // a drop at the end: extrapolated along it, held at 0
+  }
+  RateOptions ro;
+  ro.rate = 200;  // 2/3
+  auto stage = rate_stage(ro);
+  const rtw::Header out = stage->header(h);
+  EXPECT_EQ(out.rate(), 200);
+  rtw::Frames y = stage->push(f.topRows(123));
+  auto more = [&](const rtw::Frames& m) {
+    rtw::Frames both(y.rows() + m.rows(), 3);
+    both << y, m;
+    y = both;
+  };
+  more(stage->push(f.bottomRows(n - 123)));
+  more(stage->finish());
+  ASSERT_EQ(y.rows(), resample_length(n, 2, 3));
+  const VectorXd plain = resample_poly(f.col(0), 2, 3);
+  std::vector<bool> valid(static_cast<std::size_t>(n));
+  for (Index i = 0; i < n; ++i) valid[static_cast<std::size_t>(i)] = f(i, 1) == 1.0;
+  const auto want = validity_by_definition(valid, 2, 3, 30);
+  LinearRateResampler lin(2, 3, 1);
+  const Eigen::MatrixXd sd = rtw::stage::run_kernel(lin, f.col(2), n);
+  for (Index j = 0; j < y.rows(); ++j) {
+    EXPECT_EQ(y(j, 0), plain(j)) << j;
+    EXPECT_EQ(y(j, 1), want[static_cast<std::size_t>(j)]) << j;
+    EXPECT_EQ(y(j, 2), std::max(0.0, sd(j, 0))) << j;
+    EXPECT_GE(y(j, 2), 0.0);
+  }
+  EXPECT_LT(sd(y.rows() - 1, 0), 0.0);  // (the hold at 0 was needed)
+}

@@ -30,6 +30,15 @@ Eigen::MatrixXd interpolate(Eigen::Ref<const Eigen::VectorXd> x,
 // from a position far beyond the journey, not from a journey. (A streamed grid has no limit.)
 inline constexpr double kMaxGridValues = 33554432;
 
+// How a channel is carried onto a new grid. A signal: by the interpolation asked for. A validity
+// companion (NAME_valid, rtw/stage/companions.hpp): 1 where every sample the point is
+// interpolated from is valid (both neighbours; the one sample a point falls on), 0 elsewhere,
+// never a value in between. An SD companion (NAME_sd): linearly whatever the interpolation (a
+// spline of an error bar overshoots below 0 and rings across a step of it).
+enum class Carry { signal, validity, linear };
+// The carry of each channel by its name: validity and SD companions as such, the rest signals.
+std::vector<Carry> carry_of(const std::vector<std::string>& names);
+
 struct ToSpaceOptions {
   double spacing = 0.002;  // metres between grid points
   Interp interp = Interp::linear;
@@ -40,6 +49,7 @@ struct ToSpaceOptions {
   double rate = 0;         // of the time stream; 0: no glitch check
   double max_speed = 100;  // m/s (360 km/h)
   bool bridge = false;
+  std::vector<Carry> carry;  // per channel (the values' columns); empty: every one a signal
 };
 
 struct SpaceSignal {
@@ -128,6 +138,7 @@ class SpaceMapper {
   bool produce(Eigen::Index limit);
   bool emit(bool final, Eigen::Index limit);
   double value(double t, Eigen::Index left, Eigen::Index c) const;
+  Carry carry(Eigen::Index c) const;
   void window(Eigen::Index left, Eigen::Index last_final, bool final);
   void flush();
   Eigen::MatrixXd from_spill(Eigen::Index max_rows);

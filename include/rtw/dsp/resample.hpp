@@ -4,6 +4,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <deque>
 #include <vector>
 
 #include "rtw/stage/stage.hpp"
@@ -90,6 +91,29 @@ class LinearRateResampler : public stage::Kernel {
   int channels_;
   Eigen::Index n_in_ = 0, next_out_ = 0;
   Eigen::RowVectorXd prev_, prev2_;  // input samples n_in_ - 1 and n_in_ - 2
+  bool finished_ = false;
+};
+
+// The same rate change for validity companions (NAME_valid, rtw/stage/companions.hpp): output
+// sample j is 1 when every input sample within the polyphase filter's half-length of it (input
+// indices k with |k up - j down| <= half_length, the samples its dot product takes) is valid
+// (exactly 1), 0 otherwise; an output whose span reaches past either end of the input (where
+// resample_poly pads zeros: its end transient) is 0 too. The identity (up = down) keeps each
+// sample's validity. A validity filtered like a signal would be 0.5 next to an invalid span
+// and ring above and below 1. As many output samples as PolyphaseResampler, at the same instants;
+// memory: the invalid samples' indices within one filter span plus one block.
+class ValidityRateResampler : public stage::Kernel {
+ public:
+  ValidityRateResampler(long up, long down, int channels, const ResampleOptions& o = {});
+  Eigen::MatrixXd push(const Eigen::Ref<const Eigen::MatrixXd>& x) override;
+  Eigen::MatrixXd finish() override;
+
+ private:
+  Eigen::MatrixXd emit(Eigen::Index end);
+  long up_, down_, half_;
+  int channels_;
+  Eigen::Index n_in_ = 0, next_out_ = 0;
+  std::vector<std::deque<Eigen::Index>> invalid_;  // per channel, ascending input indices
   bool finished_ = false;
 };
 

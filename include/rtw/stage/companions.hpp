@@ -24,5 +24,9 @@ inline bool is_valid(double v) {
 }
 // A channel named NAME_valid or NAME_sd (a companion, never filtered or integrated by default).
 bool is_companion(const std::string& name);
+// A validity companion (NAME_valid), an SD companion (NAME_sd): what a resampler carries as
+// such rather than as a signal.
+bool is_validity(const std::string& name);
+bool is_sd(const std::string& name);
 
 }  // namespace rtw::stage
