@@ -17,6 +17,7 @@
 #include "rtw/dsp/filter.hpp"
 #include "rtw/dsp/integrate.hpp"
 #include "rtw/error.hpp"
+#include "rtw/stage/companions.hpp"
 #include "rtw/stats/select.hpp"
 
 namespace rtw::condition {
@@ -29,10 +30,35 @@ constexpr Eigen::Index kChunk = 65536;  // grid points read from a spill file at
 // 5 m high-passes on the 2 mm grid) instead of four per core, a small part of the run time.
 constexpr int kFilterThreads = 1;
 
-// One channel's profile along the track on the grid start + i spacing, in a spill file.
+// The grid points where a channel's validity companion (NAME_valid) says not valid, as runs
+// [first, end) of grid indices in order: as many as the journey has invalid spans, not points.
+class InvalidRuns {
+ public:
+  void add(Eigen::Index i, bool valid) {
+    if (valid) return;
+    if (!runs_.empty() && runs_.back().second == i)
+      ++runs_.back().second;
+    else
+      runs_.push_back({i, i + 1});
+  }
+  // Whether any grid index in [lo, hi] is invalid.
+  bool touches(Eigen::Index lo, Eigen::Index hi) const {
+    auto it = std::lower_bound(runs_.begin(), runs_.end(), lo,
+                               [](const auto& r, Eigen::Index v) { return r.second <= v; });
+    return it != runs_.end() && it->first <= hi;
+  }
+  bool empty() const { return runs_.empty(); }
+
+ private:
+  std::vector<std::pair<Eigen::Index, Eigen::Index>> runs_;
+};
+
+// One channel's profile along the track on the grid start + i spacing, in a spill file, and
+// where its validity companion marks it invalid.
 struct SpilledProfile {
   double start = 0, spacing = 0;
   std::unique_ptr<SpillFile> z;
+  InvalidRuns invalid;
   Eigen::Index n() const { return static_cast<Eigen::Index>(z->rows()); }
 };
 
@@ -86,6 +112,10 @@ std::vector<SpilledProfile> track_profiles(const Header& h, const ReadBlock& rea
     }
     out[k].z = std::make_unique<SpillFile>(1);
   }
+  // The validity companions of the channels that have one (column in the stream, channel k).
+  std::vector<std::pair<int, std::size_t>> validity;
+  for (std::size_t k = 0; k < nc; ++k)
+    if (const auto v = stage::valid_column(h, channels[k])) validity.push_back({*v, k});
   Frames block;
   auto keep_frames = [&] {
     if (!frames) return;
@@ -94,6 +124,7 @@ std::vector<SpilledProfile> track_profiles(const Header& h, const ReadBlock& rea
   };
   if (h.domain() == Domain::space) {
     std::vector<double> col;
+    Eigen::Index at = 0;
     while (read(block)) {
       keep_frames();
       for (std::size_t k = 0; k < nc; ++k) {
@@ -101,13 +132,24 @@ std::vector<SpilledProfile> track_profiles(const Header& h, const ReadBlock& rea
         for (Eigen::Index r = 0; r < block.rows(); ++r) col[r] = block(r, channels[k]);
         out[k].z->append(col.data(), col.size());
       }
+      for (const auto& [v, k] : validity)
+        for (Eigen::Index r = 0; r < block.rows(); ++r)
+          out[k].invalid.add(at + r, stage::is_valid(block(r, v)));
+      at += block.rows();
     }
     for (auto& p : out) p.start = h.start(), p.spacing = 1.0 / h.rate();
     return out;
   }
   // The time domain: the frames at or above the minimum speed (as track_profile's
   // moving_frames), mapped onto the grid with the speed as the last column.
-  dsp::SpaceMapper mapper({.spacing = o.spacing, .drop_reversals = true}, static_cast<int>(nc) + 1);
+  // Columns: the channels, the speed, then the validity companions (carried as validity: a grid
+  // point is valid where the samples it is interpolated from are).
+  const int nv = static_cast<int>(validity.size()), width = static_cast<int>(nc) + 1 + nv;
+  dsp::ToSpaceOptions mo{.spacing = o.spacing, .drop_reversals = true};
+  mo.carry.assign(static_cast<std::size_t>(width), dsp::Carry::signal);
+  for (int j = 0; j < nv; ++j)
+    mo.carry[nc + 1 + static_cast<std::size_t>(j)] = dsp::Carry::validity;
+  dsp::SpaceMapper mapper(mo, width);
   std::vector<std::unique_ptr<dsp::Integrator>> integrators(nc);
   dsp::IntegrateOptions io;
   io.times = 2;
@@ -129,6 +171,10 @@ std::vector<SpilledProfile> track_profiles(const Header& h, const ReadBlock& rea
   };
   auto on_grid = [&](const Eigen::MatrixXd& g) {
     if (g.rows() == 0) return;
+    for (int j = 0; j < nv; ++j)
+      for (Eigen::Index r = 0; r < g.rows(); ++r)
+        out[validity[static_cast<std::size_t>(j)].second].invalid.add(
+            grid + r, stage::is_valid(g(r, static_cast<Eigen::Index>(nc) + 1 + j)));
     grid += g.rows();
     for (std::size_t k = 0; k < nc; ++k) {
       const auto ck = static_cast<Eigen::Index>(k);
@@ -143,13 +189,13 @@ std::vector<SpilledProfile> track_profiles(const Header& h, const ReadBlock& rea
     }
   };
   std::vector<double> px;
-  std::vector<double> pv;  // row-major: channels, then the speed
+  std::vector<double> pv;  // row-major: channels, the speed, the validity companions
   auto flush = [&] {
     if (px.empty()) return;
     const auto m = static_cast<Eigen::Index>(px.size());
     const Eigen::Map<const Eigen::VectorXd> x(px.data(), m);
     const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>
-        v(pv.data(), m, static_cast<Eigen::Index>(nc) + 1);
+        v(pv.data(), m, width);
     on_grid(mapper.push(x, Eigen::MatrixXd(v)));
     px.clear(), pv.clear();
   };
@@ -157,6 +203,7 @@ std::vector<SpilledProfile> track_profiles(const Header& h, const ReadBlock& rea
     px.push_back(x);
     for (std::size_t k = 0; k < nc; ++k) pv.push_back(frame[channels[k]]);
     pv.push_back(v);
+    for (const auto& [vc, k] : validity) pv.push_back(frame[vc]);
     if (px.size() >= 4096) flush();
   });
   while (read(block)) {
@@ -438,6 +485,16 @@ JourneyDefects journey_defects(const Header& h, const ReadBlock& read, const Def
   for (std::size_t k = 0; k < profiles.size(); ++k) {
     const auto& p = profiles[k];
     auto found = detect_stream(p, rails[k], o.detect, so);
+    // A defect whose extent (its template's window, a corrugation patch's length) touches a grid
+    // point the channel's companion marks invalid is not reported: there the profile searched
+    // is the estimator's start-up, a stop or a gap, not the rail.
+    std::erase_if(found, [&](const Detection& d) {
+      if (p.invalid.empty()) return false;
+      const double lo = (d.position - 0.5 * d.length - p.start) / p.spacing,
+                   hi = (d.position + 0.5 * d.length - p.start) / p.spacing;
+      return p.invalid.touches(static_cast<Eigen::Index>(std::floor(lo)),
+                               static_cast<Eigen::Index>(std::ceil(hi)));
+    });
     j.defects.insert(j.defects.end(), found.begin(), found.end());
     j.lo[rails[k]] = p.start, j.hi[rails[k]] = p.start + p.spacing * static_cast<double>(p.n() - 1);
     profiles[k].z.reset();

@@ -8,11 +8,14 @@
 #include <limits>
 #include <map>
 #include <numbers>
+#include <optional>
+#include <set>
 
 #include "rtw/convert/csv.hpp"
 #include "rtw/dsp/domain.hpp"
 #include "rtw/dsp/fft.hpp"
 #include "rtw/error.hpp"
+#include "rtw/stage/companions.hpp"
 #include "rtw/synth/synth.hpp"
 
 namespace rtw::condition {
@@ -89,6 +92,11 @@ Eigen::Index section_samples(const RoughnessOptions& o, double spacing) {
   return static_cast<Eigen::Index>(std::min(per, 9e18));
 }
 
+DataError none_valid(std::size_t left_out, const std::string& companion) {
+  return DataError("every whole section (" + std::to_string(left_out) + ") holds a sample " +
+                   companion + " marks invalid: no spectrum");
+}
+
 DataError no_section(double first, double last, const RoughnessOptions& o) {
   return DataError("the profile (" + format_number(first) + " to " + format_number(last) +
                    " m) covers no whole section of " + format_number(o.section) + " m");
@@ -98,9 +106,12 @@ DataError no_section(double first, double last, const RoughnessOptions& o) {
 // [lo, hi] (m) and are not in `done`: band levels at every band the stretch resolves (the
 // unmeasured short bands are judged at the end, by the whole journey's sample distance).
 // (z holds the samples from `base` on of the grid that starts at `start`.)
+// With `valid` (beside z: 1 where the profile's validity companion says valid), a section
+// holding any other value is left out, its number kept in `left_out`.
 void add_sections(const Eigen::VectorXd& z, double start, Eigen::Index base, double spacing,
                   double lo, double hi, const RoughnessOptions& o,
-                  std::map<long long, Section>& done) {
+                  std::map<long long, Section>& done, const Eigen::VectorXd* valid = nullptr,
+                  std::set<long long>* left_out = nullptr) {
   const Eigen::Index per = section_samples(o, spacing);
   const double eps = 1e-6 * spacing;
   for (double k = std::ceil((std::max(start, lo) - eps) / o.section);; k += 1) {
@@ -109,15 +120,23 @@ void add_sections(const Eigen::VectorXd& z, double start, Eigen::Index base, dou
     const auto i0 = static_cast<Eigen::Index>(std::lround((a - start) / spacing)) - base;
     if (i0 + per > z.size()) break;
     const auto key = static_cast<long long>(k);
-    if (i0 < 0 || done.count(key)) continue;
+    if (i0 < 0 || done.count(key) || (left_out && left_out->count(key))) continue;
+    if (valid && !valid->segment(i0, per)
+                      .unaryExpr([](double v) { return stage::is_valid(v) ? 1.0 : 0.0; })
+                      .isOnes()) {
+      left_out->insert(key);
+      continue;
+    }
     done[key] = Section{a, a + o.section, band_levels(z.segment(i0, per), spacing, 0)};
   }
 }
 
 // The spectrum of the sections found: bands shorter than twice the sample distance not
 // resolved, the energy mean over the sections in order of position.
-RoughnessSpectrum assemble(std::map<long long, Section>& done, double sample_distance) {
+RoughnessSpectrum assemble(std::map<long long, Section>& done, double sample_distance,
+                           std::size_t left_out = 0) {
   RoughnessSpectrum s;
+  s.left_out = static_cast<long long>(left_out);
   s.bands = roughness_bands();
   const auto nb = static_cast<Eigen::Index>(s.bands.size());
   Eigen::VectorXd power_sum = Eigen::VectorXd::Zero(nb), count = Eigen::VectorXd::Zero(nb);
@@ -140,13 +159,15 @@ RoughnessSpectrum assemble(std::map<long long, Section>& done, double sample_dis
 // kRoughnessChunk metres at a time, mapped onto the grid by dsp::to_space as the whole journey
 // would be, and the sections inside the stretch (kRoughnessMargin metres from its ends that are
 // not the journey's) computed; the frames a later section needs are kept.
-RoughnessSpectrum roughness_of_journey(StreamReader& reader, int c, double spacing,
-                                       const TrackOptions& track, const RoughnessOptions& o,
-                                       std::map<long long, Section>& done) {
+RoughnessSpectrum roughness_of_journey(StreamReader& reader, int c, std::optional<int> vc,
+                                       double spacing, const TrackOptions& track,
+                                       const RoughnessOptions& o,
+                                       std::map<long long, Section>& done,
+                                       std::set<long long>& left_out) {
   const Header& h = reader.header();
   const double margin = kRoughnessMargin;
   const double chunk = 3 * o.section + 2 * margin;
-  std::vector<double> bx, bz;  // the moving frames held: track position, profile
+  std::vector<double> bx, bz, bv;  // the moving frames held: track position, profile, validity
   double largest_step = 0, lowest = std::numeric_limits<double>::infinity(), highest = -lowest;
   Eigen::Index moving = 0;
   bool first_chunk = true;
@@ -154,9 +175,15 @@ RoughnessSpectrum roughness_of_journey(StreamReader& reader, int c, double spaci
   // Maps the held frames and adds the sections they hold; `last`: the journey ends here.
   auto process = [&](bool last) {
     if (bx.size() < 2) return;
-    const Eigen::Map<const Eigen::VectorXd> x(bx.data(), static_cast<Eigen::Index>(bx.size())),
-        z(bz.data(), static_cast<Eigen::Index>(bz.size()));
-    const dsp::SpaceSignal sp = dsp::to_space(x, z, {.spacing = spacing, .drop_reversals = true});
+    const auto m = static_cast<Eigen::Index>(bx.size());
+    const Eigen::Map<const Eigen::VectorXd> x(bx.data(), m);
+    Eigen::MatrixXd zv(m, vc ? 2 : 1);
+    zv.col(0) = Eigen::Map<const Eigen::VectorXd>(bz.data(), m);
+    if (vc) zv.col(1) = Eigen::Map<const Eigen::VectorXd>(bv.data(), m);
+    dsp::ToSpaceOptions to{.spacing = spacing, .drop_reversals = true};
+    if (vc) to.carry = {dsp::Carry::signal, dsp::Carry::validity};
+    const dsp::SpaceSignal sp = dsp::to_space(x, zv, to);
+    const Eigen::VectorXd valid = vc ? Eigen::VectorXd(sp.values.col(1)) : Eigen::VectorXd();
     if (dir == 0) dir = bx.back() >= bx.front() ? 1 : -1;
     const double grid_lo = sp.start,
                  grid_hi = sp.start + static_cast<double>(sp.values.rows() - 1) * spacing;
@@ -164,7 +191,7 @@ RoughnessSpectrum roughness_of_journey(StreamReader& reader, int c, double spaci
     // the start is the journey's in the first stretch, the end in the last).
     const bool lo_is_end = dir > 0 ? first_chunk : last, hi_is_end = dir > 0 ? last : first_chunk;
     add_sections(sp.values.col(0), sp.start, 0, spacing, grid_lo + (lo_is_end ? -1 : margin),
-                 grid_hi - (hi_is_end ? -1 : margin), o, done);
+                 grid_hi - (hi_is_end ? -1 : margin), o, done, vc ? &valid : nullptr, &left_out);
     first_chunk = false;
     // Keep the frames within a section and two margins of the leading end.
     const double lead = bx.back();
@@ -172,12 +199,14 @@ RoughnessSpectrum roughness_of_journey(StreamReader& reader, int c, double spaci
     while (drop < bx.size() && dir * (lead - bx[drop]) > o.section + 2 * margin) ++drop;
     bx.erase(bx.begin(), bx.begin() + static_cast<std::ptrdiff_t>(drop));
     bz.erase(bz.begin(), bz.begin() + static_cast<std::ptrdiff_t>(drop));
+    if (vc) bv.erase(bv.begin(), bv.begin() + static_cast<std::ptrdiff_t>(drop));
   };
   MovingFrames frames(h, track, [&](double x, const double* frame, double) {
     if (moving > 0) largest_step = std::max(largest_step, std::abs(x - bx.back()));
     ++moving;
     lowest = std::min(lowest, x), highest = std::max(highest, x);
     bx.push_back(x), bz.push_back(frame[c]);
+    if (vc) bv.push_back(frame[*vc]);
     if (std::abs(bx.back() - bx.front()) >= chunk) process(false);
   });
   Frames block;
@@ -185,10 +214,11 @@ RoughnessSpectrum roughness_of_journey(StreamReader& reader, int c, double spaci
   frames.finish();
   process(true);
   if (done.empty()) {
+    if (!left_out.empty()) throw none_valid(left_out.size(), h.names()[*vc]);
     const double k0 = std::ceil(lowest / spacing - 1e-9), k1 = std::floor(highest / spacing + 1e-9);
     throw no_section(k0 * spacing, k1 * spacing, o);
   }
-  return assemble(done, std::max(largest_step, spacing));
+  return assemble(done, std::max(largest_step, spacing), left_out.size());
 }
 
 }  // namespace
@@ -219,30 +249,40 @@ RoughnessSpectrum roughness_stream(StreamReader& reader, const std::string& chan
   }
   const double spacing = space ? 1.0 / h.rate() : track.spacing;
   const Eigen::Index per = section_samples(o, spacing);
+  const std::optional<int> vc = stage::valid_column(h, c);
   std::map<long long, Section> done;
+  std::set<long long> left_out;
   Frames block;
   if (space) {  // the grid as it comes: each section once its last sample has arrived
-    Eigen::VectorXd held(0);
+    Eigen::VectorXd held(0), held_valid(0);
     Eigen::Index base = 0, n = 0;
     const double start = h.start();
+    auto grow = [&](Eigen::VectorXd& v, int col) {
+      Eigen::VectorXd grown(v.size() + block.rows());
+      grown << v, block.col(col);
+      v = std::move(grown);
+    };
     while (reader.read(block)) {
-      Eigen::VectorXd grown(held.size() + block.rows());
-      grown << held, block.col(c);
-      held = std::move(grown);
+      grow(held, c);
+      if (vc) grow(held_valid, *vc);
       n += block.rows();
       // (Indices from the stream's start, as roughness_spectrum counts them.)
-      add_sections(held, start, base, spacing,
-                   start + static_cast<double>(base) * spacing - o.section,
-                   std::numeric_limits<double>::infinity(), o, done);
+      add_sections(
+          held, start, base, spacing, start + static_cast<double>(base) * spacing - o.section,
+          std::numeric_limits<double>::infinity(), o, done, vc ? &held_valid : nullptr, &left_out);
       // Keep from the first sample a later section may need: one section back from the end.
       const Eigen::Index keep = std::min<Eigen::Index>(held.size(), per + 1);
       base += held.size() - keep;
       held = Eigen::VectorXd(held.tail(keep));
+      if (vc) held_valid = Eigen::VectorXd(held_valid.tail(keep));
     }
-    if (done.empty()) throw no_section(start, start + static_cast<double>(n - 1) * spacing, o);
-    return assemble(done, spacing);
+    if (done.empty()) {
+      if (!left_out.empty()) throw none_valid(left_out.size(), h.names()[*vc]);
+      throw no_section(start, start + static_cast<double>(n - 1) * spacing, o);
+    }
+    return assemble(done, spacing, left_out.size());
   }
-  return roughness_of_journey(reader, c, spacing, track, o, done);
+  return roughness_of_journey(reader, c, vc, spacing, track, o, done, left_out);
 }
 
 namespace {

@@ -59,4 +59,16 @@ no_file m.rtw
 fails 2 "threshold must be positive" rtw-defects --threshold 0 fwd.rtw
 fails 2 "rail after ':' must be left or right" rtw-defects --channel aba_left:middle fwd.rtw
 fails 2 "standard input can be read only once" rtw-defects - -
+# A validity companion: a defect whose window touches an invalid sample is dropped (the squat at
+# 30 m, frames within 5 cm of it invalid); all valid, the list is the one without the companion.
+rtw-convert --to csv -i fwd.rtw | awk -F, 'NR == 1 { print $0 ",aba_left_valid"; next }
+  { print $0 "," (($2 >= 29.95 && $2 <= 30.05) ? 0 : 1) }' |
+  rtw-convert --from csv --rate 10000 --units 'm/s^2 m m/s -' > fwdv.rtw
+check rtw-defects fwdv.rtw -o v.csv
+[ "$(wc -l < v.csv)" = 2 ] || die "the squat in the invalid span was reported: $(cat v.csv)"
+[ "$(sed -n 2p v.csv)" = "$(sed -n 2p one.csv)" ] || die "the weld changed: $(cat v.csv)"
+rtw-convert --to csv -i fwd.rtw | awk -F, 'NR == 1 { print $0 ",aba_left_valid"; next } { print $0 ",1" }' |
+  rtw-convert --from csv --rate 10000 --units 'm/s^2 m m/s -' > fwd1.rtw
+check rtw-defects fwd1.rtw -o v1.csv
+same v1.csv one.csv
 echo "defects: ok"

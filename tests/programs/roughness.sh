@@ -46,4 +46,21 @@ no_file out.csv
 fails 2 "section must be positive" rtw-roughness --section 0 -i sine.rtw
 fails 1 "no profile channel" sh -c "printf 'a\n1\n2\n' | rtw-convert --from csv --rate 1 | rtw-roughness"
 fails 1 "time.rtw: no channel 'nope'" rtw-roughness --channel nope -i time.rtw
+# A validity companion: the section holding an invalid sample (25 m: s20) is left out of the
+# columns and of `all`, and counted on stderr; all valid, the CSV is the one without it.
+rtw-convert --to csv -i sine.rtw | awk -F, 'NR == 1 { print $0 ",profile_valid,profile_sd"; next }
+  { print $0 "," (NR == 50002 ? 0 : 1) ",1e-6" }' |
+  rtw-convert --from csv --rate 2000 --domain space --units 'm - m' > sinev.rtw
+rtw-roughness -i sinev.rtw -o v.csv 2> v.err || die "rtw-roughness with a companion exited $?"
+head -1 v.csv | grep -qx 'wavelength,limit,s0,s40,all,exceed' || die "left out: $(head -1 v.csv)"
+grep -qx 'rtw-roughness: 1 of 3 whole sections left out: .*' v.err || die "report: $(cat v.err)"
+[ "$(cut -d, -f3 v.csv)" = "$(cut -d, -f3 sine.csv)" ] || die "s0 changed"
+rtw-convert --to csv -i sine.rtw | awk -F, 'NR == 1 { print $0 ",profile_valid"; next } { print $0 ",1" }' |
+  rtw-convert --from csv --rate 2000 --domain space --units 'm -' > sine1.rtw
+rtw-roughness -i sine1.rtw -o v1.csv 2> v1.err || die "exited $?"
+same v1.csv sine.csv
+[ ! -s v1.err ] || die "a report without anything left out: $(cat v1.err)"
+rtw-convert --to csv -i sine.rtw | awk -F, 'NR == 1 { print $0 ",profile_valid"; next } { print $0 ",0" }' |
+  rtw-convert --from csv --rate 2000 --domain space --units 'm -' > sine0.rtw
+fails 1 'sine0.rtw: every whole section \(3\) holds a sample profile_valid marks invalid' rtw-roughness -i sine0.rtw
 echo "roughness: ok"

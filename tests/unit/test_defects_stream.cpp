@@ -8,6 +8,8 @@
 // stream; MarksWriter and write_marks against the marks computed frame by frame.
 #include <gtest/gtest.h>
 
+#include <functional>
+
 #include <cmath>
 #include <complex>
 #include <iostream>
@@ -456,6 +458,68 @@ TEST(DefectsStream, MarksFrameByFrame) {
     const Signal got = read_signal(f->path());
     EXPECT_EQ(got.header.names(), want.header.names());
     EXPECT_TRUE(got.frames == want.frames);
+  }
+}
+
+// Validity companions: a defect whose extent touches a grid point its channel's companion marks
+// invalid is dropped; every other detection is the one found without the companion.
+Signal with_companion(const Signal& s, const std::string& name,
+                      const std::function<bool(Eigen::Index)>& invalid) {
+  Signal v{s.header, Frames(s.frames.rows(), s.frames.cols() + 1)};
+  v.frames.leftCols(s.frames.cols()) = s.frames;
+  v.header.add_channel(name, "-");
+  for (Eigen::Index i = 0; i < s.frames.rows(); ++i)
+    v.frames(i, s.frames.cols()) = invalid(i) ? 0.0 : 1.0;
+  return v;
+}
+
+// `plain` less the detections on `rail` that `gone` says.
+void expect_dropped(const condition::JourneyDefects& got, const condition::JourneyDefects& plain,
+                    int rail, const std::function<bool(const Detection&)>& gone,
+                    const std::string& what) {
+  std::vector<Detection> want;
+  for (const auto& d : plain.defects)
+    if (d.rail != rail || !gone(d)) want.push_back(d);
+  ASSERT_LT(want.size(), plain.defects.size()) << what;  // (one was dropped)
+  ASSERT_EQ(got.defects.size(), want.size()) << what;
+  EXPECT_EQ(condition::defects_csv(got.defects), condition::defects_csv(want)) << what;
+}
+
+TEST(DefectsStream, DefectsTouchingAnInvalidSpanAreDropped) {
+  {  // the space domain: one invalid sample in the dipped joint at 70 m (track 82.3456)
+    const Signal s = space_journey();
+    condition::DefectsOptions o;
+    o.channels = {"profile:left"};
+    const auto plain = streamed(s, o, {});
+    ASSERT_TRUE(has_kind(plain, DefectKind::dipped_joint));
+    const double x0 = 12.3456 + 70, spacing = 1.0 / 500;
+    const auto i0 = static_cast<Eigen::Index>(std::lround(70 * 500));
+    const Signal v = with_companion(s, "profile_valid", [&](Eigen::Index i) { return i == i0; });
+    expect_dropped(
+        streamed(v, o, {}), plain, 0,
+        [&](const Detection& d) { return std::abs(d.position - x0) <= 0.5 * d.length + spacing; },
+        "space");
+    // An invalid sample away from every defect changes nothing.
+    const auto far = static_cast<Eigen::Index>(std::lround(100.5 * 500));
+    const Signal w = with_companion(s, "profile_valid", [&](Eigen::Index i) { return i == far; });
+    expect_same(streamed(w, o, {}), plain, "space, far");
+  }
+  {  // the time domain: frames within 0.3 m of the right rail's dipped joint invalid
+    const Signal s = time_journey(false, true);
+    condition::DefectsOptions o;
+    o.channels = {"aba_left", "profile_right"};
+    const auto plain = streamed(s, o, {});
+    double joint = -1;
+    for (const auto& d : plain.defects)
+      if (d.rail == 1 && d.kind == DefectKind::dipped_joint) joint = d.position;
+    ASSERT_GT(joint, 0);
+    const Signal v = with_companion(s, "profile_right_valid", [&](Eigen::Index i) {
+      return std::abs(s.frames(i, 2) - joint) <= 0.3;
+    });
+    expect_dropped(
+        streamed(v, o, {}), plain, 1,
+        [&](const Detection& d) { return std::abs(d.position - joint) <= 0.5 * d.length + 0.5; },
+        "time");
   }
 }
 

@@ -120,5 +120,76 @@ TEST(RoughnessStream, NoWholeSectionIsTheSameError) {
   }
 }
 
+// A profile with a validity companion: a section holding an invalid sample is left out (not a
+// column, not in `all`), the others bit for bit as without the companion.
+Signal with_validity(const Signal& s, double lo, double hi, int position_column) {
+  Signal v{s.header, Frames(s.frames.rows(), s.frames.cols() + 1)};
+  v.frames.leftCols(s.frames.cols()) = s.frames;
+  v.header.add_channel("profile_valid", "-");
+  for (Eigen::Index i = 0; i < s.frames.rows(); ++i) {
+    const double x = position_column >= 0
+                         ? s.frames(i, position_column)
+                         : s.header.start() + static_cast<double>(i) / s.header.rate();
+    v.frames(i, s.frames.cols()) = x >= lo && x <= hi ? 0.0 : 1.0;
+  }
+  return v;
+}
+
+void expect_without(const RoughnessSpectrum& got, const RoughnessSpectrum& all, double start,
+                    const std::string& what) {
+  ASSERT_EQ(got.sections.size() + 1, all.sections.size()) << what;
+  EXPECT_EQ(got.left_out, 1) << what;
+  for (std::size_t k = 0, g = 0; k < all.sections.size(); ++k) {
+    if (all.sections[k].start == start) continue;
+    ASSERT_EQ(got.sections[g].start, all.sections[k].start) << what;
+    for (Eigen::Index b = 0; b < got.sections[g].level.size(); ++b) {
+      const double u = got.sections[g].level[b], v = all.sections[k].level[b];
+      EXPECT_TRUE(u == v || (std::isnan(u) && std::isnan(v))) << what << " " << k << " " << b;
+    }
+    ++g;
+  }
+  // `all`: the energy mean of the sections kept, by its formula.
+  for (Eigen::Index b = 0; b < got.all.size(); ++b) {
+    double sum = 0;
+    int n = 0;
+    for (const auto& sec : got.sections)
+      if (std::isfinite(sec.level[b])) sum += std::pow(10.0, sec.level[b] / 10), ++n;
+    if (n > 0) EXPECT_NEAR(got.all[b], 10 * std::log10(sum / n), 1e-9) << what << " " << b;
+  }
+}
+
+TEST(RoughnessStream, SectionsHoldingAnInvalidSampleAreLeftOut) {
+  const TrackOptions t{.spacing = 0.001};
+  const RoughnessOptions o;
+  {  // the time domain: invalid frames over 405-406 m of track, inside the section from 400
+    const Signal s = journey(330, false, true);
+    const auto plain = streamed(s, t, o);
+    const Signal v = with_validity(s, 405, 406, 1);
+    expect_without(streamed(v, t, o), plain, 400, "time");
+    // and a few invalid frames only (1 cm of track)
+    const Signal one = with_validity(s, 455.0, 455.01, 1);
+    ASSERT_LT(one.frames.col(3).sum(), static_cast<double>(s.frames.rows()));
+    expect_without(streamed(one, t, o), plain, 440, "time, 1 cm");
+  }
+  {  // the space domain: one invalid sample at 52.3456 m, in the section from 40
+    const double rate = 1000;
+    const auto n = static_cast<Eigen::Index>(250 * rate);
+    Signal s{Header::make(1, Domain::space, rate), Frames(n, 1)};
+    s.header.set_start(12.3456);
+    s.header.set_channels({"profile"}, {"m"});
+    for (Eigen::Index i = 0; i < n; ++i)
+      s.frames(i, 0) = profile_at(12.3456 + static_cast<double>(i) / rate);
+    const auto plain = streamed(s, {}, o);
+    expect_without(streamed(with_validity(s, 52.3455, 52.3457, -1), {}, o), plain, 40, "space");
+    // Every section invalid: an error naming the companion.
+    try {
+      streamed(with_validity(s, 0, 1e9, -1), {}, o);
+      ADD_FAILURE() << "accepted";
+    } catch (const DataError& e) {
+      EXPECT_NE(std::string(e.what()).find("marks invalid"), std::string::npos) << e.what();
+    }
+  }
+}
+
 }  // namespace
 }  // namespace rtw::condition

@@ -46,6 +46,9 @@ struct RoughnessSpectrum {
   std::vector<Band> bands;
   std::vector<Section> sections;  // only the sections the profile covers entirely
   Eigen::VectorXd all;            // the energy mean of the sections' band powers, dB
+  // Whole sections left out because they hold a sample the profile's validity companion
+  // (NAME_valid) marks invalid: in neither `sections` nor `all`.
+  long long left_out = 0;
 };
 
 // The sections of a profile held whole: the one route of roughness_stream (the same sections
@@ -60,7 +63,11 @@ RoughnessSpectrum roughness_spectrum(const TrackProfile& profile, const Roughnes
 // a profile channel (unit m) in the space domain or the time domain (where the position
 // advances overall in one direction and never goes back by more than the margin); an ABA
 // channel (m/s^2), whose double integration high-passes the whole journey, is read whole.
-// Throws DataError (without source) as track_profile and roughness_spectrum do.
+// Throws DataError (without source) as track_profile and roughness_spectrum do. A profile
+// channel with a validity companion (NAME_valid, rtw/stage/companions.hpp): a section holding
+// any grid point not valid (in the time domain the companion is carried onto the grid as
+// dsp::Carry::validity) is left out and counted (RoughnessSpectrum::left_out); DataError when
+// every section is. (An ABA channel, read whole and integrated, does not look at a companion.)
 inline constexpr double kRoughnessMargin = 5;  // m
 RoughnessSpectrum roughness_stream(StreamReader& reader, const std::string& channel,
                                    const TrackOptions& track, const RoughnessOptions& o);
