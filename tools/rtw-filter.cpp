@@ -7,7 +7,7 @@ namespace {
 const char* kUsage =
     "Usage: rtw-filter (--bandpass LO HI | --lowpass F | --highpass F | --bandstop LO HI)\n"
     "                  [--order N] [--causal] [--pad odd|even|constant|none] [--padlen N]\n"
-    "                  [--channel NAME ...] [-i IN] [-o OUT]\n"
+    "                  [--allow-short] [--channel NAME ...] [-i IN] [-o OUT]\n"
     "Digital Butterworth filter (bilinear transform with prewarping, second-order sections).\n"
     "Frequencies in Hz (time domain) or cycles per metre (space domain). Default zero-phase,\n"
     "equal to scipy.signal.sosfiltfilt(butter(N, Wn, btype, fs=rate, output='sos'), x);\n"

@@ -7,7 +7,8 @@ namespace {
 
 const char* kUsage =
     "Usage: rtw-integrate [--times 1|2] [--method spectral|trapezoid] [--highpass F] [--order N]\n"
-    "                     [--channel NAME ...] [--name NAME | --replace] [-i IN] [-o OUT]\n"
+    "                     [--allow-short] [--channel NAME ...] [--name NAME | --replace] [-i IN] "
+    "[-o OUT]\n"
     "Integrates in the stream's own domain. spectral, the default: the exact integral\n"
     "1/(i 2 pi f) over the whole band times a zero-phase Butterworth high-pass magnitude at F\n"
     "(--highpass; its default by method and domain below), an FIR by overlap-save. trapezoid:\n"

@@ -12,8 +12,10 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <iomanip>
 #include <numbers>
 #include <numeric>
+#include <sstream>
 
 #include "rtw/error.hpp"
 #include "rtw/parallel.hpp"
@@ -454,6 +456,45 @@ void ZeroPhaseFilter::run_jobs(const std::vector<Job>& jobs) {
     work.resize(std::max(1, nthreads));  // kept between batches: no fresh pages each time
   parallel_queue(tasks.size(), nthreads,
                  [&](std::size_t i, std::size_t worker) { do_task(tasks[i], work[worker]); });
+}
+
+// ---- RecordLengthCheck ----
+
+Eigen::Index min_record_frames(double low_edge, double rate, Eigen::Index padlen) {
+  Eigen::Index n = padlen + 1;
+  // rate / low_edge to a relative 1e-12: a record of exactly one period passes.
+  if (low_edge > 0)
+    n = std::max(n, static_cast<Eigen::Index>(std::ceil(rate / low_edge * (1 - 1e-12))));
+  return n;
+}
+
+RecordLengthCheck::RecordLengthCheck(std::unique_ptr<stage::Kernel> k, Rule rule)
+    : k_(std::move(k)), rule_(std::move(rule)) {}
+
+Eigen::MatrixXd RecordLengthCheck::push(const Eigen::Ref<const Eigen::MatrixXd>& x) {
+  frames_ += x.rows();
+  return k_->push(x);
+}
+
+Eigen::MatrixXd RecordLengthCheck::finish() {
+  // Only where the period is wanted: a record that holds it but not the padding gets the
+  // wrapped filter's own error, which says how to shorten the padding.
+  const Eigen::Index need = min_record_frames(rule_.low_edge, rule_.rate, rule_.padlen);
+  if (rule_.low_edge > 0 && frames_ < min_record_frames(rule_.low_edge, rule_.rate, 0)) {
+    const std::string u = rule_.axis_unit, f = u == "s" ? " Hz" : " cycles/m";
+    auto length = [&](Eigen::Index n) {  // 4 digits: the samples give the rest
+      std::ostringstream o;
+      o << std::setprecision(4) << static_cast<double>(n) / rule_.rate;
+      return o.str() + " " + u + " (" + std::to_string(n) + " samples)";
+    };
+    throw DataError(
+        "the record, " + length(frames_) + ", is shorter than the " + length(need) +
+        " it needs: one period of the " + rule_.what + " at " + format_number(rule_.low_edge) + f +
+        (need > rule_.padlen + 1
+             ? ""
+             : " and more samples than the zero-phase padding of " + std::to_string(rule_.padlen)));
+  }
+  return k_->finish();
 }
 
 // ---- CausalFilter ----

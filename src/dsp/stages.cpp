@@ -60,6 +60,8 @@ void FilterOptions::register_on(cli::Parser& p) {
   p.option("padlen", &padlen, "N", "samples of extension at each end",
            cli::Default::words("SciPy's"));
   p.option("channel", &channels, "NAME", "filter this channel (repeatable)");
+  p.flag("allow-short", &allow_short,
+         "filter a record shorter than one period of the low edge too (as SciPy)");
   p.threads(&threads);
 }
 
@@ -88,9 +90,20 @@ std::unique_ptr<stage::Stage> filter_stage(const FilterOptions& o) {
     ZeroPhaseFilter::Options zo;
     zo.pad = {parse_pad_type(o.pad), o.padlen};
     zo.threads = o.threads;
-    return std::make_unique<PadHint>(
-        std::make_unique<ZeroPhaseFilter>(sos, n, zo),
-        " (for a shorter signal, shorten it with --padlen N or --pad none)");
+    // A band-pass or high-pass has a low edge the record must carry (min_record_frames).
+    RecordLengthCheck::Rule rule;
+    const BandType type = parse_band_type(o.band);
+    if ((type == BandType::bandpass || type == BandType::highpass) && !o.allow_short)
+      rule.low_edge = o.cutoffs[0];
+    rule.padlen = effective_padlen(sos, zo.pad);
+    rule.rate = in.rate();
+    rule.axis_unit = in.axis_unit();
+    rule.what = "band's low edge";
+    return std::make_unique<RecordLengthCheck>(
+        std::make_unique<PadHint>(
+            std::make_unique<ZeroPhaseFilter>(sos, n, zo),
+            " (for a shorter signal, shorten it with --padlen N or --pad none)"),
+        rule);
   };
   return std::make_unique<stage::ChannelStage>(std::move(s));
 }
@@ -123,6 +136,8 @@ void IntegrateStageOptions::register_on(cli::Parser& p) {
   p.flag("differentiate", &differentiate,
          "differentiate instead: the central difference, once or twice (the inverse)");
   p.option("channel", &channels, "NAME", "integrate this channel (repeatable)");
+  p.flag("allow-short", &allow_short,
+         "integrate a record shorter than one period of the drift high-pass too");
   output.register_on(p, "integrated");
   p.threads(&threads);
 }
@@ -159,13 +174,27 @@ std::unique_ptr<stage::Stage> integrate_stage(const IntegrateStageOptions& o) {
     if (o.differentiate)
       return std::make_unique<CentralDifference>(in.rate(), o.integrate.times,
                                                  static_cast<int>(cols.size()));
+    // The drift high-pass is the integrator's low edge: the record must carry it
+    // (min_record_frames), and the trapezoid's zero-phase padding must fit.
+    RecordLengthCheck::Rule rule;
+    rule.low_edge = o.allow_short            ? 0
+                    : o.integrate.cutoff < 0 ? default_drift_cutoff(in.domain(), o.integrate.method)
+                                             : o.integrate.cutoff;
+    rule.rate = in.rate();
+    rule.axis_unit = in.axis_unit();
+    rule.what = "drift high-pass (--highpass)";
     if (o.integrate.method == IntegrationMethod::spectral)
-      return spectral_integrator(in.rate(), in.domain(), static_cast<int>(cols.size()),
-                                 o.integrate);
-    return std::make_unique<PadHint>(
-        std::make_unique<Integrator>(in.rate(), in.domain(), static_cast<int>(cols.size()),
-                                     o.integrate, o.threads),
-        " of the drift high-pass (--highpass 0 turns it off)");
+      return std::make_unique<RecordLengthCheck>(
+          spectral_integrator(in.rate(), in.domain(), static_cast<int>(cols.size()), o.integrate),
+          rule);
+    const Sos hp = drift_highpass(in.rate(), in.domain(), o.integrate);
+    if (hp.rows()) rule.padlen = effective_padlen(hp, o.integrate.pad);
+    return std::make_unique<RecordLengthCheck>(
+        std::make_unique<PadHint>(
+            std::make_unique<Integrator>(in.rate(), in.domain(), static_cast<int>(cols.size()),
+                                         o.integrate, o.threads),
+            " of the drift high-pass (--highpass 0 turns it off)"),
+        rule);
   };
   s.derive = [times, diff = o.differentiate](const Header& in, const stage::Channel& c) {
     stage::Channel d{diff ? differentiated_name(c.name, times) : integrated_name(c.name, times),

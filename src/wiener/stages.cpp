@@ -1,7 +1,11 @@
 // rtw-wiener fit and apply (rtw/wiener/stages.hpp).
 #include "rtw/wiener/stages.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <iomanip>
+#include <iostream>
+#include <optional>
 
 #include "rtw/cli/cli.hpp"
 #include "rtw/dsp/fir.hpp"
@@ -37,10 +41,22 @@ int segment_samples(double segment, double rate) {
   return static_cast<int>(n);
 }
 
+namespace {
+
+// "2.8 s" or "2.8 m": a length of `samples` at `rate` in the stream's axis unit.
+std::string length_text(Eigen::Index samples, double rate, Domain d) {
+  return format_number(static_cast<double>(samples) / rate) + (d == Domain::time ? " s" : " m");
+}
+
+}  // namespace
+
 Response fit_streams(const FitOptions& o, const std::string& history) {
   o.validate();
   std::optional<CrossSpectra> spectra;
   Response shape;
+  // The streams shorter than the segment, whole (each is less than a segment), for the rule in
+  // rtw-wiener(1): they are added once every stream has been seen.
+  std::vector<std::pair<std::string, CrossSpectra::Pair>> shorts;
   for (const auto& path : o.train) {
     Input in(path);
     StreamReader reader(in);
@@ -66,9 +82,56 @@ Response fit_streams(const FitOptions& o, const std::string& history) {
       // Block by block: memory is a segment and a block, whatever the stream's length.
       Frames block;
       while (reader.read(block) > 0) spectra->push(block.col(x), block.col(y));
-      spectra->end_signal();
+      if (auto p = spectra->end_signal_keep_short()) shorts.emplace_back(in.name(), std::move(*p));
     });
   }
+  const double rate = spectra->rate();
+  const Domain d = shape.domain;
+  if (spectra->segments() == 0) {
+    // Every stream is shorter than the segment: the segment shrinks to the longest stream's
+    // length (even), the finest resolution the data hold; that stream is one whole segment.
+    Eigen::Index longest = 0;
+    for (const auto& s : shorts) longest = std::max(longest, s.second.x.size());
+    const int n = static_cast<int>(longest - longest % 2);
+    if (n < 8)
+      throw DataError(shorts.front().first,
+                      "every training stream is shorter than 8 samples: nothing to fit");
+    WelchOptions w;
+    w.segment = n;
+    w.overlap = static_cast<int>(std::floor(o.overlap * n));
+    std::cerr << "rtw-wiener: warning: every training stream is shorter than the "
+              << length_text(spectra->options().segment, rate, d)
+              << " segment: the segment shrinks to the longest stream's, "
+              << length_text(n, rate, d) << " (" << n << " samples), a resolution of "
+              << std::setprecision(6) << rate / n << (d == Domain::time ? " Hz" : " cycles/m")
+              << "\n";
+    spectra.emplace(w, rate);
+  }
+  const int n = spectra->options().segment;
+  std::vector<std::string> padded, skipped;
+  for (auto& [name, p] : shorts) {
+    const Eigen::Index m = p.x.size();
+    if (m >= n) {
+      spectra->add(p.x, p.y);  // the longest (one sample over an even segment at most)
+    } else if (m >= CrossSpectra::kMinShortFraction * n) {
+      spectra->add_short(p.x, p.y);
+      padded.push_back(name + " (" + length_text(m, rate, d) + ")");
+    } else {
+      skipped.push_back(name + " (" + length_text(m, rate, d) + ")");
+    }
+  }
+  auto list = [](const std::vector<std::string>& v) {
+    std::string s;
+    for (const auto& e : v) s += (s.empty() ? "" : ", ") + e;
+    return s;
+  };
+  if (!padded.empty())
+    std::cerr << "rtw-wiener: warning: shorter than the " << length_text(n, rate, d)
+              << " segment, one zero-padded segment each (its own Hann window): " << list(padded)
+              << "\n";
+  if (!skipped.empty())
+    std::cerr << "rtw-wiener: warning: shorter than half the " << length_text(n, rate, d)
+              << " segment, skipped: " << list(skipped) << "\n";
   Regularisation r = o.regularisation;
   r.shrink = !o.no_shrink;
   Response out = fit(*spectra, r);

@@ -59,11 +59,33 @@ void CrossSpectra::add_segment(const double* x, const double* y) {
                   b = Eigen::Map<const Eigen::VectorXd>(y, n);
   a = (a.array() - a.mean()) * window_.array();
   b = (b.array() - b.mean()) * window_.array();
+  accumulate(a, b);
+}
+
+void CrossSpectra::accumulate(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
   const Eigen::VectorXcd fa = rfft(a), fb = rfft(b);
   sxx_ += fa.cwiseAbs2();
   syy_ += fb.cwiseAbs2();
   sxy_ += (fa.conjugate().array() * fb.array()).matrix();
   ++segments_;
+}
+
+void CrossSpectra::add_short(const Eigen::Ref<const Eigen::VectorXd>& x,
+                             const Eigen::Ref<const Eigen::VectorXd>& y) {
+  if (x.size() != y.size()) throw DataError("input and target differ in length");
+  const Eigen::Index m = x.size(), n = o_.segment;
+  if (m >= n || m < kMinShortFraction * n)
+    throw DataError("a short pair (" + std::to_string(m) + " samples) must be shorter than the " +
+                    "segment (" + std::to_string(n) + ") and hold at least half of it");
+  // Its own window: the data fill the window's support, so no part of the window multiplies
+  // zeros and the padding only interpolates the spectrum on the segment's bins.
+  const Eigen::VectorXd wm = hann(static_cast<int>(m));
+  Eigen::VectorXd a = Eigen::VectorXd::Zero(n), b = Eigen::VectorXd::Zero(n);
+  a.head(m) = (x.array() - x.mean()) * wm.array();
+  b.head(m) = (y.array() - y.mean()) * wm.array();
+  accumulate(a, b);
+  ++short_segments_;
+  short_power_ += wm.squaredNorm();
 }
 
 void CrossSpectra::push(const Eigen::Ref<const Eigen::VectorXd>& x,
@@ -91,24 +113,41 @@ void CrossSpectra::end_signal() {
                     " samples) is shorter than one segment (" + std::to_string(o_.segment) + ")");
 }
 
-namespace {
-// scaling="density", one-sided: 1 / (fs sum w^2), doubled except at DC and Nyquist.
-Eigen::VectorXd density_scale(int bins, double rate, const Eigen::VectorXd& w, long segments) {
-  if (segments == 0) throw DataError("no segment was added to the spectra");
-  Eigen::VectorXd s = Eigen::VectorXd::Constant(bins, 1.0 / (rate * w.squaredNorm() * segments));
-  s.segment(1, bins - 2) *= 2.0;
+std::optional<CrossSpectra::Pair> CrossSpectra::end_signal_keep_short() {
+  if (length_ >= o_.segment) {
+    end_signal();
+    return std::nullopt;
+  }
+  // Shorter than a segment: no segment was taken, so every sample is still pending.
+  Pair p{Eigen::Map<const Eigen::VectorXd>(pending_x_.data(), length_),
+         Eigen::Map<const Eigen::VectorXd>(pending_y_.data(), length_)};
+  pending_x_.clear();
+  pending_y_.clear();
+  length_ = 0;
+  return p;
+}
+
+// scaling="density", one-sided: 1 / (fs sum w^2), doubled except at DC and Nyquist; the sum of
+// w^2 over every segment averaged (the short pairs' own windows' included).
+Eigen::VectorXd CrossSpectra::density_scale() const {
+  if (segments_ == 0) throw DataError("no segment was added to the spectra");
+  const long full = segments_ - short_segments_;
+  // Without short pairs, SciPy's operations in SciPy's order.
+  const double power = short_segments_ == 0 ? rate_ * window_.squaredNorm() * segments_
+                                            : rate_ * (window_.squaredNorm() * full + short_power_);
+  Eigen::VectorXd s = Eigen::VectorXd::Constant(bins(), 1.0 / power);
+  s.segment(1, bins() - 2) *= 2.0;
   return s;
 }
-}  // namespace
 
 Eigen::VectorXd CrossSpectra::sxx() const {
-  return sxx_.cwiseProduct(density_scale(bins(), rate_, window_, segments_));
+  return sxx_.cwiseProduct(density_scale());
 }
 Eigen::VectorXd CrossSpectra::syy() const {
-  return syy_.cwiseProduct(density_scale(bins(), rate_, window_, segments_));
+  return syy_.cwiseProduct(density_scale());
 }
 Eigen::VectorXcd CrossSpectra::sxy() const {
-  return (sxy_.array() * density_scale(bins(), rate_, window_, segments_).array()).matrix();
+  return (sxy_.array() * density_scale().array()).matrix();
 }
 
 Response fit(const CrossSpectra& s, const Regularisation& r) {

@@ -150,8 +150,9 @@ policy() {
   fails 1 "channel 'position' already" "$@" --name position -i "$in" -o x.rtw
   no_file x.rtw
 }
-policy a.rtw aba aba_displacement rtw-integrate --times 2 --channel aba
-policy a.rtw aba aba_velocity rtw-integrate --channel aba
+# (a.rtw is 2 s: the drift high-pass at 1 Hz, one period of it, rtw-integrate(1))
+policy a.rtw aba aba_displacement rtw-integrate --times 2 --highpass 1 --channel aba
+policy a.rtw aba aba_velocity rtw-integrate --highpass 1 --channel aba
 policy u.rtw profile aba rtw-qcar simulate --params q.txt --method exact
 policy a.rtw aba profile rtw-qcar invert --params q.txt --method exact
 M="$RTW_SOURCE/data/models/default.rtwm"

@@ -2,19 +2,20 @@
 source "$RTW_SOURCE/tests/programs/dsp_lib.sh"
 
 # The paper's band-pass, zero-phase with SciPy's default odd padding; position untouched.
-check rtw-filter --bandpass 1 1000 -i in.rtw -o bp.rtw
+# in.rtw is 0.375 s (the SciPy goldens), shorter than a 1 Hz period: --allow-short.
+check rtw-filter --allow-short --bandpass 1 1000 -i in.rtw -o bp.rtw
 close prog_filter bp.rtw aba 1e-9 2667
 rtw-compare bp.rtw in.rtw --channel position --json | grep -q '"max_abs_error": 0,' ||
   die "the position channel was changed"
-rtw-info bp.rtw | grep -q 'history: rtw-filter --bandpass 1 1000' || die "no history line"
+rtw-info bp.rtw | grep -q 'history: rtw-filter --allow-short --bandpass 1 1000' || die "no history line"
 # Pad options, causal, stdin/stdout, the channel chosen by index.
-check rtw-filter --bandpass 1 1000 --pad even --padlen 40 --channel aba -i in.rtw -o even.rtw
+check rtw-filter --allow-short --bandpass 1 1000 --pad even --padlen 40 --channel aba -i in.rtw -o even.rtw
 close prog_filter_even even.rtw aba 1e-9 2667
 rtw-filter --lowpass 300 --order 4 --causal --channel 0 <in.rtw >causal.rtw || die "causal"
 close prog_filter_causal causal.rtw aba 1e-9 2667
 # Threads and blocks do not change the result: 1 thread gives the same bytes as 2.
-check rtw-filter --bandpass 1 1000 --threads 1 -i in.rtw -o t1.rtw
-check rtw-filter --bandpass 1 1000 --threads 2 -i in.rtw -o t2.rtw
+check rtw-filter --allow-short --bandpass 1 1000 --threads 1 -i in.rtw -o t1.rtw
+check rtw-filter --allow-short --bandpass 1 1000 --threads 2 -i in.rtw -o t2.rtw
 cmp -s <(rtw-convert --to raw -i t1.rtw) <(rtw-convert --to raw -i t2.rtw) || die "threads differ"
 
 # Bad usage: exit 2, no output file.
@@ -38,11 +39,16 @@ fails 1 'nan.rtw.*(NaN|nan|non-finite|finite)' rtw-filter --lowpass 10 -i nan.rt
 no_file out.rtw
 awk 'NR <= 16' "$D/prog_in.csv" >short.csv  # 15 frames: not longer than the pad length 15
 check rtw-convert --from csv --rate 2667 -i short.csv -o short.rtw
-fails 1 'short.rtw: .*15 samples.*pad length 15 .*--padlen' rtw-filter --bandpass 1 1000 -i short.rtw -o out.rtw
+# A band-stop has no low edge: only its padding (15 samples, like the band-pass's) must fit.
+fails 1 'short.rtw: .*15 samples.*pad length 15 .*--padlen' rtw-filter --bandstop 1 1000 -i short.rtw -o out.rtw
 no_file out.rtw
-check rtw-filter --bandpass 1 1000 --padlen 5 -i short.rtw -o out.rtw  # shorter padding works
+check rtw-filter --bandstop 1 1000 --padlen 5 -i short.rtw -o out.rtw  # shorter padding works
 [ "$(frames out.rtw)" = 15 ] || die "padlen 5: frames"
 rm out.rtw
+# A band-pass needs one period of its low edge (tests/programs/short_records.sh).
+fails 1 'short.rtw: the record, 0.005624 s \(15 samples\), is shorter than the 1 s \(2667 samples\) it needs' \
+  rtw-filter --bandpass 1 1000 --padlen 5 -i short.rtw -o out.rtw
+no_file out.rtw
 fails 1 "no channel 'nosuch'|nosuch" rtw-filter --lowpass 10 --channel nosuch -i in.rtw -o out.rtw
 no_file out.rtw
 exit 0

@@ -3,18 +3,19 @@
 # units, bad input. tests/programs/one_band.sh measures the responses with a sine sweep.
 source "$RTW_SOURCE/tests/programs/dsp_lib.sh"
 
-check rtw-integrate -i in.rtw -o v.rtw
+# in.rtw is 0.375 s (the SciPy goldens), shorter than a period of the drift high-pass.
+check rtw-integrate --allow-short -i in.rtw -o v.rtw
 close prog_integrate1 v.rtw aba_velocity 1e-9 2667
 rtw-info v.rtw | grep -q 'names: aba position aba_velocity$' || die "names after one integration"
 rtw-info v.rtw | grep -q 'units: m/s^2 m m/s$' || die "units after one integration"
 rtw-compare v.rtw in.rtw --channel position --json | grep -q '"max_abs_error": 0,' ||
   die "the position channel was changed"
-check rtw-integrate --times 2 --channel aba -i in.rtw -o d.rtw
+check rtw-integrate --allow-short --times 2 --channel aba -i in.rtw -o d.rtw
 close prog_integrate2 d.rtw aba_displacement 1e-9 2667
 rtw-info d.rtw | grep -q 'units: m/s^2 m m$' || die "units after two integrations"
-check rtw-integrate --method trapezoid -i in.rtw -o v.rtw
+check rtw-integrate --allow-short --method trapezoid -i in.rtw -o v.rtw
 close prog_integrate_trap1 v.rtw aba_velocity 1e-9 2667
-check rtw-integrate --method trapezoid --times 2 --channel aba -i in.rtw -o d.rtw
+check rtw-integrate --allow-short --method trapezoid --times 2 --channel aba -i in.rtw -o d.rtw
 close prog_integrate_trap2 d.rtw aba_displacement 1e-9 2667
 fails 2 '--method must be spectral or trapezoid' rtw-integrate --method simpson -i in.rtw -o out.rtw
 fails 2 '--highpass 0 needs --method trapezoid' rtw-integrate --highpass 0 -i in.rtw -o out.rtw
@@ -30,7 +31,12 @@ fails 1 'nan.rtw' rtw-integrate -i nan.rtw -o out.rtw
 no_file out.rtw
 printf 'aba\n1\n2\n3\n' >short.csv
 check rtw-convert --from csv --rate 100 -i short.csv -o short.rtw
-fails 1 'short.rtw: .*pad length 9 of the drift high-pass' rtw-integrate --method trapezoid -i short.rtw -o out.rtw
+fails 1 'short.rtw: the record, 0.03 s \(3 samples\), is shorter than the 1 s \(100 samples\) it needs: one period of the drift high-pass \(--highpass\) at 1 Hz' \
+  rtw-integrate --method trapezoid -i short.rtw -o out.rtw
+no_file out.rtw
+# The padding of the drift high-pass (9 samples) must fit even where a period does.
+fails 1 'short.rtw: .*pad length 9 of the drift high-pass' \
+  rtw-integrate --method trapezoid --highpass 40 -i short.rtw -o out.rtw
 no_file out.rtw
 check rtw-integrate --method trapezoid --highpass 0 -i short.rtw -o out.rtw  # plain trapezoid: 0, 1.5/100, 4/100
 rtw-convert --to csv -i out.rtw | awk -F, 'NR == 4 { exit !($2 == 0.04) }' || die "trapezoid values"

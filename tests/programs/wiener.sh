@@ -53,7 +53,21 @@ fails 2 "unknown command 'fitt'" rtw-wiener fitt --train train1.rtw
 fails 2 'apply: --train is for fit' rtw-wiener apply --response r.txt --train train1.rtw -i apply.rtw
 fails 1 'train1.rtw: .*no channel' rtw-wiener fit --train train1.rtw train2.rtw --input x --target z -o bad.txt
 no_file bad.txt
-fails 1 'train1.rtw: .*shorter than one segment' rtw-wiener fit --train train1.rtw --input x --target y --segment 30 -o bad.txt
+# Streams shorter than the segment (rtw-wiener(1)): every one shorter, the segment shrinks to
+# the longest (train1, 20 s); train2 (12 s) is one zero-padded segment; under half, skipped.
+rtw-wiener fit --train train1.rtw train2.rtw --input x --target y --segment 30 -o short.txt 2>warn.txt ||
+  die "fit with a 30 s segment: $(cat warn.txt)"
+grep -qx "rtw-wiener: warning: every training stream is shorter than the 30 s segment: the segment shrinks to the longest stream's, 20 s (2000 samples), a resolution of 0.05 Hz" warn.txt &&
+  grep -qx "rtw-wiener: warning: shorter than the 20 s segment, one zero-padded segment each (its own Hann window): train2.rtw (12 s)" warn.txt &&
+  [ "$(wc -l <warn.txt)" = 2 ] || die "short-stream warnings: $(cat warn.txt)"
+grep -qx 'segment: 2000' short.txt && grep -qx 'segments: 2' short.txt || die "shrunk segment"
+head -n 801 "$D/train2.csv" >cut.csv  # 8 s
+check rtw-convert --from csv --rate 100 --units 'm/s^2 m' -i cut.csv -o cut.rtw
+rtw-wiener fit --train train1.rtw cut.rtw --input x --target y --segment 19 -o short.txt 2>warn.txt ||
+  die "fit with a 19 s segment: $(cat warn.txt)"
+grep -qx "rtw-wiener: warning: shorter than half the 19 s segment, skipped: cut.rtw (8 s)" warn.txt ||
+  die "skipped warning: $(cat warn.txt)"
+grep -qx 'segments: 1' short.txt || die "the skipped stream was counted"
 check rtw-convert --from csv --rate 200 --units 'm/s^2' -i "$D/apply.csv" -o fast.rtw
 fails 1 'fast.rtw: .*rate 200.* r.txt .*rate 100' rtw-wiener apply --response r.txt -i fast.rtw -o bad.rtw
 no_file bad.rtw

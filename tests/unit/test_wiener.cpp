@@ -4,13 +4,17 @@
 
 #include <cmath>
 #include <complex>
+#include <iostream>
+#include <memory>
 #include <numbers>
 #include <random>
 
 #include "rtw/dsp/fir.hpp"
 #include "rtw/error.hpp"
 #include "rtw/stage/stage.hpp"
+#include "rtw/wiener/stages.hpp"
 #include "rtw/wiener/wiener.hpp"
+#include "test_util.hpp"
 
 namespace w = rtw::wiener;
 
@@ -318,4 +322,118 @@ history: second
             "line 5: key 'kind' repeated (first on line 2)");
   EXPECT_EQ(error(replace("rate: 10", "rate=10")), "line 4: expected 'key: value', got 'rate=10'");
   EXPECT_EQ(error(replace("rate: 10", "rate: ten")), "line 4: 'rate' is not a number");
+}
+
+namespace {
+
+// A training stream of x and y = b * x + noise (rate 1000) written to a temporary file.
+std::unique_ptr<rtw::test::TempFile> training_stream(Eigen::Index n, unsigned seed,
+                                                     const std::vector<double>& b, double noise) {
+  auto f = std::make_unique<rtw::test::TempFile>();
+  rtw::Header h = rtw::Header::make(2, rtw::Domain::time, 1000);
+  h.set_channels({"x", "y"}, {"m/s^2", "m"});
+  const Eigen::VectorXd x = normal(n, seed);
+  rtw::Frames frames(n, 2);
+  frames.col(0) = x;
+  frames.col(1) = fir(b, x) + normal(n, seed + 1000, noise);
+  rtw::test::write_stream(f->path(), h, frames);
+  return f;
+}
+
+// The RMS over the band (bins 2 .. bins - 3) of |H_fit| / |H| - 1.
+double band_rms_magnitude_error(const w::Response& r, const std::vector<double>& b) {
+  double sum = 0;
+  long count = 0;
+  for (Eigen::Index k = 2; k < r.h.size() - 2; ++k, ++count) {
+    const double want = std::abs(fir_response(b, r.frequency(k), r.rate));
+    sum += std::pow(std::abs(r.h[k]) / want - 1, 2);
+  }
+  return std::sqrt(sum / count);
+}
+
+const std::vector<double> kShortSystem = {1.0, 0.5};  // |H|^2 = 1.25 + cos(w), 0.25 .. 2.25
+
+}  // namespace
+
+// Three training streams of 0.7 segment each (x white, y = b * x + noise of SD 0.1): the segment
+// shrinks to the streams' length with a warning naming it and its resolution, each stream is one
+// segment, and |H| is recovered over the band to the statistical error of three averages
+// (Bendat and Piersol's sqrt((1 - g2) / (2 n g2)): 0.03 .. 0.08 here, RMS about 0.05); the
+// coherence bound is finite.
+TEST(Wiener, ThreeStreamsShorterThanASegmentShrinkIt) {
+  std::vector<std::unique_ptr<rtw::test::TempFile>> files;
+  w::FitOptions o;
+  for (unsigned s = 0; s < 3; ++s) {
+    files.push_back(training_stream(700, 40 + s, kShortSystem, 0.1));
+    o.train.push_back(files.back()->path());
+  }
+  o.input = "x";
+  o.target = "y";
+  o.segment = 1;  // 1000 samples
+  testing::internal::CaptureStderr();
+  const w::Response r = w::fit_streams(o, "test");
+  const std::string err = testing::internal::GetCapturedStderr();
+  EXPECT_EQ(err,
+            "rtw-wiener: warning: every training stream is shorter than the 1 s segment: the "
+            "segment shrinks to the longest stream's, 0.7 s (700 samples), a resolution of "
+            "1.42857 Hz\n");
+  EXPECT_EQ(r.welch.segment, 700);
+  EXPECT_EQ(r.welch.overlap, 350);
+  EXPECT_EQ(r.segments, 3);
+  const double e = band_rms_magnitude_error(r, kShortSystem);
+  EXPECT_LT(e, 0.08);
+  std::cout << "|H| RMS relative error over the band, 3 x 0.7 segment: " << e
+            << ", coherence bound " << r.coherence_bound() << " (noise 0.1)\n";
+  EXPECT_TRUE(std::isfinite(r.coherence_bound()));
+  EXPECT_GT(r.coherence_bound(), 0.03);
+  EXPECT_LT(r.coherence_bound(), 0.15);
+}
+
+// A short pair zero-padded inside its own Hann window has the density of the process: white
+// noise of SD 2 at rate 1000 has S = 2 s^2 / rate = 0.008 per Hz (one-sided) from 400 pairs of
+// 160 samples in 256-sample segments, within 3 % (the statistical error of the band's mean is
+// sqrt(2 / (400 x 18 m / 35)) = 0.8 %, 18 m / 35 the Hann window's equivalent samples); with
+// the segment's window power (the naive normalisation) it would be 160/256 of it.
+TEST(Wiener, ShortPairsPaddedInTheirOwnWindowKeepTheDensityLevel) {
+  w::CrossSpectra s({256, 128}, 1000);
+  for (unsigned k = 0; k < 400; ++k) {
+    const Eigen::VectorXd x = normal(160, 100 + k, 2.0);
+    s.add_short(x, fir(kShortSystem, x));
+  }
+  EXPECT_EQ(s.segments(), 400);
+  EXPECT_EQ(s.short_segments(), 400);
+  const Eigen::VectorXd sxx = s.sxx();
+  const double mean = sxx.segment(1, sxx.size() - 2).mean();
+  std::cout << "white noise density from 400 padded pairs: " << mean / 0.008 << " of 2 s^2/rate\n";
+  EXPECT_NEAR(mean, 0.008, 0.03 * 0.008);
+  const w::Response r = w::fit(s);
+  EXPECT_LT(band_rms_magnitude_error(r, kShortSystem), 0.03);
+  EXPECT_THROW(s.add_short(normal(127, 1), normal(127, 2)), rtw::DataError);  // under half
+  EXPECT_THROW(s.add_short(normal(256, 1), normal(256, 2)), rtw::DataError);  // not short
+}
+
+// Beside a stream that holds the segment, shorter streams are padded (at least half a segment)
+// or skipped (less), each named in one warning line; the long stream's segment stays.
+TEST(Wiener, ShortStreamsBesideALongOneArePaddedOrSkipped) {
+  w::FitOptions o;
+  o.input = "x";
+  o.target = "y";
+  o.segment = 0.256;
+  const auto full = training_stream(3000, 60, kShortSystem, 0.1),
+             padded = training_stream(200, 61, kShortSystem, 0.1),
+             skipped = training_stream(100, 62, kShortSystem, 0.1);
+  o.train = {full->path(), padded->path(), skipped->path()};
+  testing::internal::CaptureStderr();
+  const w::Response r = w::fit_streams(o, "test");
+  const std::string err = testing::internal::GetCapturedStderr();
+  EXPECT_EQ(err,
+            "rtw-wiener: warning: shorter than the 0.256 s segment, one zero-padded segment "
+            "each (its own Hann window): " +
+                padded->path() +
+                " (0.2 s)\nrtw-wiener: warning: shorter than half the 0.256 s segment, "
+                "skipped: " +
+                skipped->path() + " (0.1 s)\n");
+  EXPECT_EQ(r.welch.segment, 256);
+  EXPECT_EQ(r.segments, (3000 - 128) / 128 + 1);
+  EXPECT_LT(band_rms_magnitude_error(r, kShortSystem), 0.05);
 }

@@ -152,6 +152,37 @@ class ZeroPhaseFilter : public stage::Kernel {
   std::shared_ptr<Workspace> work_;     // lane buffers, one per thread
 };
 
+// The record a zero-phase filter with a low edge can carry (rtw-filter(1), rtw-integrate(1)):
+// at least one period of the low edge, 1 / low_edge (the lowest frequency the filter passes is
+// then a whole cycle in the record, not a trend the filter turns into its own transient: over
+// one period the pole pair of a 2nd-order Butterworth high-pass decays by exp(-2 pi / sqrt 2),
+// 1.2 %), and more samples than the zero-phase padding (padlen, as sosfiltfilt). In samples at
+// `rate`: max(ceil(rate / low_edge), padlen + 1); low_edge 0: no low edge, padlen + 1.
+Eigen::Index min_record_frames(double low_edge, double rate, Eigen::Index padlen);
+
+// A Kernel that counts the frames through it and, at finish(), refuses a record shorter than
+// min_record_frames with one line giving the record's length and the length needed, in the
+// axis unit (s or m), before the wrapped kernel sees the end. A stage knows the length only
+// at the end: the driver then commits no output.
+class RecordLengthCheck : public stage::Kernel {
+ public:
+  struct Rule {
+    double low_edge = 0;      // Hz (cycles/m); 0: none
+    Eigen::Index padlen = 0;  // zero-phase padding, samples
+    double rate = 0;
+    std::string axis_unit = "s";    // s or m
+    std::string what = "low edge";  // names the edge in the message
+  };
+  RecordLengthCheck(std::unique_ptr<stage::Kernel> k, Rule rule);
+  Eigen::MatrixXd push(const Eigen::Ref<const Eigen::MatrixXd>& x) override;
+  Eigen::MatrixXd finish() override;
+
+ private:
+  std::unique_ptr<stage::Kernel> k_;
+  Rule rule_;
+  Eigen::Index frames_ = 0;
+};
+
 // Causal streaming filter (sosfilt with zero initial state, state carried across blocks).
 class CausalFilter : public stage::Kernel {
  public:

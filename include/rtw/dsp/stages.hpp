@@ -29,6 +29,7 @@ struct FilterOptions {
   std::string pad = "odd";      // zero-phase edge extension
   int padlen = -1;              // -1: SciPy's default
   int threads = 0;              // 0: one per core
+  bool allow_short = false;     // no record-length rule (min_record_frames), as SciPy
   std::vector<std::string> channels;
   void register_on(cli::Parser& p);
   void validate() const;  // UsageError
@@ -41,6 +42,7 @@ std::unique_ptr<stage::Stage> filter_stage(const FilterOptions& o);
 struct IntegrateStageOptions {
   IntegrateOptions integrate{.method = IntegrationMethod::spectral};
   bool differentiate = false;  // the central difference instead (dsp::CentralDifference)
+  bool allow_short = false;    // no record-length rule for the drift high-pass
   int threads = 0;
   std::vector<std::string> channels;
   stage::OutputChannels output;

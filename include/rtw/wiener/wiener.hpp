@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 #include <complex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -32,6 +33,22 @@ class CrossSpectra {
   // spectra are add()'s bit for bit; memory is one segment and a block, whatever the length.
   void push(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& y);
   void end_signal();
+  // Ends the pair like end_signal(), but a pair shorter than one segment adds nothing and is
+  // handed back (its samples, which were all still pending) instead of the DataError.
+  struct Pair {
+    Eigen::VectorXd x, y;
+  };
+  std::optional<Pair> end_signal_keep_short();
+  // Adds a pair shorter than one segment (at least kMinShortFraction of it; DataError if not
+  // or if it is not shorter) as one segment: the mean removed, the periodic Hann window of its
+  // own length m, zero-padded to the segment. Its periodograms are normalised by its own
+  // window's power (sum of w_m^2, not the segment's): the densities are then unbiased in level
+  // for a spectrum smooth over rate / m (the padded segment's resolution); a pair's weight in
+  // the mean is its window's power, so a short pair counts about m / segment of a full one.
+  void add_short(const Eigen::Ref<const Eigen::VectorXd>& x,
+                 const Eigen::Ref<const Eigen::VectorXd>& y);
+  static constexpr double kMinShortFraction = 0.5;
+  long short_segments() const { return short_segments_; }
   int bins() const { return o_.segment / 2 + 1; }
   long segments() const { return segments_; }
   double rate() const { return rate_; }
@@ -48,6 +65,12 @@ class CrossSpectra {
   Eigen::VectorXcd sxy_;
   long segments_ = 0;
   void add_segment(const double* x, const double* y);
+  void accumulate(const Eigen::VectorXd& a, const Eigen::VectorXd& b);
+  long short_segments_ = 0;
+  double short_power_ = 0;  // sum of the short pairs' sum of w_m^2
+  // The density scale of every bin: 1 / (rate x the summed window power), doubled off DC and
+  // Nyquist.
+  Eigen::VectorXd density_scale() const;
   // The samples of the current pair not yet past every segment that needs them.
   std::vector<double> pending_x_, pending_y_;
   Eigen::Index length_ = 0;  // samples of the current pair so far
