@@ -56,6 +56,7 @@ void QcarOptions::register_on(cli::Parser& p, Command c) {
   p.flag("regularize", &invert.regularize,
          "Tikhonov-regularised deconvolution instead (for unstable inverses)");
   p.option("lambda", &invert.lambda, "L", "the weight of --regularize");
+  trust.register_on(p);
   p.threads(&threads);
 }
 
@@ -209,19 +210,27 @@ std::unique_ptr<stage::Stage> invert_stage(const QuarterCarParams& p, const Qcar
   if (!p.linear() && (io.regularize || io.integrator.method == Method::exact))
     throw UsageError("--regularize and --method exact need the LTI model (c_h, f_c, k_3 zero in " +
                      o.params + ")");
-  return channel_stage(
-      o, "aba", "m/s^2", {"profile", "m"}, {},
-      [p, io, params = o.params,
-       threads = o.threads](double rate) -> std::unique_ptr<stage::Kernel> {
-        if (io.highpass >= rate / 2) throw UsageError("--highpass must be below rate / 2");
-        // An unusable inverse is a property of the parameters.
-        with_source(params, [&] { check_invertible(p, io); });
-        if (!io.regularize) return invert_kernel(p, rate, io, threads);
-        // The regularised deconvolution is one FFT of the whole signal.
-        return std::make_unique<stage::WholeKernel>([p, io, rate](const Eigen::MatrixXd& a) {
-          return Eigen::MatrixXd(invert(p, a.col(0), rate, io));
-        });
-      });
+  KernelFactory kernel = [p, io, params = o.params,
+                          threads = o.threads](double rate) -> std::unique_ptr<stage::Kernel> {
+    if (io.highpass >= rate / 2) throw UsageError("--highpass must be below rate / 2");
+    // An unusable inverse is a property of the parameters.
+    with_source(params, [&] { check_invertible(p, io); });
+    if (!io.regularize) return invert_kernel(p, rate, io, threads);
+    // The regularised deconvolution is one FFT of the whole signal.
+    return std::make_unique<stage::WholeKernel>([p, io, rate](const Eigen::MatrixXd& a) {
+      return Eigen::MatrixXd(invert(p, a.col(0), rate, io));
+    });
+  };
+  // The inverse's impulse response (of the LTI model; the nonlinear one's to a unit impulse),
+  // measured over 16 time constants of the drift high-pass.
+  trust::Method method;
+  method.response = [kernel, hp = io.highpass](const Header& in) {
+    const double seconds = hp > 0 ? 16 / hp : 60;
+    const auto n = 2 * static_cast<Eigen::Index>(std::ceil(seconds * in.rate() / 2));
+    return trust::impulse_response(*kernel(in.rate()), n);
+  };
+  return trust::with_trust(channel_stage(o, "aba", "m/s^2", {"profile", "m"}, {}, kernel),
+                           std::move(method), o.trust);
 }
 
 namespace {

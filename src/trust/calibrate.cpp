@@ -18,6 +18,7 @@ std::vector<SdFeature> default_features() {
            {1, 2}, {2, 5}, {5, 10}, {10, 30}, {30, 100}, {100, 1000}})
     f.push_back({S::input, lo, hi, 0});
   f.push_back({S::estimate, 1, 2, 0});
+  f.push_back({S::estimate, 0, 1, 0});
   return f;
 }
 
@@ -73,7 +74,7 @@ void CalibrateOptions::register_on(cli::Parser& p) {
            "the model's features, SOURCE:LOW:HIGH,... (SOURCE input or estimate, the band in Hz; "
            "0:0 the whole signal)",
            cli::Default::words("input:1:2,input:2:5,input:5:10,input:10:30,input:30:100,"
-                               "input:100:1000,estimate:1:2"));
+                               "input:100:1000,estimate:1:2,estimate:0:1"));
   p.option("window", &window, "S", "the windows of the fit and of the model's local power (s)");
   p.output(&output);
 }

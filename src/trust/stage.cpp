@@ -2,6 +2,7 @@
 // NAME_sd beside each derived channel, streamed.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 #include "rtw/error.hpp"
@@ -68,6 +69,7 @@ class TrustStage : public stage::Stage {
       e->input_valid = stage::valid_column(in, d.input);
       if (model_) check_units(*model_, in_units[d.input], units[d.output]);
       add(out, names[d.output] + stage::kValidSuffix, "-");
+      out.set("trust_" + names[d.output], describe(in.rate()));
       if (model_) {
         add(out, names[d.output] + stage::kSdSuffix, units[d.output]);
         features(*e, in.rate());
@@ -109,6 +111,25 @@ class TrustStage : public stage::Stage {
   std::vector<Derived> derived() const override { return inner_->derived(); }
 
  private:
+  // The header's record of how the companions were made.
+  std::string describe(double rate) const {
+    auto seconds = [rate](Eigen::Index n) {
+      char b[32];
+      std::snprintf(b, sizeof b, "%.3f", static_cast<double>(n) / rate);
+      return std::string(b);
+    };
+    std::string s = "valid where the input from -" + seconds(extent_.before) + " s to +" +
+                    seconds(extent_.after) + " s (" + std::to_string(extent_.before) + " and " +
+                    std::to_string(extent_.after) + " samples) exists and is sound";
+    if (speed_) s += ", speed >= " + format_number(o_.validity.min_speed) + " m/s";
+    if (o_.validity.clip > 0) s += ", |input| < " + format_number(o_.validity.clip);
+    s += "; sd: ";
+    s += !model_               ? "none (no SD model)"
+         : o_.sd_model.empty() ? "the method's own model"
+                               : "the SD model " + o_.sd_model;
+    return s;
+  }
+
   static void check_units(const SdModel& m, const std::string& input, const std::string& unit) {
     if (m.input_unit != input || m.unit != unit)
       throw DataError("the SD model is for " + m.input_unit + " -> " + m.unit +

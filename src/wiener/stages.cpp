@@ -10,6 +10,7 @@
 #include "rtw/cli/cli.hpp"
 #include "rtw/dsp/fir.hpp"
 #include "rtw/error.hpp"
+#include "rtw/trust/calibrate.hpp"
 
 namespace rtw::wiener {
 
@@ -149,6 +150,7 @@ void ApplyOptions::register_on(cli::Parser& p) {
   p.option("channel", &channels, "NAME", "filter this channel (repeatable)",
            cli::Default::words("the response's input"));
   output.register_on(p, "filtered (NAME_wiener)");
+  trust.register_on(p);
 }
 
 void ApplyOptions::validate() const {
@@ -158,6 +160,42 @@ void ApplyOptions::validate() const {
 
 std::string applied_name(const std::string& name) {
   return name + "_wiener";
+}
+
+trust::SdModel own_sd_model(const Response& r) {
+  trust::SdModel m;
+  m.window = 0.5;
+  m.unit = r.target_unit;
+  m.input_unit = r.input_unit;
+  m.method = "rtw-wiener apply: the fit's own error spectrum";
+  const double df = r.rate / r.welch.segment, n = static_cast<double>(r.segments);
+  std::vector<trust::SdFeature> bands;
+  for (const auto& f : trust::default_features())
+    if (f.source == trust::SdFeature::Source::input && f.low < r.rate / 2) bands.push_back(f);
+  std::vector<double> error(bands.size(), 0.0), input(bands.size(), 0.0);
+  for (Eigen::Index k = 1; k < r.h.size(); ++k) {
+    const double f = r.frequency(k), g2 = r.coherence[k], syy = r.syy[k];
+    const double h2 = std::norm(r.h[k]);
+    // The error of the fitted (shrunk) filter on its training data: with h = w S_xy / S_xx,
+    // S_ee = S_yy (1 - (2 w - w^2) g2), and S_xx = g2 S_yy w^2 / |h|^2.
+    const double w =
+        h2 > 0 && r.regularisation.shrink ? 1.0 / (1.0 + (1.0 - g2) / (2.0 * n * g2)) : 1.0;
+    const double see = h2 > 0 ? syy * (1 - (2 * w - w * w) * g2) : syy;
+    std::size_t b = 0;
+    while (b < bands.size() && !(f >= bands[b].low && f < bands[b].high)) ++b;
+    if (b == bands.size() || h2 == 0) {
+      m.floor += see * df;  // outside the bands, or where the filter passes nothing
+      continue;
+    }
+    error[b] += see * df;
+    input[b] += g2 * syy * w * w / h2 * df;
+  }
+  for (std::size_t b = 0; b < bands.size(); ++b) {
+    bands[b].gain = input[b] > 0 ? error[b] / input[b] : 0;
+    if (input[b] == 0) m.floor += error[b];
+  }
+  m.features = std::move(bands);
+  return m;
 }
 
 std::unique_ptr<stage::Stage> apply_stage(const ApplyOptions& o) {
@@ -186,7 +224,14 @@ std::unique_ptr<stage::Stage> apply_stage(const ApplyOptions& o) {
         std::make_unique<dsp::OverlapSave>(centred_taps(*r), half, static_cast<int>(cols.size())),
         half);
   };
-  return std::make_unique<stage::ChannelStage>(std::move(s));
+  trust::Method method;
+  method.response = [r](const Header&) {
+    Eigen::VectorXd taps = centred_taps(*r);
+    return taps;
+  };
+  method.own_sd = [r](const Header&) { return std::optional<trust::SdModel>(own_sd_model(*r)); };
+  return trust::with_trust(std::make_unique<stage::ChannelStage>(std::move(s)), std::move(method),
+                           o.trust);
 }
 
 }  // namespace rtw::wiener

@@ -9,6 +9,7 @@
 
 #include "rtw/qcar/qcar.hpp"
 #include "rtw/stage/stage.hpp"
+#include "rtw/trust/trust.hpp"
 
 namespace rtw::cli {
 class Parser;
@@ -35,6 +36,7 @@ struct QcarOptions {
   // memory (about 300 bytes a frame) follows the span, not the recording's length.
   double fit_span = 60;
   stage::OutputChannels output;
+  trust::TrustOptions trust;  // invert: NAME_valid, NAME_sd (rtw/trust/trust.hpp)
   // The options command `c` uses, on the parser of that command.
   void register_on(cli::Parser& p, Command c);
   // The validated integrator (simulate's, or with `inverse` invert's default tolerances), inverse

@@ -13,8 +13,11 @@ class Parser;
 namespace rtw::trust {
 
 // The features rtw-calibrate fits by default: the input's power in six bands (the study's error
-// bands, 1-2, 2-5, 5-10, 10-30, 30-100, 100-1000 Hz) and the estimate's in the band 1-2 Hz, where
-// a profile's error is largest.
+// bands, 1-2, 2-5, 5-10, 10-30, 30-100, 100-1000 Hz), the estimate's in the band 1-2 Hz, where a
+// profile's error is largest, and the estimate's below 1 Hz, under the input's band: there the
+// estimate holds only what leaks from the ends and the stops, so its power there witnesses that
+// error (chosen on the training journeys, checked on the validation ones: the correlation of the
+// predicted SD with the error of double integration 0.31 without it, 0.94 with it).
 std::vector<SdFeature> default_features();
 
 struct CalibrateOptions {

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "rtw/stage/stage.hpp"
+#include "rtw/trust/trust.hpp"
 #include "rtw/wiener/wiener.hpp"
 
 namespace rtw::cli {
@@ -34,9 +35,15 @@ struct ApplyOptions {
   std::string response;               // the response file
   std::vector<std::string> channels;  // default: the response's input channel
   stage::OutputChannels output;
+  trust::TrustOptions trust;  // NAME_valid, NAME_sd (rtw/trust/trust.hpp)
   void register_on(cli::Parser& p);
   void validate() const;
 };
+// The SD model of a response's own fit (rtw-wiener apply without --sd-model): in each of the
+// input bands of trust::default_features, the ratio of the fit's error power to the input's,
+// S_ee / S_xx summed over the band's bins (S_ee = S_yy (1 - (2 w - w^2) g2) for the shrunk
+// filter h = w S_xy / S_xx); the error outside the bands and where h is 0 is the floor.
+trust::SdModel own_sd_model(const Response& r);
 // The name of the channel the response derives from `name`: NAME_wiener.
 std::string applied_name(const std::string& name);
 // Reads the response; the stage checks that the stream's domain, rate and unit match it.
