@@ -214,16 +214,19 @@ BAND_SCORES := $(foreach b,$(BANDS),$(foreach m,$(METHODS),$(foreach j,$(TEST_J)
 # 6. The table and the figures like the paper's 5 (training), 6 (test) and 7 (test, no physics).
 R := $(V)/results
 FIGURES := $(R)/fig5_train.png $(R)/fig6_test.png $(R)/fig7_test_nophys.png
-FIG = rtw-plot -o $@ --title "$(2)" $(1):profile:predicted $(5):$(3):true --panel $(1):aba_decoder:predicted $(1):$(4):measured --panel $(1):aba_physics:predicted $(1):$(4):measured
-$(R)/fig5_train.png: $(V)/est/train/$(FIRST_TRAIN).rtw
+# Panel 1 the profile (the estimate drawn first, the true one on top; grey where profile_valid
+# is 0, the +-2 SD band where profile_sd exists), panels 2-3 the ABA, and a zoom of 1 s in the
+# middle of the aligned span, where the detail can be seen.
+FIG = rtw-plot -o $@ --title "$(2)" --panel-title "Profile (mm): the estimate (+-2 SD band) and the trolley reference; grey: not valid" $(1):profile:estimate $(5):$(3):trolley --panel $(1):aba_decoder:decoder $(1):$(4):measured --panel-title "ABA (m/s^2): the decoder's, from the estimated profile, and the measured" --panel $(1):aba_physics:physics $(1):$(4):measured --panel-title "ABA (m/s^2): the physics model's (the estimate's second time derivative) and the measured" --zoom $$(./cut_pieces.py --span $(6) --middle 1)
+$(R)/fig5_train.png: $(V)/est/train/$(FIRST_TRAIN).rtw $(OUT)/aligned/$(FIRST_TRAIN).rtw
 	@mkdir -p $(@D)
-	$(call FIG,$<,Training journey $(FIRST_TRAIN)$(,) right rail$(,) physics-informed CNN,profile_right,aba_right,$<)
-$(R)/fig6_test.png: $(V)/est/cnn/$(FIRST_TEST).rtw $(OUT)/aligned/$(FIRST_TEST).rtw
+	$(call FIG,$<,Training journey $(FIRST_TRAIN)$(,) right rail$(,) physics-informed CNN,profile_right,aba_right,$<,$(OUT)/aligned/$(FIRST_TRAIN).rtw)
+$(R)/fig6_test.png: $(V)/trust/cnn/$(FIRST_TEST).rtw $(OUT)/aligned/$(FIRST_TEST).rtw
 	@mkdir -p $(@D)
-	$(call FIG,$<,Test journey $(FIRST_TEST)$(,) left rail$(,) physics-informed CNN,profile_left,aba_left,$(OUT)/aligned/$(FIRST_TEST).rtw)
-$(R)/fig7_test_nophys.png: $(V)/est/cnn_nophys/$(FIRST_TEST).rtw $(OUT)/aligned/$(FIRST_TEST).rtw
+	$(call FIG,$<,Test journey $(FIRST_TEST)$(,) left rail$(,) physics-informed CNN,profile_left,aba_left,$(OUT)/aligned/$(FIRST_TEST).rtw,$(OUT)/aligned/$(FIRST_TEST).rtw)
+$(R)/fig7_test_nophys.png: $(V)/trust/cnn_nophys/$(FIRST_TEST).rtw $(OUT)/aligned/$(FIRST_TEST).rtw
 	@mkdir -p $(@D)
-	$(call FIG,$<,Test journey $(FIRST_TEST)$(,) left rail$(,) CNN without the physics term,profile_left,aba_left,$(OUT)/aligned/$(FIRST_TEST).rtw)
+	$(call FIG,$<,Test journey $(FIRST_TEST)$(,) left rail$(,) CNN without the physics term,profile_left,aba_left,$(OUT)/aligned/$(FIRST_TEST).rtw,$(OUT)/aligned/$(FIRST_TEST).rtw)
 , := ,
 
 # The drift curve rtw-align found for the first test journey, against the true position error.
@@ -250,6 +253,42 @@ $(R)/alignment.md: $(foreach j,$(ALL_J),$(OUT)/aligned/$(j).rtw $(OUT)/aligned_r
 
 $(R)/summary.md: $(SCORES) $(BAND_SCORES) $(S)/manifest.csv $(FIGURES) study_summary.py
 	./study_summary.py --manifest $(S)/manifest.csv --scores $(V)/cmp --methods "$(METHODS)" --forward "$(FORWARD)" --bands "$(BANDS)" --bands-csv $(R)/bands.csv --csv $(R)/summary.csv -o $@
+
+# 6b. Trust (docs/trust.md): every estimator appends profile_valid; profile_sd comes from an SD
+#     model fitted by rtw-calibrate on the left rail of the training and validation journeys (the
+#     same estimates the workflow makes, est/), against their aligned trolley reference. The test
+#     journeys are estimated once more with it (trust/), scored against the truth over the whole
+#     journey (data/trust_score.py), and the same on 3 s pieces of their aligned span, each run
+#     alone (pieces/: a short pass). Make-only: the workflow has no split to calibrate on.
+CAL_J     = $(TRAIN_J) $(VAL_J)
+STEPOF_oracle := wiener
+IN_dint       :=
+IN_qcar        = $(OUT)/qcar.params
+IN_wiener      = $(OUT)/wiener.response
+IN_oracle      = $(OUT)/oracle.response
+IN_cnn         = $(MODELS)/default.rtwm
+IN_cnn_nophys  = $(MODELS)/nophys.rtwm
+$(OUT)/pieces/%.list: $(OUT)/pre/%.rtw $(OUT)/aligned/%.rtw cut_pieces.py
+	@mkdir -p $(@D)
+	./cut_pieces.py --span $(word 2,$^) --seconds 3 --out $(OUT)/pieces/$* $< > $@
+define TRUST_RULES
+$(V)/sd/$(1).sd: $(foreach j,$(CAL_J),$(V)/est/$(1)/$(j).rtw $(OUT)/aligned/$(j).rtw)
+	@mkdir -p $$(@D)
+	rtw-calibrate --input aba_left --reference profile_left $(foreach j,$(CAL_J),$(V)/est/$(1)/$(j).rtw:$(OUT)/aligned/$(j).rtw) -o $$@
+$(V)/trust/$(1)/%.rtw: $(OUT)/pre/%.rtw $(IN_$(1)) $(V)/sd/$(1).sd
+	@mkdir -p $$(@D)
+	$$(STEP_$(or $(STEPOF_$(1)),$(1))) --sd-model $$(lastword $$^)
+$(V)/pieces/$(1)/%.rtw: $(OUT)/pieces/%.rtw $(IN_$(1)) $(V)/sd/$(1).sd
+	@mkdir -p $$(@D)
+	$$(STEP_$(or $(STEPOF_$(1)),$(1))) --sd-model $$(lastword $$^)
+$(V)/trust/$(1).csv: $(foreach j,$(TEST_J),$(V)/trust/$(1)/$(j).rtw $(OUT)/truth/$(j).rtw $(OUT)/aligned/$(j).rtw $(OUT)/pieces/$(j).list) trust_score.py
+	@$$(MAKE) -s $$(foreach p,$$(shell cat $(foreach j,$(TEST_J),$(OUT)/pieces/$(j).list)),$(V)/pieces/$(1)/$$(p).rtw)
+	@./trust_score.py --method $(1) --est $(V)/trust/$(1) --truth $(OUT)/truth --aligned $(OUT)/aligned --journeys $(TEST_J) --pieces $(V)/pieces/$(1) > $$@
+endef
+$(foreach m,$(METHODS),$(eval $(call TRUST_RULES,$(m))))
+$(R)/trust.md: $(foreach m,$(METHODS),$(V)/trust/$(m).csv) trust_score.py
+	@mkdir -p $(@D)
+	./trust_score.py --table --csv $(R)/trust.csv $(foreach m,$(METHODS),$(V)/trust/$(m).csv) > $@
 
 # 7. Condition (rtw-defects, rtw-roughness): the defects of both rails from the ABA of each test
 #    journey, and of all of them fused; the left rail's defects and roughness from the CNN's profile,
@@ -332,8 +371,8 @@ spectra-results: $(R)/fig_error_spectra.png
 alignment: $(R)/alignment.md $(R)/fig_drift.png
 	@cat $<
 	@echo "figure: $(abspath $(R)/fig_drift.png)"
-summary: $(R)/summary.md
-	@cat $<
+summary: $(R)/summary.md $(R)/trust.md
+	@cat $^
 	@echo "figures: $(abspath $(FIGURES))"
 # Not part of the demo (the demo runs exactly the workflow's per-journey steps, which
 # tests/programs/workflow.sh checks): run after it.

@@ -144,17 +144,59 @@ COLUMNS = ["method", "valid_fraction", "rmse_valid_mm", "rmse_span_mm", "coverag
            "sd_error_corr", "max_error_sd", "short_valid_fraction", "short_rmse_ratio"]
 
 
+HEADINGS = ["method", "valid fraction of the moving part", "RMSE, valid samples, whole journey (mm)",
+            "RMSE, valid samples, aligned span (mm)", "coverage of +-1.645 SD",
+            "correlation SD ~ 0.5 s error", "max abs(error) / SD",
+            "3 s pieces: valid fraction (worst piece)", "3 s pieces: RMSE / whole journey's"]
+
+
+def table(rows_files, csv_path):
+    """The rows of the methods' CSVs as results/trust.csv and a markdown table (stdout)."""
+    from study_summary import NAMES
+    rows = []
+    for path in rows_files:
+        with open(path) as f:
+            rows.extend(csv.DictReader(f))
+    with open(csv_path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=COLUMNS)
+        w.writeheader()
+        w.writerows(rows)
+    print("Trust channels, test journeys, left rail, against the truth (profile_valid, profile_sd;"
+          " the SD model of each method fitted by rtw-calibrate on the training and validation"
+          " journeys' left rail against the trolley). Targets: valid fraction >= 0.95, coverage"
+          " 0.85-0.95, correlation >= 0.6, max abs(error) / SD <= 10; pieces valid >= 0.80,"
+          " RMSE ratio <= 1.5.")
+    print()
+    print("| " + " | ".join(HEADINGS) + " |")
+    print("|" + "---|" * len(HEADINGS))
+    for r in rows:
+        cells = [NAMES.get(r["method"], r["method"])]
+        for c in COLUMNS[1:]:
+            v = float(r[c])
+            cells.append("-" if math.isnan(v) else f"{v:.3f}" if c.endswith("_mm") else f"{v:.2f}")
+        print("| " + " | ".join(cells) + " |")
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--method", required=True)
-    p.add_argument("--est", required=True)
-    p.add_argument("--truth", required=True)
-    p.add_argument("--aligned", required=True)
-    p.add_argument("--journeys", nargs="+", required=True)
+    p.add_argument("--table", action="store_true",
+                   help="combine the methods' CSVs (positional) into --csv and a markdown table")
+    p.add_argument("rows", nargs="*")
+    p.add_argument("--method")
+    p.add_argument("--est")
+    p.add_argument("--truth")
+    p.add_argument("--aligned")
+    p.add_argument("--journeys", nargs="+")
     p.add_argument("--pieces")
     p.add_argument("--min-speed", type=float, default=1.0)
     p.add_argument("--csv", help="append the row to this CSV (written with a header if new)")
     args = p.parse_args()
+    if args.table:
+        if not args.csv or not args.rows:
+            p.error("--table needs --csv and the methods' CSVs")
+        return table(args.rows, args.csv)
+    if not (args.method and args.est and args.truth and args.aligned and args.journeys):
+        p.error("give --method, --est, --truth, --aligned and --journeys")
     row = score(args)
     line = {k: (f"{v:.4f}" if isinstance(v, float) else v) for k, v in row.items()}
     if args.csv:

@@ -162,6 +162,17 @@ std::string applied_name(const std::string& name) {
   return name + "_wiener";
 }
 
+bool integrating(const Response& r) {
+  std::vector<double> gain;
+  for (Eigen::Index k = 1; k < r.h.size(); ++k)
+    if (std::abs(r.h[k]) > 0) gain.push_back(std::abs(r.h[k]));
+  if (gain.size() < 10) return false;
+  const std::size_t tenth = gain.size() / 10;
+  double low = 0, high = 0;
+  for (std::size_t i = 0; i < tenth; ++i) low += gain[i], high += gain[gain.size() - 1 - i];
+  return low > high;
+}
+
 trust::SdModel own_sd_model(const Response& r) {
   trust::SdModel m;
   m.window = 0.5;
@@ -218,11 +229,18 @@ std::unique_ptr<stage::Stage> apply_stage(const ApplyOptions& o) {
       if (in.units()[c] != r->input_unit)
         throw DataError("channel '" + in.names()[c] + "' is in " + in.units()[c] +
                         ", but the response " + source + " takes " + r->input_unit);
-    // Odd extension over the FIR's half-length: no transient from the step at either end.
+    // Outside the record: an integrating response (ABA -> profile, about 1/w^2) sees zeros, and
+    // what that costs at the ends is the response's truncation, which the trust decorator marks
+    // (NAME_valid); an odd extension about the end sample would give it an offset of 2 x[0]
+    // that 1/w^2 amplifies (on 3 s pieces cut from a run: an error 66 times the whole
+    // journey's at the same samples; zeros: 1.24 times). A differentiating one (profile ->
+    // ABA, about w^2) sees the odd extension, which keeps the input continuous: a step from
+    // zero to the first sample would ring as large as the ABA itself.
     const int half = r->welch.segment / 2;
-    return std::make_unique<dsp::OddExtension>(
-        std::make_unique<dsp::OverlapSave>(centred_taps(*r), half, static_cast<int>(cols.size())),
-        half);
+    auto fir =
+        std::make_unique<dsp::OverlapSave>(centred_taps(*r), half, static_cast<int>(cols.size()));
+    if (integrating(*r)) return fir;
+    return std::make_unique<dsp::OddExtension>(std::move(fir), half);
   };
   trust::Method method;
   method.response = [r](const Header&) {

@@ -44,6 +44,10 @@ struct ApplyOptions {
 // S_ee / S_xx summed over the band's bins (S_ee = S_yy (1 - (2 w - w^2) g2) for the shrunk
 // filter h = w S_xy / S_xx); the error outside the bands and where h is 0 is the floor.
 trust::SdModel own_sd_model(const Response& r);
+// Whether the response falls with frequency (its mean gain over the lowest tenth of the bins it
+// passes above that over the highest tenth): apply sees zeros outside the record, else the odd
+// extension.
+bool integrating(const Response& r);
 // The name of the channel the response derives from `name`: NAME_wiener.
 std::string applied_name(const std::string& name);
 // Reads the response; the stage checks that the stream's domain, rate and unit match it.
