@@ -68,6 +68,22 @@ PY
 table=$(grep '^|' "$WORK/out/demo/results/summary.md")
 shown=$(sed -n '/^<!-- study table -->/,/^<!-- end -->/p' "$RTW_SOURCE/docs/study.md" | grep '^|')
 [ "$table" = "$shown" ] || die "docs/study.md's table is not this run's: $table"
+# docs/trust.md's table is this run's (results/trust.md, results/trust.csv), and its claims:
+# every method's estimate valid on most of the moving part, no valid sample's error above 10 x
+# its SD, and the +-1.645 SD band covering 80-95 % of the valid samples.
+table=$(grep '^|' "$WORK/out/demo/results/trust.md")
+shown=$(sed -n '/^<!-- trust table -->/,/^<!-- end -->/p' "$RTW_SOURCE/docs/trust.md" | grep '^|')
+[ "$table" = "$shown" ] || die "docs/trust.md's table is not this run's: $table"
+/usr/bin/python3 - "$WORK/out/demo/results/trust.csv" <<'PY' || die "trust: $(cat "$WORK/out/demo/results/trust.csv")"
+import csv, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+assert {r["method"] for r in rows} == {"dint", "qcar", "cnn_nophys", "cnn", "wiener", "oracle"}
+for r in rows:
+    v = {k: float(x) for k, x in r.items() if k != "method"}
+    assert v["valid_fraction"] >= 0.8, r
+    assert v["max_error_sd"] <= 10, r
+    assert 0.80 <= v["coverage90"] <= 0.95, r
+PY
 # ... and rtw-align's table of both modes (make alignment), in which the drift mode beats the
 # rigid shift on every journey.
 make -s -C "$RTW_SOURCE/data" -j2 BIN="$RTW_BIN" OUT="$WORK/out" alignment > align.txt 2> align.err \
