@@ -16,6 +16,12 @@ Per method, pooled over the test journeys (left rail, against the truth):
   sd_error_corr    the correlation of the window's RMS SD with its RMS error, over every
                    0.5 s window of valid samples
   max_error_sd     the largest |error| / SD of a valid sample
+  sd_corr_ceiling  the correlation sd_error_corr would reach if the SD were exactly right: the
+                   same correlation with an error drawn with the predicted SD and the actual
+                   error's spectrum (the error's phases randomised, 20 draws, seed 1). A 0.5 s
+                   window holds a cycle or two of an error whose power lies at 1-2 Hz, so its
+                   RMS scatters by tens of % about the SD: where the SD varies little, no SD
+                   correlates with it
   short_valid_fraction  the valid fraction of the 3 s pieces (each piece run alone), worst piece
   short_rmse_ratio      RMSE over the pieces' valid samples / RMSE of the same samples' error in
                         the whole journey's estimate, over all pieces
@@ -81,6 +87,28 @@ def windows(j):
     return out
 
 
+def ceiling(journeys, draws=20):
+    """sd_error_corr for errors drawn with the predicted SD and the actual error's spectrum."""
+    rng = np.random.default_rng(1)
+    corr = []
+    for _ in range(draws):
+        e_w, s_w = [], []
+        for j in journeys:
+            ok = j["scored"]
+            if ok.sum() < 16:
+                continue
+            e = np.where(ok, j["err"], 0.0)
+            spec = np.fft.rfft(e)
+            z = np.fft.irfft(np.abs(spec) * np.exp(2j * np.pi * rng.random(len(spec))), len(e))
+            z /= math.sqrt(np.mean(z[ok] ** 2))
+            sim = dict(j, err=z * j["sd"])
+            for w in windows(sim):
+                e_w.append(w[0])
+                s_w.append(w[1])
+        corr.append(np.corrcoef(s_w, e_w)[0, 1])
+    return float(np.mean(corr))
+
+
 def rms(x):
     return math.sqrt(np.mean(x * x)) if len(x) else float("nan")
 
@@ -105,7 +133,8 @@ def score(args):
            "rmse_valid_mm": 1e3 * rms(all_err), "rmse_span_mm": 1e3 * rms(span_err),
            "coverage90": float(np.mean([w[2] for w in win])) if has_sd else float("nan"),
            "sd_error_corr": float(np.corrcoef(s_w, e_w)[0, 1]) if has_sd else float("nan"),
-           "max_error_sd": ratio}
+           "max_error_sd": ratio,
+           "sd_corr_ceiling": ceiling(journeys) if has_sd else float("nan")}
     row.update(short_pieces(args, journeys))
     return row
 
@@ -141,12 +170,14 @@ def short_pieces(args, journeys):
 
 
 COLUMNS = ["method", "valid_fraction", "rmse_valid_mm", "rmse_span_mm", "coverage90",
-           "sd_error_corr", "max_error_sd", "short_valid_fraction", "short_rmse_ratio"]
+           "sd_error_corr", "max_error_sd", "sd_corr_ceiling", "short_valid_fraction",
+           "short_rmse_ratio"]
 
 
 HEADINGS = ["method", "valid fraction of the moving part", "RMSE, valid samples, whole journey (mm)",
             "RMSE, valid samples, aligned span (mm)", "coverage of +-1.645 SD",
             "correlation SD ~ 0.5 s error", "max abs(error) / SD",
+            "correlation if the SD were exact",
             "3 s pieces: valid fraction (worst piece)", "3 s pieces: RMSE / whole journey's"]
 
 

@@ -176,7 +176,8 @@ SdModel fit_sd_model(const std::vector<CalibrationWindows>& windows,
                     std::to_string(4 * (features.size() + 1)) + " at least are needed for " +
                     std::to_string(features.size() + 1) + " coefficients");
   mean /= static_cast<double>(count);
-  if (!(mean > 0)) throw DataError("the estimate equals the reference: no error to model");
+  if (!(mean > 0))
+    throw DataError("the estimates equal the references where valid: no error to model");
   // Features scaled so that each alone would explain the mean error: theta starts at log(1/k).
   const std::size_t k = features.size() + 1;
   std::vector<double> fmean(features.size(), 0.0);
@@ -225,6 +226,7 @@ SdModel calibrate(const CalibrateOptions& o) {
     const std::string ef = pair.substr(0, colon), rf = pair.substr(colon + 1);
     const Signal est = read_signal(ef);
     const Signal ref = read_signal(rf);
+    with_source(rf, [&] { ref.header.channel_index(o.reference); });
     with_source(ef, [&] {
       windows.push_back(calibration_windows(est, ref, o, features));
       const Header& h = est.header;

@@ -15,23 +15,23 @@ namespace rtw::trust {
 
 Extent energy_extent(const Eigen::Ref<const Eigen::VectorXd>& h, Eigen::Index centre, double tail) {
   const Eigen::Index n = h.size();
-  if (n == 0) return {};
-  const double total = h.squaredNorm();
-  if (!(total > 0)) return {};
-  // Grow the span one sample at a time on the side whose next sample carries more energy, until
-  // what is left outside is at most `tail`.
-  Eigen::Index lo = centre, hi = centre;  // output j uses x[j - k], k = index - centre
-  double inside = h(centre) * h(centre);
-  while (total - inside > tail * total && (lo > 0 || hi < n - 1)) {
-    const double left = lo > 0 ? h(lo - 1) * h(lo - 1) : -1;
-    const double right = hi < n - 1 ? h(hi + 1) * h(hi + 1) : -1;
-    if (right >= left)
-      inside += right, ++hi;
-    else
-      inside += left, --lo;
+  Eigen::VectorXd cum(n + 1);  // cum[i]: the energy of h[0, i)
+  cum(0) = 0;
+  for (Eigen::Index i = 0; i < n; ++i) cum(i + 1) = cum(i) + h(i) * h(i);
+  const double total = cum(n);
+  if (n == 0 || !(total > 0)) return {};
+  const double keep = (1 - tail) * total;
+  // The shortest span [lo, hi] holding at least `keep` (two pointers over the cumulative sum;
+  // of equally short ones the first), read as lags about the centre.
+  Eigen::Index best_lo = 0, best_hi = n - 1;
+  for (Eigen::Index lo = 0, hi = 0; lo < n; ++lo) {
+    if (hi < lo) hi = lo;
+    while (hi < n - 1 && cum(hi + 1) - cum(lo) < keep) ++hi;
+    if (cum(hi + 1) - cum(lo) < keep) break;
+    if (hi - lo < best_hi - best_lo) best_lo = lo, best_hi = hi;
   }
   // h[centre + k] weighs x[j - k]: positive lags reach back (before), negative ones ahead.
-  return {hi - centre, centre - lo};
+  return {std::max<Eigen::Index>(0, best_hi - centre), std::max<Eigen::Index>(0, centre - best_lo)};
 }
 
 Eigen::VectorXd impulse_response(stage::Kernel& k, Eigen::Index length) {
@@ -159,7 +159,7 @@ void TrustOptions::register_on(cli::Parser& p) {
            "around them is marked invalid (0: no check)");
   p.option("sd-model", &sd_model, "F",
            "the SD model (rtw-sd(5), made by rtw-calibrate) for the NAME_sd channel",
-           cli::Default::words("the method's own, if it has one; else NAME_sd is NaN"));
+           cli::Default::words("the method's own, if it has one; else no NAME_sd"));
   p.flag("no-trust", &none, "append no NAME_valid and NAME_sd channels");
 }
 

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <numbers>
 
 #include "rtw/error.hpp"
 #include "rtw/stage/companions.hpp"
@@ -40,7 +41,18 @@ struct Estimate {
   std::unique_ptr<LocalPower> input_power, estimate_power;
   stage::FrameQueue input_features, estimate_features;
   std::vector<int> input_k, estimate_k;  // the model's feature index of each power column
+  // The input gate: the last sound sample released, the sound ones seen beyond it.
+  Eigen::Index last_sound = std::numeric_limits<Eigen::Index>::min() / 2;
+  std::deque<Eigen::Index> next_sound;
 };
+
+// The fade of a flawed input sample d samples from the nearest sound one (d >= 1): a raised
+// cosine over `taper` samples, then zero.
+double fade(Eigen::Index d, Eigen::Index taper) {
+  if (d >= taper) return 0;
+  return 0.5 *
+         (1 + std::cos(std::numbers::pi * static_cast<double>(d) / static_cast<double>(taper)));
+}
 
 Frames to_frames(const Eigen::MatrixXd& m) {
   return Frames(m);
@@ -77,6 +89,7 @@ class TrustStage : public stage::Stage {
       estimates_.push_back(std::move(e));
     }
     in_channels_ = in.channels();
+    gate_taper_ = std::max<Eigen::Index>(1, std::llround(kGateTaper * in.rate()));
     inner_channels_ = static_cast<int>(names.size());
     out_channels_ = out.channels();
     return out;
@@ -84,7 +97,7 @@ class TrustStage : public stage::Stage {
 
   Frames push(const Frames& in) override {
     look_at_input(in);
-    take(inner_->push(in));
+    take(inner_->push(gate(false)));
     return emit(false);
   }
 
@@ -93,6 +106,7 @@ class TrustStage : public stage::Stage {
     for (auto& e : estimates_) {
       if (e->input_power) e->input_features.push(to_frames(e->input_power->finish()));
     }
+    take(inner_->push(gate(true)));
     take(inner_->finish());
     for (auto& e : estimates_)
       if (e->estimate_power) e->estimate_features.push(to_frames(e->estimate_power->finish()));
@@ -166,11 +180,49 @@ class TrustStage : public stage::Stage {
         bool flaw = !std::isfinite(x) || (o_.validity.clip > 0 && std::abs(x) >= o_.validity.clip);
         if (speed_) flaw = flaw || !(in(i, *speed_) >= o_.validity.min_speed);
         if (e->input_valid) flaw = flaw || !stage::is_valid(in(i, *e->input_valid));
-        if (flaw) e->flaws.add(seen_ + i);
+        if (flaw)
+          e->flaws.add(seen_ + i);
+        else
+          e->next_sound.push_back(seen_ + i);
       }
       if (e->input_power) e->input_features.push(to_frames(e->input_power->push(in.col(c))));
     }
     seen_ += in.rows();
+    held_.push(in);
+    Frames inputs(in.rows(), static_cast<Eigen::Index>(estimates_.size()));
+    for (std::size_t k = 0; k < estimates_.size(); ++k)
+      inputs.col(static_cast<Eigen::Index>(k)) = in.col(estimates_[k]->at.input);
+    originals_.push(inputs);
+  }
+
+  // The input frames the estimator is given, `taper` frames after they came: each estimate's
+  // input faded to zero over its flawed samples (a raised cosine over the taper next to sound
+  // ones, zero beyond; a non-finite sample is zero), so that what a method makes of a stop, a
+  // clipped run or the garbage of a standstill does not leak through its response into the
+  // valid estimate around it (docs/trust.md: double integration's RMSE over the valid samples
+  // of whole journeys 0.142 -> 0.095 mm on the training and validation journeys).
+  Frames gate(bool final) {
+    const Eigen::Index taper = gate_taper_;
+    const Eigen::Index n = final ? held_.size() : std::max<Eigen::Index>(0, held_.size() - taper);
+    if (n == 0) return Frames(0, in_channels_);
+    Frames f = held_.pop(n, in_channels_);
+    for (auto& e : estimates_) {
+      const int c = e->at.input;
+      for (Eigen::Index i = 0; i < n; ++i) {
+        const Eigen::Index at = released_ + i;
+        while (!e->next_sound.empty() && e->next_sound.front() <= at) {
+          e->last_sound = e->next_sound.front();
+          e->next_sound.pop_front();
+        }
+        if (e->last_sound == at) continue;  // sound
+        Eigen::Index d = at - e->last_sound;
+        if (!e->next_sound.empty()) d = std::min(d, e->next_sound.front() - at);
+        const double x = f(i, c);
+        f(i, c) = std::isfinite(x) ? x * fade(d, taper) : 0.0;
+      }
+    }
+    released_ += n;
+    return f;
   }
 
   // The estimator's output frames, queued until their companions are known.
@@ -193,6 +245,13 @@ class TrustStage : public stage::Stage {
     if (n == 0) return Frames(0, out_channels_);
     Frames f(n, out_channels_);
     f.leftCols(inner_channels_) = outputs_.pop(n, inner_channels_);
+    // The input channels pass through as they came, not as the estimator was given them.
+    const Frames originals = originals_.pop(n, static_cast<Eigen::Index>(estimates_.size()));
+    for (std::size_t k = 0; k < estimates_.size(); ++k) {
+      const Derived& d = estimates_[k]->at;
+      if (d.output != d.input && d.input < inner_channels_)
+        f.col(d.input) = originals.col(static_cast<Eigen::Index>(k));
+    }
     int col = inner_channels_;
     for (auto& e : estimates_) {
       for (Eigen::Index i = 0; i < n; ++i) {
@@ -226,7 +285,8 @@ class TrustStage : public stage::Stage {
   std::optional<SdModel> model_;
   std::optional<int> speed_;
   std::vector<std::unique_ptr<Estimate>> estimates_;
-  stage::FrameQueue outputs_;
+  stage::FrameQueue outputs_, held_, originals_;
+  Eigen::Index released_ = 0, gate_taper_ = 1;
   int in_channels_ = 0, inner_channels_ = 0, out_channels_ = 0;
   Eigen::Index seen_ = 0, next_ = 0;
   bool final_ = false;

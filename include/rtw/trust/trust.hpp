@@ -6,6 +6,8 @@
 //   Extent); it is valid when every one of them exists (the record's ends) and is sound: finite,
 //   below the clipping level, at or above the minimum speed where a `speed` channel exists, and
 //   valid by the input channel's own companion where it has one;
+// - the flawed input samples are faded to zero before the estimator sees them (kGateTaper), so
+//   that what it makes of them does not leak into the valid estimate around them;
 // - sd: sqrt(floor + sum_k gain_k * P_k(j)), P_k a feature's local power (an SdModel, fitted by
 //   rtw-calibrate on journeys with a reference, or the method's own, or none: NaN).
 #pragma once
@@ -35,9 +37,14 @@ struct Extent {
 // RMS for a white input).
 inline constexpr double kTailEnergy = 0.01;
 
+// s: the raised-cosine fade with which with_trust zeroes an estimator's flawed input samples
+// next to sound ones (the input is delayed by as much).
+inline constexpr double kGateTaper = 0.25;
+
 // The extent of an impulse response h whose lag-0 sample is h[centre] (h[centre + k] is the
-// response at lag k: output j gets x[j - k] h[centre + k]): the shortest span about the centre
-// that leaves at most `tail` of the energy outside, split between the two sides in proportion.
+// response at lag k: output j gets x[j - k] h[centre + k]): the shortest span
+// that leaves at most `tail` of the energy outside (of equally short spans the first); its lags
+// that reach back give `before`, those ahead `after` (0 where the span lies on the other side).
 Extent energy_extent(const Eigen::Ref<const Eigen::VectorXd>& h, Eigen::Index centre,
                      double tail = kTailEnergy);
 
