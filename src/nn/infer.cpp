@@ -11,6 +11,26 @@
 
 namespace rtw::nn {
 
+Extent response_extent(const Network<float>& net) {
+  const int stack = net.stack_half();
+  if (!net.has_linear()) return {stack, stack};
+  return {std::max(stack, net.linear().left()), std::max(stack, net.linear().right())};
+}
+
+Extent response_extent(const Model& model, Mode mode) {
+  const Extent e = response_extent(model.encoder), d = response_extent(model.decoder);
+  switch (mode) {
+    case Mode::encode:
+      return e;
+    case Mode::decode:
+      return d;
+    case Mode::both:
+      break;
+  }
+  // The decoder runs on the encoder's output; the physics ABA takes one sample each side.
+  return {e.before + std::max(d.before, 1), e.after + std::max(d.after, 1)};
+}
+
 Runner::Runner(const Model& model, const Header& in, RunOptions o)
     : model_(model), o_(std::move(o)), out_header_(in) {
   if (in.domain() != Domain::time)
@@ -24,9 +44,8 @@ Runner::Runner(const Model& model, const Header& in, RunOptions o)
   if (channel.empty()) channel = aba_in ? model.input_name : model.target_name;
   in_channel_ = in.channel_index(channel);
   in_columns_ = in.channels();
-  const int re = model.encoder.receptive_half(), rd = model.decoder.receptive_half();
-  // The physics output needs u_hat one sample beyond each side.
-  margin_ = o_.mode == Mode::encode ? re : o_.mode == Mode::decode ? rd : re + std::max(rd, 1);
+  const Extent e = response_extent(model, o_.mode);
+  margin_ = std::max(e.before, e.after);
   if (o_.chunk <= 0) o_.chunk = std::max<Eigen::Index>(16384, 4 * margin_);
 
   // The one output-channel policy (stage::place_channels); --both adds four more channels.
@@ -48,16 +67,22 @@ Runner::Runner(const Model& model, const Header& in, RunOptions o)
   pending_.resize(0, in_columns_);
 }
 
+double Runner::input_at(Eigen::Index t) const {
+  if (t < 0) return before_[static_cast<std::size_t>(-t - 1)];
+  const Eigen::Index total = buf_start_ + pending_.rows();
+  if (t >= total) return after_[static_cast<std::size_t>(t - total)];
+  return pending_(t - buf_start_, in_channel_);
+}
+
 Mat<double> Runner::compute(Eigen::Index begin, Eigen::Index end, Eigen::Index seg_begin,
-                            Eigen::Index seg_end, bool seg_at_end) const {
+                            Eigen::Index seg_end) const {
   const Model& m = model_;
   const Eigen::Index L = seg_end - seg_begin;
   const bool aba_in = o_.mode != Mode::decode;
   const Normalisation& ns = aba_in ? m.input : m.target;
   Mat<float> x(L, 1);
   for (Eigen::Index t = 0; t < L; ++t)
-    x(t, 0) =
-        static_cast<float>((pending_(seg_begin - buf_start_ + t, in_channel_) - ns.mean) / ns.std);
+    x(t, 0) = static_cast<float>((input_at(seg_begin + t) - ns.mean) / ns.std);
   const Eigen::Index off = begin - seg_begin, n = end - begin;
   Mat<double> out;
   // Only the rows needed are computed (forward_rows): a long linear path's context costs its FFT,
@@ -67,7 +92,8 @@ Mat<double> Runner::compute(Eigen::Index begin, Eigen::Index end, Eigen::Index s
     out = (a.col(0).cast<double>().array() * m.input.std + m.input.mean).matrix();
     return out;
   }
-  // The decoder and the physics model need u_hat max(rd, 1) samples beyond each side.
+  // The decoder and the physics model need u_hat max(rd, 1) samples beyond each side: the
+  // encoder's output over the extension, so that the decoder too sees no step at the ends.
   const Eigen::Index rd = o_.mode == Mode::both ? std::max(m.decoder.receptive_half(), 1) : 0;
   const Eigen::Index ub = std::max<Eigen::Index>(0, off - rd), ue = std::min(L, off + n + rd);
   Mat<float> u = m.encoder.forward_rows(x, ub, ue - ub);
@@ -79,12 +105,13 @@ Mat<double> Runner::compute(Eigen::Index begin, Eigen::Index end, Eigen::Index s
   Mat<float> a = m.decoder.forward_rows(u, uo, n);
   out.col(1) = (a.col(0).cast<double>().array() * m.input.std + m.input.mean).matrix();
   // a_ph = d^2 u / dt^2 by the central second difference (the physics model of equation (9)),
-  // in the ABA's unit; at the first and last sample of the stream the neighbour's value.
+  // in the ABA's unit, its neighbours from the extension at the record's ends; only a stream
+  // too short for an extension (one frame) takes the neighbour's value at its ends.
   const double k = m.physics_scale() * m.rate * m.rate * m.target.std;
   for (Eigen::Index i = 0; i < n; ++i) {
     Eigen::Index t = off + i;
     if (t == 0) t = 1;
-    if (seg_at_end && t == L - 1) t = L - 2;
+    if (t == L - 1) t = L - 2;
     if (t < 1 || t + 1 >= L) {
       out(i, 2) = 0;  // fewer than three samples in the whole stream
       continue;
@@ -97,6 +124,24 @@ Mat<double> Runner::compute(Eigen::Index begin, Eigen::Index end, Eigen::Index s
 
 Frames Runner::emit(Eigen::Index out_end, bool at_end) {
   const Eigen::Index total = buf_start_ + pending_.rows();
+  if (pad_ < 0) {
+    // The extension before the start, 2 x[0] - x[k], k = 1..pad_ (the frames are still all
+    // held: nothing was emitted). A stream shorter than margin_ + 1 frames is whole here.
+    pad_ = at_end ? std::min<Eigen::Index>(margin_, total - 1) : margin_;
+    before_.resize(static_cast<std::size_t>(pad_));
+    for (Eigen::Index k = 1; k <= pad_; ++k)
+      before_[static_cast<std::size_t>(k - 1)] =
+          2 * pending_(0, in_channel_) - pending_(k, in_channel_);
+  }
+  if (at_end) {
+    // The extension after the end, 2 x[n-1] - x[n-1-k]: the last margin_ + 1 frames are held.
+    after_.resize(static_cast<std::size_t>(pad_));
+    const Eigen::Index last = pending_.rows() - 1;
+    for (Eigen::Index k = 1; k <= pad_; ++k)
+      after_[static_cast<std::size_t>(k - 1)] =
+          2 * pending_(last, in_channel_) - pending_(last - k, in_channel_);
+  }
+  const Eigen::Index first = -pad_, stop = at_end ? total + pad_ : total;
   const Eigen::Index begin = emitted_, n = out_end - begin;
   // Split the chunk into one part per thread, each with its own overlap.
   const Eigen::Index parts = std::clamp<Eigen::Index>(n / 1024, 1, std::max(1, o_.threads));
@@ -104,9 +149,9 @@ Frames Runner::emit(Eigen::Index out_end, bool at_end) {
   parallel_for(parts, o_.threads, [&](std::size_t p) {
     const Eigen::Index pb = begin + n * static_cast<Eigen::Index>(p) / parts;
     const Eigen::Index pe = begin + n * static_cast<Eigen::Index>(p + 1) / parts;
-    const Eigen::Index sb = std::max<Eigen::Index>(0, pb - margin_);
-    const Eigen::Index se = std::min(total, pe + margin_);
-    results[p] = compute(pb, pe, sb, se, at_end && se == total);
+    const Eigen::Index sb = std::max<Eigen::Index>(first, pb - margin_);
+    const Eigen::Index se = std::min(stop, pe + margin_);
+    results[p] = compute(pb, pe, sb, se);
   });
 
   Frames out(n, out_header_.channels());

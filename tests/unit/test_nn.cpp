@@ -489,19 +489,35 @@ TEST(Runner, BlockwiseEqualsWholeSignalWithLinearPaths) {
   expect_blockwise_equals_whole_signal(random_linear_model(), 1e-4);
 }
 
+// x extended by odd reflection about its end samples, pad each side (pad <= x.size() - 1).
+Mat<float> odd_extended(const Mat<float>& x, Eigen::Index pad) {
+  const Eigen::Index n = x.rows();
+  Mat<float> e(n + 2 * pad, 1);
+  for (Eigen::Index k = 1; k <= pad; ++k) {
+    e(pad - k, 0) = 2 * x(0, 0) - x(k, 0);
+    e(pad + n - 1 + k, 0) = 2 * x(n - 1, 0) - x(n - 1 - k, 0);
+  }
+  e.middleRows(pad, n) = x;
+  return e;
+}
+
 void expect_blockwise_equals_whole_signal(const Model& m, double tol) {
   const Eigen::Index n = 5000;
   auto a = signal(n, 2.0, 1), u = signal(n, 3e-4, 2);
   Frames in(n, 3);
   for (Eigen::Index t = 0; t < n; ++t) in.row(t) << double(t), a[t], u[t];
-  // Reference: each network over the whole signal at once, in the model's precision.
+  // Reference: each network over the whole odd-extended signal at once, in the model's
+  // precision, cropped to the record. One extension longer than every output's response
+  // extent serves all modes: beyond the extent its length changes nothing.
+  const Extent wide = response_extent(m, Mode::both);
+  const Eigen::Index P = std::max(wide.before, wide.after) + 7;
   Mat<float> xa(n, 1), xu(n, 1);
   for (Eigen::Index t = 0; t < n; ++t) {
     xa(t, 0) = static_cast<float>((a[t] - m.input.mean) / m.input.std);
     xu(t, 0) = static_cast<float>((u[t] - m.target.mean) / m.target.std);
   }
-  const Mat<float> uh = m.encoder.forward(xa), ad = m.decoder.forward(uh),
-                   adu = m.decoder.forward(xu);
+  const Mat<float> uh = m.encoder.forward(odd_extended(xa, P)), ad = m.decoder.forward(uh),
+                   adu = m.decoder.forward(odd_extended(xu, P));
   for (Mode mode : {Mode::encode, Mode::decode, Mode::both})
     for (auto [chunk, block, threads] :
          {std::tuple{100, 77, 1}, {333, 1000, 2}, {100000, 5000, 1}}) {
@@ -517,22 +533,23 @@ void expect_blockwise_equals_whole_signal(const Model& m, double tol) {
       const double su = m.target.std, sa = m.input.std;
       double ssd = 0, ssp = 0;
       for (Eigen::Index t = 0; t < n; ++t) {
+        const Eigen::Index c = t + P;  // row of frame t in the extended reference
         if (mode == Mode::decode) {
-          ASSERT_NEAR(out(t, 3), adu(t, 0) * sa + m.input.mean,
-                      tol * sa * std::max(1.0f, std::abs(adu(t, 0))))
+          ASSERT_NEAR(out(t, 3), adu(c, 0) * sa + m.input.mean,
+                      tol * sa * std::max(1.0f, std::abs(adu(c, 0))))
               << t;
           continue;
         }
-        ASSERT_NEAR(out(t, 3), uh(t, 0) * su + m.target.mean, tol * su) << t;
+        ASSERT_NEAR(out(t, 3), uh(c, 0) * su + m.target.mean, tol * su) << t;
         if (mode == Mode::encode) continue;
-        ASSERT_NEAR(out(t, 4), ad(t, 0) * sa + m.input.mean,
-                    tol * sa * std::max(1.0f, std::abs(ad(t, 0))))
+        ASSERT_NEAR(out(t, 4), ad(c, 0) * sa + m.input.mean,
+                    tol * sa * std::max(1.0f, std::abs(ad(c, 0))))
             << t;
-        const Eigen::Index c = std::clamp<Eigen::Index>(t, 1, n - 2);
-        // The second difference of a long path's output carries its rounding times rate^2.
-        const double d2_scale = m.encoder.has_linear()
-                                    ? 2 * su * 2667 * 2667 * std::max(1.0f, std::abs(uh(c, 0)))
-                                    : 0.0;
+        // The central second difference everywhere: the neighbours of the first and last
+        // frame come from the extension.
+        // The second difference carries the profile's float rounding times rate^2 (a long
+        // path's FFT, or the extension's start in another place of the AVX2 kernel's blocks).
+        const double d2_scale = 2 * su * 2667 * 2667 * std::max(1.0f, std::abs(uh(c, 0)));
         const double d2 = (double(uh(c + 1, 0)) - 2.0 * uh(c, 0) + uh(c - 1, 0)) * su * 2667 * 2667;
         ASSERT_NEAR(out(t, 5), d2, tol * std::max({1.0, std::abs(d2), d2_scale})) << t;
         // Trust: trailing RMS over 27 samples (fewer at the start).
@@ -547,6 +564,116 @@ void expect_blockwise_equals_whole_signal(const Model& m, double tol) {
         ASSERT_NEAR(out(t, 7), std::sqrt(std::max(0.0, ssp) / w), 1e-9 * (1 + out(t, 7))) << t;
       }
     }
+}
+
+TEST(Runner, ResponseExtentIsTheStackOrTheLinearPath) {
+  const Model m = random_model();  // encoder 6:5:1,6:5:3,1:3:1, decoder 5:3:1,1:5:2
+  EXPECT_EQ(response_extent(m), (Extent{9, 9}));
+  EXPECT_EQ(response_extent(m, Mode::decode), (Extent{5, 5}));
+  EXPECT_EQ(response_extent(m, Mode::both), (Extent{14, 14}));
+  Model l = random_linear_model();  // encoder path 1201:600, decoder path 9:4
+  EXPECT_EQ(response_extent(l), (Extent{600, 600}));
+  EXPECT_EQ(response_extent(l, Mode::both), (Extent{605, 605}));
+  LinearPath<float> p;
+  p.g = Vec<float>::Ones(41);
+  p.lead = 30;  // 10 samples before, 30 after
+  l.decoder.set_linear(p);
+  EXPECT_EQ(response_extent(l, Mode::decode), (Extent{10, 30}));
+  EXPECT_EQ(response_extent(l, Mode::both), (Extent{610, 630}));
+  Model plain = Model::make(parse_arch("1:1:1"), parse_arch("1:1:1"), Activation::tanh);
+  EXPECT_EQ(response_extent(plain, Mode::both), (Extent{1, 1}));  // the physics' neighbours
+}
+
+// Beyond the response extent from either end the output is the plain ('same' zero-padded)
+// network's, bit for bit: the extension only reaches the samples within it. And it is tight:
+// the samples just inside the extent see the extension.
+TEST(Runner, ExtensionChangesOnlyTheEnds) {
+  const Model m = random_model();
+  const Eigen::Index n = 3000;
+  auto a = signal(n, 2.0, 3), u = signal(n, 3e-4, 4);
+  for (Eigen::Index t = 0; t < n; ++t) a[t] += 1.5, u[t] += 2e-4;  // ends far from zero
+  Frames in(n, 3);
+  for (Eigen::Index t = 0; t < n; ++t) in.row(t) << double(t), a[t], u[t];
+  Mat<float> xa(n, 1), xu(n, 1);
+  for (Eigen::Index t = 0; t < n; ++t) {
+    xa(t, 0) = static_cast<float>((a[t] - m.input.mean) / m.input.std);
+    xu(t, 0) = static_cast<float>((u[t] - m.target.mean) / m.target.std);
+  }
+  const Mat<float> plain_u = m.encoder.forward(xa), plain_a = m.decoder.forward(xu);
+  for (Mode mode : {Mode::encode, Mode::decode}) {
+    RunOptions o;
+    o.mode = mode;
+    o.chunk = 100000;  // one chunk, as the plain forward
+    const Frames out = run_stream(m, in, o, n);
+    const Extent e = response_extent(m, mode);
+    const Mat<float>& plain = mode == Mode::encode ? plain_u : plain_a;
+    const Normalisation& ns = mode == Mode::encode ? m.target : m.input;
+    auto value = [&](Eigen::Index t) {
+      return static_cast<double>(plain(t, 0)) * ns.std + ns.mean;
+    };
+    for (Eigen::Index t = e.before; t < n - e.after; ++t) ASSERT_EQ(out(t, 3), value(t)) << t;
+    EXPECT_NE(out(e.before - 1, 3), value(e.before - 1));
+    EXPECT_NE(out(n - e.after, 3), value(n - e.after));
+  }
+}
+
+// The reference for a linear-only network: y[i] = bias + sum_j g[j] xe[i + lead - j], xe the
+// odd extension of x about its end samples (for as far as the record reaches; zero beyond,
+// where the record is shorter than the path).
+std::vector<double> odd_fir(const LinearPath<float>& p, const std::vector<double>& x) {
+  const auto n = static_cast<Eigen::Index>(x.size());
+  auto xe = [&](Eigen::Index s) -> double {
+    if (s >= 0 && s < n) return x[s];
+    if (s < 0 && -s <= n - 1) return 2 * x[0] - x[-s];
+    if (s >= n && s - (n - 1) <= n - 1) return 2 * x[n - 1] - x[2 * (n - 1) - s];
+    return 0.0;
+  };
+  std::vector<double> y(x.size(), p.bias);
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (int j = 0; j < p.taps(); ++j) y[i] += p.g(j) * xe(i + p.lead - j);
+  return y;
+}
+
+// A network whose convolution stack is zero is its linear path alone: then its ends are the
+// odd-extended FIR convolution, for short (direct) and long (FFT) paths, asymmetric leads, and a
+// record shorter than the path.
+TEST(Runner, LinearOnlyEndsAreTheOddExtendedFir) {
+  std::mt19937_64 rng(11);
+  for (auto [taps, lead, n] : {std::tuple{41, 10, 2000}, {301, 250, 2000}, {301, 40, 120}}) {
+    Model m = Model::make(parse_arch("4:5:1,1:3:2"), parse_arch("3:3:1,1:3:1"), Activation::tanh);
+    m.input_name = "aba_right";
+    m.target_name = "profile_right";
+    m.input = {0.2, 2.0};
+    m.target = {1e-5, 3e-4};
+    LinearPath<float> pe, pd;
+    pe.g = (random_mat(taps, 1, rng) * 0.05).cast<float>();
+    pe.lead = lead;
+    pe.bias = 0.02f;
+    pd.g = (random_mat(taps, 1, rng) * 0.05).cast<float>();
+    pd.lead = taps - 1 - lead;
+    m.encoder.set_linear(pe);
+    m.decoder.set_linear(pd);
+    auto a = signal(n, 2.0, 5), u = signal(n, 3e-4, 6);
+    for (Eigen::Index t = 0; t < n; ++t) a[t] += 3.0, u[t] -= 4e-4;  // a step from zero at each end
+    Frames in(n, 3);
+    for (Eigen::Index t = 0; t < n; ++t) in.row(t) << double(t), a[t], u[t];
+    for (Mode mode : {Mode::encode, Mode::decode}) {
+      const bool enc = mode == Mode::encode;
+      const Normalisation &ni = enc ? m.input : m.target, &no = enc ? m.target : m.input;
+      std::vector<double> x(n);
+      for (Eigen::Index t = 0; t < n; ++t) x[t] = ((enc ? a[t] : u[t]) - ni.mean) / ni.std;
+      const std::vector<double> ref = odd_fir(enc ? pe : pd, x);
+      double scale = 0;
+      for (double v : ref) scale = std::max(scale, std::abs(v));
+      RunOptions o;
+      o.mode = mode;
+      o.chunk = 97;
+      const Frames out = run_stream(m, in, o, 333);
+      for (Eigen::Index t = 0; t < n; ++t)
+        ASSERT_NEAR((out(t, 3) - no.mean) / no.std, ref[t], 2e-6 * scale)
+            << "taps " << taps << " lead " << lead << " n " << n << " t " << t;
+    }
+  }
 }
 
 TEST(Runner, ReplaceNamesAndRefusals) {
@@ -604,7 +731,10 @@ TEST_P(Golden, ForwardMatchesNumpy) {
   Runner r(m, h, o);
   Frames a = r.push(in), b = r.finish(), out(600, 6);
   out << a, b;
-  for (int t = 0; t < 600; ++t) {
+  // The reference is NumPy's zero-padded network: the same beyond the response extent of
+  // --both from the ends (the extension reaches only within it).
+  const Extent e = response_extent(m, Mode::both);
+  for (int t = e.before; t < 600 - e.after; ++t) {
     // Normalised units, where float32 is good to about 1e-6.
     EXPECT_NEAR((out(t, 1) - rows[t][1]) / 0.003, 0, 1e-5) << t;
     EXPECT_NEAR((out(t, 2) - rows[t][2]) / 2, 0, 1e-5) << t;
