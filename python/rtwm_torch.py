@@ -24,6 +24,7 @@ The reader, the writer and numpy_forward() (an independent reference of the forw
 rtwm(5)'s sums) need only NumPy.
 """
 import argparse
+import copy
 import os
 import subprocess
 import sys
@@ -274,27 +275,21 @@ def numpy_forward(layers, x, activation, linear=None):
     return out
 
 
-def response_extent(net):
-    """(before, after): the input samples before and after an output sample that influence it,
-    the stack's 'same' receptive field or the linear path's taps, whichever reaches further
-    (rtw's nn::response_extent)."""
+def decoder_pad(net):
+    """The odd extension rtw-cnn gives the decoder's input at each end: its receptive half (the
+    stack's or the linear path's reach, whichever is further; one at least, for --both's physics
+    ABA; beyond the reach its length changes nothing)."""
     stack = sum((w.shape[2] - 1) // 2 * d for w, _, d in net.layers)
-    if net.linear is None:
-        return stack, stack
-    taps, lead = len(net.linear[0]), net.linear[2]
-    return max(stack, taps - 1 - lead), max(stack, lead)
-
-
-def cnn_pad(model):
-    """The odd extension rtw-cnn --both gives each end: the decoder's ABA's and the physics
-    ABA's response extent (the encoder's plus the decoder's or one)."""
-    (eb, ea), (db, da) = response_extent(model.encoder), response_extent(model.decoder)
-    return max(eb + max(db, 1), ea + max(da, 1))
+    if net.linear is not None:
+        taps, lead = len(net.linear[0]), net.linear[2]
+        stack = max(stack, taps - 1 - lead, lead)
+    return max(stack, 1)
 
 
 def odd_extend(x, pad):
     """x extended by 2 x[0] - x[pad..1] before and 2 x[-1] - x[-2..-1-pad] after (scipy's
-    filtfilt padtype 'odd'; pad shortened to len(x) - 1), as rtw-cnn runs its networks."""
+    filtfilt padtype 'odd'; pad shortened to len(x) - 1), as rtw-cnn extends the decoder's input
+    (the encoder's runs zero-padded)."""
     x = np.asarray(x)
     pad = min(pad, len(x) - 1)
     if pad <= 0:
@@ -486,33 +481,37 @@ def check_one(path, args):
         names, got = read_csv(csv_out)
     col = {n: i for i, n in enumerate(names)}
     a = got[:, col["aba_right"]]
-    # rtw-cnn runs the networks over the input's odd extension and crops to the record.
-    n = len(a)
-    pad = min(cnn_pad(read_rtwm(path)), n - 1)
-    x = torch.from_numpy(odd_extend(((a - mi) / si).astype(np.float32), pad))[None, None, :]
-    # Each network on the same input: the decoder on rtw-cnn's profile (the extension's from
-    # PyTorch's encoder), so that the encoder's float32 rounding, amplified by the decoder (a
-    # differentiator), is not counted twice.
+    x = torch.from_numpy(((a - mi) / si).astype(np.float32))[None, None, :]
+    # Each network on the same input: the decoder on rtw-cnn's profile, so that the encoder's
+    # float32 rounding, amplified by the decoder (a differentiator), is not counted twice. The
+    # decoder's input odd-extended at both ends (in double, then float32) as rtw-cnn does.
     u_rtw = (got[:, col["profile"]] - mt) / st
+    n = len(u_rtw)
+    pad = min(decoder_pad(read_rtwm(path).decoder), n - 1)
+    u_in = torch.from_numpy(odd_extend(u_rtw, pad).astype(np.float32))[None, None, :]
     with torch.no_grad():
-        u_ext = model.encoder(x)
-        u_in = u_ext.clone()
-        u_in[0, 0, pad:pad + n] = torch.from_numpy(u_rtw.astype(np.float32))
+        u = model.encoder(x)
         ad = model.decoder(u_in)[:, :, pad:pad + n]
-        u = u_ext[:, :, pad:pad + n]
+        # The decoder's own float32 rounding: the same network in float64 on the same input.
+        ad64 = copy.deepcopy(model.decoder).double()(u_in.double())[:, :, pad:pad + n]
     ok = True
-    # Compared in normalised units, where both are float32 of order 1.
-    # The decoder is compared where its input is rtw-cnn's profile alone: beyond its response
-    # extent from the ends (within it, it also sees the extension's profile, PyTorch's here).
-    db, da = response_extent(read_rtwm(path).decoder)
-    inner = slice(min(db, n // 2), max(n - da, n // 2 + 1))
-    for name, ref, mean, std, rows in (("profile", u, mt, st, slice(None)),
-                                       ("aba_decoder", ad, mi, si, inner)):
-        ref = ref[0, 0].double().numpy()[rows]
-        mine = ((got[:, col[name]] - mean) / std)[rows]
-        rel = np.max(np.abs(mine - ref)) / np.max(np.abs(ref))
-        print(f"  {name}: max |rtw-cnn - PyTorch| / max |PyTorch| = {rel:.3g}")
-        ok = ok and rel <= TOLERANCE
+    # Compared in normalised units, where both are float32 of order 1. The decoder is a
+    # differentiator: its output is a small difference of large terms (a second difference's
+    # taps), so float32 rounds it to more than 1e-5 of its largest value once no end spike
+    # inflates that (the odd extension). Two float32 implementations, each off the exact result
+    # by their rounding, differ by up to about twice it: the decoder may differ from PyTorch's by
+    # 4 x PyTorch's own float32 rounding (against float64) where that is above 1e-5.
+    rounding = {"profile": 0.0, "aba_decoder": float(torch.max(torch.abs(ad.double() - ad64)))}
+    for name, ref, mean, std in (("profile", u, mt, st), ("aba_decoder", ad, mi, si)):
+        ref = ref[0, 0].double().numpy()
+        mine = (got[:, col[name]] - mean) / std
+        scale = np.max(np.abs(ref))
+        rel = np.max(np.abs(mine - ref)) / scale
+        allowed = max(TOLERANCE, 4 * rounding[name] / scale)
+        note = f" (its float32 rounding {rounding[name] / scale:.3g})" if rounding[name] else ""
+        print(f"  {name}: max |rtw-cnn - PyTorch| / max |PyTorch| = {rel:.3g}, "
+              f"allowed {allowed:.3g}{note}")
+        ok = ok and rel <= allowed
     return 0 if ok else 1
 
 

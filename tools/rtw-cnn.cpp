@@ -10,7 +10,8 @@ const char* kUsage =
     "       rtw-cnn --model M.rtwm --decode [--channel NAME] [--name NAME | --replace] < prof.rtw\n"
     "       rtw-cnn --model M.rtwm --both [--channel NAME] [--trust-window S] < aba.rtw\n"
     "Runs the encoder (ABA -> profile), the decoder (profile -> aba_decoder) or both (ABA in:\n"
-    "profile, aba_decoder, aba_physics, trust_decoder, trust_physics added).\n";
+    "profile, aba_decoder, aba_physics, trust_decoder, trust_physics added), and the derived\n"
+    "channel's trust companions (NAME_valid, NAME_sd with --sd-model; --no-trust: none).\n";
 
 }  // namespace
 
@@ -24,8 +25,8 @@ int main(int argc, char** argv) {
   return tool.run([&] {
     const rtw::nn::RunOptions run = o.validated();
     const rtw::nn::Model model = rtw::nn::load_model(o.model);
-    rtw::nn::CnnStage stage(model, run);
+    const auto stage = rtw::nn::cnn_stage(model, run, o.trust);
     pipe.history = tool.command_line();
-    rtw::stage::run(stage, pipe);
+    rtw::stage::run(*stage, pipe);
   });
 }

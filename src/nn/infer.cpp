@@ -31,6 +31,25 @@ Extent response_extent(const Model& model, Mode mode) {
   return {e.before + std::max(d.before, 1), e.after + std::max(d.after, 1)};
 }
 
+Eigen::VectorXd linear_response(const LinearPath<float>& path) {
+  // y[i] = sum_j g[j] x[i + lead - j]: tap j weighs the input k = j - lead samples before.
+  const Eigen::Index half = std::max(path.left(), path.right());
+  Eigen::VectorXd h = Eigen::VectorXd::Zero(2 * half + 1);
+  for (int j = 0; j < path.taps(); ++j) h(half + j - path.lead) = path.g(j);
+  return h;
+}
+
+trust::Extent trust_extent(const Model& model, Mode mode, double rate, double band_low) {
+  const Network<float>& net = mode == Mode::decode ? model.decoder : model.encoder;
+  trust::Extent e{net.stack_half(), net.stack_half()};
+  if (net.has_linear()) {
+    const trust::Extent l = trust::band_extent(linear_response(net.linear()), rate, band_low);
+    e.before = std::max(e.before, l.before);
+    e.after = std::max(e.after, l.after);
+  }
+  return e;
+}
+
 Runner::Runner(const Model& model, const Header& in, RunOptions o)
     : model_(model), o_(std::move(o)), out_header_(in) {
   if (in.domain() != Domain::time)
@@ -75,7 +94,7 @@ double Runner::input_at(Eigen::Index t) const {
 }
 
 Mat<double> Runner::compute(Eigen::Index begin, Eigen::Index end, Eigen::Index seg_begin,
-                            Eigen::Index seg_end) const {
+                            Eigen::Index seg_end, bool seg_at_end) const {
   const Model& m = model_;
   const Eigen::Index L = seg_end - seg_begin;
   const bool aba_in = o_.mode != Mode::decode;
@@ -92,8 +111,7 @@ Mat<double> Runner::compute(Eigen::Index begin, Eigen::Index end, Eigen::Index s
     out = (a.col(0).cast<double>().array() * m.input.std + m.input.mean).matrix();
     return out;
   }
-  // The decoder and the physics model need u_hat max(rd, 1) samples beyond each side: the
-  // encoder's output over the extension, so that the decoder too sees no step at the ends.
+  // The decoder and the physics model need u_hat max(rd, 1) samples beyond each side.
   const Eigen::Index rd = o_.mode == Mode::both ? std::max(m.decoder.receptive_half(), 1) : 0;
   const Eigen::Index ub = std::max<Eigen::Index>(0, off - rd), ue = std::min(L, off + n + rd);
   Mat<float> u = m.encoder.forward_rows(x, ub, ue - ub);
@@ -102,16 +120,28 @@ Mat<double> Runner::compute(Eigen::Index begin, Eigen::Index end, Eigen::Index s
   out.col(0) =
       (u.col(0).segment(uo, n).cast<double>().array() * m.target.std + m.target.mean).matrix();
   if (o_.mode == Mode::encode) return out;
-  Mat<float> a = m.decoder.forward_rows(u, uo, n);
+  // The decoder runs over u_hat odd-extended about the profile's end samples, as --decode
+  // extends its input (the same values: the extension made in double from the float u_hat),
+  // so that aba_decoder is --decode applied to the profile.
+  const Eigen::Index rows = ue - ub, ext = std::min<Eigen::Index>(rd, rows - 1);
+  const Eigen::Index pre = seg_begin + ub == 0 ? ext : 0;
+  const Eigen::Index post = seg_at_end && ue == L ? ext : 0;
+  Mat<float> ux(pre + rows + post, 1);
+  ux.middleRows(pre, rows) = u;
+  for (Eigen::Index k = 1; k <= pre; ++k)
+    ux(pre - k, 0) = static_cast<float>(2.0 * u(0, 0) - static_cast<double>(u(k, 0)));
+  for (Eigen::Index k = 1; k <= post; ++k)
+    ux(pre + rows - 1 + k, 0) =
+        static_cast<float>(2.0 * u(rows - 1, 0) - static_cast<double>(u(rows - 1 - k, 0)));
+  Mat<float> a = m.decoder.forward_rows(ux, pre + uo, n);
   out.col(1) = (a.col(0).cast<double>().array() * m.input.std + m.input.mean).matrix();
   // a_ph = d^2 u / dt^2 by the central second difference (the physics model of equation (9)),
-  // in the ABA's unit, its neighbours from the extension at the record's ends; only a stream
-  // too short for an extension (one frame) takes the neighbour's value at its ends.
+  // in the ABA's unit; at the first and last sample of the stream the neighbour's value.
   const double k = m.physics_scale() * m.rate * m.rate * m.target.std;
   for (Eigen::Index i = 0; i < n; ++i) {
     Eigen::Index t = off + i;
     if (t == 0) t = 1;
-    if (t == L - 1) t = L - 2;
+    if (seg_at_end && t == L - 1) t = L - 2;
     if (t < 1 || t + 1 >= L) {
       out(i, 2) = 0;  // fewer than three samples in the whole stream
       continue;
@@ -127,7 +157,9 @@ Frames Runner::emit(Eigen::Index out_end, bool at_end) {
   if (pad_ < 0) {
     // The extension before the start, 2 x[0] - x[k], k = 1..pad_ (the frames are still all
     // held: nothing was emitted). A stream shorter than margin_ + 1 frames is whole here.
-    pad_ = at_end ? std::min<Eigen::Index>(margin_, total - 1) : margin_;
+    pad_ = o_.mode != Mode::decode ? 0
+           : at_end                ? std::min<Eigen::Index>(margin_, total - 1)
+                                   : margin_;
     before_.resize(static_cast<std::size_t>(pad_));
     for (Eigen::Index k = 1; k <= pad_; ++k)
       before_[static_cast<std::size_t>(k - 1)] =
@@ -151,7 +183,7 @@ Frames Runner::emit(Eigen::Index out_end, bool at_end) {
     const Eigen::Index pe = begin + n * static_cast<Eigen::Index>(p + 1) / parts;
     const Eigen::Index sb = std::max<Eigen::Index>(first, pb - margin_);
     const Eigen::Index se = std::min(stop, pe + margin_);
-    results[p] = compute(pb, pe, sb, se);
+    results[p] = compute(pb, pe, sb, se, at_end && se == stop);
   });
 
   Frames out(n, out_header_.channels());
@@ -227,6 +259,7 @@ void CnnOptions::register_on(cli::Parser& p) {
   p.option("channel", &run.channel, "NAME", "input channel",
            cli::Default::words("the channel the model was trained on"));
   run.output.register_on(p, "output (--encode, --decode)");
+  trust.register_on(p);
   p.option("trust-window", &run.trust_window, "S",
            "seconds of the trailing RMS of the trust channels");
   p.threads(&run.threads);
@@ -244,7 +277,18 @@ RunOptions CnnOptions::validated() const {
   RunOptions r = run;
   r.mode = encode ? Mode::encode : decode ? Mode::decode : Mode::both;
   r.threads = cli::resolve_threads(run.threads);
+  trust.validate();
   return r;
+}
+
+std::unique_ptr<stage::Stage> cnn_stage(const Model& model, const RunOptions& run,
+                                        const trust::TrustOptions& trust) {
+  const double band_low = trust.validity.band_low;
+  const Mode mode = run.mode;
+  trust::Method method{.extent = [&model, mode, band_low](const Header& in) {
+    return trust_extent(model, mode, in.rate(), band_low);
+  }};
+  return trust::with_trust(std::make_unique<CnnStage>(model, run), std::move(method), trust);
 }
 
 }  // namespace rtw::nn

@@ -156,8 +156,8 @@ policy a.rtw aba aba_velocity rtw-integrate --highpass 1 --channel aba
 policy u.rtw profile aba rtw-qcar simulate --params q.txt --method exact
 policy a.rtw aba profile rtw-qcar invert --params q.txt --method exact
 M="$RTW_SOURCE/data/models/default.rtwm"
-policy a.rtw aba profile rtw-cnn --model "$M" --encode --channel aba
-policy u.rtw profile aba_decoder rtw-cnn --model "$M" --decode --channel profile
+policy a.rtw aba profile rtw-cnn --model "$M" --encode --no-trust --channel aba
+policy u.rtw profile aba_decoder rtw-cnn --model "$M" --decode --no-trust --channel profile
 # --name names one channel: refused when several are derived.
 sed '1s/.*/aba_left,aba_right/' a.csv > lr.csv
 check rtw-convert --from csv --rate 2667 --units 'm/s^2 m/s^2' -i lr.csv -o lr.rtw

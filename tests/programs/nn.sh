@@ -106,23 +106,61 @@ no_file x.rtwm
 
 # rtw-cnn: the channels each mode writes, the header passed through, the history added.
 check rtw-cnn --model m.rtwm --encode -i val.rtw -o enc.rtw
-rtw-info enc.rtw | grep -q 'names: aba_right profile_right profile$' || die "encode names: $(rtw-info enc.rtw)"
-rtw-info enc.rtw | grep -q 'units: m/s^2 m m$' || die "encode units"
+rtw-info enc.rtw | grep -q 'names: aba_right profile_right profile profile_valid$' || die "encode names: $(rtw-info enc.rtw)"
+rtw-info enc.rtw | grep -q 'units: m/s^2 m m -$' || die "encode units"
 rtw-info enc.rtw | grep -q 'history: rtw-cnn --model m.rtwm --encode' || die "no history"
 check rtw-cnn --model m.rtwm --encode --replace -i val.rtw -o rep.rtw
-rtw-info rep.rtw | grep -q 'names: profile profile_right$' || die "replace names: $(rtw-info rep.rtw)"
+rtw-info rep.rtw | grep -q 'names: profile profile_right profile_valid$' || die "replace names: $(rtw-info rep.rtw)"
 check rtw-cnn --model m.rtwm --decode -i val.rtw -o dec.rtw
-rtw-info dec.rtw | grep -q 'names: aba_right profile_right aba_decoder$' || die "decode names"
+rtw-info dec.rtw | grep -q 'names: aba_right profile_right aba_decoder aba_decoder_valid$' || die "decode names"
 check rtw-cnn --model m.rtwm --both -i val.rtw -o both.rtw
-rtw-info both.rtw | grep -q 'names: aba_right profile_right profile aba_decoder aba_physics trust_decoder trust_physics$' ||
+rtw-info both.rtw | grep -q 'names: aba_right profile_right profile aba_decoder aba_physics trust_decoder trust_physics profile_valid$' ||
   die "both names: $(rtw-info both.rtw)"
 rtw-info both.rtw | grep -q 'frames 1333,' || die "both: frames $(rtw-info both.rtw)"
 # The same input on stdin, with 2 threads: the same output.
-rtw-cnn --model m.rtwm --both --threads 2 <val.rtw >both2.rtw || die "both on stdin"
+rtw-cnn --model m.rtwm --both --no-trust <val.rtw >both1.rtw || die "both"
+rtw-cnn --model m.rtwm --both --no-trust --threads 2 <val.rtw >both2.rtw || die "both on stdin"
 for c in profile aba_decoder aba_physics trust_decoder trust_physics; do
-  rtw-compare both.rtw both2.rtw --channel $c >cmp.txt || die "compare $c"
+  rtw-compare both1.rtw both2.rtw --channel $c >cmp.txt || die "compare $c"
   awk 'NR == 2 && $6 <= 1e-6 * $8 { ok = 1 } END { exit !ok }' cmp.txt || die "threads changed $c: $(cat cmp.txt)"
 done
+# --no-trust: the channels and values as before the trust companions (val.rtw is shorter than
+# the model's extent: every sample is invalid, so values are compared as text, not by
+# rtw-compare, which scores valid samples only).
+csv_cols() { rtw-convert --to csv -i "$1" | cut -d, -f"$2"; }
+for mode in encode decode both; do
+  check rtw-cnn --model m.rtwm --$mode --no-trust -i val.rtw -o nt_$mode.rtw
+done
+rtw-info nt_encode.rtw | grep -q 'names: aba_right profile_right profile$' || die "--no-trust encode names"
+rtw-info nt_decode.rtw | grep -q 'names: aba_right profile_right aba_decoder$' || die "--no-trust decode names"
+rtw-info nt_both.rtw | grep -q 'names: aba_right profile_right profile aba_decoder aba_physics trust_decoder trust_physics$' ||
+  die "--no-trust both names"
+[ "$(csv_cols nt_encode.rtw 1-3)" = "$(csv_cols enc.rtw 1-3)" ] || die "--no-trust changed encode"
+[ "$(csv_cols nt_decode.rtw 1-3)" = "$(csv_cols dec.rtw 1-3)" ] || die "--no-trust changed decode"
+[ "$(csv_cols nt_both.rtw 1-7)" = "$(csv_cols both.rtw 1-7)" ] || die "--no-trust changed both"
+[ "$(csv_cols enc.rtw 4 | tail -n +2 | sort -u)" = 0 ] ||
+  die "profile_valid of a record shorter than the extent is not 0"
+# --both's aba_decoder is --decode applied to --encode's profile (the decoder's input odd-extended
+# at the ends alike; float32 rounding apart).
+check rtw-cnn --model m.rtwm --decode --no-trust --channel profile --name aba_decoder \
+  -i nt_encode.rtw -o dec_of_enc.rtw
+rtw-compare dec_of_enc.rtw nt_both.rtw --channel aba_decoder >cmp.txt || die "compare decoders"
+awk 'NR == 2 && $6 <= 1e-5 * $8 { ok = 1 } END { exit !ok }' cmp.txt ||
+  die "--both's aba_decoder is not --decode of the profile: $(cat cmp.txt)"
+# profile_valid: 0 at the ends, within the model's extent, 1 between for a clean input.
+sim 20 2667 9 | stream_of long.rtw 2667
+check rtw-cnn --model m.rtwm --encode -i long.rtw -o enc_long.rtw
+rtw-convert --to csv -i enc_long.rtw | awk -F, 'NR > 1 { v[NR - 1] = $4 } END {
+  n = NR - 1; if (v[1] != 0 || v[n] != 0) exit 1
+  for (i = 1; i <= n; i++) ones += v[i] == 1; exit !(ones > 0 && ones < n) }' ||
+  die "profile_valid is not 0 at the ends and 1 between"
+# profile_sd from an SD model fitted by rtw-calibrate.
+check rtw-calibrate --input aba_right --reference profile_right enc_long.rtw:long.rtw -o m.sd
+check rtw-cnn --model m.rtwm --encode --sd-model m.sd -i long.rtw -o sd.rtw
+rtw-info sd.rtw | grep -q 'names: aba_right profile_right profile profile_valid profile_sd$' ||
+  die "--sd-model names: $(rtw-info sd.rtw)"
+rtw-convert --to csv -i sd.rtw | awk -F, 'NR > 1 && !($5 > 0) { exit 1 }' || die "profile_sd not positive"
+fails 2 "give --sd-model or --no-trust, not both" rtw-cnn --model m.rtwm --encode --sd-model m.sd --no-trust -i val.rtw -o y.rtw
 # The encoder of the model, applied to another channel name with --channel.
 check rtw-cnn --model m.rtwm --encode --channel aba -i renamed.rtw -o ren_enc.rtw
 

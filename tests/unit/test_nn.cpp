@@ -506,18 +506,20 @@ void expect_blockwise_equals_whole_signal(const Model& m, double tol) {
   auto a = signal(n, 2.0, 1), u = signal(n, 3e-4, 2);
   Frames in(n, 3);
   for (Eigen::Index t = 0; t < n; ++t) in.row(t) << double(t), a[t], u[t];
-  // Reference: each network over the whole odd-extended signal at once, in the model's
-  // precision, cropped to the record. One extension longer than every output's response
-  // extent serves all modes: beyond the extent its length changes nothing.
-  const Extent wide = response_extent(m, Mode::both);
+  // Reference: each network over the whole signal at once, in the model's precision: the
+  // encoder zero-padded ('same'), the decoder over its input odd-extended and cropped to the
+  // record. One extension longer than the decoder's response extent serves all modes: beyond
+  // the extent its length changes nothing.
+  const Extent wide = response_extent(m, Mode::decode);
   const Eigen::Index P = std::max(wide.before, wide.after) + 7;
   Mat<float> xa(n, 1), xu(n, 1);
   for (Eigen::Index t = 0; t < n; ++t) {
     xa(t, 0) = static_cast<float>((a[t] - m.input.mean) / m.input.std);
     xu(t, 0) = static_cast<float>((u[t] - m.target.mean) / m.target.std);
   }
-  const Mat<float> uh = m.encoder.forward(odd_extended(xa, P)), ad = m.decoder.forward(uh),
-                   adu = m.decoder.forward(odd_extended(xu, P));
+  const Mat<float> uh = m.encoder.forward(xa),
+                   ad = m.decoder.forward(odd_extended(uh, P)).middleRows(P, n),
+                   adu = m.decoder.forward(odd_extended(xu, P)).middleRows(P, n);
   for (Mode mode : {Mode::encode, Mode::decode, Mode::both})
     for (auto [chunk, block, threads] :
          {std::tuple{100, 77, 1}, {333, 1000, 2}, {100000, 5000, 1}}) {
@@ -533,23 +535,23 @@ void expect_blockwise_equals_whole_signal(const Model& m, double tol) {
       const double su = m.target.std, sa = m.input.std;
       double ssd = 0, ssp = 0;
       for (Eigen::Index t = 0; t < n; ++t) {
-        const Eigen::Index c = t + P;  // row of frame t in the extended reference
         if (mode == Mode::decode) {
-          ASSERT_NEAR(out(t, 3), adu(c, 0) * sa + m.input.mean,
-                      tol * sa * std::max(1.0f, std::abs(adu(c, 0))))
+          ASSERT_NEAR(out(t, 3), adu(t, 0) * sa + m.input.mean,
+                      tol * sa * std::max(1.0f, std::abs(adu(t, 0))))
               << t;
           continue;
         }
-        ASSERT_NEAR(out(t, 3), uh(c, 0) * su + m.target.mean, tol * su) << t;
+        ASSERT_NEAR(out(t, 3), uh(t, 0) * su + m.target.mean, tol * su) << t;
         if (mode == Mode::encode) continue;
-        ASSERT_NEAR(out(t, 4), ad(c, 0) * sa + m.input.mean,
-                    tol * sa * std::max(1.0f, std::abs(ad(c, 0))))
+        ASSERT_NEAR(out(t, 4), ad(t, 0) * sa + m.input.mean,
+                    tol * sa * std::max(1.0f, std::abs(ad(t, 0))))
             << t;
-        // The central second difference everywhere: the neighbours of the first and last
-        // frame come from the extension.
-        // The second difference carries the profile's float rounding times rate^2 (a long
-        // path's FFT, or the extension's start in another place of the AVX2 kernel's blocks).
-        const double d2_scale = 2 * su * 2667 * 2667 * std::max(1.0f, std::abs(uh(c, 0)));
+        // The physics ABA: at the first and last frame the neighbour's.
+        const Eigen::Index c = std::clamp<Eigen::Index>(t, 1, n - 2);
+        // The second difference of a long path's output carries its rounding times rate^2.
+        const double d2_scale = m.encoder.has_linear()
+                                    ? 2 * su * 2667 * 2667 * std::max(1.0f, std::abs(uh(c, 0)))
+                                    : 0.0;
         const double d2 = (double(uh(c + 1, 0)) - 2.0 * uh(c, 0) + uh(c - 1, 0)) * su * 2667 * 2667;
         ASSERT_NEAR(out(t, 5), d2, tol * std::max({1.0, std::abs(d2), d2_scale})) << t;
         // Trust: trailing RMS over 27 samples (fewer at the start).
@@ -584,10 +586,11 @@ TEST(Runner, ResponseExtentIsTheStackOrTheLinearPath) {
   EXPECT_EQ(response_extent(plain, Mode::both), (Extent{1, 1}));  // the physics' neighbours
 }
 
-// Beyond the response extent from either end the output is the plain ('same' zero-padded)
-// network's, bit for bit: the extension only reaches the samples within it. And it is tight:
-// the samples just inside the extent see the extension.
-TEST(Runner, ExtensionChangesOnlyTheEnds) {
+// The encoder's output is the plain ('same' zero-padded) network's everywhere, bit for bit (the
+// ABA is not extended). The decoder's is beyond its response extent from either end: the
+// extension only reaches the samples within it. And it is tight: the samples just inside the
+// extent see the extension.
+TEST(Runner, EncoderZeroPaddedDecoderExtensionChangesOnlyTheEnds) {
   const Model m = random_model();
   const Eigen::Index n = 3000;
   auto a = signal(n, 2.0, 3), u = signal(n, 3e-4, 4);
@@ -611,19 +614,24 @@ TEST(Runner, ExtensionChangesOnlyTheEnds) {
     auto value = [&](Eigen::Index t) {
       return static_cast<double>(plain(t, 0)) * ns.std + ns.mean;
     };
+    if (mode == Mode::encode) {
+      for (Eigen::Index t = 0; t < n; ++t) ASSERT_EQ(out(t, 3), value(t)) << t;
+      continue;
+    }
     for (Eigen::Index t = e.before; t < n - e.after; ++t) ASSERT_EQ(out(t, 3), value(t)) << t;
     EXPECT_NE(out(e.before - 1, 3), value(e.before - 1));
     EXPECT_NE(out(n - e.after, 3), value(n - e.after));
   }
 }
 
-// The reference for a linear-only network: y[i] = bias + sum_j g[j] xe[i + lead - j], xe the
-// odd extension of x about its end samples (for as far as the record reaches; zero beyond,
-// where the record is shorter than the path).
-std::vector<double> odd_fir(const LinearPath<float>& p, const std::vector<double>& x) {
+// The reference for a linear-only network: y[i] = bias + sum_j g[j] xe[i + lead - j], xe zero
+// outside the record or (odd) the odd extension of x about its end samples (for as far as the
+// record reaches; zero beyond, where the record is shorter than the path).
+std::vector<double> fir(const LinearPath<float>& p, const std::vector<double>& x, bool odd) {
   const auto n = static_cast<Eigen::Index>(x.size());
   auto xe = [&](Eigen::Index s) -> double {
     if (s >= 0 && s < n) return x[s];
+    if (!odd) return 0.0;
     if (s < 0 && -s <= n - 1) return 2 * x[0] - x[-s];
     if (s >= n && s - (n - 1) <= n - 1) return 2 * x[n - 1] - x[2 * (n - 1) - s];
     return 0.0;
@@ -635,9 +643,9 @@ std::vector<double> odd_fir(const LinearPath<float>& p, const std::vector<double
 }
 
 // A network whose convolution stack is zero is its linear path alone: then its ends are the
-// odd-extended FIR convolution, for short (direct) and long (FFT) paths, asymmetric leads, and a
-// record shorter than the path.
-TEST(Runner, LinearOnlyEndsAreTheOddExtendedFir) {
+// zero-padded (encoder) or odd-extended (decoder) FIR convolution, for short (direct) and long
+// (FFT) paths, asymmetric leads, and a record shorter than the path.
+TEST(Runner, LinearOnlyEndsAreTheFir) {
   std::mt19937_64 rng(11);
   for (auto [taps, lead, n] : {std::tuple{41, 10, 2000}, {301, 250, 2000}, {301, 40, 120}}) {
     Model m = Model::make(parse_arch("4:5:1,1:3:2"), parse_arch("3:3:1,1:3:1"), Activation::tanh);
@@ -662,7 +670,7 @@ TEST(Runner, LinearOnlyEndsAreTheOddExtendedFir) {
       const Normalisation &ni = enc ? m.input : m.target, &no = enc ? m.target : m.input;
       std::vector<double> x(n);
       for (Eigen::Index t = 0; t < n; ++t) x[t] = ((enc ? a[t] : u[t]) - ni.mean) / ni.std;
-      const std::vector<double> ref = odd_fir(enc ? pe : pd, x);
+      const std::vector<double> ref = fir(enc ? pe : pd, x, !enc);
       double scale = 0;
       for (double v : ref) scale = std::max(scale, std::abs(v));
       RunOptions o;
@@ -674,6 +682,99 @@ TEST(Runner, LinearOnlyEndsAreTheOddExtendedFir) {
             << "taps " << taps << " lead " << lead << " n " << n << " t " << t;
     }
   }
+}
+
+// The linear path's taps as an impulse response: tap j at lag j - lead (trust's convention:
+// h[centre + k] weighs the input k samples before the output).
+TEST(TrustExtent, LinearResponseAndExtentOfEachMode) {
+  LinearPath<float> p;
+  p.g = Vec<float>::Zero(41);
+  p.lead = 30;  // 10 samples before, 30 after
+  p.g(35) = 2;  // y[i] = 2 x[i - 5]
+  Eigen::VectorXd h = linear_response(p);
+  ASSERT_EQ(h.size(), 61);
+  Eigen::VectorXd want = Eigen::VectorXd::Zero(61);
+  want(30 + 5) = 2;
+  EXPECT_EQ(h, want);
+  // The stacks reach nowhere (1:1:1): the extent is the path's, one impulse 5 before.
+  Model m = Model::make(parse_arch("1:1:1"), parse_arch("1:1:1"), Activation::tanh);
+  m.decoder.set_linear(p);
+  EXPECT_EQ(trust_extent(m, Mode::decode, 2667, 0).before, 5);
+  EXPECT_EQ(trust_extent(m, Mode::decode, 2667, 0).after, 0);
+  p.g.setZero();
+  p.g(20) = -1;  // y[i] = -x[i + 10]: lag -10
+  h = linear_response(p);
+  want.setZero();
+  want(30 - 10) = -1;
+  EXPECT_EQ(h, want);
+  m.decoder.set_linear(p);
+  EXPECT_EQ(trust_extent(m, Mode::decode, 2667, 0).after, 10);
+  // No path: the stack's receptive half (encoder 6:5:1,6:5:3,1:3:1: 2 + 6 + 1; decoder
+  // 5:3:1,1:5:2: 1 + 4); --both's derived channel is the encoder's profile.
+  const Model r = random_model();
+  for (Mode mode : {Mode::encode, Mode::both}) {
+    EXPECT_EQ(trust_extent(r, mode, 2667, 1).before, 9);
+    EXPECT_EQ(trust_extent(r, mode, 2667, 1).after, 9);
+  }
+  EXPECT_EQ(trust_extent(r, Mode::decode, 2667, 1).before, 5);
+  EXPECT_EQ(trust_extent(r, Mode::decode, 2667, 1).after, 5);
+  // A long path: its band extent, far short of its full reach (600 each side), and no less than
+  // the stack's.
+  const Model l = random_linear_model();
+  const trust::Extent band = trust::band_extent(l.encoder.linear().g.cast<double>(), 2667,
+                                                1);  // lead 600 of 1201: h is g itself
+  const trust::Extent e = trust_extent(l, Mode::encode, 2667, 1);
+  EXPECT_EQ(e.before, std::max<Eigen::Index>(9, band.before));
+  EXPECT_EQ(e.after, std::max<Eigen::Index>(9, band.after));
+  EXPECT_LT(e.before + e.after, 1200);
+}
+
+// The CNN's stage with its trust companions: derived() in each mode, and profile_valid 0 exactly
+// on the first `before` and last `after` samples of a clean input, 1 between.
+TEST(TrustExtent, CnnStageMarksTheEnds) {
+  for (const Model& m : {random_model(), random_linear_model()})
+    for (Mode mode : {Mode::encode, Mode::decode, Mode::both}) {
+      Header h = Header::make(3, Domain::time, 2667);
+      h.set_channels({"x", "aba_right", "profile_right"}, {"-", "m/s^2", "m"});
+      RunOptions o;
+      o.mode = mode;
+      o.chunk = 250;
+      trust::TrustOptions t;
+      auto stage = cnn_stage(m, o, t);
+      const Header out = stage->header(h);
+      const auto d = stage->derived();
+      ASSERT_EQ(d.size(), 1u);
+      EXPECT_EQ(d[0].input, mode == Mode::decode ? 2 : 1);
+      EXPECT_EQ(d[0].output, 3);
+      const std::string name = mode == Mode::decode ? "aba_decoder" : "profile";
+      EXPECT_EQ(out.names()[3], name);
+      const int valid = out.channels() - 1;
+      EXPECT_EQ(out.names()[valid], name + "_valid");
+      EXPECT_EQ(out.channels(), mode == Mode::both ? 9 : 5);
+
+      const Eigen::Index n = 4000;
+      auto a = signal(n, 2.0, 8), u = signal(n, 3e-4, 9);
+      Frames in(n, 3);
+      for (Eigen::Index i = 0; i < n; ++i) in.row(i) << double(i), a[i], u[i];
+      Frames got(0, out.channels());
+      auto append = [&](const Frames& f) {
+        Frames j(got.rows() + f.rows(), got.cols());
+        j << got, f;
+        got.swap(j);
+      };
+      for (Eigen::Index s = 0; s < n; s += 700) {
+        append(stage->push(in.middleRows(s, std::min<Eigen::Index>(700, n - s))));
+        for (Frames f = stage->drain(); f.rows(); f = stage->drain()) append(f);
+      }
+      append(stage->finish());
+      for (Frames f = stage->drain(); f.rows(); f = stage->drain()) append(f);
+      ASSERT_EQ(got.rows(), n);
+      const trust::Extent e = trust_extent(m, mode, 2667, t.validity.band_low);
+      ASSERT_GT(e.before, 0);
+      for (Eigen::Index i = 0; i < n; ++i)
+        ASSERT_EQ(got(i, valid), i < e.before || i >= n - e.after ? 0.0 : 1.0)
+            << i << " extent " << e.before << " " << e.after;
+    }
 }
 
 TEST(Runner, ReplaceNamesAndRefusals) {
@@ -731,13 +832,16 @@ TEST_P(Golden, ForwardMatchesNumpy) {
   Runner r(m, h, o);
   Frames a = r.push(in), b = r.finish(), out(600, 6);
   out << a, b;
-  // The reference is NumPy's zero-padded network: the same beyond the response extent of
-  // --both from the ends (the extension reaches only within it).
-  const Extent e = response_extent(m, Mode::both);
-  for (int t = e.before; t < 600 - e.after; ++t) {
+  // The reference is NumPy's zero-padded networks: the encoder's profile everywhere, the
+  // decoder's beyond its response extent from the ends (its input's odd extension reaches only
+  // within it).
+  const Extent e = response_extent(m, Mode::decode);
+  for (int t = 0; t < 600; ++t) {
     // Normalised units, where float32 is good to about 1e-6.
     EXPECT_NEAR((out(t, 1) - rows[t][1]) / 0.003, 0, 1e-5) << t;
-    EXPECT_NEAR((out(t, 2) - rows[t][2]) / 2, 0, 1e-5) << t;
+    if (t >= e.before && t < 600 - e.after) {
+      EXPECT_NEAR((out(t, 2) - rows[t][2]) / 2, 0, 1e-5) << t;
+    }
   }
 }
 
