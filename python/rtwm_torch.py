@@ -24,6 +24,7 @@ The reader, the writer and numpy_forward() (an independent reference of the forw
 rtwm(5)'s sums) need only NumPy.
 """
 import argparse
+import copy
 import os
 import subprocess
 import sys
@@ -274,6 +275,28 @@ def numpy_forward(layers, x, activation, linear=None):
     return out
 
 
+def decoder_pad(net):
+    """The odd extension rtw-cnn gives the decoder's input at each end: its receptive half (the
+    stack's or the linear path's reach, whichever is further; one at least, for --both's physics
+    ABA; beyond the reach its length changes nothing)."""
+    stack = sum((w.shape[2] - 1) // 2 * d for w, _, d in net.layers)
+    if net.linear is not None:
+        taps, lead = len(net.linear[0]), net.linear[2]
+        stack = max(stack, taps - 1 - lead, lead)
+    return max(stack, 1)
+
+
+def odd_extend(x, pad):
+    """x extended by 2 x[0] - x[pad..1] before and 2 x[-1] - x[-2..-1-pad] after (scipy's
+    filtfilt padtype 'odd'; pad shortened to len(x) - 1), as rtw-cnn extends the decoder's input
+    (the encoder's runs zero-padded)."""
+    x = np.asarray(x)
+    pad = min(pad, len(x) - 1)
+    if pad <= 0:
+        return x.copy()
+    return np.concatenate([2 * x[0] - x[pad:0:-1], x, 2 * x[-1] - x[-2:-2 - pad:-1]])
+
+
 # --- PyTorch ---
 
 if torch is not None:
@@ -460,19 +483,35 @@ def check_one(path, args):
     a = got[:, col["aba_right"]]
     x = torch.from_numpy(((a - mi) / si).astype(np.float32))[None, None, :]
     # Each network on the same input: the decoder on rtw-cnn's profile, so that the encoder's
-    # float32 rounding, amplified by the decoder (a differentiator), is not counted twice.
+    # float32 rounding, amplified by the decoder (a differentiator), is not counted twice. The
+    # decoder's input odd-extended at both ends (in double, then float32) as rtw-cnn does.
     u_rtw = (got[:, col["profile"]] - mt) / st
+    n = len(u_rtw)
+    pad = min(decoder_pad(read_rtwm(path).decoder), n - 1)
+    u_in = torch.from_numpy(odd_extend(u_rtw, pad).astype(np.float32))[None, None, :]
     with torch.no_grad():
         u = model.encoder(x)
-        ad = model.decoder(torch.from_numpy(u_rtw.astype(np.float32))[None, None, :])
+        ad = model.decoder(u_in)[:, :, pad:pad + n]
+        # The decoder's own float32 rounding: the same network in float64 on the same input.
+        ad64 = copy.deepcopy(model.decoder).double()(u_in.double())[:, :, pad:pad + n]
     ok = True
-    # Compared in normalised units, where both are float32 of order 1.
+    # Compared in normalised units, where both are float32 of order 1. The decoder is a
+    # differentiator: its output is a small difference of large terms (a second difference's
+    # taps), so float32 rounds it to more than 1e-5 of its largest value once no end spike
+    # inflates that (the odd extension). Two float32 implementations, each off the exact result
+    # by their rounding, differ by up to about twice it: the decoder may differ from PyTorch's by
+    # 4 x PyTorch's own float32 rounding (against float64) where that is above 1e-5.
+    rounding = {"profile": 0.0, "aba_decoder": float(torch.max(torch.abs(ad.double() - ad64)))}
     for name, ref, mean, std in (("profile", u, mt, st), ("aba_decoder", ad, mi, si)):
         ref = ref[0, 0].double().numpy()
         mine = (got[:, col[name]] - mean) / std
-        rel = np.max(np.abs(mine - ref)) / np.max(np.abs(ref))
-        print(f"  {name}: max |rtw-cnn - PyTorch| / max |PyTorch| = {rel:.3g}")
-        ok = ok and rel <= TOLERANCE
+        scale = np.max(np.abs(ref))
+        rel = np.max(np.abs(mine - ref)) / scale
+        allowed = max(TOLERANCE, 4 * rounding[name] / scale)
+        note = f" (its float32 rounding {rounding[name] / scale:.3g})" if rounding[name] else ""
+        print(f"  {name}: max |rtw-cnn - PyTorch| / max |PyTorch| = {rel:.3g}, "
+              f"allowed {allowed:.3g}{note}")
+        ok = ok and rel <= allowed
     return 0 if ok else 1
 
 

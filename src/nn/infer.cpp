@@ -11,6 +11,45 @@
 
 namespace rtw::nn {
 
+Extent response_extent(const Network<float>& net) {
+  const int stack = net.stack_half();
+  if (!net.has_linear()) return {stack, stack};
+  return {std::max(stack, net.linear().left()), std::max(stack, net.linear().right())};
+}
+
+Extent response_extent(const Model& model, Mode mode) {
+  const Extent e = response_extent(model.encoder), d = response_extent(model.decoder);
+  switch (mode) {
+    case Mode::encode:
+      return e;
+    case Mode::decode:
+      return d;
+    case Mode::both:
+      break;
+  }
+  // The decoder runs on the encoder's output; the physics ABA takes one sample each side.
+  return {e.before + std::max(d.before, 1), e.after + std::max(d.after, 1)};
+}
+
+Eigen::VectorXd linear_response(const LinearPath<float>& path) {
+  // y[i] = sum_j g[j] x[i + lead - j]: tap j weighs the input k = j - lead samples before.
+  const Eigen::Index half = std::max(path.left(), path.right());
+  Eigen::VectorXd h = Eigen::VectorXd::Zero(2 * half + 1);
+  for (int j = 0; j < path.taps(); ++j) h(half + j - path.lead) = path.g(j);
+  return h;
+}
+
+trust::Extent trust_extent(const Model& model, Mode mode, double rate, double band_low) {
+  const Network<float>& net = mode == Mode::decode ? model.decoder : model.encoder;
+  trust::Extent e{net.stack_half(), net.stack_half()};
+  if (net.has_linear()) {
+    const trust::Extent l = trust::band_extent(linear_response(net.linear()), rate, band_low);
+    e.before = std::max(e.before, l.before);
+    e.after = std::max(e.after, l.after);
+  }
+  return e;
+}
+
 Runner::Runner(const Model& model, const Header& in, RunOptions o)
     : model_(model), o_(std::move(o)), out_header_(in) {
   if (in.domain() != Domain::time)
@@ -24,9 +63,8 @@ Runner::Runner(const Model& model, const Header& in, RunOptions o)
   if (channel.empty()) channel = aba_in ? model.input_name : model.target_name;
   in_channel_ = in.channel_index(channel);
   in_columns_ = in.channels();
-  const int re = model.encoder.receptive_half(), rd = model.decoder.receptive_half();
-  // The physics output needs u_hat one sample beyond each side.
-  margin_ = o_.mode == Mode::encode ? re : o_.mode == Mode::decode ? rd : re + std::max(rd, 1);
+  const Extent e = response_extent(model, o_.mode);
+  margin_ = std::max(e.before, e.after);
   if (o_.chunk <= 0) o_.chunk = std::max<Eigen::Index>(16384, 4 * margin_);
 
   // The one output-channel policy (stage::place_channels); --both adds four more channels.
@@ -48,6 +86,13 @@ Runner::Runner(const Model& model, const Header& in, RunOptions o)
   pending_.resize(0, in_columns_);
 }
 
+double Runner::input_at(Eigen::Index t) const {
+  if (t < 0) return before_[static_cast<std::size_t>(-t - 1)];
+  const Eigen::Index total = buf_start_ + pending_.rows();
+  if (t >= total) return after_[static_cast<std::size_t>(t - total)];
+  return pending_(t - buf_start_, in_channel_);
+}
+
 Mat<double> Runner::compute(Eigen::Index begin, Eigen::Index end, Eigen::Index seg_begin,
                             Eigen::Index seg_end, bool seg_at_end) const {
   const Model& m = model_;
@@ -56,8 +101,7 @@ Mat<double> Runner::compute(Eigen::Index begin, Eigen::Index end, Eigen::Index s
   const Normalisation& ns = aba_in ? m.input : m.target;
   Mat<float> x(L, 1);
   for (Eigen::Index t = 0; t < L; ++t)
-    x(t, 0) =
-        static_cast<float>((pending_(seg_begin - buf_start_ + t, in_channel_) - ns.mean) / ns.std);
+    x(t, 0) = static_cast<float>((input_at(seg_begin + t) - ns.mean) / ns.std);
   const Eigen::Index off = begin - seg_begin, n = end - begin;
   Mat<double> out;
   // Only the rows needed are computed (forward_rows): a long linear path's context costs its FFT,
@@ -76,7 +120,20 @@ Mat<double> Runner::compute(Eigen::Index begin, Eigen::Index end, Eigen::Index s
   out.col(0) =
       (u.col(0).segment(uo, n).cast<double>().array() * m.target.std + m.target.mean).matrix();
   if (o_.mode == Mode::encode) return out;
-  Mat<float> a = m.decoder.forward_rows(u, uo, n);
+  // The decoder runs over u_hat odd-extended about the profile's end samples, as --decode
+  // extends its input (the same values: the extension made in double from the float u_hat),
+  // so that aba_decoder is --decode applied to the profile.
+  const Eigen::Index rows = ue - ub, ext = std::min<Eigen::Index>(rd, rows - 1);
+  const Eigen::Index pre = seg_begin + ub == 0 ? ext : 0;
+  const Eigen::Index post = seg_at_end && ue == L ? ext : 0;
+  Mat<float> ux(pre + rows + post, 1);
+  ux.middleRows(pre, rows) = u;
+  for (Eigen::Index k = 1; k <= pre; ++k)
+    ux(pre - k, 0) = static_cast<float>(2.0 * u(0, 0) - static_cast<double>(u(k, 0)));
+  for (Eigen::Index k = 1; k <= post; ++k)
+    ux(pre + rows - 1 + k, 0) =
+        static_cast<float>(2.0 * u(rows - 1, 0) - static_cast<double>(u(rows - 1 - k, 0)));
+  Mat<float> a = m.decoder.forward_rows(ux, pre + uo, n);
   out.col(1) = (a.col(0).cast<double>().array() * m.input.std + m.input.mean).matrix();
   // a_ph = d^2 u / dt^2 by the central second difference (the physics model of equation (9)),
   // in the ABA's unit; at the first and last sample of the stream the neighbour's value.
@@ -97,6 +154,26 @@ Mat<double> Runner::compute(Eigen::Index begin, Eigen::Index end, Eigen::Index s
 
 Frames Runner::emit(Eigen::Index out_end, bool at_end) {
   const Eigen::Index total = buf_start_ + pending_.rows();
+  if (pad_ < 0) {
+    // The extension before the start, 2 x[0] - x[k], k = 1..pad_ (the frames are still all
+    // held: nothing was emitted). A stream shorter than margin_ + 1 frames is whole here.
+    pad_ = o_.mode != Mode::decode ? 0
+           : at_end                ? std::min<Eigen::Index>(margin_, total - 1)
+                                   : margin_;
+    before_.resize(static_cast<std::size_t>(pad_));
+    for (Eigen::Index k = 1; k <= pad_; ++k)
+      before_[static_cast<std::size_t>(k - 1)] =
+          2 * pending_(0, in_channel_) - pending_(k, in_channel_);
+  }
+  if (at_end) {
+    // The extension after the end, 2 x[n-1] - x[n-1-k]: the last margin_ + 1 frames are held.
+    after_.resize(static_cast<std::size_t>(pad_));
+    const Eigen::Index last = pending_.rows() - 1;
+    for (Eigen::Index k = 1; k <= pad_; ++k)
+      after_[static_cast<std::size_t>(k - 1)] =
+          2 * pending_(last, in_channel_) - pending_(last - k, in_channel_);
+  }
+  const Eigen::Index first = -pad_, stop = at_end ? total + pad_ : total;
   const Eigen::Index begin = emitted_, n = out_end - begin;
   // Split the chunk into one part per thread, each with its own overlap.
   const Eigen::Index parts = std::clamp<Eigen::Index>(n / 1024, 1, std::max(1, o_.threads));
@@ -104,9 +181,9 @@ Frames Runner::emit(Eigen::Index out_end, bool at_end) {
   parallel_for(parts, o_.threads, [&](std::size_t p) {
     const Eigen::Index pb = begin + n * static_cast<Eigen::Index>(p) / parts;
     const Eigen::Index pe = begin + n * static_cast<Eigen::Index>(p + 1) / parts;
-    const Eigen::Index sb = std::max<Eigen::Index>(0, pb - margin_);
-    const Eigen::Index se = std::min(total, pe + margin_);
-    results[p] = compute(pb, pe, sb, se, at_end && se == total);
+    const Eigen::Index sb = std::max<Eigen::Index>(first, pb - margin_);
+    const Eigen::Index se = std::min(stop, pe + margin_);
+    results[p] = compute(pb, pe, sb, se, at_end && se == stop);
   });
 
   Frames out(n, out_header_.channels());
@@ -182,6 +259,7 @@ void CnnOptions::register_on(cli::Parser& p) {
   p.option("channel", &run.channel, "NAME", "input channel",
            cli::Default::words("the channel the model was trained on"));
   run.output.register_on(p, "output (--encode, --decode)");
+  trust.register_on(p);
   p.option("trust-window", &run.trust_window, "S",
            "seconds of the trailing RMS of the trust channels");
   p.threads(&run.threads);
@@ -199,7 +277,18 @@ RunOptions CnnOptions::validated() const {
   RunOptions r = run;
   r.mode = encode ? Mode::encode : decode ? Mode::decode : Mode::both;
   r.threads = cli::resolve_threads(run.threads);
+  trust.validate();
   return r;
+}
+
+std::unique_ptr<stage::Stage> cnn_stage(const Model& model, const RunOptions& run,
+                                        const trust::TrustOptions& trust) {
+  const double band_low = trust.validity.band_low;
+  const Mode mode = run.mode;
+  trust::Method method{.extent = [&model, mode, band_low](const Header& in) {
+    return trust_extent(model, mode, in.rate(), band_low);
+  }};
+  return trust::with_trust(std::make_unique<CnnStage>(model, run), std::move(method), trust);
 }
 
 }  // namespace rtw::nn
