@@ -67,7 +67,7 @@ class TrustStage : public stage::Stage {
       auto e = std::make_unique<Estimate>();
       e->at = d;
       e->input_valid = stage::valid_column(in, d.input);
-      if (model_) check_units(*model_, in_units[d.input], units[d.output]);
+      if (model_) check_units(*model_, o_.sd_model, in_units[d.input], units[d.output]);
       add(out, names[d.output] + stage::kValidSuffix, "-");
       out.set("trust_" + names[d.output], describe(in.rate()));
       if (model_) {
@@ -130,10 +130,13 @@ class TrustStage : public stage::Stage {
     return s;
   }
 
-  static void check_units(const SdModel& m, const std::string& input, const std::string& unit) {
+  // A model file of other units is the file's fault: the error names it (the method's own model
+  // is the input's: no source, the driver names the input).
+  static void check_units(const SdModel& m, const std::string& file, const std::string& input,
+                          const std::string& unit) {
     if (m.input_unit != input || m.unit != unit)
-      throw DataError("the SD model is for " + m.input_unit + " -> " + m.unit +
-                      ", the estimate is " + input + " -> " + unit);
+      throw DataError(file, "the SD model is for " + m.input_unit + " -> " + m.unit +
+                                ", the estimate is " + input + " -> " + unit);
   }
 
   static void add(Header& h, const std::string& name, const std::string& unit) {

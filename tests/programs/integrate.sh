@@ -3,19 +3,21 @@
 # units, bad input. tests/programs/one_band.sh measures the responses with a sine sweep.
 source "$RTW_SOURCE/tests/programs/dsp_lib.sh"
 
-# in.rtw is 0.375 s (the SciPy goldens), shorter than a period of the drift high-pass.
-check rtw-integrate --allow-short -i in.rtw -o v.rtw
+# in.rtw is 0.375 s (the SciPy goldens), shorter than a period of the drift high-pass. The
+# goldens are the whole record's values: --no-trust, since every sample of so short a record is
+# within the integrator's response of an end (NAME_valid 0), which rtw-compare would not score.
+check rtw-integrate --allow-short --no-trust -i in.rtw -o v.rtw
 close prog_integrate1 v.rtw aba_velocity 1e-9 2667
 rtw-info v.rtw | grep -q 'names: aba position aba_velocity$' || die "names after one integration"
 rtw-info v.rtw | grep -q 'units: m/s^2 m m/s$' || die "units after one integration"
 rtw-compare v.rtw in.rtw --channel position --json | grep -q '"max_abs_error": 0,' ||
   die "the position channel was changed"
-check rtw-integrate --allow-short --times 2 --channel aba -i in.rtw -o d.rtw
+check rtw-integrate --allow-short --no-trust --times 2 --channel aba -i in.rtw -o d.rtw
 close prog_integrate2 d.rtw aba_displacement 1e-9 2667
 rtw-info d.rtw | grep -q 'units: m/s^2 m m$' || die "units after two integrations"
-check rtw-integrate --allow-short --method trapezoid -i in.rtw -o v.rtw
+check rtw-integrate --allow-short --no-trust --method trapezoid -i in.rtw -o v.rtw
 close prog_integrate_trap1 v.rtw aba_velocity 1e-9 2667
-check rtw-integrate --allow-short --method trapezoid --times 2 --channel aba -i in.rtw -o d.rtw
+check rtw-integrate --allow-short --no-trust --method trapezoid --times 2 --channel aba -i in.rtw -o d.rtw
 close prog_integrate_trap2 d.rtw aba_displacement 1e-9 2667
 fails 2 '--method must be spectral or trapezoid' rtw-integrate --method simpson -i in.rtw -o out.rtw
 fails 2 '--highpass 0 needs --method trapezoid' rtw-integrate --highpass 0 -i in.rtw -o out.rtw
@@ -46,8 +48,8 @@ rtw-convert --to csv -i out.rtw | awk -F, 'NR == 4 { exit !($2 == 0.04) }' || di
 printf 'p\n0\n0.01\n0.04\n0.09\n' >sq.csv
 check rtw-convert --from csv --rate 10 --units m -i sq.csv -o sq.rtw
 check rtw-integrate --differentiate --times 2 -i sq.rtw -o dd.rtw
-rtw-info dd.rtw | grep -q 'names: p p_derivative2$' || die "--differentiate name"
-rtw-info dd.rtw | grep -q 'units: m m/s^2$' || die "--differentiate unit"
+rtw-info dd.rtw | grep -q 'names: p p_derivative2 p_derivative2_valid$' || die "--differentiate name"
+rtw-info dd.rtw | grep -q 'units: m m/s^2 -$' || die "--differentiate unit"
 rtw-convert --to csv -i dd.rtw | awk -F, 'NR > 1 { v[NR] = $2 } END {
   for (i = 3; i <= 4; i++) if (v[i] < 2 - 1e-9 || v[i] > 2 + 1e-9) exit 1
   exit !(v[2] == 0 && v[5] < 1e-12 && v[5] > -1e-12) }' || die "second difference values"

@@ -43,7 +43,7 @@ check rtw-qcar invert --params p.txt --method exact --name u_est -i ae.rtw -o ur
 rtw-compare ur.rtw u.rtw --channels u_est profile --json > inv.json
 corr=$(sed -n 's/.*"correlation": *\([^,}]*\).*/\1/p' inv.json)
 awk -v c="$corr" 'BEGIN { exit !(c > 0.999) }' || die "round-trip correlation $corr"
-rtw-info ur.rtw | grep -q 'names: profile aba u_est$' || die "invert output channel"
+rtw-info ur.rtw | grep -q 'names: profile aba u_est u_est_valid$' || die "invert output channel"
 
 # Nonlinear (Hertzian contact) forward and inverse with CVODE; exact refuses it.
 sed 's/^c_h: .*/c_h: 1e11/' p.txt > hertz.txt

@@ -28,18 +28,24 @@ awk -v want="$(cat "$D/bound.txt")" '/^coherence_bound: / { d = $2 - want; exit 
   die "coherence bound"
 
 # apply: the output equals numpy's convolution with fftshift(irfft(H)) to 1e-9 of its peak.
-check rtw-wiener apply --response r.txt -i apply.rtw -o out.rtw
-rtw-info out.rtw | grep -q 'names: x x_wiener$' || die "names after apply"
-rtw-info out.rtw | grep -q 'units: m/s^2 m$' || die "the derived channel takes the target's unit"
+# The goldens are the whole record's values: --no-trust, since rtw-compare scores only the
+# samples x_wiener_valid marks valid (tests/programs/trust.sh checks the companions).
+check rtw-wiener apply --response r.txt -i apply.rtw -o trusted.rtw
+rtw-info trusted.rtw | grep -q 'names: x x_wiener x_wiener_valid x_wiener_sd$' ||
+  die "names after apply"
+rtw-info trusted.rtw | grep -q 'units: m/s^2 m - m$' ||
+  die "the derived channel (and its SD) takes the target's unit"
+check rtw-wiener apply --response r.txt --no-trust -i apply.rtw -o out.rtw
+rtw-info out.rtw | grep -q 'names: x x_wiener$' || die "names after apply --no-trust"
 check rtw-convert --from csv --rate 100 -i "$D/applied.csv" -o want.rtw
 json=$(rtw-compare out.rtw want.rtw --channels x_wiener x_wiener --json)
 echo "$json" | grep -q '"count": 700,' || die "length after apply"
 err=$(echo "$json" | sed 's/.*"max_abs_error": \([^,]*\),.*/\1/')
 awk -v e="$err" 'BEGIN { exit !(e < 1e-9 * 2) }' || die "apply differs from SciPy's by $err"
 check rtw-wiener apply --response r.txt --replace -i apply.rtw -o rep.rtw
-rtw-info rep.rtw | grep -q 'names: x_wiener$' || die "--replace"
+rtw-info rep.rtw | grep -q 'names: x_wiener x_wiener_valid x_wiener_sd$' || die "--replace"
 check rtw-wiener apply --response r.txt --name y -i apply.rtw -o named.rtw
-rtw-info named.rtw | grep -q 'names: x y$' || die "--name"
+rtw-info named.rtw | grep -q 'names: x y y_valid y_sd$' || die "--name"
 rtw-wiener apply --response r.txt --channel x -i out.rtw -o - >/dev/null 2>err.txt &&
   die "a second x_wiener was accepted"
 grep -q "already" err.txt || die "the clash is not named"

@@ -363,23 +363,35 @@ TEST(TrustStage, NoTrustReturnsThePlainStage) {
                rtw::UsageError);
 }
 
+// With an SD model of an input and an estimate feature too (their local powers lag as block
+// filters do).
 TEST(TrustStage, EveryBlockSizeGivesTheSameOutput) {
   const Index n = 120;
+  trust::SdModel m;
+  m.unit = m.input_unit = "m/s^2";
+  m.window = 0.1;
+  m.floor = 0.01;
+  m.features = {{trust::SdFeature::Source::input, 5, 20, 0.5},
+                {trust::SdFeature::Source::estimate, 0, 0, 0.25}};
+  rtw::test::TempFile model;
+  trust::write_sd_model(model.path(), m);
   trust::TrustOptions o;
   o.validity.clip = 2.5;  // a few random samples are clipped
+  o.sd_model = model.path();
   Frames in = clean_frames(n);
   in.col(1).segment(60, 5).setConstant(0.1);
-  auto reference =
-      trust::with_trust(fir_stage(VectorXd::LinSpaced(4, 1, 4), 7), fixed_extent(6, 3), o);
-  reference->header(x_speed_header());
-  const Frames whole = run_blocks(*reference, in, n);
-  ASSERT_EQ(whole.rows(), n);
-  ASSERT_EQ(whole.cols(), 4);
-  for (Index block = 1; block <= n; ++block) {
+  auto make = [&] {
     auto s = trust::with_trust(fir_stage(VectorXd::LinSpaced(4, 1, 4), 7), fixed_extent(6, 3), o);
-    s->header(x_speed_header());
-    ASSERT_EQ(run_blocks(*s, in, block), whole) << "block " << block;
-  }
+    EXPECT_EQ(s->header(x_speed_header()).names(),
+              (std::vector<std::string>{"x", "speed", "est", "est_valid", "est_sd"}));
+    return s;
+  };
+  const Frames whole = run_blocks(*make(), in, n);
+  ASSERT_EQ(whole.rows(), n);
+  ASSERT_EQ(whole.cols(), 5);
+  EXPECT_GT(whole.col(4).minCoeff(), std::sqrt(m.floor));
+  for (Index block = 1; block <= n; ++block)
+    ASSERT_EQ(run_blocks(*make(), in, block), whole) << "block " << block;
 }
 
 TEST(TrustStage, ANameClashIsADataError) {
@@ -582,8 +594,15 @@ TEST(Calibration, AModelOfOtherUnitsIsRefused) {
   auto s = trust::with_trust(fir_stage(VectorXd::Ones(1), 0), fixed_extent(0, 0), o);
   Header h = Header::make(1, Domain::time, 100);
   h.set_channels({"x"}, {"m"});
-  const std::string e = rtw::test::error_of([&] { s->header(h); });
-  EXPECT_NE(e.find("the SD model is for m/s -> m, the estimate is m -> m"), std::string::npos) << e;
+  try {
+    s->header(h);
+    ADD_FAILURE() << "a model of other units was accepted";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("the SD model is for m/s -> m, the estimate is m -> m"),
+              std::string::npos)
+        << e.what();
+    EXPECT_EQ(e.source(), model.path()) << "the error names the model file";
+  }
 }
 
 // ---------------------------------------------------------------------------------------------
