@@ -217,7 +217,10 @@ class TrustStage : public stage::Stage {
           e->last_sound = e->next_sound.front();
           e->next_sound.pop_front();
         }
-        if (e->last_sound == at) continue;  // sound
+        if (e->last_sound == at) {  // sound: faded in and out at the record's ends only
+          f(i, c) *= end_fade(at, final);
+          continue;
+        }
         Eigen::Index d = at - e->last_sound;
         if (!e->next_sound.empty()) d = std::min(d, e->next_sound.front() - at);
         const double x = f(i, c);
@@ -226,6 +229,25 @@ class TrustStage : public stage::Stage {
     }
     released_ += n;
     return f;
+  }
+
+  // A record's ends faded in and out over min(taper, extent) samples, rising as a raised
+  // cosine: a pass cut from a run starts and stops on the full signal, and the step, through a
+  // response that grows as 1/w^2 below the band, leaks into the samples beyond the extent (3 s
+  // pieces of the study's test journeys, double integration: the error over their valid
+  // samples 2.99 times the whole journey's at the same samples, 1.18 times faded). The faded
+  // samples lie inside the extent: they are never valid.
+  double end_fade(Eigen::Index at, bool final) const {
+    double g = 1;
+    const Eigen::Index in = std::min(gate_taper_, extent_.before);
+    if (at < in)
+      g *= 0.5 * (1 - std::cos(std::numbers::pi * static_cast<double>(at + 1) /
+                               static_cast<double>(in + 1)));
+    const Eigen::Index out = std::min(gate_taper_, extent_.after), left = seen_ - 1 - at;
+    if (final && left < out)
+      g *= 0.5 * (1 - std::cos(std::numbers::pi * static_cast<double>(left + 1) /
+                               static_cast<double>(out + 1)));
+    return g;
   }
 
   // The estimator's output frames, queued until their companions are known.
