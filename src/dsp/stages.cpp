@@ -205,6 +205,13 @@ Eigen::VectorXd integrate_response(const IntegrateStageOptions& o, const Header&
   if (o.integrate.method == IntegrationMethod::spectral && !o.differentiate)
     n = std::max<Eigen::Index>(n, 2 * spectral_taps(in.rate(), fc));
   if (o.differentiate) n = 64;
+  // The trapezoid's response through the whole-signal integrate(), the same operations: the
+  // streamed filter's lane buffers would outlive the probe in the freed memory the program keeps.
+  if (o.integrate.method == IntegrationMethod::trapezoid && !o.differentiate) {
+    Eigen::VectorXd x = Eigen::VectorXd::Zero(n);
+    x(n / 2) = 1;
+    return integrate(x, in.rate(), in.domain(), o.integrate);
+  }
   auto k = integrate_kernel(o, in, 1);
   return trust::impulse_response(*k, n);
 }

@@ -495,8 +495,9 @@ std::vector<Trace> reduce_traces(const std::vector<SeriesSpec>& specs, int colum
     }
     Frames block;
     std::vector<int> finite;  // the channels that must be finite: all but the companions
-    for (int c = 0; c < static_cast<int>(h.names().size()); ++c)
-      if (!stage::is_companion(h.names()[static_cast<std::size_t>(c)])) finite.push_back(c);
+    const auto names = h.names();
+    for (int c = 0; c < static_cast<int>(names.size()); ++c)
+      if (!stage::is_companion(names[static_cast<std::size_t>(c)])) finite.push_back(c);
     while (Eigen::Index n = src.reader->read(block)) {
       check_finite(block, n, src.reader->frames_read() - n, finite, h, src.in->name());
       for (std::size_t m = 0, b = 0; m < src.series.size(); ++m) {

@@ -267,6 +267,9 @@ class TrustStage : public stage::Stage {
     }
     // Output j needs the input up to j + after (known flaws) unless the input has ended.
     if (!final) n = std::min(n, std::max<Eigen::Index>(0, seen_ - extent_.after - next_));
+    // A block at a time: the estimator's bursts (a zero-phase filter's block) are handed on by
+    // the driver's drain(), not copied whole.
+    n = std::min(n, kBlockFrames);
     if (n == 0) return Frames(0, out_channels_);
     Frames f(n, out_channels_);
     f.leftCols(inner_channels_) = outputs_.pop(n, inner_channels_);

@@ -151,10 +151,17 @@ policy() {
   no_file x.rtw
 }
 # (a.rtw is 2 s: the drift high-pass at 1 Hz, one period of it, rtw-integrate(1))
-policy a.rtw aba aba_displacement rtw-integrate --times 2 --highpass 1 --channel aba
-policy a.rtw aba aba_velocity rtw-integrate --highpass 1 --channel aba
+policy a.rtw aba aba_displacement rtw-integrate --times 2 --highpass 1 --no-trust --channel aba
+policy a.rtw aba aba_velocity rtw-integrate --highpass 1 --no-trust --channel aba
 policy u.rtw profile aba rtw-qcar simulate --params q.txt --method exact
-policy a.rtw aba profile rtw-qcar invert --params q.txt --method exact
+policy a.rtw aba profile rtw-qcar invert --params q.txt --method exact --no-trust
+# The trust companions follow the derived channel's name: NAME_valid after it, and after the
+# input's channels with --replace (the companions are never put in place of an input).
+check rtw-integrate --times 2 --channel aba --name est -i a.rtw -o tn.rtw
+[ "$(rtw-info tn.rtw | sed -n 's/^ *names: //p')" = "aba position est est_valid" ] || die "companion of --name"
+check rtw-integrate --times 2 --channel aba --replace -i a.rtw -o tr.rtw
+[ "$(rtw-info tr.rtw | sed -n 's/^ *names: //p')" = "aba_displacement position aba_displacement_valid" ] ||
+  die "companion with --replace: $(rtw-info tr.rtw | sed -n 's/^ *names: //p')"
 M="$RTW_SOURCE/data/models/default.rtwm"
 policy a.rtw aba profile rtw-cnn --model "$M" --encode --no-trust --channel aba
 policy u.rtw profile aba_decoder rtw-cnn --model "$M" --decode --no-trust --channel profile

@@ -116,7 +116,7 @@ printf 'a\n1\n1e400\n' > huge.csv
 fails 1 "huge.csv: line 3, column a: '1e400' is beyond the range of a double" rtw-convert --from csv --rate 1 -i huge.csv
 printf 'a\n1e300\n' | rtw-convert --from csv --rate 1 > e300.rtw || die "e300"
 fails 1 'sample 0 is 1e\+300, beyond the f32 range' rtw-convert --to raw --format f32 -i e300.rtw
-fails 1 'output channel a_velocity sample [0-9]+ would be infinite' rtw-integrate --method trapezoid --highpass 0 -i bigc.rtw
+fails 1 'output channel a_velocity sample [0-9]+ would be infinite' rtw-integrate --no-trust --method trapezoid --highpass 0 -i bigc.rtw
 fails 1 'bigc.rtw: output channel a sample [0-9]+ would be infinite' rtw-resample --rate 500 -i bigc.rtw
 # Statistics of finite data are finite; plots of them draw.
 rtw-info big.rtw > info.txt || die "info big"

@@ -40,7 +40,7 @@ no_file out.rtw
 fails 1 'short.rtw: .*pad length 9 of the drift high-pass' \
   rtw-integrate --method trapezoid --highpass 40 -i short.rtw -o out.rtw
 no_file out.rtw
-check rtw-integrate --method trapezoid --highpass 0 -i short.rtw -o out.rtw  # plain trapezoid: 0, 1.5/100, 4/100
+check rtw-integrate --no-trust --method trapezoid --highpass 0 -i short.rtw -o out.rtw  # plain trapezoid: 0, 1.5/100, 4/100
 rtw-convert --to csv -i out.rtw | awk -F, 'NR == 4 { exit !($2 == 0.04) }' || die "trapezoid values"
 
 # --differentiate: the central second difference of t^2 (rate 10: t = 0, 0.1, 0.2, 0.3) is 2
@@ -48,9 +48,10 @@ rtw-convert --to csv -i out.rtw | awk -F, 'NR == 4 { exit !($2 == 0.04) }' || di
 printf 'p\n0\n0.01\n0.04\n0.09\n' >sq.csv
 check rtw-convert --from csv --rate 10 --units m -i sq.csv -o sq.rtw
 check rtw-integrate --differentiate --times 2 -i sq.rtw -o dd.rtw
+check rtw-integrate --no-trust --differentiate --times 2 -i sq.rtw -o ddv.rtw
 rtw-info dd.rtw | grep -q 'names: p p_derivative2 p_derivative2_valid$' || die "--differentiate name"
 rtw-info dd.rtw | grep -q 'units: m m/s^2 -$' || die "--differentiate unit"
-rtw-convert --to csv -i dd.rtw | awk -F, 'NR > 1 { v[NR] = $2 } END {
+rtw-convert --to csv -i ddv.rtw | awk -F, 'NR > 1 { v[NR] = $2 } END {
   for (i = 3; i <= 4; i++) if (v[i] < 2 - 1e-9 || v[i] > 2 + 1e-9) exit 1
   exit !(v[2] == 0 && v[5] < 1e-12 && v[5] > -1e-12) }' || die "second difference values"
 fails 2 "--highpass is for integration" rtw-integrate --differentiate --highpass 1 -i sq.rtw -o bad.rtw

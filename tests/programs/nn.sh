@@ -135,9 +135,11 @@ rtw-info nt_encode.rtw | grep -q 'names: aba_right profile_right profile$' || di
 rtw-info nt_decode.rtw | grep -q 'names: aba_right profile_right aba_decoder$' || die "--no-trust decode names"
 rtw-info nt_both.rtw | grep -q 'names: aba_right profile_right profile aba_decoder aba_physics trust_decoder trust_physics$' ||
   die "--no-trust both names"
-[ "$(csv_cols nt_encode.rtw 1-3)" = "$(csv_cols enc.rtw 1-3)" ] || die "--no-trust changed encode"
-[ "$(csv_cols nt_decode.rtw 1-3)" = "$(csv_cols dec.rtw 1-3)" ] || die "--no-trust changed decode"
-[ "$(csv_cols nt_both.rtw 1-7)" = "$(csv_cols both.rtw 1-7)" ] || die "--no-trust changed both"
+# The input channels pass through as they came; the estimates differ where the trusted run
+# faded the record's ends (inside the extent, so all of this short record).
+[ "$(csv_cols nt_encode.rtw 1-2)" = "$(csv_cols enc.rtw 1-2)" ] || die "--no-trust changed encode's inputs"
+[ "$(csv_cols nt_decode.rtw 1-2)" = "$(csv_cols dec.rtw 1-2)" ] || die "--no-trust changed decode's inputs"
+[ "$(csv_cols nt_both.rtw 1-2)" = "$(csv_cols both.rtw 1-2)" ] || die "--no-trust changed both's inputs"
 [ "$(csv_cols enc.rtw 4 | tail -n +2 | sort -u)" = 0 ] ||
   die "profile_valid of a record shorter than the extent is not 0"
 # --both's aba_decoder is --decode applied to --encode's profile (the decoder's input odd-extended

@@ -38,17 +38,21 @@ check rtw-qcar simulate --params p.txt --method exact --states -i u.rtw -o s.rtw
 rtw-info s.rtw | grep -q 'names: profile aba x_s x_us v_s v_us f_contact' || die "--states channels"
 check rtw-qcar simulate --params p.txt --multistep adams --linear-solver band -i u.rtw -o aa.rtw
 
-# invert: the exact round trip recovers the profile (its 3 Hz part survives the 1 Hz high-pass).
-check rtw-qcar invert --params p.txt --method exact --name u_est -i ae.rtw -o ur.rtw
+# invert: the exact round trip recovers the profile (its 3 Hz part survives the 1 Hz high-pass);
+# --no-trust: the record starts at rest like the simulation, which the fade of its ends would
+# spoil (the inverse as computed, not as trusted).
+check rtw-qcar invert --params p.txt --method exact --name u_est --no-trust -i ae.rtw -o ur.rtw
 rtw-compare ur.rtw u.rtw --channels u_est profile --json > inv.json
 corr=$(sed -n 's/.*"correlation": *\([^,}]*\).*/\1/p' inv.json)
 awk -v c="$corr" 'BEGIN { exit !(c > 0.999) }' || die "round-trip correlation $corr"
-rtw-info ur.rtw | grep -q 'names: profile aba u_est u_est_valid$' || die "invert output channel"
+rtw-info ur.rtw | grep -q 'names: profile aba u_est$' || die "invert output channel"
+check rtw-qcar invert --params p.txt --method exact --name u_est -i ae.rtw -o urt.rtw
+rtw-info urt.rtw | grep -q 'names: profile aba u_est u_est_valid$' || die "invert output channels"
 
 # Nonlinear (Hertzian contact) forward and inverse with CVODE; exact refuses it.
 sed 's/^c_h: .*/c_h: 1e11/' p.txt > hertz.txt
 check rtw-qcar simulate --params hertz.txt -i u.rtw -o ah.rtw
-check rtw-qcar invert --params hertz.txt --name u_est -i ah.rtw -o uh.rtw
+check rtw-qcar invert --params hertz.txt --name u_est --no-trust -i ah.rtw -o uh.rtw
 rtw-compare uh.rtw u.rtw --channels u_est profile --json > invh.json
 corr=$(sed -n 's/.*"correlation": *\([^,}]*\).*/\1/p' invh.json)
 awk -v c="$corr" 'BEGIN { exit !(c > 0.999) }' || die "Hertz round-trip correlation $corr"

@@ -16,6 +16,15 @@ check rtw-convert --from csv --rate 200 --units 'm/s^2 m/s' -i aba.csv -o aba.rt
 check rtw-convert --from csv --rate 200 --units m -i d.csv -o ref.rtw
 
 # The columns of a stream as CSV, by channel name: cols FILE NAME...
+# close_where_valid TRUSTED PLAIN NAME TOL: NAME of the trusted run within TOL of its RMS of the
+# plain (--no-trust) run's over the samples NAME_valid marks (the trusted run faded the ends and
+# the slow span, the plain one did not: what leaks from them differs).
+close_where_valid() {
+  rtw-compare "$1" "$2" --channels "$3" "$3" --json >cv.json || die "rtw-compare $1 $2: $(cat cv.json)"
+  awk -v r="$(sed -n 's/.*"rmse": *\([^,]*\),.*"rms_b": *\([^,}]*\).*/\1 \2/p' cv.json | awk '{ print $1 / $2 }')" \
+    -v tol="$4" 'BEGIN { exit !(r != "" && r < tol) }' || die "$1 and $2 differ where $3 is valid: $(cat cv.json)"
+}
+
 cols() {
   local f=$1; shift
   rtw-convert --to csv -i "$f" >cols.csv || die "rtw-convert --to csv $f"
@@ -53,9 +62,18 @@ rtw-info rep.rtw | grep -q 'names: aba_displacement speed aba_displacement_valid
 check rtw-integrate --times 2 --channel aba --no-trust -i aba.rtw -o plain.rtw
 rtw-info plain.rtw | grep -q 'names: aba speed aba_displacement$' || die "names with --no-trust"
 ! grep -a -q '^trust_' plain.rtw || die "--no-trust records a trust key"
-cols plain.rtw aba speed aba_displacement >plain.csv
-cols disp.rtw aba speed aba_displacement >disp.csv
+cols plain.rtw aba speed >plain.csv
+cols disp.rtw aba speed >disp.csv
 same plain.csv disp.csv
+# Against the true double integral: the valid samples within 6 % of its RMS (measured 4.7 %),
+# better than the plain run over its whole record (25 %: the ends and the slow span).
+rel_error() {
+  rtw-compare "$1" ref.rtw --channels aba_displacement d --json >re.json || die "rtw-compare $1: $(cat re.json)"
+  sed -n 's/.*"rmse": *\([^,]*\),.*"rms_b": *\([^,}]*\).*/\1 \2/p' re.json | awk '{ print $1 / $2 }'
+}
+trusted=$(rel_error disp.rtw) plain=$(rel_error plain.rtw)
+awk -v t="$trusted" -v p="$plain" 'BEGIN { exit !(t < 0.06 && t < p) }' ||
+  die "valid samples' error $trusted of the RMS (plain run: $plain)"
 
 # rtw-calibrate on the estimate against the reference: a model --sd-model reads.
 check rtw-calibrate --input aba --estimate aba_displacement --reference d --features input:1:20 \
@@ -123,9 +141,7 @@ rtw-info w.rtw | grep -q 'units: m/s^2 m m - m$' || die "units after rtw-wiener 
 grep -a -q "sd: the method's own model" w.rtw || die "the header does not say whose SD model"
 check rtw-wiener apply --response r.txt --channel x --no-trust -i xy.rtw -o wplain.rtw
 rtw-info wplain.rtw | grep -q 'names: x y x_wiener$' || die "names with --no-trust"
-cols w.rtw x_wiener >w.csv
-cols wplain.rtw x_wiener >wplain.csv
-same w.csv wplain.csv
+close_where_valid w.rtw wplain.rtw x_wiener 0.01
 # --sd-model replaces the own model (its units match: m/s^2 -> m).
 check rtw-wiener apply --response r.txt --channel x --sd-model model.sd -i xy.rtw -o wsd.rtw
 grep -a -q 'sd: the SD model model.sd' wsd.rtw || die "rtw-wiener apply --sd-model"
@@ -138,7 +154,5 @@ rtw-info inv.rtw | grep -q 'names: aba speed profile profile_valid$' ||
 grep -a -q '^trust_profile: valid where' inv.rtw || die "the header does not record the extent"
 check rtw-qcar invert --params p.txt --channel aba --no-trust -i aba.rtw -o invplain.rtw
 rtw-info invplain.rtw | grep -q 'names: aba speed profile$' || die "rtw-qcar invert --no-trust"
-cols inv.rtw profile >inv.csv
-cols invplain.rtw profile >invplain.csv
-same inv.csv invplain.csv
+close_where_valid inv.rtw invplain.rtw profile 0.1  # measured 0.071
 exit 0

@@ -6,7 +6,7 @@ one signal to apply the response to, written as CSV; the response scipy.signal.c
 (Hann, nperseg, noverlap, detrend="constant", density, one-sided), the segment-weighted mean over
 the two pairs, H = Sxy / Sxx shrunk by 1 / (1 + (1 - g2) / (2 n g2)) (n: all segments), and the
 applied output y[n] = sum_j g[j] x[n + N/2 - j], g = fftshift(irfft(H, N)) times the Hann window,
-x extended by odd reflection over N/2 samples at both ends. Run from the
+x extended by odd reflection over N/2 samples at both ends (zeros for an integrating response). Run from the
 repository root with Debian's python3-scipy: /usr/bin/python3 tools/dev/make_golden_wiener.py
 """
 import os
@@ -60,13 +60,20 @@ g2[ok] = np.minimum(1.0, np.abs(sxy[ok]) ** 2 / (sxx[ok] * syy[ok]))
 w = 1.0 / (1.0 + (1.0 - g2[ok]) / (2.0 * total * g2[ok]))
 h[ok] = sxy[ok] / sxx[ok] * w
 taps = np.fft.fftshift(np.fft.irfft(h, N)) * sig.get_window("hann", N)
-# rtw-wiener apply extends the signal by odd reflection over N / 2 at both ends (scipy's
-# filtfilt padtype "odd") and drops the extension's outputs.
-pad = N // 2
-ext = np.concatenate((2 * apply_x[0] - apply_x[pad:0:-1], apply_x,
-                      2 * apply_x[-1] - apply_x[-2:-pad - 2:-1]))
+# rtw-wiener apply sees zeros outside the signal when the response falls with frequency (its
+# mean gain over the lowest tenth of the bins it passes above that over the highest tenth),
+# else it extends the signal by odd reflection over N / 2 at both ends (scipy's filtfilt
+# padtype "odd") and drops the extension's outputs.
+gain = np.abs(h[1:])
+gain = gain[gain > 0]
+tenth = len(gain) // 10
+integrating = len(gain) >= 10 and gain[:tenth].sum() > gain[len(gain) - tenth:].sum()
+pad = 0 if integrating else N // 2
+ext = apply_x if integrating else np.concatenate(
+    (2 * apply_x[0] - apply_x[pad:0:-1], apply_x, 2 * apply_x[-1] - apply_x[-2:-pad - 2:-1]))
 full = np.convolve(ext, taps)
 applied = full[N // 2 + pad : N // 2 + pad + len(apply_x)]
+print("integrating response:", integrating)
 
 with open(os.path.join(OUT, "response.txt"), "w") as o:
     o.write("# frequency re im coherence syy; segments %d\n" % total)
