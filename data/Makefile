@@ -290,6 +290,28 @@ $(R)/trust.md: $(foreach m,$(METHODS),$(V)/trust/$(m).csv) trust_score.py
 	@mkdir -p $(@D)
 	./trust_score.py --table --csv $(R)/trust.csv $(foreach m,$(METHODS),$(V)/trust/$(m).csv) > $@
 
+# The calibration's default features, chosen on the training journeys and checked on the
+# validation ones (docs/trust.md, "Why these features"): double integration's SD model fitted
+# on the training journeys with and without the estimate's power below 1 Hz, scored on the
+# validation journeys: `make trust-features` after the demo.
+FEATURES_without := input:1:2,input:2:5,input:5:10,input:10:30,input:30:100,input:100:1000,estimate:1:2
+FEATURES_with    := $(FEATURES_without),estimate:0:1
+define FEATURE_RULES
+$(V)/features/$(1).sd: $(foreach j,$(TRAIN_J),$(V)/est/dint/$(j).rtw $(OUT)/aligned/$(j).rtw)
+	@mkdir -p $$(@D)
+	rtw-calibrate --input aba_left --reference profile_left --features $(FEATURES_$(1)) $(foreach j,$(TRAIN_J),$(V)/est/dint/$(j).rtw:$(OUT)/aligned/$(j).rtw) -o $$@
+$(V)/features/$(1)/%.rtw: $(OUT)/pre/%.rtw $(V)/features/$(1).sd
+	@mkdir -p $$(@D)
+	$$(STEP_dint) --sd-model $$(lastword $$^)
+$(V)/features/$(1).csv: $(foreach j,$(VAL_J),$(V)/features/$(1)/$(j).rtw $(OUT)/truth/$(j).rtw $(OUT)/aligned/$(j).rtw) trust_score.py
+	./trust_score.py --method "dint, $(1) the estimate below 1 Hz, validation journeys" --est $(V)/features/$(1) --truth $(OUT)/truth --aligned $(OUT)/aligned --journeys $(VAL_J) > $$@
+endef
+$(foreach f,with without,$(eval $(call FEATURE_RULES,$(f))))
+.PHONY: trust-features trust-features-results
+trust-features: ; $(MAKE) RUN=demo MODELS=models trust-features-results
+trust-features-results: $(V)/features/without.csv $(V)/features/with.csv
+	@cat $^
+
 # 7. Condition (rtw-defects, rtw-roughness): the defects of both rails from the ABA of each test
 #    journey, and of all of them fused; the left rail's defects and roughness from the CNN's profile,
 #    the aligned trolley reference and the true profile; scored against truth/defects.csv and the

@@ -7,6 +7,7 @@ and the aligned span, and the same for the 3 s pieces.
       [--pieces pieces/dint] [--csv results/trust.csv] [--markdown results/trust.md]
 
 Per method, pooled over the test journeys (left rail, against the truth):
+  margin_before_s, margin_after_s  the method's extent (its header's trust_profile), in s
   valid_fraction   valid samples / samples of the moving part (speed >= --min-speed)
   rmse_valid_mm    RMSE over every valid sample of the whole journey
   rmse_span_mm     RMSE over the valid samples of the aligned span (the study table's span)
@@ -69,7 +70,12 @@ def journey_errors(est_path, truth_path, aligned_path, min_speed):
     span = ~np.isnan(on_grid(ah, ad, "profile_left", t0, rate, n))
     err = est - truth
     scored = valid & np.isfinite(err)
-    return {"err": err, "truth": truth, "sd": sd, "valid": valid, "scored": scored, "span": span,
+    margins = (float("nan"), float("nan"))
+    key = rtwstream.get(h, "trust_profile") or ""
+    if " samples)" in key:
+        before, after = key.split("(", 1)[1].split(" samples)")[0].split(" and ")
+        margins = (int(before) / rate, int(after) / rate)
+    return {"margins": margins, "err": err, "truth": truth, "sd": sd, "valid": valid, "scored": scored, "span": span,
             "moving": speed >= min_speed, "rate": rate, "t0": t0}
 
 
@@ -129,6 +135,7 @@ def score(args):
     ratio = max(float(np.max(np.abs(j["err"][j["scored"]]) / j["sd"][j["scored"]]))
                 for j in journeys) if has_sd else float("nan")
     row = {"method": args.method,
+           "margin_before_s": journeys[0]["margins"][0], "margin_after_s": journeys[0]["margins"][1],
            "valid_fraction": valid_moving / moving if moving else float("nan"),
            "rmse_valid_mm": 1e3 * rms(all_err), "rmse_span_mm": 1e3 * rms(span_err),
            "coverage90": float(np.mean([w[2] for w in win])) if has_sd else float("nan"),
@@ -169,12 +176,12 @@ def short_pieces(args, journeys):
             "short_rmse_ratio": math.sqrt(piece_sq / whole_sq) if whole_sq > 0 else float("nan")}
 
 
-COLUMNS = ["method", "valid_fraction", "rmse_valid_mm", "rmse_span_mm", "coverage90",
+COLUMNS = ["method", "margin_before_s", "margin_after_s", "valid_fraction", "rmse_valid_mm", "rmse_span_mm", "coverage90",
            "sd_error_corr", "max_error_sd", "sd_corr_ceiling", "short_valid_fraction",
            "short_rmse_ratio"]
 
 
-HEADINGS = ["method", "valid fraction of the moving part", "RMSE, valid samples, whole journey (mm)",
+HEADINGS = ["method", "margin before (s)", "margin after (s)", "valid fraction of the moving part", "RMSE, valid samples, whole journey (mm)",
             "RMSE, valid samples, aligned span (mm)", "coverage of +-1.645 SD",
             "correlation SD ~ 0.5 s error", "max abs(error) / SD",
             "correlation if the SD were exact",
