@@ -217,16 +217,16 @@ FIGURES := $(R)/fig5_train.png $(R)/fig6_test.png $(R)/fig7_test_nophys.png
 # Panel 1 the profile (the estimate drawn first, the true one on top; grey where profile_valid
 # is 0, the +-2 SD band where profile_sd exists), panels 2-3 the ABA, and a zoom of 1 s in the
 # middle of the aligned span, where the detail can be seen.
-FIG = rtw-plot -o $@ --title "$(2)" --panel-title "Profile (mm): the estimate (+-2 SD band) and the trolley reference; grey: not valid" $(1):profile:estimate $(5):$(3):trolley --panel $(1):aba_decoder:decoder $(1):$(4):measured --panel-title "ABA (m/s^2): the decoder's, from the estimated profile, and the measured" --panel $(1):aba_physics:physics $(1):$(4):measured --panel-title "ABA (m/s^2): the physics model's (the estimate's second time derivative) and the measured" --zoom $$(./cut_pieces.py --span $(6) --middle 1)
+FIG = rtw-plot -o $@ --title "$(2)" --panel-title "Profile (mm): the estimate$(7) and the trolley reference; grey: not valid" $(1):profile:estimate $(5):$(3):trolley --panel $(1):aba_decoder:decoder $(1):$(4):measured --panel-title "ABA (m/s^2): the decoder's, from the estimated profile, and the measured" --panel $(1):aba_physics:physics $(1):$(4):measured --panel-title "ABA (m/s^2): the physics model's (the estimate's second time derivative) and the measured" --zoom $$(./cut_pieces.py --span $(6) --middle 1)
 $(R)/fig5_train.png: $(V)/est/train/$(FIRST_TRAIN).rtw $(OUT)/aligned/$(FIRST_TRAIN).rtw
 	@mkdir -p $(@D)
 	$(call FIG,$<,Training journey $(FIRST_TRAIN)$(,) right rail$(,) physics-informed CNN,profile_right,aba_right,$<,$(OUT)/aligned/$(FIRST_TRAIN).rtw)
 $(R)/fig6_test.png: $(V)/trust/cnn/$(FIRST_TEST).rtw $(OUT)/aligned/$(FIRST_TEST).rtw
 	@mkdir -p $(@D)
-	$(call FIG,$<,Test journey $(FIRST_TEST)$(,) left rail$(,) physics-informed CNN,profile_left,aba_left,$(OUT)/aligned/$(FIRST_TEST).rtw,$(OUT)/aligned/$(FIRST_TEST).rtw)
+	$(call FIG,$<,Test journey $(FIRST_TEST)$(,) left rail$(,) physics-informed CNN,profile_left,aba_left,$(OUT)/aligned/$(FIRST_TEST).rtw,$(OUT)/aligned/$(FIRST_TEST).rtw, with its +-2 SD band)
 $(R)/fig7_test_nophys.png: $(V)/trust/cnn_nophys/$(FIRST_TEST).rtw $(OUT)/aligned/$(FIRST_TEST).rtw
 	@mkdir -p $(@D)
-	$(call FIG,$<,Test journey $(FIRST_TEST)$(,) left rail$(,) CNN without the physics term,profile_left,aba_left,$(OUT)/aligned/$(FIRST_TEST).rtw,$(OUT)/aligned/$(FIRST_TEST).rtw)
+	$(call FIG,$<,Test journey $(FIRST_TEST)$(,) left rail$(,) CNN without the physics term,profile_left,aba_left,$(OUT)/aligned/$(FIRST_TEST).rtw,$(OUT)/aligned/$(FIRST_TEST).rtw, with its +-2 SD band)
 , := ,
 
 # The drift curve rtw-align found for the first test journey, against the true position error.
@@ -268,9 +268,14 @@ IN_wiener      = $(OUT)/wiener.response
 IN_oracle      = $(OUT)/oracle.response
 IN_cnn         = $(MODELS)/default.rtwm
 IN_cnn_nophys  = $(MODELS)/nophys.rtwm
+# The first four 3 s pieces of each test journey's aligned span (the shortest span, 25 km/h over
+# the 100 m segment, holds four).
+PIECE_K := 0 1 2 3
+PIECES   = $(foreach j,$(TEST_J),$(foreach k,$(PIECE_K),$(j)_$(k)))
 $(OUT)/pieces/%.list: $(OUT)/pre/%.rtw $(OUT)/aligned/%.rtw cut_pieces.py
 	@mkdir -p $(@D)
-	./cut_pieces.py --span $(word 2,$^) --seconds 3 --out $(OUT)/pieces/$* $< > $@
+	./cut_pieces.py --span $(word 2,$^) --seconds 3 --count $(words $(PIECE_K)) --out $(OUT)/pieces/$* $< > $@
+$(foreach j,$(TEST_J),$(foreach k,$(PIECE_K),$(eval $(OUT)/pieces/$(j)_$(k).rtw: $(OUT)/pieces/$(j).list ;)))
 define TRUST_RULES
 $(V)/sd/$(1).sd: $(foreach j,$(CAL_J),$(V)/est/$(1)/$(j).rtw $(OUT)/aligned/$(j).rtw)
 	@mkdir -p $$(@D)
@@ -281,9 +286,8 @@ $(V)/trust/$(1)/%.rtw: $(OUT)/pre/%.rtw $(IN_$(1)) $(V)/sd/$(1).sd
 $(V)/pieces/$(1)/%.rtw: $(OUT)/pieces/%.rtw $(IN_$(1)) $(V)/sd/$(1).sd
 	@mkdir -p $$(@D)
 	$$(STEP_$(or $(STEPOF_$(1)),$(1))) --sd-model $$(lastword $$^)
-$(V)/trust/$(1).csv: $(foreach j,$(TEST_J),$(V)/trust/$(1)/$(j).rtw $(OUT)/truth/$(j).rtw $(OUT)/aligned/$(j).rtw $(OUT)/pieces/$(j).list) trust_score.py
-	@$$(MAKE) -s $$(foreach p,$$(shell cat $(foreach j,$(TEST_J),$(OUT)/pieces/$(j).list)),$(V)/pieces/$(1)/$$(p).rtw)
-	@./trust_score.py --method $(1) --est $(V)/trust/$(1) --truth $(OUT)/truth --aligned $(OUT)/aligned --journeys $(TEST_J) --pieces $(V)/pieces/$(1) > $$@
+$(V)/trust/$(1).csv: $(foreach j,$(TEST_J),$(V)/trust/$(1)/$(j).rtw $(OUT)/truth/$(j).rtw $(OUT)/aligned/$(j).rtw) $$(foreach p,$$(PIECES),$(V)/pieces/$(1)/$$(p).rtw) trust_score.py
+	./trust_score.py --method $(1) --est $(V)/trust/$(1) --truth $(OUT)/truth --aligned $(OUT)/aligned --journeys $(TEST_J) --pieces $(V)/pieces/$(1) > $$@
 endef
 $(foreach m,$(METHODS),$(eval $(call TRUST_RULES,$(m))))
 $(R)/trust.md: $(foreach m,$(METHODS),$(V)/trust/$(m).csv) trust_score.py

@@ -25,6 +25,7 @@ def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--span", required=True)
     p.add_argument("--seconds", type=float, default=3.0)
+    p.add_argument("--count", type=int, help="exactly this many pieces (an error if fewer fit)")
     p.add_argument("--out")
     p.add_argument("--middle", type=float, help="print START:LENGTH of the span's middle")
     p.add_argument("stream", nargs="?")
@@ -42,7 +43,13 @@ def main():
     first = int(round((t0 - start) * rate))
     last = int(round((t1 - start) * rate))
     k = 0
-    for i in range(max(0, first), min(len(d), last + 1) - n + 1, n):
+    starts = list(range(max(0, first), min(len(d), last + 1) - n + 1, n))
+    if a.count is not None:
+        if len(starts) < a.count:
+            sys.exit(f"cut_pieces.py: {a.span}: the span holds {len(starts)} {a.seconds:g} s pieces,"
+                     f" fewer than {a.count}")
+        starts = starts[:a.count]
+    for i in starts:
         header = [(key, value) for key, value in h if key != "start"]
         header.insert(next(j for j, (key, _) in enumerate(header) if key == "rate") + 1,
                       ("start", repr(start + i / rate)))
