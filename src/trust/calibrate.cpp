@@ -34,12 +34,10 @@ std::vector<SdFeature> parse_features(const std::string& text) {
         !std::getline(parts, hi))
       throw UsageError("--features: SOURCE:LOW:HIGH expected, got '" + item + "'");
     SdFeature f;
-    if (source == "input")
-      f.source = SdFeature::Source::input;
-    else if (source == "estimate")
-      f.source = SdFeature::Source::estimate;
-    else
+    const auto from = parse_source(source);
+    if (!from)
       throw UsageError("--features: the source is input or estimate, not '" + source + "'");
+    f.source = *from;
     f.low = cli::to_double("--features", lo);
     f.high = cli::to_double("--features", hi);
     if (f.low < 0 || f.high < 0 || (f.high > 0 && f.high <= f.low))

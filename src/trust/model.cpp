@@ -48,6 +48,16 @@ Extent band_extent(const Eigen::VectorXd& h, double rate, double band_low) {
   return energy_extent(dsp::filtfilt(hp, h), h.size() / 2);
 }
 
+std::string source_name(SdFeature::Source s) {
+  return s == SdFeature::Source::input ? "input" : "estimate";
+}
+
+std::optional<SdFeature::Source> parse_source(const std::string& name) {
+  if (name == "input") return SdFeature::Source::input;
+  if (name == "estimate") return SdFeature::Source::estimate;
+  return std::nullopt;
+}
+
 double SdModel::sd(const Eigen::Ref<const Eigen::VectorXd>& p) const {
   double v = floor;
   for (std::size_t k = 0; k < features.size(); ++k)
@@ -57,10 +67,6 @@ double SdModel::sd(const Eigen::Ref<const Eigen::VectorXd>& p) const {
 
 namespace {
 constexpr const char* kMagic = "RTWS1";
-
-std::string source_name(SdFeature::Source s) {
-  return s == SdFeature::Source::input ? "input" : "estimate";
-}
 
 double number(const std::string& text, const std::string& what) {
   std::size_t used = 0;
@@ -130,12 +136,9 @@ SdModel read_sd_model(const std::string& path) {
       if (!(row >> source >> low >> high >> gain) || (row >> extra))
         throw DataError("feature '" + f + "': SOURCE LOW HIGH GAIN expected");
       SdFeature sf;
-      if (source == "input")
-        sf.source = SdFeature::Source::input;
-      else if (source == "estimate")
-        sf.source = SdFeature::Source::estimate;
-      else
-        throw DataError("feature '" + f + "': the source is input or estimate");
+      const auto from = parse_source(source);
+      if (!from) throw DataError("feature '" + f + "': the source is input or estimate");
+      sf.source = *from;
       sf.low = number(low, "feature low edge");
       sf.high = number(high, "feature high edge");
       sf.gain = number(gain, "feature gain");

@@ -12,7 +12,8 @@ check rtw-synth --out "$WORK/out/synth" "${synth[@]}" --threads 2
 
 # 1. The same commands. data/Makefile's demo (test journeys, shipped models) against the workflow
 #    over the same recordings, named as Make names them (journey column), in its layout. The
-#    study-only rows (Wiener filter, forward direction, error by band) are not in the
+#    study-only rows (Wiener filter, forward direction, error by band, the trust rows: their
+#    calibration and the estimates with its SD model) are not in the
 #    workflow yet and are left out.
 make -s -n -C "$SRC/data" BIN="$RTW_BIN" OUT="$WORK/out" SYNTH="${synth[*]}" demo > make.txt 2> make.err \
   || die "make -n failed: $(tail -3 make.err)"
@@ -27,7 +28,7 @@ mkdir wf
 sed -e "s|$WORK/out/demo/||g; s|$WORK/out/synth/|../out/synth/|g; s|$WORK/out/||g" \
     -e "s|qcar.params|qcar/loco1.params|g; s| models/| $SRC/data/models/|g" make.txt \
   | grep '^rtw-' | grep -v '^rtw-synth\|^rtw-plot\|--both --channel aba_right' \
-  | grep -Ev '^rtw-wiener|est/wiener/|est/oracle/|est/fwd_|<\(rtw-filter|/trust/|/pieces/|^rtw-calibrate' | sort -u > make.cmds
+  | grep -Ev '^rtw-wiener|est/wiener/|est/oracle/|est/fwd_|<\(rtw-filter|--sd-model|^rtw-calibrate' | sort -u > make.cmds
 grep '^rtw-' smk.txt | grep -v '^rtw-info' | sort -u > smk.cmds
 [ "$(wc -l < make.cmds)" -ge 40 ] || die "make -n printed only $(wc -l < make.cmds) step commands"
 missing=$(comm -23 make.cmds smk.cmds)

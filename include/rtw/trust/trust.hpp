@@ -72,6 +72,10 @@ struct SdFeature {
   double gain = 0;           // error variance per unit of the feature's power
 };
 
+// "input" or "estimate", as the SD model file and rtw-calibrate --features write them.
+std::string source_name(SdFeature::Source s);
+std::optional<SdFeature::Source> parse_source(const std::string& name);
+
 // sd(j)^2 = floor + sum_k gain_k P_k(j), P_k(j) the mean of feature k's band-passed source
 // squared over `window` s centred on j (rtw-sd(5)).
 struct SdModel {
