@@ -79,6 +79,7 @@ void SpaceMapper::sample(double p, const double* row) {
   auto decided = [&](Eigen::Index i, double q, bool glitch) {
     if (glitch) {
       if (!o_.bridge) failed_ = true;  // from here on only counted: finish() throws
+      bridging_ = true;
       return;
     }
     if (!failed_) good(i, q, i < head_n_ ? head_rows_.data() + i * ch_ : row);
@@ -137,6 +138,8 @@ void SpaceMapper::keep(double u, const double* row) {
   }
   u_.push_back(u);
   y_.insert(y_.end(), row, row + ch_);
+  bridged_.push_back(bridging_ && knots_ > 0);
+  bridging_ = false;
   ++knots_;
   advance(limit_);
 }
@@ -159,6 +162,8 @@ double SpaceMapper::value(double t, Eigen::Index left, Eigen::Index c) const {
                  pb = dir_ > 0 ? u_[b] : -u_[b];
     if (at == pa) return stage::is_valid(ya) ? 1.0 : 0.0;
     if (at == pb) return stage::is_valid(yb) ? 1.0 : 0.0;
+    // Between knots across bridged positions the track under the samples is not known.
+    if (bridged_[static_cast<std::size_t>(b)]) return 0.0;
     return stage::is_valid(ya) && stage::is_valid(yb) ? 1.0 : 0.0;
   }
   const bool cub = o_.interp == Interp::cubic && k == Carry::signal;
@@ -235,6 +240,7 @@ bool SpaceMapper::emit(bool final, Eigen::Index limit) {
     const Eigen::Index drop = keep_from - base_;
     u_.erase(u_.begin(), u_.begin() + drop);
     y_.erase(y_.begin(), y_.begin() + drop * ch_);
+    bridged_.erase(bridged_.begin(), bridged_.begin() + drop);
     base_ += drop;
   }
   return held_back;

@@ -790,6 +790,35 @@ TEST(DspDomain, StreamedToTimeEqualsWholeSignalForAnyBlock) {
   }
 }
 
+// A validity channel mapped to space is 0 between the good knots around bridged glitches (the
+// track under those samples is not known) and 1 on either knot, at any block size.
+TEST(DspDomain, BridgedPositionsAreInvalid) {
+  const Index n = 300;
+  VectorXd p(n);
+  Eigen::MatrixXd x(n, 2);
+  for (Index i = 0; i < n; ++i) {
+    p(i) = 0.05 * static_cast<double>(i);  // 5 m/s at 100 Hz
+    x(i, 0) = std::sin(0.1 * static_cast<double>(i));
+    x(i, 1) = 1.0;
+  }
+  p.segment(100, 7).setConstant(1e6);  // bridged: knots 99 (4.95 m) and 107 (5.35 m) remain
+  ToSpaceOptions o{.spacing = 0.01};
+  o.rate = 100;
+  o.max_speed = 100;
+  o.bridge = true;
+  o.carry = {Carry::signal, Carry::validity};
+  for (Index block : {Index{1}, Index{13}, n}) {
+    double start = 0;
+    const Eigen::MatrixXd g = stream_to_space(p, x, o, block, &start);
+    ASSERT_GT(g.rows(), 1000);
+    for (Index j = 0; j < g.rows(); ++j) {
+      const double at = start + 0.01 * static_cast<double>(j);
+      const bool inside = at > 4.95 + 1e-9 && at < 5.35 - 1e-9;
+      EXPECT_EQ(g(j, 1), inside ? 0.0 : 1.0) << at << " block " << block;
+    }
+  }
+}
+
 // Reference positions with a glitch run are bridged by the straight line between the good
 // samples around it (a line stays that line), a trailing run by the last good one; without
 // bridge, finish() names the count and the first samples.

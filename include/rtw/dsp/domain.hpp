@@ -161,6 +161,10 @@ class SpaceMapper {
   int dir_ = 0;  // +1 increasing, -1 decreasing; u = dir * position increases
   // Kept knots (u, rows) from knot base_ on; knots_ kept in all.
   std::vector<double> u_, y_;
+  // bridged_[k]: the interval from knot k - 1 to knot k spans bridged glitches (--bridge): a
+  // validity channel is 0 inside it.
+  std::vector<bool> bridged_;
+  bool bridging_ = false;  // a glitch was bridged since the last knot
   Eigen::Index base_ = 0, knots_ = 0;
   double u_first_ = 0;
   // Grid: the next point j * spacing (in u), the first and the last one (known at the end).
