@@ -268,8 +268,8 @@ IN_wiener      = $(OUT)/wiener.response
 IN_oracle      = $(OUT)/oracle.response
 IN_cnn         = $(MODELS)/default.rtwm
 IN_cnn_nophys  = $(MODELS)/nophys.rtwm
-# The first four 3 s pieces of each test journey's aligned span (the shortest span, 25 km/h over
-# the 100 m segment, holds four).
+# Four 3 s pieces of each test journey's aligned span, spread evenly over it (apart on the
+# default data set, whose shortest span, 25 km/h over the 100 m segment, holds four).
 PIECE_K := 0 1 2 3
 PIECES   = $(foreach j,$(TEST_J),$(foreach k,$(PIECE_K),$(j)_$(k)))
 $(OUT)/pieces/%.list: $(OUT)/pre/%.rtw $(OUT)/aligned/%.rtw cut_pieces.py

@@ -25,7 +25,8 @@ def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--span", required=True)
     p.add_argument("--seconds", type=float, default=3.0)
-    p.add_argument("--count", type=int, help="exactly this many pieces (an error if fewer fit)")
+    p.add_argument("--count", type=int,
+                   help="exactly this many pieces, spread evenly over the span")
     p.add_argument("--out")
     p.add_argument("--middle", type=float, help="print START:LENGTH of the span's middle")
     p.add_argument("stream", nargs="?")
@@ -43,12 +44,15 @@ def main():
     first = int(round((t0 - start) * rate))
     last = int(round((t1 - start) * rate))
     k = 0
-    starts = list(range(max(0, first), min(len(d), last + 1) - n + 1, n))
+    lo, hi = max(0, first), min(len(d), last + 1)
     if a.count is not None:
-        if len(starts) < a.count:
-            sys.exit(f"cut_pieces.py: {a.span}: the span holds {len(starts)} {a.seconds:g} s pieces,"
-                     f" fewer than {a.count}")
-        starts = starts[:a.count]
+        # Exactly COUNT pieces spread evenly over the span (overlapping where it is shorter than
+        # COUNT pieces; the whole span, each, where it is shorter than one).
+        n = min(n, hi - lo)
+        step = (hi - lo - n) / (a.count - 1) if a.count > 1 else 0
+        starts = [lo + int(round(k * step)) for k in range(a.count)]
+    else:
+        starts = list(range(lo, hi - n + 1, n))
     for i in starts:
         header = [(key, value) for key, value in h if key != "start"]
         header.insert(next(j for j, (key, _) in enumerate(header) if key == "rate") + 1,

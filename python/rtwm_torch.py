@@ -474,7 +474,7 @@ def check_one(path, args):
         b = args.bin
         run([f"{b}/rtw-convert", "--from", "csv", "--rate", h["rate"], "--units",
              f"{h['input_unit']} {h['target_unit']}", "-i", csv_in, "-o", rtw_in])
-        run([f"{b}/rtw-cnn", "--model", path, "--both", "--channel", "aba_right", "-i",
+        run([f"{b}/rtw-cnn", "--model", path, "--both", "--no-trust", "--channel", "aba_right", "-i",
              rtw_in, "-o", rtw_out])
         csv_out = os.path.join(tmp, "out.csv")
         run([f"{b}/rtw-convert", "--to", "csv", "-i", rtw_out, "-o", csv_out])

@@ -1,6 +1,7 @@
 // The local power of a channel in bands (rtw/trust/trust.hpp, LocalPower): the SD models'
 // features, streamed.
 #include <algorithm>
+#include <cmath>
 #include <deque>
 
 #include "rtw/dsp/filter.hpp"
@@ -83,6 +84,13 @@ LocalPower::LocalPower(double rate, double window,
                     : dsp::design_butterworth(4, dsp::BandType::lowpass, {high}, rate);
       dsp::ZeroPhaseFilter::Options o;
       o.threads = 1;
+      // Blocks of 65536 samples overlapping by 16 periods of the band's lowest edge, not the
+      // filter's settle length: at 2667 Hz a 1-2 Hz band would settle over blocks of minutes,
+      // and every other band's power would wait for it (memory growing with the record). A
+      // local power needs the filter's transient to 1e-6, not to the last bit.
+      const double edge = low > 0 ? low : high;
+      o.block = 65536;
+      o.overlap = std::max<Eigen::Index>(64, static_cast<Eigen::Index>(std::ceil(16 * rate / edge)));
       b.filter = std::make_unique<dsp::ZeroPhaseFilter>(sos, 1, o);
     }
     impl_->bands.push_back(std::move(b));

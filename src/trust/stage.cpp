@@ -44,6 +44,7 @@ struct Estimate {
   // The input gate: the last sound sample released, the sound ones seen beyond it.
   Eigen::Index last_sound = std::numeric_limits<Eigen::Index>::min() / 2;
   std::deque<Eigen::Index> next_sound;
+  std::deque<std::pair<Eigen::Index, double>> restore;  // (frame, input value) the gate changed
 };
 
 // The fade of a flawed input sample d samples from the nearest sound one (d >= 1): a raised
@@ -192,10 +193,6 @@ class TrustStage : public stage::Stage {
     }
     seen_ += in.rows();
     held_.push(in);
-    Frames inputs(in.rows(), static_cast<Eigen::Index>(estimates_.size()));
-    for (std::size_t k = 0; k < estimates_.size(); ++k)
-      inputs.col(static_cast<Eigen::Index>(k)) = in.col(estimates_[k]->at.input);
-    originals_.push(inputs);
   }
 
   // The input frames the estimator is given, `taper` frames after they came: each estimate's
@@ -206,7 +203,11 @@ class TrustStage : public stage::Stage {
   // of whole journeys 0.142 -> 0.095 mm on the training and validation journeys).
   Frames gate(bool final) {
     const Eigen::Index taper = gate_taper_;
-    const Eigen::Index n = final ? held_.size() : std::max<Eigen::Index>(0, held_.size() - taper);
+    // Whole blocks of kBlockFrames (the reader's), so that the estimator is fed the block sizes
+    // it would be fed without the gate: odd sizes fragment the heap of a program whose
+    // estimator lags by a long block (rtw-qcar invert's drift filter at 20 625 Hz).
+    const Eigen::Index ready = std::max<Eigen::Index>(0, held_.size() - taper);
+    const Eigen::Index n = final ? held_.size() : ready / kBlockFrames * kBlockFrames;
     if (n == 0) return Frames(0, in_channels_);
     Frames f = held_.pop(n, in_channels_);
     for (auto& e : estimates_) {
@@ -217,14 +218,17 @@ class TrustStage : public stage::Stage {
           e->last_sound = e->next_sound.front();
           e->next_sound.pop_front();
         }
-        if (e->last_sound == at) {  // sound: faded in and out at the record's ends only
-          f(i, c) *= end_fade(at, final);
-          continue;
-        }
-        Eigen::Index d = at - e->last_sound;
-        if (!e->next_sound.empty()) d = std::min(d, e->next_sound.front() - at);
         const double x = f(i, c);
-        f(i, c) = std::isfinite(x) ? x * fade(d, taper) : 0.0;
+        if (e->last_sound == at) {  // sound: faded in and out at the record's ends only
+          const double g = end_fade(at, final);
+          if (g == 1) continue;
+          f(i, c) = x * g;
+        } else {
+          Eigen::Index d = at - e->last_sound;
+          if (!e->next_sound.empty()) d = std::min(d, e->next_sound.front() - at);
+          f(i, c) = std::isfinite(x) ? x * fade(d, taper) : 0.0;
+        }
+        e->restore.push_back({at, x});  // what the output's input channel gets back
       }
     }
     released_ += n;
@@ -251,12 +255,12 @@ class TrustStage : public stage::Stage {
   }
 
   // The estimator's output frames, queued until their companions are known.
-  void take(const Frames& out) {
+  void take(Frames out) {
     if (out.rows() == 0) return;
     for (auto& e : estimates_)
       if (e->estimate_power)
         e->estimate_features.push(to_frames(e->estimate_power->push(out.col(e->at.output))));
-    outputs_.push(out);
+    outputs_.push(std::move(out));
   }
 
   Frames emit(bool final) {
@@ -273,12 +277,16 @@ class TrustStage : public stage::Stage {
     if (n == 0) return Frames(0, out_channels_);
     Frames f(n, out_channels_);
     f.leftCols(inner_channels_) = outputs_.pop(n, inner_channels_);
-    // The input channels pass through as they came, not as the estimator was given them.
-    const Frames originals = originals_.pop(n, static_cast<Eigen::Index>(estimates_.size()));
-    for (std::size_t k = 0; k < estimates_.size(); ++k) {
-      const Derived& d = estimates_[k]->at;
-      if (d.output != d.input && d.input < inner_channels_)
-        f.col(d.input) = originals.col(static_cast<Eigen::Index>(k));
+    // The input channels pass through as they came, not as the estimator was given them: the
+    // samples the gate changed get their values back (kept sparse: a lag of millions of frames
+    // holds no second copy of the input).
+    for (auto& e : estimates_) {
+      const Derived& d = e->at;
+      const bool shown = d.output != d.input && d.input < inner_channels_;
+      while (!e->restore.empty() && e->restore.front().first < next_ + n) {
+        if (shown) f(e->restore.front().first - next_, d.input) = e->restore.front().second;
+        e->restore.pop_front();
+      }
     }
     int col = inner_channels_;
     for (auto& e : estimates_) {
@@ -313,7 +321,7 @@ class TrustStage : public stage::Stage {
   std::optional<SdModel> model_;
   std::optional<int> speed_;
   std::vector<std::unique_ptr<Estimate>> estimates_;
-  stage::FrameQueue outputs_, held_, originals_;
+  stage::FrameQueue outputs_, held_;
   Eigen::Index released_ = 0, gate_taper_ = 1;
   int in_channels_ = 0, inner_channels_ = 0, out_channels_ = 0;
   Eigen::Index seen_ = 0, next_ = 0;
