@@ -345,6 +345,8 @@ class RateStage : public stage::Stage {
   Frames take() {
     Eigen::Index n = std::numeric_limits<Eigen::Index>::max();
     for (const auto& p : parts_) n = std::min(n, p.pending.rows());
+    // (A part that has given nothing yet holds no columns to take from.)
+    if (n == 0) return Frames(0, channels_);
     Frames y(n, channels_);
     for (auto& p : parts_) {
       for (std::size_t k = 0; k < p.cols.size(); ++k) {
