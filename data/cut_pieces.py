@@ -1,6 +1,6 @@
 #!/usr/bin/python3
-"""Cut a stream into pieces of a few seconds within another stream's span (issue 26's short
-records: each test journey's aligned span cut to 3 s pieces, every method run on a piece alone).
+"""Cut a stream into pieces of a few seconds within another stream's span (the
+study's short records: each test journey's aligned span cut to 3 s pieces, every method run on a piece alone).
 
   cut_pieces.py --span aligned/03.rtw --seconds 3 --out pieces/03 pre/03.rtw > pieces/03.list
 

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""How far a method's trust channels can be trusted (issue 26): results/trust.csv, one row per
+"""How far a method's trust channels can be trusted: results/trust.csv, one row per
 method, from its estimates of the test journeys (profile, profile_valid, profile_sd), the truth
 and the aligned span, and the same for the 3 s pieces.
 

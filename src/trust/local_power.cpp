@@ -90,7 +90,8 @@ LocalPower::LocalPower(double rate, double window,
       // local power needs the filter's transient to 1e-6, not to the last bit.
       const double edge = low > 0 ? low : high;
       o.block = 65536;
-      o.overlap = std::max<Eigen::Index>(64, static_cast<Eigen::Index>(std::ceil(16 * rate / edge)));
+      o.overlap =
+          std::max<Eigen::Index>(64, static_cast<Eigen::Index>(std::ceil(16 * rate / edge)));
       b.filter = std::make_unique<dsp::ZeroPhaseFilter>(sos, 1, o);
     }
     impl_->bands.push_back(std::move(b));

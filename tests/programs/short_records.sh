@@ -1,4 +1,4 @@
-# Short records (issue 26, item 3): pieces of 2.5-4 s go through the pre-processing and the
+# Short records (a pass over a short surveyed segment, a record cut at a file boundary): pieces of 2.5-4 s go through the pre-processing and the
 # estimators with finite output; rtw-wiener fit shrinks its segment to three 2.8 s training
 # streams with one warning; a 0.5 s record is refused by rtw-filter and rtw-integrate --method trapezoid with one
 # line naming the file, its length and the length needed (one period of the low edge), and no

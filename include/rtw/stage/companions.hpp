@@ -1,4 +1,4 @@
-// The companions of an estimated channel NAME (issue 26, rtw-stream(5) "Trust channels"):
+// The companions of an estimated channel NAME (rtw-stream(5) "Trust channels"):
 // NAME_valid (1 where the estimate is valid, anything else where not) and NAME_sd (the predicted
 // standard deviation of its error, in NAME's unit). Every program that writes or reads them
 // finds them here.

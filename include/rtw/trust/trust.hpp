@@ -1,4 +1,4 @@
-// Trust in an estimate, sample by sample (issue 26): every estimator appends, beside each channel
+// Trust in an estimate, sample by sample, so that an estimate can be used where no trolley has been: every estimator appends, beside each channel
 // NAME it derives, NAME_valid (1 where the estimate can be used, 0 where not) and NAME_sd (the
 // predicted standard deviation of its error, in NAME's unit). One decorator, with_trust(), adds
 // both to any estimator's stage, so that the rules are written once:
