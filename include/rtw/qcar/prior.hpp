@@ -1,0 +1,28 @@
+// The profile's prior for the model-based twin: a spatial spectrum, the German family plus a
+// first-order roughness term, seen in time through the speed, times the band's high-pass.
+#pragma once
+
+#include <Eigen/Core>
+
+namespace rtw::qcar {
+
+// One-sided spatial spectrum in W (rad/m), m^2 / (rad/m):
+//   S(W) = a_v w_c^2 / ((W^2 + w_r^2)(W^2 + w_c^2)) + a_r / (W^2 + w_b^2)
+// The first term is the German track spectrum (rtw-synth's irregularity), the second a
+// first-order (1/W^2) term for the short-wavelength roughness and defects it leaves out.
+struct ProfilePrior {
+  double a_v = 4.032e-7;  // m rad (German low disturbance)
+  double w_c = 0.8246;    // rad/m
+  double w_r = 0.0206;    // rad/m
+  double a_r = 0;         // m^2 rad/m: the roughness term's level
+  double w_b = 1;         // rad/m: its corner
+  // The band the estimate is wanted in (the pre-processing's zero-phase 2nd-order Butterworth
+  // high-pass, |HP|^4 in power): the prior is of the profile in that band. 0: none.
+  double band_low = 1;  // Hz
+};
+
+// The prior's one-sided density in time, m^2/Hz, at frequency f (Hz) and speed v (m/s):
+// 2 pi / v * S(2 pi f / v) * |HP(f)|^4.
+double prior_density(const ProfilePrior& p, double f, double speed);
+
+}  // namespace rtw::qcar
