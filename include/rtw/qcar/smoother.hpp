@@ -1,0 +1,75 @@
+// The model-based twin without trained weights: a Kalman filter and Rauch-Tung-Striebel smoother
+// on the quarter car (eqs. 1-6) with the accelerometer's high-passes in the model and the profile
+// given a prior (rtw/qcar/prior.hpp) that follows the speed sample by sample. The posterior mean
+// of the profile is the estimate, the posterior standard deviation its error bar.
+#pragma once
+
+#include <Eigen/Core>
+#include <memory>
+
+#include "rtw/dsp/sensor.hpp"
+#include "rtw/qcar/prior.hpp"
+#include "rtw/qcar/qcar.hpp"
+
+namespace rtw::qcar {
+
+struct SmootherModel {
+  QuarterCarParams vehicle;  // the LTI parameters (the nonlinear ones are not used)
+  ProfilePrior prior;
+  dsp::SensorResponse sensor;
+  // One-sided white measurement noise density of the recorded ABA, (m/s^2)^2/Hz. The default is
+  // an IEPE acquisition's 2.55 uV/sqrt(Hz) on a 10 mV/g sensor (rtw-synth(1)).
+  double noise_density = 6.25e-6;
+};
+
+// The augmented continuous system at speed v: x' = A x + L w, w white with two-sided
+// intensities `intensity`, the recorded ABA y = H x (+ noise), the profile u = profile x.
+// States: the prior's shaping filter (the German spectrum's two, the roughness term's one when
+// a_r > 0), the band's high-pass (two 2nd-order Butterworth sections when band_low > 0), the
+// quarter car [x_s', x_us', x_s, x_us], one per sensor high-pass.
+struct AugmentedSystem {
+  Eigen::MatrixXd A, L;
+  Eigen::VectorXd intensity;
+  Eigen::RowVectorXd H, profile;
+};
+AugmentedSystem augmented_system(const SmootherModel& m, double speed);
+
+struct SmootherOptions {
+  // s: the smoother's lag. Each sample is smoothed with at least this much of the record after
+  // it (the RTS pass runs back from `lag` + `block` ahead); a record no longer than lag + block
+  // is smoothed exactly.
+  double lag = 4;
+  double block = 2;  // s: samples finished per backward pass
+  // Relative step of the speeds at which the model is discretised (the speed rounded to it).
+  double speed_step = 1e-3;
+};
+
+// The smoothed profile and its posterior SD, sample by sample, streaming: ABA (m/s^2) and speed
+// (m/s) in; (profile, sd) rows out, as many over the stream as went in, in order. Memory follows
+// lag + block, not the record's length.
+class KalmanSmoother {
+ public:
+  KalmanSmoother(const SmootherModel& m, double rate, const SmootherOptions& o = {});
+  ~KalmanSmoother();
+  KalmanSmoother(KalmanSmoother&&) noexcept;
+  KalmanSmoother& operator=(KalmanSmoother&&) noexcept;
+  Eigen::MatrixXd push(const Eigen::Ref<const Eigen::VectorXd>& aba,
+                       const Eigen::Ref<const Eigen::VectorXd>& speed);
+  Eigen::MatrixXd finish();
+  // The innovations' Gaussian log-likelihood of the samples filtered so far.
+  double log_likelihood() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+struct Smoothed {
+  Eigen::VectorXd profile, sd;  // m
+  double log_likelihood = 0;
+};
+// The whole record through KalmanSmoother.
+Smoothed smooth(const SmootherModel& m, const Eigen::VectorXd& aba, const Eigen::VectorXd& speed,
+                double rate, const SmootherOptions& o = {});
+
+}  // namespace rtw::qcar

@@ -1,0 +1,307 @@
+// The Kalman filter and block Rauch-Tung-Striebel smoother of the quarter car
+// (rtw/qcar/smoother.hpp).
+#include "rtw/qcar/smoother.hpp"
+
+#include <Eigen/Cholesky>
+#include <cmath>
+#include <map>
+#include <numbers>
+#include <unsupported/Eigen/MatrixFunctions>
+#include <vector>
+
+#include "rtw/error.hpp"
+
+namespace rtw::qcar {
+
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+// The rows of the augmented system, built state by state.
+class Builder {
+ public:
+  explicit Builder(int n) : A(Eigen::MatrixXd::Zero(n, n)) {}
+  Eigen::RowVectorXd unit(int i) const {
+    Eigen::RowVectorXd e = Eigen::RowVectorXd::Zero(A.cols());
+    e[i] = 1;
+    return e;
+  }
+  // A 2nd-order Butterworth high-pass at w0 (rad/s) on input row r: states a, b with a' = b,
+  // b' = r - w0^2 a - sqrt2 w0 b; its output s^2 / (s^2 + sqrt2 w0 s + w0^2) r.
+  Eigen::RowVectorXd highpass2(const Eigen::RowVectorXd& r, int a, int b, double w0) {
+    const Eigen::RowVectorXd out = r - w0 * w0 * unit(a) - std::sqrt(2.0) * w0 * unit(b);
+    A.row(a) = unit(b);
+    A.row(b) = out;
+    return out;
+  }
+  // A first-order high-pass s / (s + w) on input row r: state z' = r - w z, the output z'.
+  Eigen::RowVectorXd highpass1(const Eigen::RowVectorXd& r, int z, double w) {
+    const Eigen::RowVectorXd out = r - w * unit(z);
+    A.row(z) = out;
+    return out;
+  }
+  Eigen::MatrixXd A;
+};
+
+struct Layout {
+  int german = 0, rough = -1, band = -1, car = 0, sensor = 0, n = 0;
+};
+
+Layout layout(const SmootherModel& m) {
+  Layout l;
+  int n = 2;
+  if (m.prior.a_r > 0) l.rough = n++;
+  if (m.prior.band_low > 0) l.band = n, n += 4;
+  l.car = n, n += 4;
+  l.sensor = n, n += static_cast<int>(m.sensor.highpass.size());
+  l.n = n;
+  return l;
+}
+
+}  // namespace
+
+AugmentedSystem augmented_system(const SmootherModel& m, double v) {
+  const Layout l = layout(m);
+  const ProfilePrior& p = m.prior;
+  Builder b(l.n);
+  AugmentedSystem s;
+  s.L = Eigen::MatrixXd::Zero(l.n, l.rough >= 0 ? 2 : 1);
+  s.intensity.resize(s.L.cols());
+  // The German spectrum's shaping filter w_c / ((p + w_r)(p + w_c)) in space, driven by white
+  // noise of two-sided intensity pi a_v (one-sided S(W) = |G|^2 pi a_v / pi); in time every pole
+  // scales by v and the intensity by v.
+  b.A(0, 0) = -v * p.w_r;
+  b.A(1, 1) = -v * p.w_c;
+  b.A(1, 0) = v * p.w_c;
+  s.L(0, 0) = 1;
+  s.intensity[0] = v * kPi * p.a_v;
+  Eigen::RowVectorXd u = b.unit(1);
+  if (l.rough >= 0) {  // 1 / (p + w_b), intensity pi a_r
+    b.A(l.rough, l.rough) = -v * p.w_b;
+    s.L(l.rough, 1) = 1;
+    s.intensity[1] = v * kPi * p.a_r;
+    u += b.unit(l.rough);
+  }
+  if (l.band >= 0) {  // the zero-phase band's |HP|^4 as two causal sections (the same power)
+    const double w0 = 2 * kPi * p.band_low;
+    u = b.highpass2(u, l.band, l.band + 1, w0);
+    u = b.highpass2(u, l.band + 2, l.band + 3, w0);
+  }
+  // The quarter car driven by the profile (eqs. 2-6); its ABA y = C x + D u.
+  const StateSpace car = state_space(m.vehicle);
+  Eigen::MatrixXd rows = Eigen::MatrixXd::Zero(4, l.n);
+  rows.middleCols(l.car, 4) = car.A;
+  for (int i = 0; i < 4; ++i) b.A.row(l.car + i) = rows.row(i) + car.B[i] * u;
+  Eigen::RowVectorXd y = b.A.row(l.car + 1);  // x_us''
+  for (std::size_t k = 0; k < m.sensor.highpass.size(); ++k)
+    y = b.highpass1(y, l.sensor + static_cast<int>(k), 2 * kPi * m.sensor.highpass[k]);
+  // The quarter car's states relative to what they follow (x_s' - x_us', x_us' - u',
+  // x_s - x_us, x_us - u): at low frequencies the wheel and the frame ride on the profile, and
+  // in absolute coordinates the covariance of the three is nearly singular.
+  Eigen::MatrixXd T = Eigen::MatrixXd::Identity(l.n, l.n);
+  T.row(l.car) -= b.unit(l.car + 1);
+  T.row(l.car + 1) -= u * b.A;
+  T.row(l.car + 2) -= b.unit(l.car + 3);
+  T.row(l.car + 3) -= u;
+  const Eigen::MatrixXd Ti = T.inverse();
+  s.A = T * b.A * Ti;
+  s.L = T * s.L;
+  s.H = m.sensor.gain * y * Ti;
+  s.profile = u * Ti;
+  return s;
+}
+
+namespace {
+
+// x[k+1] = Phi x[k] + w[k], cov w = Q (Van Loan), in the scaled coordinates of the smoother.
+struct Transition {
+  Eigen::MatrixXd Phi, Q;
+};
+
+Transition discretise(const AugmentedSystem& s, double T, const Eigen::VectorXd& scale) {
+  const Eigen::Index n = s.A.rows();
+  const Eigen::MatrixXd Si = scale.cwiseInverse().asDiagonal();
+  const Eigen::MatrixXd A = Si * s.A * scale.asDiagonal();
+  const Eigen::MatrixXd L = Si * s.L;
+  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(2 * n, 2 * n);
+  M.topLeftCorner(n, n) = -A * T;
+  M.topRightCorner(n, n) = L * s.intensity.asDiagonal() * L.transpose() * T;
+  M.bottomRightCorner(n, n) = A.transpose() * T;
+  const Eigen::MatrixXd E = M.exp();
+  Transition t;
+  t.Phi = E.bottomRightCorner(n, n).transpose();
+  t.Q = t.Phi * E.topRightCorner(n, n);
+  t.Q = 0.5 * (t.Q + t.Q.transpose()).eval();
+  return t;
+}
+
+// The stationary covariance of x[k+1] = Phi x[k] + w, by doubling: P = sum_k Phi^k Q Phi'^k.
+Eigen::MatrixXd stationary(Eigen::MatrixXd Phi, Eigen::MatrixXd Q) {
+  Eigen::MatrixXd P = Q;
+  for (int i = 0; i < 64; ++i) {
+    const Eigen::MatrixXd next = P + Phi * P * Phi.transpose();
+    Phi = (Phi * Phi).eval();
+    const double change = (next - P).norm();
+    P = next;
+    if (change <= 1e-15 * P.norm()) break;
+  }
+  return 0.5 * (P + P.transpose());
+}
+
+}  // namespace
+
+struct KalmanSmoother::Impl {
+  SmootherModel model;
+  double rate;
+  SmootherOptions opt;
+  Eigen::Index n = 0, lag = 0, block = 0, cap = 0;
+  Eigen::VectorXd scale;          // state i = scale[i] * scaled state i
+  Eigen::RowVectorXd H, profile;  // in scaled coordinates
+  double R = 0;                   // measurement noise variance per sample
+  std::map<long, Transition> transitions;
+  // The ring buffer of samples not yet emitted: filtered and predicted moments of sample k and
+  // the transition from k to k + 1 (known when k + 1 arrives).
+  Eigen::MatrixXd xf, xp, Pf, Pp;  // n x cap, n * n x cap
+  std::vector<const Transition*> next;
+  Eigen::Index first = 0, count = 0;  // ring positions
+  Eigen::VectorXd x;                  // the newest prediction (scaled)
+  Eigen::MatrixXd P;
+  const Transition* last = nullptr;  // the transition into the newest prediction
+  bool started = false;
+  double loglik = 0;
+
+  Impl(const SmootherModel& m, double r, const SmootherOptions& o) : model(m), rate(r), opt(o) {
+    if (!(rate > 0)) throw DataError("", "smoother: the rate must be positive");
+    lag = std::max<Eigen::Index>(1, std::llround(o.lag * rate));
+    block = std::max<Eigen::Index>(1, std::llround(o.block * rate));
+    cap = lag + block + 1;
+    R = model.noise_density * rate / 2;
+  }
+
+  const Transition& transition(double v) {
+    v = std::max(v, 0.0);
+    // Speeds below 1 mm/s share the model of a standing train (the prior frozen in time).
+    const long key = v < 1e-3 ? std::numeric_limits<long>::min()
+                              : std::lround(std::log(v) / std::log1p(opt.speed_step));
+    auto it = transitions.find(key);
+    if (it != transitions.end()) return it->second;
+    const double vq = v < 1e-3 ? 0 : std::exp(key * std::log1p(opt.speed_step));
+    return transitions.emplace(key, discretise(augmented_system(model, vq), 1 / rate, scale))
+        .first->second;
+  }
+
+  void start(double v) {
+    // Scale every state by its stationary SD at the first speed (at least 1 m/s), so that the
+    // covariances are of order one whatever the states' units.
+    const AugmentedSystem s = augmented_system(model, std::max(v, 1.0));
+    n = s.A.rows();
+    scale = Eigen::VectorXd::Ones(n);
+    const Transition t = discretise(s, 1 / rate, scale);
+    const Eigen::MatrixXd P0 = stationary(t.Phi, t.Q);
+    for (Eigen::Index i = 0; i < n; ++i) scale[i] = std::sqrt(std::max(P0(i, i), 1e-300));
+    H = s.H * scale.asDiagonal();
+    profile = s.profile * scale.asDiagonal();
+    const Transition& t0 = transition(v);
+    x = Eigen::VectorXd::Zero(n);
+    P = stationary(t0.Phi, t0.Q);
+    xf.resize(n, cap), xp.resize(n, cap), Pf.resize(n * n, cap), Pp.resize(n * n, cap);
+    next.assign(static_cast<std::size_t>(cap), nullptr);
+    started = true;
+  }
+
+  Eigen::Index slot(Eigen::Index k) const { return (first + k) % cap; }
+
+  // Filters one sample: the update with y, stored, then the prediction of the next one.
+  void filter(double y, double v) {
+    if (!started) start(v);
+    const Eigen::Index s = slot(count);
+    if (count > 0) next[static_cast<std::size_t>(slot(count - 1))] = last;
+    xp.col(s) = x;
+    Pp.col(s) = Eigen::Map<const Eigen::VectorXd>(P.data(), n * n);
+    if (std::isfinite(y)) {
+      const Eigen::VectorXd PH = P * H.transpose();
+      const double S = H.dot(PH) + R, e = y - H.dot(x);
+      const Eigen::VectorXd K = PH / S;
+      x += K * e;
+      P -= K * PH.transpose();
+      P = 0.5 * (P + P.transpose()).eval();
+      loglik -= 0.5 * (std::log(2 * kPi * S) + e * e / S);
+    }
+    xf.col(s) = x;
+    Pf.col(s) = Eigen::Map<const Eigen::VectorXd>(P.data(), n * n);
+    ++count;
+    last = &transition(v);
+    x = last->Phi * x;
+    P = last->Phi * P * last->Phi.transpose() + last->Q;
+  }
+
+  // RTS back from the newest sample over the whole buffer; the oldest `emit` samples out.
+  Eigen::MatrixXd backward(Eigen::Index emit) {
+    Eigen::MatrixXd out(emit, 2);
+    Eigen::VectorXd xs = xf.col(slot(count - 1));
+    Eigen::MatrixXd Ps = Eigen::Map<const Eigen::MatrixXd>(Pf.col(slot(count - 1)).data(), n, n);
+    for (Eigen::Index k = count - 1;; --k) {
+      if (k < emit) {
+        out(k, 0) = profile.dot(xs);
+        out(k, 1) = std::sqrt(std::max(0.0, profile.dot(Ps * profile.transpose())));
+      }
+      if (k == 0) break;
+      const Eigen::Index s = slot(k - 1), s1 = slot(k);
+      const Transition& t = *next[static_cast<std::size_t>(s)];
+      const Eigen::Map<const Eigen::MatrixXd> Pfk(Pf.col(s).data(), n, n);
+      const Eigen::Map<const Eigen::MatrixXd> Ppk(Pp.col(s1).data(), n, n);
+      // G = Pf Phi' Pp^-1 (Pp symmetric positive definite).
+      const Eigen::MatrixXd G = Ppk.ldlt().solve(t.Phi * Pfk).transpose();
+      xs = xf.col(s) + G * (xs - xp.col(s1));
+      Ps = Pfk + G * (Ps - Ppk) * G.transpose();
+    }
+    first = slot(emit);
+    count -= emit;
+    return out;
+  }
+};
+
+KalmanSmoother::KalmanSmoother(const SmootherModel& m, double rate, const SmootherOptions& o)
+    : impl_(std::make_unique<Impl>(m, rate, o)) {}
+KalmanSmoother::~KalmanSmoother() = default;
+KalmanSmoother::KalmanSmoother(KalmanSmoother&&) noexcept = default;
+KalmanSmoother& KalmanSmoother::operator=(KalmanSmoother&&) noexcept = default;
+
+Eigen::MatrixXd KalmanSmoother::push(const Eigen::Ref<const Eigen::VectorXd>& aba,
+                                     const Eigen::Ref<const Eigen::VectorXd>& speed) {
+  Impl& m = *impl_;
+  std::vector<Eigen::MatrixXd> parts;
+  Eigen::Index rows = 0;
+  for (Eigen::Index i = 0; i < aba.size(); ++i) {
+    m.filter(aba[i], speed[i]);
+    if (m.count == m.cap) parts.push_back(m.backward(m.block)), rows += m.block;
+  }
+  Eigen::MatrixXd out(rows, 2);
+  for (Eigen::Index at = 0; const auto& p : parts) out.middleRows(at, p.rows()) = p, at += p.rows();
+  return out;
+}
+
+Eigen::MatrixXd KalmanSmoother::finish() {
+  Impl& m = *impl_;
+  if (m.count == 0) return Eigen::MatrixXd(0, 2);
+  return m.backward(m.count);
+}
+
+double KalmanSmoother::log_likelihood() const {
+  return impl_->loglik;
+}
+
+Smoothed smooth(const SmootherModel& m, const Eigen::VectorXd& aba, const Eigen::VectorXd& speed,
+                double rate, const SmootherOptions& o) {
+  KalmanSmoother k(m, rate, o);
+  Eigen::MatrixXd a = k.push(aba, speed), b = k.finish();
+  Smoothed s;
+  s.profile.resize(aba.size());
+  s.sd.resize(aba.size());
+  s.profile << a.col(0), b.col(0);
+  s.sd << a.col(1), b.col(1);
+  s.log_likelihood = k.log_likelihood();
+  return s;
+}
+
+}  // namespace rtw::qcar
