@@ -12,6 +12,9 @@ const char* kSimulate =
 const char* kInvert =
     "Usage: rtw-qcar invert --params P [--channel NAME] [--method cvode|exact] [--regularize]\n"
     "                       [--name NAME | --replace] [-i IN] [-o OUT]\n";
+const char* kSmooth =
+    "Usage: rtw-qcar smooth --params P [--prior F] [--channel NAME] [--speed-channel NAME]\n"
+    "                       [--lag S] [--name NAME | --replace] [-i IN] [-o OUT]\n";
 const char* kFit =
     "Usage: rtw-qcar fit -i both.rtw [--u NAME] [--a NAME] [--params P] [--fix KEY]...\n"
     "                    [--free-scale] [--fit-span S] [-o FITTED]\n"
@@ -19,7 +22,9 @@ const char* kFit =
 const char* kDescription =
     "The quarter-car model of the vehicle-track interaction. simulate: profile (m) in, the\n"
     "axle-box acceleration (m/s^2) appended as 'aba'. invert: acceleration in, the profile\n"
-    "appended as 'profile'. fit: parameters from paired profile and acceleration, written\n"
+    "appended as 'profile'. smooth: acceleration and speed in, the Kalman/RTS smoother's\n"
+    "profile and its posterior SD appended as 'profile' and 'profile_sd'. fit: parameters from "
+    "paired profile and acceleration, written\n"
     "as a parameter file (-o, default standard output).\n";
 
 // The command's synopsis as a continuation of the program's ("Usage: " becomes spaces).
@@ -32,7 +37,7 @@ std::string continued(const std::string& usage) {
 int main(int argc, char** argv) {
   namespace q = rtw::qcar;
   const std::string usage = std::string(kParams) + continued(kSimulate) + continued(kInvert) +
-                            continued(kFit) + kDescription;
+                            continued(kSmooth) + continued(kFit) + kDescription;
   rtw::cli::Tool tool("rtw-qcar", usage, argc, argv);
   q::QcarOptions o;
   rtw::stage::Pipe pipe;
@@ -46,6 +51,7 @@ int main(int argc, char** argv) {
   command("params", q::Command::params, kParams);
   command("simulate", q::Command::simulate, kSimulate);
   command("invert", q::Command::invert, kInvert);
+  command("smooth", q::Command::smooth, kSmooth);
   command("fit", q::Command::fit, kFit);
   return tool.run([&] {
     const std::string& c = tool.parser().command();
@@ -57,10 +63,15 @@ int main(int argc, char** argv) {
       out.commit();
       return;
     }
+    pipe.history = tool.command_line();
+    if (c == "smooth") {
+      auto stage = q::smooth_stage(q::smoother_model(o), o);
+      rtw::stage::run(*stage, pipe);
+      return;
+    }
     if (o.params.empty()) throw rtw::UsageError(c + " needs --params FILE");
     const q::QuarterCarParams p = q::read_params(o.params, o.allow_negative);
     auto stage = c == "simulate" ? q::simulate_stage(p, o) : q::invert_stage(p, o);
-    pipe.history = tool.command_line();
     rtw::stage::run(*stage, pipe);
   });
 }

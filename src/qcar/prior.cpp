@@ -4,6 +4,11 @@
 #include <cmath>
 #include <numbers>
 
+#include "rtw/error.hpp"
+#include "rtw/io/io.hpp"
+#include "rtw/io/keyvalues.hpp"
+#include "rtw/stream/stream.hpp"
+
 namespace rtw::qcar {
 
 double prior_density(const ProfilePrior& p, double f, double speed) {
@@ -17,6 +22,65 @@ double prior_density(const ProfilePrior& p, double f, double speed) {
     band *= band;
   }
   return 2 * std::numbers::pi / speed * (german + rough) * band;
+}
+
+namespace {
+
+double* field(Stochastics& s, const std::string& key) {
+  if (key == "a_v") return &s.profile.a_v;
+  if (key == "w_c") return &s.profile.w_c;
+  if (key == "w_r") return &s.profile.w_r;
+  if (key == "a_r") return &s.profile.a_r;
+  if (key == "w_b") return &s.profile.w_b;
+  if (key == "band_low") return &s.profile.band_low;
+  if (key == "noise_density") return &s.noise_density;
+  return nullptr;
+}
+
+const char* kPriorKeys = "a_v w_c w_r a_r w_b band_low noise_density";
+
+}  // namespace
+
+Stochastics parse_prior(std::string_view text, const std::string& source) {
+  io::KeyValueRules rules;
+  rules.separator = ":";
+  rules.space = " \t\r";
+  rules.hand_written = true;
+  rules.key_word = "key";
+  const io::KeyValues kv = with_source(source, [&] { return io::KeyValues::parse(text, rules); });
+  Stochastics s;
+  for (const auto& [key, value, line] : kv.entries()) {
+    auto fail = [&](const std::string& what) {
+      throw DataError(source, "line " + std::to_string(line) + ": " + what);
+    };
+    double* f = field(s, key);
+    if (!f) fail("unknown key '" + key + "' (known: " + kPriorKeys + ")");
+    const auto v = parse_number(value);
+    if (!v || !std::isfinite(*v)) fail("'" + key + "': '" + value + "' is not a number");
+    const bool may_be_zero = key == "a_v" || key == "a_r" || key == "band_low";
+    if (*v < 0 || (*v == 0 && !may_be_zero))
+      fail("'" + key + "' must be " + (may_be_zero ? "at least 0" : "positive") + " (" + value +
+           ")");
+    *f = *v;
+  }
+  return s;
+}
+
+Stochastics read_prior(const std::string& path) {
+  constexpr std::size_t kMaxBytes = 1 << 20;
+  Input in(path);
+  std::string text(kMaxBytes + 1, '\0');
+  text.resize(in.read(text.data(), text.size()));
+  if (text.size() > kMaxBytes) throw DataError(in.name(), "prior file larger than 1 MiB");
+  return parse_prior(text, in.name());
+}
+
+std::string format_prior(const Stochastics& s) {
+  Stochastics copy = s;
+  std::string out;
+  for (const char* k : {"a_v", "w_c", "w_r", "a_r", "w_b", "band_low", "noise_density"})
+    out += io::KeyValues::line(k, format_number(*field(copy, k)));
+  return out;
 }
 
 }  // namespace rtw::qcar

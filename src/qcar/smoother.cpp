@@ -171,7 +171,7 @@ struct KalmanSmoother::Impl {
   double loglik = 0;
 
   Impl(const SmootherModel& m, double r, const SmootherOptions& o) : model(m), rate(r), opt(o) {
-    if (!(rate > 0)) throw DataError("", "smoother: the rate must be positive");
+    if (!(rate > 0)) throw DataError("smoother: the rate must be positive");
     lag = std::max<Eigen::Index>(1, std::llround(o.lag * rate));
     block = std::max<Eigen::Index>(1, std::llround(o.block * rate));
     cap = lag + block + 1;

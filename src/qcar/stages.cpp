@@ -20,6 +20,10 @@ void QcarOptions::register_on(cli::Parser& p, Command c) {
     register_fit(p);
     return;
   }
+  if (c == Command::smooth) {
+    register_smooth(p);
+    return;
+  }
   const bool inverse = c == Command::invert;
   const IntegratorOptions defaults = inverse ? inverse_integrator() : integrator;
   p.option("channel", &channel, "NAME", "channel to read",
@@ -58,6 +62,19 @@ void QcarOptions::register_on(cli::Parser& p, Command c) {
   p.option("lambda", &invert.lambda, "L", "the weight of --regularize");
   trust.register_on(p);
   p.threads(&threads);
+}
+
+void QcarOptions::register_smooth(cli::Parser& p) {
+  p.option("channel", &channel, "NAME", "ABA channel to read",
+           cli::Default::words("aba, or the only m/s^2 channel"));
+  p.option("speed-channel", &speed, "NAME", "the speed channel (m/s) the prior follows");
+  p.option("prior", &prior, "FILE", "the profile's prior and the ABA's noise (rtw-prior(5))",
+           cli::Default::words("the German low-disturbance spectrum, an IEPE acquisition's noise"));
+  p.option("lag", &smoother.lag, "S",
+           "smooth each sample with at least S s of the record after it");
+  p.option("block", &smoother.block, "S", "samples finished per backward pass");
+  output.register_on(p, "smoothed (profile)");
+  trust.register_on(p);
 }
 
 void QcarOptions::register_fit(cli::Parser& p) {

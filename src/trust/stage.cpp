@@ -77,6 +77,9 @@ class TrustStage : public stage::Stage {
     const auto names = out.names();
     const auto units = out.units();
     for (const Derived& d : inner_->derived()) {
+      if (d.sd >= 0 && model_)
+        throw UsageError("--sd-model: this estimator gives its own SD (" + names[d.sd] + ")");
+      own_sd_ = own_sd_ || d.sd >= 0;
       auto e = std::make_unique<Estimate>();
       e->at = d;
       e->input_valid = stage::valid_column(in, d.input);
@@ -139,7 +142,8 @@ class TrustStage : public stage::Stage {
     if (speed_) s += ", speed >= " + format_number(o_.validity.min_speed) + " m/s";
     if (o_.validity.clip > 0) s += ", |input| < " + format_number(o_.validity.clip);
     s += "; sd: ";
-    s += !model_               ? "none (no SD model)"
+    s += own_sd_               ? "the estimator's own"
+         : !model_             ? "none (no SD model)"
          : o_.sd_model.empty() ? "the method's own model"
                                : "the SD model " + o_.sd_model;
     return s;
@@ -320,6 +324,7 @@ class TrustStage : public stage::Stage {
   Extent extent_;
   std::optional<SdModel> model_;
   std::optional<int> speed_;
+  bool own_sd_ = false;  // the estimator writes NAME_sd itself
   std::vector<std::unique_ptr<Estimate>> estimates_;
   stage::FrameQueue outputs_, held_;
   Eigen::Index released_ = 0, gate_taper_ = 1;

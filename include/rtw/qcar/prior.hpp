@@ -3,6 +3,8 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <string>
+#include <string_view>
 
 namespace rtw::qcar {
 
@@ -24,5 +26,19 @@ struct ProfilePrior {
 // The prior's one-sided density in time, m^2/Hz, at frequency f (Hz) and speed v (m/s):
 // 2 pi / v * S(2 pi f / v) * |HP(f)|^4.
 double prior_density(const ProfilePrior& p, double f, double speed);
+
+// The stochastic half of the model-based twin: the profile's prior and the ABA's white noise.
+struct Stochastics {
+  ProfilePrior profile;
+  // One-sided white measurement noise density of the recorded ABA, (m/s^2)^2/Hz. The default is
+  // an IEPE acquisition's 2.55 uV/sqrt(Hz) on a 10 mV/g sensor (rtw-synth(1)).
+  double noise_density = 6.25e-6;
+};
+// The prior file (rtw-prior(5)): `key: value` lines, keys a_v w_c w_r a_r w_b band_low
+// noise_density, each optional (its default otherwise). Unknown or repeated keys, malformed,
+// negative values, w_c, w_r, w_b or noise_density zero are DataErrors naming `source` and the line.
+Stochastics parse_prior(std::string_view text, const std::string& source);
+Stochastics read_prior(const std::string& path);
+std::string format_prior(const Stochastics& s);
 
 }  // namespace rtw::qcar

@@ -17,9 +17,7 @@ struct SmootherModel {
   QuarterCarParams vehicle;  // the LTI parameters (the nonlinear ones are not used)
   ProfilePrior prior;
   dsp::SensorResponse sensor;
-  // One-sided white measurement noise density of the recorded ABA, (m/s^2)^2/Hz. The default is
-  // an IEPE acquisition's 2.55 uV/sqrt(Hz) on a 10 mV/g sensor (rtw-synth(1)).
-  double noise_density = 6.25e-6;
+  double noise_density = Stochastics{}.noise_density;  // (m/s^2)^2/Hz, one-sided, white
 };
 
 // The augmented continuous system at speed v: x' = A x + L w, w white with two-sided

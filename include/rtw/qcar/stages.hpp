@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "rtw/qcar/qcar.hpp"
+#include "rtw/qcar/smoother.hpp"
 #include "rtw/stage/stage.hpp"
 #include "rtw/trust/trust.hpp"
 
@@ -18,7 +19,7 @@ class Parser;
 namespace rtw::qcar {
 
 // rtw-qcar's commands.
-enum class Command { params, simulate, invert, fit };
+enum class Command { params, simulate, invert, fit, smooth };
 
 // Every option of rtw-qcar, each default taken from the library's option structs.
 struct QcarOptions {
@@ -36,7 +37,10 @@ struct QcarOptions {
   // memory (about 300 bytes a frame) follows the span, not the recording's length.
   double fit_span = 60;
   stage::OutputChannels output;
-  trust::TrustOptions trust;  // invert: NAME_valid, NAME_sd (rtw/trust/trust.hpp)
+  trust::TrustOptions trust;  // invert, smooth: NAME_valid, NAME_sd (rtw/trust/trust.hpp)
+  // smooth: the prior file (rtw-prior(5); none: its defaults), the speed channel, the lag.
+  std::string prior, speed = "speed";
+  SmootherOptions smoother;
   // The options command `c` uses, on the parser of that command.
   void register_on(cli::Parser& p, Command c);
   // The validated integrator (simulate's, or with `inverse` invert's default tolerances), inverse
@@ -47,6 +51,7 @@ struct QcarOptions {
 
  private:
   void register_fit(cli::Parser& p);
+  void register_smooth(cli::Parser& p);
 };
 
 // The time-domain channel the quarter car computes on: `wanted`, else the one named `fallback`,
@@ -58,6 +63,12 @@ int quarter_car_channel(const Header& h, const std::string& wanted, const std::s
 std::unique_ptr<stage::Stage> simulate_stage(const QuarterCarParams& p, const QcarOptions& o);
 // invert: the profile appended as `profile`.
 std::unique_ptr<stage::Stage> invert_stage(const QuarterCarParams& p, const QcarOptions& o);
+
+// smooth: the Kalman/RTS smoother of the model m; the profile and its posterior SD appended as
+// `profile` and `profile_sd` (and profile_valid by the trust rules).
+std::unique_ptr<stage::Stage> smooth_stage(const SmootherModel& m, const QcarOptions& o);
+// The smoother's model from the files the options name (UsageError, DataError naming the file).
+SmootherModel smoother_model(const QcarOptions& o);
 
 // fit: the parameters from the profile and ABA channels of `input` (or the ABA of o.measured);
 // returns the parameter file's text (with the fit's RMSE as a comment) and reports on stderr

@@ -47,6 +47,7 @@ class Stage {
   // from (trust::with_trust appends their companions). Known after header().
   struct Derived {
     int input = 0, output = 0;
+    int sd = -1;  // the estimator's own SD column of the output (a posterior SD), if it has one
   };
   virtual std::vector<Derived> derived() const { return {}; }
 };
