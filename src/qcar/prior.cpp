@@ -33,11 +33,16 @@ double* field(Stochastics& s, const std::string& key) {
   if (key == "a_r") return &s.profile.a_r;
   if (key == "w_b") return &s.profile.w_b;
   if (key == "band_low") return &s.profile.band_low;
+  if (key == "support_spacing") return &s.support.spacing;
+  if (key == "support_level") return &s.support.level;
+  if (key == "support_damping") return &s.support.damping;
   if (key == "noise_density") return &s.noise_density;
   return nullptr;
 }
 
-const char* kPriorKeys = "a_v w_c w_r a_r w_b band_low noise_density";
+const char* kPriorKeys =
+    "a_v w_c w_r a_r w_b band_low support_spacing support_level support_damping "
+    "support_harmonics noise_density";
 
 }  // namespace
 
@@ -53,11 +58,19 @@ Stochastics parse_prior(std::string_view text, const std::string& source) {
     auto fail = [&](const std::string& what) {
       throw DataError(source, "line " + std::to_string(line) + ": " + what);
     };
+    if (key == "support_harmonics") {
+      const auto h = parse_number(value);
+      if (!h || *h != std::floor(*h) || *h < 1 || *h > 8)
+        fail("'support_harmonics' must be a whole number 1-8 ('" + value + "')");
+      s.support.harmonics = static_cast<int>(*h);
+      continue;
+    }
     double* f = field(s, key);
     if (!f) fail("unknown key '" + key + "' (known: " + kPriorKeys + ")");
     const auto v = parse_number(value);
     if (!v || !std::isfinite(*v)) fail("'" + key + "': '" + value + "' is not a number");
-    const bool may_be_zero = key == "a_v" || key == "a_r" || key == "band_low";
+    const bool may_be_zero =
+        key == "a_v" || key == "a_r" || key == "band_low" || key == "support_level";
     if (*v < 0 || (*v == 0 && !may_be_zero))
       fail("'" + key + "' must be " + (may_be_zero ? "at least 0" : "positive") + " (" + value +
            ")");
@@ -78,8 +91,11 @@ Stochastics read_prior(const std::string& path) {
 std::string format_prior(const Stochastics& s) {
   Stochastics copy = s;
   std::string out;
-  for (const char* k : {"a_v", "w_c", "w_r", "a_r", "w_b", "band_low", "noise_density"})
+  for (const char* k : {"a_v", "w_c", "w_r", "a_r", "w_b", "band_low", "support_spacing",
+                        "support_level", "support_damping"})
     out += io::KeyValues::line(k, format_number(*field(copy, k)));
+  out += io::KeyValues::line("support_harmonics", std::to_string(s.support.harmonics));
+  out += io::KeyValues::line("noise_density", format_number(s.noise_density));
   return out;
 }
 

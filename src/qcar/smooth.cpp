@@ -89,14 +89,18 @@ SmootherModel smoother_model(const QcarOptions& o) {
   if (!o.prior.empty()) {
     const Stochastics s = read_prior(o.prior);
     m.prior = s.profile;
+    m.support = s.support;
     m.noise_density = s.noise_density;
   }
+  if (!o.sensor.empty()) m.sensor = dsp::read_sensor(o.sensor);
   return m;
 }
 
 std::unique_ptr<stage::Stage> smooth_stage(const SmootherModel& m, const QcarOptions& o) {
   SmootherOptions so = o.smoother;
   if (!(so.lag > 0) || !(so.block > 0)) throw UsageError("--lag and --block must be positive");
+  if (!o.trust.sd_model.empty())
+    throw UsageError("--sd-model: the smoother gives its own SD (its posterior)");
   trust::Method method;
   method.response = [m, so](const Header& in) { return impulse(m, so, in.rate()); };
   return trust::with_trust(std::make_unique<SmoothStage>(m, so, o), std::move(method), o.trust);

@@ -44,7 +44,7 @@ class Builder {
 };
 
 struct Layout {
-  int german = 0, rough = -1, band = -1, car = 0, sensor = 0, n = 0;
+  int german = 0, rough = -1, band = -1, car = 0, sensor = 0, support = -1, n = 0;
 };
 
 Layout layout(const SmootherModel& m) {
@@ -54,6 +54,7 @@ Layout layout(const SmootherModel& m) {
   if (m.prior.band_low > 0) l.band = n, n += 4;
   l.car = n, n += 4;
   l.sensor = n, n += static_cast<int>(m.sensor.highpass.size());
+  if (m.support.level > 0) l.support = n, n += 2 * m.support.harmonics;
   l.n = n;
   return l;
 }
@@ -65,8 +66,9 @@ AugmentedSystem augmented_system(const SmootherModel& m, double v) {
   const ProfilePrior& p = m.prior;
   Builder b(l.n);
   AugmentedSystem s;
-  s.L = Eigen::MatrixXd::Zero(l.n, l.rough >= 0 ? 2 : 1);
-  s.intensity.resize(s.L.cols());
+  const int harmonics = l.support >= 0 ? m.support.harmonics : 0;
+  s.L = Eigen::MatrixXd::Zero(l.n, (l.rough >= 0 ? 2 : 1) + harmonics);
+  s.intensity = Eigen::VectorXd::Zero(s.L.cols());
   // The German spectrum's shaping filter w_c / ((p + w_r)(p + w_c)) in space, driven by white
   // noise of two-sided intensity pi a_v (one-sided S(W) = |G|^2 pi a_v / pi); in time every pole
   // scales by v and the intensity by v.
@@ -103,10 +105,23 @@ AugmentedSystem augmented_system(const SmootherModel& m, double v) {
   T.row(l.car + 1) -= u * b.A;
   T.row(l.car + 2) -= b.unit(l.car + 3);
   T.row(l.car + 3) -= u;
+  y *= m.sensor.gain;
+  // The support's resonators a'' + 2 zeta w a' + w^2 a = noise, the ABA their rate a' (rms
+  // `level` with intensity 4 zeta w level^2), after the sensor: their level is as recorded.
+  for (int h = 0; h < harmonics; ++h) {
+    const int a = l.support + 2 * h, c = static_cast<int>(s.L.cols()) - harmonics + h;
+    const double w = 2 * kPi * v * (h + 1) / m.support.spacing, z = m.support.damping;
+    b.A(a, a + 1) = 1;
+    b.A(a + 1, a) = -w * w;
+    b.A(a + 1, a + 1) = -2 * z * w;
+    s.L(a + 1, c) = 1;
+    s.intensity[c] = 4 * z * w * m.support.level * m.support.level;
+    y += b.unit(a + 1);
+  }
   const Eigen::MatrixXd Ti = T.inverse();
   s.A = T * b.A * Ti;
   s.L = T * s.L;
-  s.H = m.sensor.gain * y * Ti;
+  s.H = y * Ti;
   s.profile = u * Ti;
   return s;
 }

@@ -70,6 +70,8 @@ void QcarOptions::register_smooth(cli::Parser& p) {
   p.option("speed-channel", &speed, "NAME", "the speed channel (m/s) the prior follows");
   p.option("prior", &prior, "FILE", "the profile's prior and the ABA's noise (rtw-prior(5))",
            cli::Default::words("the German low-disturbance spectrum, an IEPE acquisition's noise"));
+  p.option("sensor", &sensor, "FILE", "the accelerometer's high-passes (rtw-sensor(5))",
+           cli::Default::words("an ideal sensor"));
   p.option("lag", &smoother.lag, "S",
            "smooth each sample with at least S s of the record after it");
   p.option("block", &smoother.block, "S", "samples finished per backward pass");

@@ -27,16 +27,29 @@ struct ProfilePrior {
 // 2 pi / v * S(2 pi f / v) * |HP(f)|^4.
 double prior_density(const ProfilePrior& p, double f, double speed);
 
+// The ABA the discrete support causes: the wheel passes a sleeper every `spacing` m, and the
+// support's stiffness varies over each bay, so the ABA has a narrow-band part at the passing
+// frequency v / spacing and its harmonics that no profile causes. Each harmonic is a resonator
+// (relative bandwidth 2 `damping`, rms `level` m/s^2) added to the recorded ABA; level 0: none.
+struct SupportModel {
+  double spacing = 0.6;   // m
+  double level = 0;       // m/s^2 rms per harmonic
+  double damping = 0.02;  // the resonators' damping ratio
+  int harmonics = 2;
+};
+
 // The stochastic half of the model-based twin: the profile's prior and the ABA's white noise.
 struct Stochastics {
   ProfilePrior profile;
+  SupportModel support;
   // One-sided white measurement noise density of the recorded ABA, (m/s^2)^2/Hz. The default is
   // an IEPE acquisition's 2.55 uV/sqrt(Hz) on a 10 mV/g sensor (rtw-synth(1)).
   double noise_density = 6.25e-6;
 };
 // The prior file (rtw-prior(5)): `key: value` lines, keys a_v w_c w_r a_r w_b band_low
-// noise_density, each optional (its default otherwise). Unknown or repeated keys, malformed,
-// negative values, w_c, w_r, w_b or noise_density zero are DataErrors naming `source` and the line.
+// support_spacing support_level support_damping support_harmonics noise_density, each optional (its
+// default otherwise). Unknown or repeated keys, malformed, negative values, w_c, w_r, w_b or
+// noise_density zero are DataErrors naming `source` and the line.
 Stochastics parse_prior(std::string_view text, const std::string& source);
 Stochastics read_prior(const std::string& path);
 std::string format_prior(const Stochastics& s);

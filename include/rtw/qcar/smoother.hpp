@@ -17,6 +17,7 @@ struct SmootherModel {
   QuarterCarParams vehicle;  // the LTI parameters (the nonlinear ones are not used)
   ProfilePrior prior;
   dsp::SensorResponse sensor;
+  SupportModel support;
   double noise_density = Stochastics{}.noise_density;  // (m/s^2)^2/Hz, one-sided, white
 };
 
@@ -24,7 +25,8 @@ struct SmootherModel {
 // intensities `intensity`, the recorded ABA y = H x (+ noise), the profile u = profile x.
 // States: the prior's shaping filter (the German spectrum's two, the roughness term's one when
 // a_r > 0), the band's high-pass (two 2nd-order Butterworth sections when band_low > 0), the
-// quarter car [x_s', x_us', x_s, x_us], one per sensor high-pass.
+// quarter car (relative: x_s' - x_us', x_us' - u', x_s - x_us, x_us - u), one per sensor
+// high-pass, two per support harmonic.
 struct AugmentedSystem {
   Eigen::MatrixXd A, L;
   Eigen::VectorXd intensity;

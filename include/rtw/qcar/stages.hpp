@@ -39,7 +39,7 @@ struct QcarOptions {
   stage::OutputChannels output;
   trust::TrustOptions trust;  // invert, smooth: NAME_valid, NAME_sd (rtw/trust/trust.hpp)
   // smooth: the prior file (rtw-prior(5); none: its defaults), the speed channel, the lag.
-  std::string prior, speed = "speed";
+  std::string prior, speed = "speed", sensor;
   SmootherOptions smoother;
   // The options command `c` uses, on the parser of that command.
   void register_on(cli::Parser& p, Command c);
