@@ -163,6 +163,65 @@ Eigen::MatrixXd stationary(Eigen::MatrixXd Phi, Eigen::MatrixXd Q) {
   return 0.5 * (P + P.transpose());
 }
 
+// The smoother is the state smoother of Durbin and Koopman (Time Series Analysis by State Space
+// Methods, sec. 4.4), the RTS smoother rewritten with a backward adjoint r: with the predicted
+// state a_k, covariance P_k, innovation v_k = y_k - H a_k of variance F_k, filter gain
+// k_k = P_k H' / F_k and L_k = Phi_k (I - k_k H),
+//   r_{k-1} = H' v_k / F_k + L_k' r_k,        N_{k-1} = H' H / F_k + L_k' N_k L_k,
+//   profile_k = u (a_k + P_k r_{k-1}),       var_k = u P_k u' - (P_k u')' N_{k-1} (P_k u'),
+// from r = 0, N = 0 after the newest sample. Unlike the RTS gain P_f Phi' P^-1 it inverts no
+// covariance: the predicted covariance of the quarter car is nearly singular (condition 1e18 in
+// SI units: the wheel follows the profile to nanometres).
+
+// The steady state of one transition: P of the filter's Riccati equation
+// P = Phi P (I + G P)^-1 Phi' + Q, G = H' H / R, by the structure-preserving doubling algorithm
+// (Chu, Fan and Lin 2005; quadratic convergence), and N of N = H' H / F + L' N L by doubling.
+struct Steady {
+  const Transition* t = nullptr;
+  Eigen::MatrixXd P, L;
+  Eigen::VectorXd k;     // the filter gain P H' / F
+  Eigen::VectorXd Pu;    // P u'
+  double F = 0, sd = 0;  // innovation variance, the profile's posterior SD
+};
+
+Eigen::MatrixXd riccati(const Transition& t, const Eigen::RowVectorXd& H, double R) {
+  const Eigen::Index n = t.Phi.rows();
+  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(n, n);
+  Eigen::MatrixXd A = t.Phi.transpose(), G = H.transpose() * H / R, P = t.Q;
+  for (int i = 0; i < 80; ++i) {
+    const Eigen::PartialPivLU<Eigen::MatrixXd> W(I + G * P);
+    const Eigen::MatrixXd WA = W.solve(A);
+    const Eigen::MatrixXd next = P + A.transpose() * P * WA;
+    G = (G + A * W.solve(G * A.transpose())).eval();
+    A = (A * WA).eval();
+    const double change = (next - P).norm();
+    P = 0.5 * (next + next.transpose());
+    if (change <= 1e-14 * P.norm()) break;
+  }
+  return P;
+}
+
+Steady steady_state(const Transition& t, const Eigen::RowVectorXd& H, double R,
+                    const Eigen::RowVectorXd& profile) {
+  Steady s;
+  s.t = &t;
+  s.P = riccati(t, H, R);
+  const Eigen::VectorXd PH = s.P * H.transpose();
+  s.F = H.dot(PH) + R;
+  s.k = PH / s.F;
+  s.L = t.Phi - t.Phi * s.k * H;
+  Eigen::MatrixXd N = H.transpose() * H / s.F, Lk = s.L;
+  for (int i = 0; i < 80; ++i) {
+    const Eigen::MatrixXd step = Lk.transpose() * N * Lk;
+    N += step;
+    Lk = (Lk * Lk).eval();
+    if (step.norm() <= 1e-15 * N.norm()) break;
+  }
+  s.Pu = s.P * profile.transpose();
+  s.sd = std::sqrt(std::max(0.0, profile.dot(s.Pu) - s.Pu.dot(N * s.Pu)));
+  return s;
+}
+
 }  // namespace
 
 struct KalmanSmoother::Impl {
@@ -174,14 +233,17 @@ struct KalmanSmoother::Impl {
   Eigen::RowVectorXd H, profile;  // in scaled coordinates
   double R = 0;                   // measurement noise variance per sample
   std::map<long, Transition> transitions;
-  // The ring buffer of samples not yet emitted: filtered and predicted moments of sample k and
-  // the transition from k to k + 1 (known when k + 1 arrives).
-  Eigen::MatrixXd xf, xp, Pf, Pp;  // n x cap, n * n x cap
+  std::map<long, Steady> steadies;
+  // The ring buffer of the samples not yet emitted: the predicted state a_k, the innovation
+  // v_k and 1 / F_k (0 for a missing sample), the transition from k to k + 1 and, exact, P_k;
+  // steady, the steady state of that transition.
+  Eigen::MatrixXd a, Pk;  // n x cap, n * n x cap
+  Eigen::VectorXd innovation, Finv;
   std::vector<const Transition*> next;
+  std::vector<const Steady*> steady_at;
   Eigen::Index first = 0, count = 0;  // ring positions
   Eigen::VectorXd x;                  // the newest prediction (scaled)
   Eigen::MatrixXd P;
-  const Transition* last = nullptr;  // the transition into the newest prediction
   bool started = false;
   double loglik = 0;
 
@@ -193,16 +255,27 @@ struct KalmanSmoother::Impl {
     R = model.noise_density * rate / 2;
   }
 
+  // Speeds below 1 mm/s share the model of a standing train (the prior frozen in time).
+  long key_of(double v) const {
+    return v < 1e-3 ? std::numeric_limits<long>::min()
+                    : std::lround(std::log(v) / std::log1p(opt.speed_step));
+  }
+
   const Transition& transition(double v) {
     v = std::max(v, 0.0);
-    // Speeds below 1 mm/s share the model of a standing train (the prior frozen in time).
-    const long key = v < 1e-3 ? std::numeric_limits<long>::min()
-                              : std::lround(std::log(v) / std::log1p(opt.speed_step));
+    const long key = key_of(v);
     auto it = transitions.find(key);
     if (it != transitions.end()) return it->second;
     const double vq = v < 1e-3 ? 0 : std::exp(key * std::log1p(opt.speed_step));
     return transitions.emplace(key, discretise(augmented_system(model, vq), 1 / rate, scale))
         .first->second;
+  }
+
+  const Steady& steady(double v) {
+    const long key = key_of(std::max(v, 0.0));
+    auto it = steadies.find(key);
+    if (it != steadies.end()) return it->second;
+    return steadies.emplace(key, steady_state(transition(v), H, R, profile)).first->second;
   }
 
   void start(double v) {
@@ -216,59 +289,85 @@ struct KalmanSmoother::Impl {
     for (Eigen::Index i = 0; i < n; ++i) scale[i] = std::sqrt(std::max(P0(i, i), 1e-300));
     H = s.H * scale.asDiagonal();
     profile = s.profile * scale.asDiagonal();
-    const Transition& t0 = transition(v);
     x = Eigen::VectorXd::Zero(n);
-    P = stationary(t0.Phi, t0.Q);
-    xf.resize(n, cap), xp.resize(n, cap), Pf.resize(n * n, cap), Pp.resize(n * n, cap);
+    a.resize(n, cap), innovation.resize(cap), Finv.resize(cap);
     next.assign(static_cast<std::size_t>(cap), nullptr);
+    if (opt.exact) {
+      const Transition& t0 = transition(v);
+      P = stationary(t0.Phi, t0.Q);
+      Pk.resize(n * n, cap);
+    } else {
+      steady_at.assign(static_cast<std::size_t>(cap), nullptr);
+    }
     started = true;
   }
 
   Eigen::Index slot(Eigen::Index k) const { return (first + k) % cap; }
 
-  // Filters one sample: the update with y, stored, then the prediction of the next one.
-  void filter(double y, double v) {
-    if (!started) start(v);
+  // Filters one sample: its prediction and innovation stored, then the next prediction.
+  void filter(double y, double speed) {
+    if (!started) start(speed);
     const Eigen::Index s = slot(count);
-    if (count > 0) next[static_cast<std::size_t>(slot(count - 1))] = last;
-    xp.col(s) = x;
-    Pp.col(s) = Eigen::Map<const Eigen::VectorXd>(P.data(), n * n);
-    if (std::isfinite(y)) {
-      const Eigen::VectorXd PH = P * H.transpose();
-      const double S = H.dot(PH) + R, e = y - H.dot(x);
-      const Eigen::VectorXd K = PH / S;
-      x += K * e;
-      P -= K * PH.transpose();
-      P = 0.5 * (P + P.transpose()).eval();
-      loglik -= 0.5 * (std::log(2 * kPi * S) + e * e / S);
+    const auto i = static_cast<std::size_t>(s);
+    a.col(s) = x;
+    const Steady* st = opt.exact ? nullptr : &steady(speed);
+    const Transition& t = st ? *st->t : transition(speed);
+    next[i] = &t;
+    double F = 0;
+    Eigen::VectorXd PH;
+    if (st) {
+      steady_at[i] = st;
+      F = st->F;
+    } else {
+      Pk.col(s) = Eigen::Map<const Eigen::VectorXd>(P.data(), n * n);
+      PH = P * H.transpose();
+      F = H.dot(PH) + R;
     }
-    xf.col(s) = x;
-    Pf.col(s) = Eigen::Map<const Eigen::VectorXd>(P.data(), n * n);
+    const bool seen = std::isfinite(y);
+    const double e = seen ? y - H.dot(x) : 0;
+    innovation[s] = e;
+    Finv[s] = seen ? 1 / F : 0;
+    if (seen) {
+      loglik -= 0.5 * (std::log(2 * kPi * F) + e * e / F);
+      x += (st ? st->k : Eigen::VectorXd(PH / F)) * e;
+      if (!st) P -= PH * PH.transpose() / F;
+    }
     ++count;
-    last = &transition(v);
-    x = last->Phi * x;
-    P = last->Phi * P * last->Phi.transpose() + last->Q;
+    x = t.Phi * x;
+    if (!st) P = (t.Phi * P * t.Phi.transpose() + t.Q).eval(), P = 0.5 * (P + P.transpose());
   }
 
-  // RTS back from the newest sample over the whole buffer; the oldest `emit` samples out.
+  // The backward pass from the newest sample over the whole buffer; the oldest `emit` out.
   Eigen::MatrixXd backward(Eigen::Index emit) {
     Eigen::MatrixXd out(emit, 2);
-    Eigen::VectorXd xs = xf.col(slot(count - 1));
-    Eigen::MatrixXd Ps = Eigen::Map<const Eigen::MatrixXd>(Pf.col(slot(count - 1)).data(), n, n);
-    for (Eigen::Index k = count - 1;; --k) {
-      if (k < emit) {
-        out(k, 0) = profile.dot(xs);
-        out(k, 1) = std::sqrt(std::max(0.0, profile.dot(Ps * profile.transpose())));
+    Eigen::VectorXd r = Eigen::VectorXd::Zero(n);
+    Eigen::MatrixXd N;
+    if (opt.exact) N = Eigen::MatrixXd::Zero(n, n);
+    for (Eigen::Index k = count - 1; k >= 0; --k) {
+      const Eigen::Index s = slot(k);
+      const auto i = static_cast<std::size_t>(s);
+      if (!opt.exact) {
+        const Steady& st = *steady_at[i];
+        // r_{k-1} = H' v / F + L' r (L the steady one; 1 / F is 0 for a missing sample).
+        r = H.transpose() * (innovation[s] * Finv[s]) +
+            (Finv[s] > 0 ? st.L : st.t->Phi).transpose() * r;
+        if (k < emit) out(k, 0) = profile.dot(a.col(s) + st.P * r), out(k, 1) = st.sd;
+        continue;
       }
-      if (k == 0) break;
-      const Eigen::Index s = slot(k - 1), s1 = slot(k);
-      const Transition& t = *next[static_cast<std::size_t>(s)];
-      const Eigen::Map<const Eigen::MatrixXd> Pfk(Pf.col(s).data(), n, n);
-      const Eigen::Map<const Eigen::MatrixXd> Ppk(Pp.col(s1).data(), n, n);
-      // G = Pf Phi' Pp^-1 (Pp symmetric positive definite).
-      const Eigen::MatrixXd G = Ppk.ldlt().solve(t.Phi * Pfk).transpose();
-      xs = xf.col(s) + G * (xs - xp.col(s1));
-      Ps = Pfk + G * (Ps - Ppk) * G.transpose();
+      const Eigen::Map<const Eigen::MatrixXd> Pm(Pk.col(s).data(), n, n);
+      const Eigen::MatrixXd& Phi = next[i]->Phi;
+      const Eigen::VectorXd g = Pm * H.transpose() * Finv[s];  // the filter gain (0: missing)
+      // L' r = (I - g H)' Phi' r and L' N L = (I - g H)' (Phi' N Phi) (I - g H).
+      const Eigen::VectorXd w = Phi.transpose() * r;
+      r = w - H.transpose() * g.dot(w) + H.transpose() * (innovation[s] * Finv[s]);
+      const Eigen::MatrixXd M = Phi.transpose() * N * Phi;
+      const Eigen::VectorXd Mg = M * g;
+      N = M - H.transpose() * Mg.transpose() - Mg * H + (g.dot(Mg) + Finv[s]) * H.transpose() * H;
+      if (k < emit) {
+        const Eigen::VectorXd Pu = Pm * profile.transpose();
+        out(k, 0) = profile.dot(a.col(s) + Pm * r);
+        out(k, 1) = std::sqrt(std::max(0.0, profile.dot(Pu) - Pu.dot(N * Pu)));
+      }
     }
     first = slot(emit);
     count -= emit;

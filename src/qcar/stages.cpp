@@ -75,6 +75,8 @@ void QcarOptions::register_smooth(cli::Parser& p) {
   p.option("lag", &smoother.lag, "S",
            "smooth each sample with at least S s of the record after it");
   p.option("block", &smoother.block, "S", "samples finished per backward pass");
+  p.flag("exact", &smoother.exact,
+         "recurse the covariances sample by sample (the exact conditional moments; slower)");
   output.register_on(p, "smoothed (profile)");
   trust.register_on(p);
 }

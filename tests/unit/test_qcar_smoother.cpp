@@ -165,6 +165,7 @@ void expect_exact(double rate, const Eigen::VectorXd& speed) {
   // A record shorter than lag + block is smoothed exactly; the model at every sample's own speed.
   SmootherOptions o;
   o.speed_step = 1e-12;
+  o.exact = true;
   const Smoothed s = smooth(m, y, speed, rate, o);
   const double rms = std::sqrt(mean.squaredNorm() / mean.size());
   EXPECT_LT((s.profile - mean).cwiseAbs().maxCoeff(), 1e-6 * rms) << rate;
@@ -194,7 +195,9 @@ TEST(QcarSmoother, SdIsTheErrorsSpreadOverDraws) {
   for (int r = 0; r < draws; ++r) {
     Eigen::VectorXd truth;
     const Eigen::VectorXd y = draw(d, &truth, rng);
-    const Smoothed s = smooth(m, y, speed, rate);
+    SmootherOptions o;
+    o.exact = true;
+    const Smoothed s = smooth(m, y, speed, rate, o);
     sum2 += (s.profile - truth).cwiseAbs2();
     sd = s.sd;
   }
@@ -214,8 +217,10 @@ TEST(QcarSmoother, StreamedBlocksMatchTheWholeRecordWhereTheLagSuffices) {
   const Eigen::VectorXd y = draw(d, &truth, rng);
   SmootherOptions whole;
   whole.lag = 10;
+  whole.exact = true;
   const Smoothed ref = smooth(m, y, speed, rate, whole);
   SmootherOptions streamed;
+  streamed.exact = true;
   streamed.lag = 3.0;
   streamed.block = 0.7;
   KalmanSmoother k(m, rate, streamed);
@@ -234,6 +239,35 @@ TEST(QcarSmoother, StreamedBlocksMatchTheWholeRecordWhereTheLagSuffices) {
   EXPECT_LT((out.col(0) - ref.profile).cwiseAbs().maxCoeff(), 0.01 * sd);
   EXPECT_LT((out.col(1) - ref.sd).cwiseAbs().maxCoeff(), 0.01 * sd);
   EXPECT_NEAR(k.log_likelihood(), ref.log_likelihood, 1e-9 * std::abs(ref.log_likelihood));
+}
+
+// The steady-state smoother (the default) equals the exact one away from the record's ends: at
+// constant speed to 0.5 % of the SD (3 s from the start the exact filter's slowest states have
+// not settled), on a speed ramp of 20 % in 8 s to 5 % of it (3.4 % measured: the gains step at each
+// 1 % of speed); the SDs to 1e-6 and 5 %.
+TEST(QcarSmoother, SteadyStateEqualsExactAwayFromTheEnds) {
+  SmootherModel m = model();
+  m.support.level = 0.1;
+  const double rate = 1000;
+  const Eigen::Index N = 8000;
+  for (const double end : {15.0, 18.0}) {
+    const Eigen::VectorXd speed = ramp(N, 15, end);
+    const Discrete d = discrete(m, speed, rate);
+    std::mt19937_64 rng(5);
+    Eigen::VectorXd truth;
+    const Eigen::VectorXd y = draw(d, &truth, rng);
+    SmootherOptions exact;
+    exact.exact = true;
+    const Smoothed e = smooth(m, y, speed, rate, exact), s = smooth(m, y, speed, rate);
+    const Eigen::Index from = 3000, len = 2000;  // 3 s from either end
+    const double sd = e.sd.segment(from, len).mean(), ramp_tol = 5e-2;
+    EXPECT_LT((s.profile - e.profile).segment(from, len).cwiseAbs().maxCoeff(),
+              (end == 15 ? 5e-3 : ramp_tol) * sd)
+        << end;
+    EXPECT_LT((s.sd - e.sd).segment(from, len).cwiseAbs().maxCoeff(),
+              (end == 15 ? 1e-6 : ramp_tol) * sd)
+        << end;
+  }
 }
 
 }  // namespace

@@ -41,7 +41,13 @@ struct SmootherOptions {
   double lag = 4;
   double block = 2;  // s: samples finished per backward pass
   // Relative step of the speeds at which the model is discretised (the speed rounded to it).
-  double speed_step = 1e-3;
+  double speed_step = 1e-2;
+  // The covariances recursed sample by sample (the exact conditional moments of the model, from
+  // the record's first sample on), or, by default, the filter and smoother in their steady state
+  // at each sample's speed: the state alone carried, memory and time a small fraction of the
+  // exact form's, the same away from the record's ends where the speed changes slowly
+  // (tests/unit/test_qcar_smoother.cpp).
+  bool exact = false;
 };
 
 // The smoothed profile and its posterior SD, sample by sample, streaming: ABA (m/s^2) and speed
