@@ -178,10 +178,10 @@ Eigen::MatrixXd stationary(Eigen::MatrixXd Phi, Eigen::MatrixXd Q) {
 // (Chu, Fan and Lin 2005; quadratic convergence), and N of N = H' H / F + L' N L by doubling.
 struct Steady {
   const Transition* t = nullptr;
-  Eigen::MatrixXd P, L;
-  Eigen::VectorXd k;     // the filter gain P H' / F
-  Eigen::VectorXd Pu;    // P u'
-  double F = 0, sd = 0;  // innovation variance, the profile's posterior SD
+  Eigen::MatrixXd P, L, N;  // N: the smoother's steady N_{k-1}
+  Eigen::VectorXd k;        // the filter gain P H' / F
+  Eigen::VectorXd Pu;       // P u'
+  double F = 0, sd = 0;     // innovation variance, the profile's posterior SD
 };
 
 Eigen::MatrixXd riccati(const Transition& t, const Eigen::RowVectorXd& H, double R) {
@@ -219,6 +219,7 @@ Steady steady_state(const Transition& t, const Eigen::RowVectorXd& H, double R,
   }
   s.Pu = s.P * profile.transpose();
   s.sd = std::sqrt(std::max(0.0, profile.dot(s.Pu) - s.Pu.dot(N * s.Pu)));
+  s.N = std::move(N);
   return s;
 }
 
@@ -235,16 +236,18 @@ struct KalmanSmoother::Impl {
   std::map<long, Transition> transitions;
   std::map<long, Steady> steadies;
   // The ring buffer of the samples not yet emitted: the predicted state a_k, the innovation
-  // v_k and 1 / F_k (0 for a missing sample), the transition from k to k + 1 and, exact, P_k;
-  // steady, the steady state of that transition.
-  Eigen::MatrixXd a, Pk;  // n x cap, n * n x cap
+  // v_k and 1 / F_k (0 for a missing sample), the transition from k to k + 1 and either P_k
+  // (while the filter settles, and always with SmootherOptions::exact) or the steady state of
+  // that transition.
+  Eigen::MatrixXd a;  // n x cap
+  std::vector<Eigen::MatrixXd> Pk;
   Eigen::VectorXd innovation, Finv;
   std::vector<const Transition*> next;
   std::vector<const Steady*> steady_at;
   Eigen::Index first = 0, count = 0;  // ring positions
   Eigen::VectorXd x;                  // the newest prediction (scaled)
   Eigen::MatrixXd P;
-  bool started = false;
+  bool started = false, settling = true;
   double loglik = 0;
 
   Impl(const SmootherModel& m, double r, const SmootherOptions& o) : model(m), rate(r), opt(o) {
@@ -292,13 +295,10 @@ struct KalmanSmoother::Impl {
     x = Eigen::VectorXd::Zero(n);
     a.resize(n, cap), innovation.resize(cap), Finv.resize(cap);
     next.assign(static_cast<std::size_t>(cap), nullptr);
-    if (opt.exact) {
-      const Transition& t0 = transition(v);
-      P = stationary(t0.Phi, t0.Q);
-      Pk.resize(n * n, cap);
-    } else {
-      steady_at.assign(static_cast<std::size_t>(cap), nullptr);
-    }
+    steady_at.assign(static_cast<std::size_t>(cap), nullptr);
+    Pk.assign(static_cast<std::size_t>(cap), Eigen::MatrixXd());
+    const Transition& t0 = transition(v);
+    P = stationary(t0.Phi, t0.Q);
     started = true;
   }
 
@@ -310,16 +310,28 @@ struct KalmanSmoother::Impl {
     const Eigen::Index s = slot(count);
     const auto i = static_cast<std::size_t>(s);
     a.col(s) = x;
-    const Steady* st = opt.exact ? nullptr : &steady(speed);
+    // From the record's start the covariance is recursed until the filter's gain is the steady
+    // one of the current speed to 0.1 %: a filter started in its steady state would take many of
+    // its slowest time constants (seconds) to forget the unknown initial state.
+    const Steady* st = nullptr;
+    if (!opt.exact) {
+      st = &steady(speed);
+      if (settling) {
+        const Eigen::VectorXd g = P * H.transpose() / (H.dot(P * H.transpose()) + R);
+        settling = (g - st->k).norm() > 1e-3 * st->k.norm();
+      }
+      if (settling) st = nullptr;
+    }
     const Transition& t = st ? *st->t : transition(speed);
     next[i] = &t;
+    steady_at[i] = st;
     double F = 0;
     Eigen::VectorXd PH;
     if (st) {
-      steady_at[i] = st;
       F = st->F;
+      Pk[i].resize(0, 0);
     } else {
-      Pk.col(s) = Eigen::Map<const Eigen::VectorXd>(P.data(), n * n);
+      Pk[i] = P;
       PH = P * H.transpose();
       F = H.dot(PH) + R;
     }
@@ -341,20 +353,19 @@ struct KalmanSmoother::Impl {
   Eigen::MatrixXd backward(Eigen::Index emit) {
     Eigen::MatrixXd out(emit, 2);
     Eigen::VectorXd r = Eigen::VectorXd::Zero(n);
-    Eigen::MatrixXd N;
-    if (opt.exact) N = Eigen::MatrixXd::Zero(n, n);
+    Eigen::MatrixXd N = Eigen::MatrixXd::Zero(n, n);
     for (Eigen::Index k = count - 1; k >= 0; --k) {
       const Eigen::Index s = slot(k);
       const auto i = static_cast<std::size_t>(s);
-      if (!opt.exact) {
-        const Steady& st = *steady_at[i];
+      if (const Steady* st = steady_at[i]) {
         // r_{k-1} = H' v / F + L' r (L the steady one; 1 / F is 0 for a missing sample).
         r = H.transpose() * (innovation[s] * Finv[s]) +
-            (Finv[s] > 0 ? st.L : st.t->Phi).transpose() * r;
-        if (k < emit) out(k, 0) = profile.dot(a.col(s) + st.P * r), out(k, 1) = st.sd;
+            (Finv[s] > 0 ? st->L : st->t->Phi).transpose() * r;
+        if (k < emit) out(k, 0) = profile.dot(a.col(s) + st->P * r), out(k, 1) = st->sd;
+        N = st->N;  // for a settling sample before it
         continue;
       }
-      const Eigen::Map<const Eigen::MatrixXd> Pm(Pk.col(s).data(), n, n);
+      const Eigen::MatrixXd& Pm = Pk[i];
       const Eigen::MatrixXd& Phi = next[i]->Phi;
       const Eigen::VectorXd g = Pm * H.transpose() * Finv[s];  // the filter gain (0: missing)
       // L' r = (I - g H)' Phi' r and L' N L = (I - g H)' (Phi' N Phi) (I - g H).
