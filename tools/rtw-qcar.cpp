@@ -15,12 +15,15 @@ const char* kInvert =
 const char* kFit =
     "Usage: rtw-qcar fit -i both.rtw [--u NAME] [--a NAME] [--params P] [--fix KEY]...\n"
     "                    [--free-scale] [--fit-span S] [-o FITTED]\n"
-    "       rtw-qcar fit -i u.rtw --measured a.rtw [--params P] [-o FITTED]\n";
+    "       rtw-qcar fit -i u.rtw --measured a.rtw [--params P] [-o FITTED]\n"
+    "       rtw-qcar fit --output-only -i journey.rtw [--aba NAME] [--speed NAME] [--sensor FILE]\n"
+    "                    [--prior-out FILE] [-o FITTED]\n";
 const char* kDescription =
     "The quarter-car model of the vehicle-track interaction. simulate: profile (m) in, the\n"
     "axle-box acceleration (m/s^2) appended as 'aba'. invert: acceleration in, the profile\n"
     "appended as 'profile'. fit: parameters from paired profile and acceleration, written\n"
-    "as a parameter file (-o, default standard output).\n";
+    "as a parameter file (-o, default standard output); --output-only: from the acceleration\n"
+    "and the speed alone, with the profile prior's level and the noise density.\n";
 
 // The command's synopsis as a continuation of the program's ("Usage: " becomes spaces).
 std::string continued(const std::string& usage) {

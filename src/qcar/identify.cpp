@@ -238,8 +238,11 @@ double minimise(nlopt::algorithm algorithm, const Model& m, const OutputOnlyOpti
   if (algorithm == nlopt::LN_BOBYQA) {
     o.set_xtol_abs(1e-7);  // log units: a relative 1e-7 in every parameter
     o.set_ftol_abs(1e-9);
+    // BOBYQA moves a start closer than its first step to a bound inward (without evaluating
+    // the start): the step is kept within the distance to the nearer bound where it can be.
     std::vector<double> step(nf);
-    for (unsigned j = 0; j < nf; ++j) step[j] = std::min(0.5, (hi[j] - lo[j]) / 4);
+    for (unsigned j = 0; j < nf; ++j)
+      step[j] = std::clamp(std::min(z[j] - lo[j], hi[j] - z[j]), 1e-3, 0.5);
     o.set_initial_step(step);
   }
   Objective data{&m, &opt, stage};
@@ -312,14 +315,17 @@ OutputOnlyResult fit_output_only(const Eigen::VectorXd& aba, const Eigen::Vector
     r.global_nll =
         minimise(nlopt::GN_CRS2_LM, m, opt, lo, hi, opt.global_evals, z, "global search");
   }
-  // Local refinement from the global optimum and from the start; the better is kept.
+  // Local refinement from the global optimum and from the start; the best point of the three
+  // is kept (BOBYQA may have moved its start off a bound and ended in another valley).
+  const std::vector<double> z_global = z;
   double f = minimise(nlopt::LN_BOBYQA, m, opt, lo, hi, opt.local_evals, z, "local search");
-  if (opt.global_evals > 0 && z != z_start) {
+  if (opt.global_evals > 0 && z_global != z_start) {
     std::vector<double> z2 = z_start;
     const double f2 = minimise(nlopt::LN_BOBYQA, m, opt, lo, hi, opt.local_evals, z2,
                                "local search from the start");
     if (f2 < f) f = f2, z = z2;
   }
+  if (opt.global_evals > 0 && r.global_nll < f) f = r.global_nll, z = z_global;
   if (!std::isfinite(f)) throw DataError("the likelihood is not finite anywhere the search went");
 
   m.apply(z.data(), r.params, r.prior, r.noise);

@@ -3,8 +3,10 @@
 
 #include <algorithm>
 #include <iostream>
+#include <sstream>
 
 #include "rtw/cli/cli.hpp"
+#include "rtw/dsp/sensor.hpp"
 #include "rtw/error.hpp"
 
 namespace rtw::qcar {
@@ -81,6 +83,28 @@ void QcarOptions::register_fit(cli::Parser& p) {
       [this](auto v) { fit.global_samples = cli::to_int("--global-samples", v[0]); },
       cli::Default::value(static_cast<double>(fit.global_samples)));
   p.option("max-iterations", &fit.max_iterations, "N", "Levenberg-Marquardt iterations");
+  p.flag("output-only", &output_only,
+         "fit the vehicle, the prior's level and the noise from the ABA and the speed alone");
+  p.option("aba", &aba, "NAME", "--output-only: the acceleration channel");
+  p.option("speed", &speed, "NAME", "--output-only: the speed channel");
+  p.option("sensor", &sensor, "FILE", "--output-only: the sensor's response, rtw-sensor(5)",
+           cli::Default::words("ideal"));
+  p.option("prior-out", &prior_out, "FILE",
+           "--output-only: write the fitted prior and noise density to FILE",
+           cli::Default::words("none"));
+  p.option("window", &identify.whittle.window, "S", "--output-only: periodogram window (Hann)");
+  p.option("f-lo", &identify.whittle.f_lo, "HZ",
+           "--output-only: the likelihood's lowest frequency");
+  p.option("f-hi", &identify.whittle.f_hi, "HZ",
+           "--output-only: the likelihood's highest frequency");
+  p.option("lowpass", &identify.whittle.lowpass, "HZ",
+           "--output-only: the pre-processing's zero-phase low-pass; 0 none");
+  p.option("max-speed-change", &identify.whittle.max_speed_change, "R",
+           "--output-only: skip windows whose speed varies by more than R of its mean");
+  p.flag("fit-roughness", &identify.fit_roughness,
+         "--output-only: fit the prior's roughness level a_r too");
+  p.option("local-evals", &identify.local_evals, "N",
+           "--output-only: evaluations of the local search (BOBYQA)");
   p.flag("quiet", &quiet, "no progress and no report on stderr (warnings are still shown)");
   p.flag("strict", &strict,
          "a warning (no better than zero, a parameter at its bound, a singular covariance) is an "
@@ -255,11 +279,92 @@ Signal read_span(const std::string& path, double seconds, Eigen::Index& skipped)
   return s;
 }
 
+// fit --output-only: the ABA and the speed of one stream.
+std::string fit_output_only_stream(const std::string& input, const QcarOptions& o,
+                                   const FitOptions& fo) {
+  if (!o.measured.empty()) throw UsageError("--output-only reads one stream: no --measured");
+  QuarterCarParams start = o.params.empty() ? example() : read_params(o.params);
+  const dsp::SensorResponse sensor =
+      o.sensor.empty() ? dsp::SensorResponse{} : dsp::read_sensor(o.sensor);
+  OutputOnlyOptions io = o.identify;
+  io.fixed = fo.fixed;
+  io.free_scale = fo.free_scale;
+  io.bounds = fo.bounds;
+  io.global_evals = fo.global_evals;
+  io.seed = fo.seed;
+  if (io.local_evals < 1) throw UsageError("--local-evals must be >= 1");
+  if (!(o.fit_span > 0)) throw UsageError("--fit-span must be positive");
+  Eigen::Index skipped = 0;
+  const Signal s = read_span(input, o.fit_span, skipped);
+  const std::string src = input == "-" ? "stdin" : input;
+  const auto [ca, cv] = with_source(src, [&] {
+    const int a = quarter_car_channel(s.header, o.aba, "", "m/s^2");
+    const int v = s.header.channel_index(o.speed);
+    if (s.header.units()[v] != "m/s" && s.header.units()[v] != "-")
+      throw DataError("channel '" + o.speed + "' has unit '" + s.header.units()[v] +
+                      "', expected m/s");
+    return std::pair{a, v};
+  });
+  if (!o.quiet && cli::stderr_is_terminal())
+    io.progress = [](const std::string& m) {
+      std::cerr << "rtw-qcar: " << m << "\r" << std::flush;
+    };
+  const OutputOnlyResult r = with_source(src, [&] {
+    return fit_output_only(s.frames.col(ca), s.frames.col(cv), s.header.rate(), start,
+                           ProfilePrior{}, sensor, io);
+  });
+  if (io.progress) std::cerr << "\n";
+  if (!o.quiet)
+    std::cerr << "rtw-qcar: fit --output-only: the suspension (k_s, c, m_s) shapes the ABA's "
+                 "spectrum weakly; see its +-\n"
+              << "rtw-qcar: " << r.report();
+  else if (!o.strict)
+    for (const auto& w : r.warnings)
+      std::cerr << "rtw-qcar: warning: " << cli::printable(w) << "\n";
+  if (o.strict && !r.warnings.empty())
+    throw DataError(src, "fit: " + r.warnings.front() + " (--strict; " +
+                             std::to_string(r.warnings.size()) + " warning(s))");
+  std::string span;
+  if (skipped > 0) {
+    const double rate = s.header.rate();
+    span = " on the first " + format_number(static_cast<double>(s.frames.rows()) / rate) +
+           " s of " + format_number(static_cast<double>(s.frames.rows() + skipped) / rate) +
+           " s (--fit-span)";
+    std::cerr << "rtw-qcar: fit" << span << "\n";
+  }
+  const std::string prior = format_prior(r.prior, r.noise);
+  if (!o.prior_out.empty()) {
+    Output out(o.prior_out);
+    out.write(prior);
+    out.commit();
+  }
+  std::string text = "# rtw-qcar fit --output-only" + span + ": -log L " + format_number(r.nll) +
+                     ", " + std::to_string(r.windows) + " windows\n";
+  for (const auto& w : r.warnings) text += "# warning: " + w + "\n";
+  for (const auto& [k, v] : r.ratios) text += "# " + k + ": " + format_number(v) + "\n";
+  // The prior beside the vehicle, as comments: the params format has no such keys.
+  std::istringstream lines(prior);
+  for (std::string line; std::getline(lines, line);)
+    if (!line.empty() && line[0] != '#') text += "# prior_" + line + "\n";
+  return text + format_params(r.params);
+}
+
 }  // namespace
+
+std::string format_prior(const ProfilePrior& p, double noise) {
+  return "# rtw-qcar fit --output-only: the profile prior (rtw/qcar/prior.hpp) and the noise\n"
+         "a_v: " +
+         format_number(p.a_v) + "\nw_c: " + format_number(p.w_c) +
+         "\nw_r: " + format_number(p.w_r) + "\na_r: " + format_number(p.a_r) +
+         "\nw_b: " + format_number(p.w_b) + "\nband_low: " + format_number(p.band_low) +
+         "\nnoise: " + format_number(noise) +
+         "  # (m/s^2)^2/Hz, one-sided white measurement noise\n";
+}
 
 std::string fit_streams(const std::string& input, const QcarOptions& o) {
   const FitOptions fo0 = o.fit_options();
   FitOptions fo = fo0;
+  if (o.output_only) return fit_output_only_stream(input, o, fo);
   QuarterCarParams start = o.params.empty() ? example() : read_params(o.params);
   for (const auto& k : fo.fixed) param(start, k);  // UsageError on an unknown key
   if (!(o.fit_span > 0)) throw UsageError("--fit-span must be positive");

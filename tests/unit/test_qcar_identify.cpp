@@ -126,7 +126,7 @@ TEST(Identify, OutputOnlyFitRecoversSimulatedParameters) {
   ProfilePrior start_prior;  // band_low 1 Hz, as the pre-processing
   start_prior.a_v *= 3;
   OutputOnlyOptions o;
-  o.global_evals = 1500;
+  o.global_evals = 1000;
   const OutputOnlyResult r = fit_output_only(y, v, rate, start, start_prior, sensor, o);
   std::cerr << r.report();
   EXPECT_TRUE(r.warnings.empty()) << r.warnings.front();

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "rtw/qcar/identify.hpp"
 #include "rtw/qcar/qcar.hpp"
 #include "rtw/stage/stage.hpp"
 #include "rtw/trust/trust.hpp"
@@ -35,6 +36,10 @@ struct QcarOptions {
   // fit: seconds of the streams fitted on, from their start; the rest is read and skipped, so
   // memory (about 300 bytes a frame) follows the span, not the recording's length.
   double fit_span = 60;
+  // fit --output-only: the vehicle and the prior from the ABA and the speed (rtw/qcar/identify.hpp)
+  bool output_only = false;
+  std::string aba = "aba", speed = "speed", sensor, prior_out;
+  OutputOnlyOptions identify;
   stage::OutputChannels output;
   trust::TrustOptions trust;  // invert: NAME_valid, NAME_sd (rtw/trust/trust.hpp)
   // The options command `c` uses, on the parser of that command.
@@ -63,5 +68,9 @@ std::unique_ptr<stage::Stage> invert_stage(const QuarterCarParams& p, const Qcar
 // returns the parameter file's text (with the fit's RMSE as a comment) and reports on stderr
 // unless quiet.
 std::string fit_streams(const std::string& input, const QcarOptions& o);
+
+// The prior file of fit --output-only --prior-out: `key: value` lines of the ProfilePrior and the
+// noise density (rtw-qcar(1)).
+std::string format_prior(const ProfilePrior& prior, double noise);
 
 }  // namespace rtw::qcar

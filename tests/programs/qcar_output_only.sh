@@ -1,0 +1,42 @@
+# rtw-qcar fit --output-only: the params file and the prior file it writes, the options it
+# refuses. (Recovery of known parameters: tests/unit/test_qcar_identify.cpp.)
+. "$(dirname "$0")/lib.sh"
+
+# A red profile at 7 m/s (20 s at 2667 Hz) through the example quarter car, with a speed
+# channel; a second stream whose speed is below 1 m/s.
+rtw-qcar params --example > p.txt || die "params --example failed"
+awk 'BEGIN { srand(5); print "profile,speed,slow"; x = 0;
+  for (i = 0; i < 53340; i++) { x = 0.995 * x + 1e-6 * (rand() - 0.5);
+    printf "%.17g,7,0.5\n", x + 1e-8 * (rand() - 0.5) } }' > u.csv
+check rtw-convert --from csv --rate 2667 --units m,m/s,m/s -i u.csv -o u.rtw
+check rtw-qcar simulate --params p.txt --method exact -i u.rtw -o a.rtw
+printf 'highpass: 0.31831 0.1\n' > sensor.txt
+
+rtw-qcar fit --output-only -i a.rtw --sensor sensor.txt --global-evals 200 --local-evals 300 \
+  --prior-out prior.txt -o fitted.txt 2> report.txt || die "fit --output-only failed: $(cat report.txt)"
+grep -q '^rtw-qcar: output-only: -log L .* 8 windows (0 skipped)' report.txt ||
+  die "report: $(cat report.txt)"
+grep -q '^# rtw-qcar fit --output-only' fitted.txt || die "no header comment: $(head -1 fitted.txt)"
+grep -q '^# prior_a_v: ' fitted.txt || die "no prior in the params file"
+grep -q '^# c/m_us: ' fitted.txt || die "no c/m_us ratio in the params file"
+for k in a_v w_c w_r a_r w_b band_low noise; do
+  grep -q "^$k: " prior.txt || die "prior file lacks $k: $(cat prior.txt)"
+done
+# The params file is one that invert reads.
+check rtw-qcar invert --params fitted.txt --method exact --channel aba --name profile_est -i a.rtw -o inv.rtw
+# --quiet: the same file.
+check rtw-qcar fit --output-only -i a.rtw --sensor sensor.txt --global-evals 200 --local-evals 300 \
+  --quiet -o fitted2.txt
+same fitted.txt fitted2.txt
+
+fails 2 "--output-only reads one stream" rtw-qcar fit --output-only -i a.rtw --measured a.rtw
+fails 1 "a.rtw: .*no window of 4 s with a steady speed above 1 m/s" \
+  rtw-qcar fit --output-only -i a.rtw --speed slow -o none.txt
+no_file none.txt
+fails 1 "a.rtw: .*'nospeed'" rtw-qcar fit --output-only -i a.rtw --speed nospeed
+fails 1 "has unit 'm', expected m/s" rtw-qcar fit --output-only -i a.rtw --speed profile
+fails 1 "nosensor.txt" rtw-qcar fit --output-only -i a.rtw --sensor nosensor.txt
+fails 2 "--local-evals must be >= 1" rtw-qcar fit --output-only -i a.rtw --local-evals 0
+fails 2 "band needs 0 < LO < HI" rtw-qcar fit --output-only -i a.rtw --f-lo 600
+fails 2 "unknown parameter 'a_x'" rtw-qcar fit --output-only -i a.rtw --bounds a_x=1:2
+echo "qcar_output_only: ok"
