@@ -263,13 +263,30 @@ OutputOnlyResult fit_output_only(const Eigen::VectorXd& aba, const Eigen::Vector
                                  double rate, const QuarterCarParams& start,
                                  const ProfilePrior& start_prior, const dsp::SensorResponse& sensor,
                                  const OutputOnlyOptions& opt) {
+  return fit_output_only(std::vector<AbaRecord>{{aba, speed}}, rate, start, start_prior, sensor,
+                         opt);
+}
+
+OutputOnlyResult fit_output_only(const std::vector<AbaRecord>& records, double rate,
+                                 const QuarterCarParams& start, const ProfilePrior& start_prior,
+                                 const dsp::SensorResponse& sensor, const OutputOnlyOptions& opt) {
   if (!start.linear())
     throw DataError("the output-only fit estimates the LTI model: c_h, f_c and k_3 must be 0");
   for (const auto& k : lti_keys())
     if (!(param(start, k) > 0))
       throw DataError("the fit needs positive start values; " + k + " is " + fmt(param(start, k)));
   if (!(start_prior.a_v > 0)) throw DataError("the prior's start a_v must be positive");
-  const Periodograms data = periodograms(aba, speed, rate, opt.whittle);
+  if (records.empty()) throw UsageError("the output-only fit needs a record");
+  Periodograms data;
+  for (const auto& rec : records) {
+    const Periodograms d = periodograms(rec.aba, rec.speed, rate, opt.whittle);
+    if (data.f.size() == 0) data.f = d.f, data.I.resize(d.f.size(), 0);
+    data.I.conservativeResize(Eigen::NoChange, data.I.cols() + d.I.cols());
+    data.I.rightCols(d.I.cols()) = d.I;
+    data.speed.conservativeResize(data.speed.size() + d.speed.size());
+    data.speed.tail(d.speed.size()) = d.speed;
+    data.skipped += d.skipped;
+  }
   if (data.I.cols() == 0)
     throw DataError("no window of " + fmt(opt.whittle.window) + " s with a steady speed above " +
                     fmt(opt.whittle.min_speed) + " m/s (" + std::to_string(data.skipped) +

@@ -85,6 +85,8 @@ void QcarOptions::register_fit(cli::Parser& p) {
   p.option("max-iterations", &fit.max_iterations, "N", "Levenberg-Marquardt iterations");
   p.flag("output-only", &output_only,
          "fit the vehicle, the prior's level and the noise from the ABA and the speed alone");
+  p.files("journeys", &journeys, "FILE...",
+          "--output-only: more journeys of the vehicle (one rate), fitted together with -i");
   p.option("aba", &aba, "NAME", "--output-only: the acceleration channel");
   p.option("speed", &speed, "NAME", "--output-only: the speed channel");
   p.option("sensor", &sensor, "FILE", "--output-only: the sensor's response, rtw-sensor(5)",
@@ -294,25 +296,37 @@ std::string fit_output_only_stream(const std::string& input, const QcarOptions& 
   io.seed = fo.seed;
   if (io.local_evals < 1) throw UsageError("--local-evals must be >= 1");
   if (!(o.fit_span > 0)) throw UsageError("--fit-span must be positive");
-  Eigen::Index skipped = 0;
-  const Signal s = read_span(input, o.fit_span, skipped);
+  // -i and --journeys: the records of one vehicle, at one rate, fitted in one likelihood.
+  std::vector<std::string> inputs = {input};
+  inputs.insert(inputs.end(), o.journeys.begin(), o.journeys.end());
+  std::vector<AbaRecord> records;
+  Eigen::Index skipped = 0, kept = 0;
+  double rate = 0;
   const std::string src = input == "-" ? "stdin" : input;
-  const auto [ca, cv] = with_source(src, [&] {
-    const int a = quarter_car_channel(s.header, o.aba, "", "m/s^2");
-    const int v = s.header.channel_index(o.speed);
-    if (s.header.units()[v] != "m/s" && s.header.units()[v] != "-")
-      throw DataError("channel '" + o.speed + "' has unit '" + s.header.units()[v] +
-                      "', expected m/s");
-    return std::pair{a, v};
-  });
+  for (const auto& path : inputs) {
+    const std::string name = path == "-" ? "stdin" : path;
+    const Signal s = read_span(path, o.fit_span, skipped);
+    with_source(name, [&] {
+      const int a = quarter_car_channel(s.header, o.aba, "", "m/s^2");
+      const int v = s.header.channel_index(o.speed);
+      if (s.header.units()[v] != "m/s" && s.header.units()[v] != "-")
+        throw DataError("channel '" + o.speed + "' has unit '" + s.header.units()[v] +
+                        "', expected m/s");
+      if (rate > 0 && s.header.rate() != rate)
+        throw DataError("rate " + format_number(s.header.rate()) + " differs from " +
+                        format_number(rate) + " of " + src);
+      rate = s.header.rate();
+      records.push_back({s.frames.col(a), s.frames.col(v)});
+      kept += s.frames.rows();
+    });
+  }
   if (!o.quiet && cli::stderr_is_terminal())
     io.progress = [](const std::string& m) {
       std::cerr << "rtw-qcar: " << m << "\r" << std::flush;
     };
-  const OutputOnlyResult r = with_source(src, [&] {
-    return fit_output_only(s.frames.col(ca), s.frames.col(cv), s.header.rate(), start,
-                           ProfilePrior{}, sensor, io);
-  });
+  const std::string srcs = inputs.size() == 1 ? src : src + " and --journeys";
+  const OutputOnlyResult r = with_source(
+      srcs, [&] { return fit_output_only(records, rate, start, ProfilePrior{}, sensor, io); });
   if (io.progress) std::cerr << "\n";
   if (!o.quiet)
     std::cerr << "rtw-qcar: fit --output-only: the suspension (k_s, c, m_s) shapes the ABA's "
@@ -322,17 +336,17 @@ std::string fit_output_only_stream(const std::string& input, const QcarOptions& 
     for (const auto& w : r.warnings)
       std::cerr << "rtw-qcar: warning: " << cli::printable(w) << "\n";
   if (o.strict && !r.warnings.empty())
-    throw DataError(src, "fit: " + r.warnings.front() + " (--strict; " +
-                             std::to_string(r.warnings.size()) + " warning(s))");
+    throw DataError(srcs, "fit: " + r.warnings.front() + " (--strict; " +
+                              std::to_string(r.warnings.size()) + " warning(s))");
   std::string span;
   if (skipped > 0) {
-    const double rate = s.header.rate();
-    span = " on the first " + format_number(static_cast<double>(s.frames.rows()) / rate) +
-           " s of " + format_number(static_cast<double>(s.frames.rows() + skipped) / rate) +
-           " s (--fit-span)";
+    span = " on the first " + format_number(static_cast<double>(kept) / rate) + " s of " +
+           format_number(static_cast<double>(kept + skipped) / rate) + " s (--fit-span)";
     std::cerr << "rtw-qcar: fit" << span << "\n";
   }
   const std::string prior = format_prior(r.prior, r.noise);
+  if (inputs.size() > 1)
+    span += " on " + std::to_string(inputs.size()) + " streams (-i and --journeys)";
   if (!o.prior_out.empty()) {
     Output out(o.prior_out);
     out.write(prior);
@@ -365,6 +379,7 @@ std::string fit_streams(const std::string& input, const QcarOptions& o) {
   const FitOptions fo0 = o.fit_options();
   FitOptions fo = fo0;
   if (o.output_only) return fit_output_only_stream(input, o, fo);
+  if (!o.journeys.empty()) throw UsageError("--journeys needs --output-only");
   QuarterCarParams start = o.params.empty() ? example() : read_params(o.params);
   for (const auto& k : fo.fixed) param(start, k);  // UsageError on an unknown key
   if (!(o.fit_span > 0)) throw UsageError("--fit-span must be positive");

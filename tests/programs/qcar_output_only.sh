@@ -29,6 +29,15 @@ check rtw-qcar fit --output-only -i a.rtw --sensor sensor.txt --global-evals 200
   --quiet -o fitted2.txt
 same fitted.txt fitted2.txt
 
+# --journeys: a second stream's windows add to the likelihood.
+rtw-qcar fit --output-only -i a.rtw --journeys a.rtw --sensor sensor.txt --global-evals 200 \
+  --local-evals 300 -o two.txt 2> report2.txt || die "--journeys failed: $(cat report2.txt)"
+grep -q '16 windows (0 skipped)' report2.txt || die "--journeys report: $(cat report2.txt)"
+grep -q 'on 2 streams (-i and --journeys)' two.txt || die "--journeys header: $(head -1 two.txt)"
+check rtw-resample --rate 2000 -i a.rtw -o a2000.rtw
+fails 1 "a2000.rtw: rate 2000 differs from 2667 of a.rtw" \
+  rtw-qcar fit --output-only -i a.rtw --journeys a2000.rtw
+fails 2 "--journeys needs --output-only" rtw-qcar fit -i a.rtw --journeys a.rtw
 fails 2 "--output-only reads one stream" rtw-qcar fit --output-only -i a.rtw --measured a.rtw
 fails 1 "a.rtw: .*no window of 4 s with a steady speed above 1 m/s" \
   rtw-qcar fit --output-only -i a.rtw --speed slow -o none.txt

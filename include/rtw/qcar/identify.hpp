@@ -99,5 +99,14 @@ OutputOnlyResult fit_output_only(const Eigen::VectorXd& aba, const Eigen::Vector
                                  double rate, const QuarterCarParams& start,
                                  const ProfilePrior& start_prior, const dsp::SensorResponse& sensor,
                                  const OutputOnlyOptions& opt = {});
+// The same over several records of one rate (journeys of one vehicle): their windows summed in
+// one likelihood.
+struct AbaRecord {
+  Eigen::VectorXd aba, speed;
+};
+OutputOnlyResult fit_output_only(const std::vector<AbaRecord>& records, double rate,
+                                 const QuarterCarParams& start, const ProfilePrior& start_prior,
+                                 const dsp::SensorResponse& sensor,
+                                 const OutputOnlyOptions& opt = {});
 
 }  // namespace rtw::qcar

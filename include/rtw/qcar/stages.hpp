@@ -39,6 +39,7 @@ struct QcarOptions {
   // fit --output-only: the vehicle and the prior from the ABA and the speed (rtw/qcar/identify.hpp)
   bool output_only = false;
   std::string aba = "aba", speed = "speed", sensor, prior_out;
+  std::vector<std::string> journeys;
   OutputOnlyOptions identify;
   stage::OutputChannels output;
   trust::TrustOptions trust;  // invert: NAME_valid, NAME_sd (rtw/trust/trust.hpp)
