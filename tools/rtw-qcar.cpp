@@ -18,14 +18,17 @@ const char* kSmooth =
 const char* kFit =
     "Usage: rtw-qcar fit -i both.rtw [--u NAME] [--a NAME] [--params P] [--fix KEY]...\n"
     "                    [--free-scale] [--fit-span S] [-o FITTED]\n"
-    "       rtw-qcar fit -i u.rtw --measured a.rtw [--params P] [-o FITTED]\n";
+    "       rtw-qcar fit -i u.rtw --measured a.rtw [--params P] [-o FITTED]\n"
+    "       rtw-qcar fit --output-only -i journey.rtw [--aba NAME] [--speed NAME] [--sensor FILE]\n"
+    "                    [--journeys FILE...] [--prior-out FILE] [-o FITTED]\n";
 const char* kDescription =
     "The quarter-car model of the vehicle-track interaction. simulate: profile (m) in, the\n"
     "axle-box acceleration (m/s^2) appended as 'aba'. invert: acceleration in, the profile\n"
     "appended as 'profile'. smooth: acceleration and speed in, the Kalman/RTS smoother's\n"
-    "profile and its posterior SD appended as 'profile' and 'profile_sd'. fit: parameters from "
-    "paired profile and acceleration, written\n"
-    "as a parameter file (-o, default standard output).\n";
+    "profile and its posterior SD appended as 'profile' and 'profile_sd'. fit: parameters from\n"
+    "paired profile and acceleration, written as a parameter file (-o, default standard\n"
+    "output); --output-only: from the acceleration and the speed alone, with the profile\n"
+    "prior's level and the noise density.\n";
 
 // The command's synopsis as a continuation of the program's ("Usage: " becomes spaces).
 std::string continued(const std::string& usage) {
