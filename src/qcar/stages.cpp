@@ -365,7 +365,12 @@ std::string fit_output_only_stream(const std::string& input, const QcarOptions& 
            format_number(static_cast<double>(kept + skipped) / rate) + " s (--fit-span)";
     std::cerr << "rtw-qcar: fit" << span << "\n";
   }
-  const std::string prior = format_prior(r.prior, r.noise);
+  Stochastics fitted;
+  fitted.profile = r.prior;
+  fitted.noise_density = r.noise;
+  const std::string prior =
+      "# rtw-qcar fit --output-only: the profile's prior and the ABA's noise (rtw-prior(5))\n" +
+      format_prior(fitted);
   if (inputs.size() > 1)
     span += " on " + std::to_string(inputs.size()) + " streams (-i and --journeys)";
   if (!o.prior_out.empty()) {
@@ -385,16 +390,6 @@ std::string fit_output_only_stream(const std::string& input, const QcarOptions& 
 }
 
 }  // namespace
-
-std::string format_prior(const ProfilePrior& p, double noise) {
-  return "# rtw-qcar fit --output-only: the profile prior (rtw/qcar/prior.hpp) and the noise\n"
-         "a_v: " +
-         format_number(p.a_v) + "\nw_c: " + format_number(p.w_c) +
-         "\nw_r: " + format_number(p.w_r) + "\na_r: " + format_number(p.a_r) +
-         "\nw_b: " + format_number(p.w_b) + "\nband_low: " + format_number(p.band_low) +
-         "\nnoise: " + format_number(noise) +
-         "  # (m/s^2)^2/Hz, one-sided white measurement noise\n";
-}
 
 std::string fit_streams(const std::string& input, const QcarOptions& o) {
   const FitOptions fo0 = o.fit_options();

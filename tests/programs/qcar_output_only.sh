@@ -19,9 +19,11 @@ grep -q '^rtw-qcar: output-only: -log L .* 8 windows (0 skipped)' report.txt ||
 grep -q '^# rtw-qcar fit --output-only' fitted.txt || die "no header comment: $(head -1 fitted.txt)"
 grep -q '^# prior_a_v: ' fitted.txt || die "no prior in the params file"
 grep -q '^# c/m_us: ' fitted.txt || die "no c/m_us ratio in the params file"
-for k in a_v w_c w_r a_r w_b band_low noise; do
+for k in a_v w_c w_r a_r w_b band_low noise_density; do
   grep -q "^$k: " prior.txt || die "prior file lacks $k: $(cat prior.txt)"
 done
+# The prior file is one that smooth reads (rtw-prior(5)).
+check rtw-qcar smooth --params fitted.txt --prior prior.txt --sensor sensor.txt --channel aba --name smoothed -i a.rtw -o sm.rtw
 # The params file is one that invert reads.
 check rtw-qcar invert --params fitted.txt --method exact --channel aba --name profile_est -i a.rtw -o inv.rtw
 # --quiet: the same file.

@@ -81,8 +81,5 @@ SmootherModel smoother_model(const QcarOptions& o);
 // unless quiet.
 std::string fit_streams(const std::string& input, const QcarOptions& o);
 
-// The prior file of fit --output-only --prior-out: `key: value` lines of the ProfilePrior and the
-// noise density (rtw-qcar(1)).
-std::string format_prior(const ProfilePrior& prior, double noise);
 
 }  // namespace rtw::qcar
