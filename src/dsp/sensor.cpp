@@ -1,0 +1,89 @@
+// The accelerometer chain's response and its file, rtw-sensor(5) (rtw/dsp/sensor.hpp).
+#include "rtw/dsp/sensor.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "rtw/error.hpp"
+#include "rtw/io/keyvalues.hpp"
+#include "rtw/stream/stream.hpp"
+
+namespace rtw::dsp {
+
+std::complex<double> SensorResponse::at(double f) const {
+  // s / (s + w_k) with s = j 2 pi f, w_k = 2 pi f_k: the 2 pi cancels.
+  std::complex<double> h = gain;
+  const std::complex<double> jf(0, f);
+  for (double fk : highpass) h *= jf / (jf + fk);
+  return h;
+}
+
+namespace {
+// A positive finite number, or a DataError naming the line (the source is added by the caller).
+double positive(const std::string& text, int line, const std::string& key) {
+  std::size_t used = 0;
+  double v = 0;
+  try {
+    v = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != text.size() || !std::isfinite(v) || !(v > 0))
+    throw DataError("line " + std::to_string(line) + ": " + key +
+                    ": a positive number expected, got '" + text + "'");
+  return v;
+}
+}  // namespace
+
+SensorResponse parse_sensor(std::string_view text, const std::string& source) {
+  return with_source(source, [&] {
+    io::KeyValueRules rules;
+    rules.separator = ":";
+    rules.space = " \t\r";
+    rules.hand_written = true;
+    const io::KeyValues kv = io::KeyValues::parse(text, rules);
+    SensorResponse s;
+    for (const io::KeyValue& e : kv.entries()) {
+      std::istringstream words(e.value);
+      std::vector<std::string> values;
+      for (std::string w; words >> w;) values.push_back(w);
+      if (e.key == "highpass") {
+        if (values.empty())
+          throw DataError("line " + std::to_string(e.line) +
+                          ": highpass: at least one corner (Hz) expected");
+        for (const auto& v : values) s.highpass.push_back(positive(v, e.line, e.key));
+      } else if (e.key == "gain") {
+        if (values.size() != 1)
+          throw DataError("line " + std::to_string(e.line) + ": gain: one number expected, got '" +
+                          e.value + "'");
+        s.gain = positive(values[0], e.line, e.key);
+      } else {
+        throw DataError("line " + std::to_string(e.line) + ": unknown key '" + e.key +
+                        "' (rtw-sensor(5): highpass, gain)");
+      }
+    }
+    return s;
+  });
+}
+
+SensorResponse read_sensor(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw DataError(path, "cannot open the sensor file");
+  std::stringstream text;
+  text << in.rdbuf();
+  return parse_sensor(text.str(), path);
+}
+
+std::string format_sensor(const SensorResponse& s) {
+  std::string out = "# rtw-sensor(5): the accelerometer chain's response\n";
+  if (!s.highpass.empty()) {
+    out += "highpass:";
+    for (double f : s.highpass) out += " " + format_number(f);
+    out += "\n";
+  }
+  out += "gain: " + format_number(s.gain) + "\n";
+  return out;
+}
+
+}  // namespace rtw::dsp
