@@ -146,6 +146,8 @@ void write_parameters(const std::string& path, const SynthOptions& o, const Vehi
                       const std::vector<Param>& extent, double lambda_max,
                       const std::vector<Param>& grid, std::optional<double> trolley_offset);
 void write_manifest(const std::string& path, const std::vector<ManifestRow>& rows);
+// sensor.txt: simulated_sensor(o) as rtw-sensor(5).
+void write_sensor(const std::string& path, const SynthOptions& o);
 void write_defects(const std::string& path, const std::vector<Defect>& defects);
 // A row of truth/journeys.csv.
 struct JourneyRow {

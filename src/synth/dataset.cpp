@@ -315,6 +315,7 @@ void write_dataset(const SynthOptions& o, const std::string& dir_in,
   write_parameters(tmp.path() + "/truth/parameters.csv", o, vehicle,
                    {{"length", o.length, "m"}, {"journeys", static_cast<double>(o.journeys), "-"}},
                    o.length, {{"truth_start", world.grid.x0, "m"}}, trolley_offset);
+  write_sensor(tmp.path() + "/sensor.txt", o);
   write_manifest(tmp.path() + "/manifest.csv", manifest);
 
   publish(tmp, dir);

@@ -197,6 +197,12 @@ void write_parameters(const std::string& path, const SynthOptions& o, const Vehi
   out.commit();
 }
 
+void write_sensor(const std::string& path, const SynthOptions& o) {
+  Output out(path);
+  out.write(dsp::format_sensor(simulated_sensor(o)));
+  out.commit();
+}
+
 void write_manifest(const std::string& path, const std::vector<ManifestRow>& rows) {
   Output out(path);
   csv_row(out, {"journey", "file", "direction", "speed_class", "mean_speed", "split", "duration"});

@@ -481,6 +481,7 @@ void write_line(const SynthOptions& o, const std::string& dir_in, const std::str
       {{"tile_length", static_cast<double>(LineProfile::kTile) * kTruthSpacing, "m"},
        {"tile_overlap", static_cast<double>(LineProfile::kOverlap) * kTruthSpacing, "m"}},
       std::nullopt);
+  write_sensor(tmp.path() + "/sensor.txt", o);
   write_manifest(tmp.path() + "/manifest.csv",
                  {{1, "journey_01.rtw", "forward", "test", "mixed", lt.mean_speed, duration}});
   publish(tmp, dir);

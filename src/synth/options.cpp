@@ -125,4 +125,11 @@ void run(const CommandOptions& c) {
     write_dataset(o, c.out, history);
 }
 
+dsp::SensorResponse simulated_sensor(const SynthOptions& o) {
+  dsp::SensorResponse s;
+  if (o.sensor == SensorModel::iepe && !o.ideal)
+    s.highpass = {o.iepe.sensor_highpass(), o.iepe.daq_coupling};
+  return s;
+}
+
 }  // namespace rtw::synth

@@ -45,5 +45,16 @@ done
 rtw-compare old/journey_02.rtw new/journey_02.rtw --channel aba_right --json >cmp.json
 grep -q '"max_abs_error": 0,' cmp.json && die "iepe gave the ideal sensor's ABA"
 
+# sensor.txt (rtw-sensor(5)): the corners the data set simulates, as parameters.csv records them;
+# none for the ideal sensor.
+grep -q '^highpass:' old/sensor.txt && die "the ideal sensor has a high-pass: $(cat old/sensor.txt)"
+grep -q '^gain: 1$' old/sensor.txt || die "ideal sensor.txt gain"
+want="highpass: $(sed -n 's/^sensor_highpass,\([^,]*\),Hz$/\1/p' new/truth/parameters.csv) \
+$(sed -n 's/^daq_coupling,\([^,]*\),Hz$/\1/p' new/truth/parameters.csv)"
+grep -qx "$want" new/sensor.txt || die "sensor.txt is not '$want': $(cat new/sensor.txt)"
+grep -qx 'highpass: 0.3183098861837907 0.1' new/sensor.txt || die "sensor.txt: $(cat new/sensor.txt)"
+check rtw-synth --out clean $small --ideal
+grep -q '^highpass:' clean/sensor.txt && die "--ideal records a high-pass"
+
 # (Determinism of the default, now the IEPE sensor, with the seed and any thread count: synth.sh.)
 true

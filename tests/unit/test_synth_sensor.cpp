@@ -197,5 +197,33 @@ TEST(SensorChain, SignalThroughBothHighPassesAndClipped) {
   EXPECT_DOUBLE_EQ(y.maxCoeff(), 500 * kStandardGravity);
 }
 
+// The response a data set records in sensor.txt (simulated_sensor) is the one its recorder
+// applies: measured gain and phase of the IEPE chain equal H(f) of the file's corners.
+TEST(SensorChain, RecordedResponseIsTheSimulatedChain) {
+  SynthOptions o;
+  const dsp::SensorResponse h = simulated_sensor(o);
+  ASSERT_EQ(h.highpass.size(), 2u);
+  EXPECT_EQ(h.gain, 1);
+  IepeSensor s = o.iepe;
+  s.broadband_noise = 0;
+  s.daq_noise_density = 0;
+  const double rate = 2000;
+  for (double f : {0.2, 1.0, 2.0}) {
+    const auto n = static_cast<Eigen::Index>(std::max(60.0, 20 / f) * rate);
+    Eigen::VectorXd x(n);
+    for (Eigen::Index i = 0; i < n; ++i)
+      x[i] = std::sin(2 * kPi * f * static_cast<double>(i) / rate);
+    Rng rw(1, 1), rf(1, 2);
+    const auto [g, p] = gain_phase(iepe_record(s, x, rate, rw, rf), f, rate, n / 2);
+    EXPECT_NEAR(g, std::abs(h.at(f)), 3e-4) << f;
+    EXPECT_NEAR(p, std::arg(h.at(f)), 3e-4) << f;
+  }
+  o.sensor = SensorModel::ideal;
+  EXPECT_TRUE(simulated_sensor(o).ideal());
+  o.sensor = SensorModel::iepe;
+  o.ideal = true;
+  EXPECT_TRUE(simulated_sensor(o).ideal());
+}
+
 }  // namespace
 }  // namespace rtw::synth

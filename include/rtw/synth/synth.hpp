@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "rtw/dsp/sensor.hpp"
 #include "rtw/stream/stream.hpp"
 #include "rtw/synth/sensor.hpp"
 
@@ -275,6 +276,11 @@ struct SynthOptions {
     return format.value_or(line ? SampleFormat::f64 : SampleFormat::f32);
   }
 };
+
+// The accelerometer chain's linear response that a data set simulates, as rtw-sensor(5) (the
+// `sensor.txt` beside the manifest): the IEPE sensor's discharge high-pass and the acquisition's
+// AC coupling, gain 1; none for the ideal sensor or --ideal (the clean model acceleration).
+dsp::SensorResponse simulated_sensor(const SynthOptions& o);
 // Throws UsageError for options out of range.
 void validate(const SynthOptions& o);
 
