@@ -57,6 +57,7 @@ set_tests_properties(program.align_line_accuracy PROPERTIES LABELS slow TIMEOUT 
 rtw_add_program_test(filter)
 rtw_add_program_test(resample)
 rtw_add_program_test(integrate)
+rtw_add_program_test(integrate_sensor)
 rtw_add_program_test(one_band)
 rtw_add_program_test(short_records)
 rtw_add_unit_test(test_synth unit/test_synth.cpp)

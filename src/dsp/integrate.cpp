@@ -35,6 +35,8 @@ Sos drift_highpass(double rate, Domain d, const IntegrateOptions& o) {
 Eigen::VectorXd integrate(Eigen::Ref<const Eigen::VectorXd> x, double rate, Domain d,
                           const IntegrateOptions& o) {
   if (o.times < 1 || o.times > 2) throw UsageError("--times must be 1 or 2");
+  if (!o.sensor.ideal())
+    throw UsageError("the trapezoid method does not deconvolve a sensor: use --method spectral");
   const Sos hp = drift_highpass(rate, d, o);
   Eigen::VectorXd y = x;
   for (int t = 0; t < o.times; ++t) {
@@ -59,6 +61,10 @@ std::string integrated_unit(const std::string& unit, const std::string& u) {
 Integrator::Integrator(double rate, Domain d, int channels, const IntegrateOptions& o, int threads)
     : dx_(1.0 / rate), channels_(channels) {
   if (o.times < 1 || o.times > 2) throw UsageError("--times must be 1 or 2");
+  // The trapezoid's high-passes run in the time domain: 1 / H(f) has no such form short of a
+  // causal inverse, whose pole at 0 the zero-phase high-pass would then have to undo.
+  if (!o.sensor.ideal())
+    throw UsageError("the trapezoid method does not deconvolve a sensor: use --method spectral");
   const Sos hp = drift_highpass(rate, d, o);
   passes_.resize(o.times);
   // The passes' filters run one after the other: one set of lane buffers serves them all.
@@ -113,7 +119,9 @@ std::complex<double> spectral_response(double f, double cutoff, const IntegrateO
   if (f == 0) return 0;
   const double r2n = std::pow(f / cutoff, 2 * o.order);
   const double hp = std::pow(r2n / (1 + r2n), o.times);
-  return hp * std::pow(std::complex<double>(0, -1 / (2 * std::numbers::pi * f)), o.times);
+  const std::complex<double> h =
+      hp * std::pow(std::complex<double>(0, -1 / (2 * std::numbers::pi * f)), o.times);
+  return o.sensor.ideal() ? h : h / o.sensor.at(f);
 }
 
 int spectral_taps(double rate, double cutoff) {
@@ -134,6 +142,9 @@ std::unique_ptr<stage::Kernel> spectral_integrator(double rate, Domain d, int ch
         "the spectral integrator needs a drift high-pass (--highpass > 0), "
         "or use --method trapezoid");
   if (!(fc < rate / 2)) throw UsageError("the drift high-pass cut-off must be below Nyquist");
+  if (d == Domain::space && !o.sensor.ideal())
+    throw DataError(
+        "the sensor's response is in time (Hz): deconvolve it on the time-domain stream");
   const int n = spectral_taps(rate, fc);
   Eigen::VectorXcd h(n / 2 + 1);
   for (int k = 0; k < n / 2; ++k) h[k] = spectral_response(k * rate / n, fc, o);

@@ -137,6 +137,18 @@ void IntegrateStageOptions::register_on(cli::Parser& p) {
   p.option("order", &i.order, "N", "order of the drift high-pass");
   p.flag("differentiate", &differentiate,
          "differentiate instead: the central difference, once or twice (the inverse)");
+  p.option("sensor", &sensor_file, "FILE",
+           "deconvolve this accelerometer chain (rtw-sensor(5)) before integrating; spectral "
+           "only, time domain",
+           cli::Default::none());
+  p.option("sensor-highpass", 1, "HZ",
+           "deconvolve a first-order high-pass at HZ (a datasheet's corner; repeatable)",
+           [this](auto v) {
+             const auto f = parse_number(v[0]);
+             if (!f || !std::isfinite(*f) || !(*f > 0))
+               throw UsageError("--sensor-highpass must be a number > 0 (Hz), not '" + v[0] + "'");
+             sensor_highpass.push_back(*f);
+           });
   p.option("channel", &channels, "NAME", "integrate this channel (repeatable)");
   p.flag("allow-short", &allow_short,
          "integrate a record shorter than one period of the drift high-pass too");
@@ -156,6 +168,16 @@ void IntegrateStageOptions::validate() const {
   if (i.order < 1 || i.order > 20) throw UsageError("--order must be 1..20");
   if (differentiate && i.cutoff != -1)
     throw UsageError("--highpass is for integration, not with --differentiate");
+  for (double f : sensor_highpass)
+    if (!(f > 0) || !std::isfinite(f)) throw UsageError("--sensor-highpass must be > 0 (Hz)");
+  const bool sensor = !sensor_file.empty() || !sensor_highpass.empty();
+  if (!sensor_file.empty() && !sensor_highpass.empty())
+    throw UsageError("give --sensor or --sensor-highpass, not both");
+  if (sensor && differentiate)
+    throw UsageError("--sensor is for integration, not with --differentiate");
+  if (sensor && i.method != IntegrationMethod::spectral)
+    throw UsageError(
+        "--sensor needs --method spectral (the trapezoid's filters cannot divide by H(f))");
   output.validate();
 }
 
@@ -217,8 +239,43 @@ Eigen::VectorXd integrate_response(const IntegrateStageOptions& o, const Header&
 }
 }  // namespace
 
-std::unique_ptr<stage::Stage> integrate_stage(const IntegrateStageOptions& o) {
-  o.validate();
+namespace {
+// The integrator's stage with a header key recording the sensor it deconvolved.
+class RecordSensor : public stage::Stage {
+ public:
+  RecordSensor(std::unique_ptr<Stage> inner, std::string text)
+      : inner_(std::move(inner)), text_(std::move(text)) {}
+  Header header(const Header& in) override {
+    Header out = inner_->header(in);
+    out.set("integrate_sensor", text_);
+    return out;
+  }
+  Frames push(const Frames& in) override { return inner_->push(in); }
+  Frames finish() override { return inner_->finish(); }
+  Frames drain() override { return inner_->drain(); }
+  std::optional<Header> late_header() const override { return inner_->late_header(); }
+  bool writes_nonfinite() const override { return inner_->writes_nonfinite(); }
+  std::vector<Derived> derived() const override { return inner_->derived(); }
+
+ private:
+  std::unique_ptr<Stage> inner_;
+  std::string text_;
+};
+
+std::string describe_sensor(const SensorResponse& s) {
+  std::string t = "highpass=";
+  for (std::size_t k = 0; k < s.highpass.size(); ++k)
+    t += (k ? "," : "") + format_number(s.highpass[k]);
+  return t + "Hz gain=" + format_number(s.gain) + " (deconvolved: 1/H(f))";
+}
+}  // namespace
+
+std::unique_ptr<stage::Stage> integrate_stage(const IntegrateStageOptions& o_in) {
+  o_in.validate();
+  IntegrateStageOptions o = o_in;
+  if (!o.sensor_file.empty()) o.integrate.sensor = read_sensor(o.sensor_file);
+  if (!o.sensor_highpass.empty())
+    o.integrate.sensor = SensorResponse{.highpass = o.sensor_highpass};
   stage::ChannelStage::Spec s;
   s.channels = o.channels;
   s.output = o.output;
@@ -235,8 +292,10 @@ std::unique_ptr<stage::Stage> integrate_stage(const IntegrateStageOptions& o) {
     return d;
   };
   trust::Method method{.response = [o](const Header& in) { return integrate_response(o, in); }};
-  return trust::with_trust(std::make_unique<stage::ChannelStage>(std::move(s)), std::move(method),
-                           o.trust);
+  std::unique_ptr<stage::Stage> st = std::make_unique<stage::ChannelStage>(std::move(s));
+  if (!o.integrate.sensor.ideal())
+    st = std::make_unique<RecordSensor>(std::move(st), describe_sensor(o.integrate.sensor));
+  return trust::with_trust(std::move(st), std::move(method), o.trust);
 }
 
 void RateOptions::register_on(cli::Parser& p) {

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <numbers>
 
+#include "rtw/dsp/integrate.hpp"
 #include "rtw/dsp/sensor.hpp"
 #include "rtw/error.hpp"
 
@@ -80,6 +81,31 @@ TEST(Sensor, ErrorsNameTheFileAndTheLine) {
   } catch (const rtw::DataError& e) {
     EXPECT_EQ(e.source(), "/nonexistent/sensor.txt");
   }
+}
+
+// The spectral integrator with a sensor: its response times H(f) is the one without, and the
+// deconvolution stays bounded below the corners (the drift high-pass falls faster than 1 / H
+// grows).
+TEST(Sensor, SpectralIntegratorDividesByTheResponse) {
+  rtw::dsp::IntegrateOptions plain{.times = 2, .method = rtw::dsp::IntegrationMethod::spectral};
+  rtw::dsp::IntegrateOptions with = plain;
+  with.sensor = {.highpass = {0.318, 0.1}, .gain = 0.5};
+  for (double f : {0.01, 0.1, 0.25, 1.0, 2.0, 100.0}) {
+    const auto a = rtw::dsp::spectral_response(f, 0.25, with) * with.sensor.at(f);
+    const auto b = rtw::dsp::spectral_response(f, 0.25, plain);
+    EXPECT_NEAR(std::abs(a - b), 0, 1e-12 * std::abs(b)) << f;
+  }
+  // 1/H at 0.25 Hz: |1 + 0.318 / (j 0.25)| |1 + 0.1 / (j 0.25)| / 0.5.
+  EXPECT_NEAR(std::abs(rtw::dsp::spectral_response(0.25, 0.25, with) /
+                       rtw::dsp::spectral_response(0.25, 0.25, plain)),
+              std::hypot(1, 0.318 / 0.25) * std::hypot(1, 0.1 / 0.25) / 0.5, 1e-12);
+  EXPECT_EQ(rtw::dsp::spectral_response(0, 0.25, with), std::complex<double>(0));
+  EXPECT_LT(std::abs(rtw::dsp::spectral_response(1e-3, 0.25, with)), 1e-6);
+  // The trapezoid cannot divide by H(f).
+  rtw::dsp::IntegrateOptions trap = with;
+  trap.method = rtw::dsp::IntegrationMethod::trapezoid;
+  EXPECT_THROW(rtw::dsp::integrate(Eigen::VectorXd::Zero(100), 100, rtw::Domain::time, trap),
+               rtw::UsageError);
 }
 
 }  // namespace

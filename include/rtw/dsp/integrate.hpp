@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "rtw/dsp/filter.hpp"
+#include "rtw/dsp/sensor.hpp"
 #include "rtw/stream/stream.hpp"
 
 namespace rtw::dsp {
@@ -37,6 +38,8 @@ struct IntegrateOptions {
   int order = 2;       // Butterworth order of that high-pass
   PadOptions pad;      // its padding (sosfiltfilt's defaults)
   IntegrationMethod method = IntegrationMethod::trapezoid;
+  // The accelerometer chain to undo before integrating (spectral only): the integral of a / H.
+  SensorResponse sensor;
 };
 // The drift-suppression high-pass for a stream of `rate` (empty Sos if cutoff is 0).
 Sos drift_highpass(double rate, Domain d, const IntegrateOptions& o);
@@ -71,7 +74,10 @@ class Integrator : public stage::Kernel {
 
 // The spectral integrator's response at frequency f: (1 / (i 2 pi f))^times times the zero-phase
 // drift high-pass (r^2N / (1 + r^2N))^times, r = f / cutoff, N = order (what filtfilt with an
-// analog Butterworth high-pass after each integration gives); 0 at f = 0.
+// analog Butterworth high-pass after each integration gives), divided by the sensor's H(f)
+// (o.sensor); 0 at f = 0. 1 / H grows as 1 / f below a sensor corner, but the drift high-pass
+// falls as f^(2 N times) there, so the product stays bounded and the FIR's length is the drift
+// high-pass's (spectral_taps): the deconvolution is well conditioned above the drift cut-off.
 std::complex<double> spectral_response(double f, double cutoff, const IntegrateOptions& o);
 // Its FIR length at `rate`: the power of two of at least 8 / cutoff seconds (the high-pass's
 // memory decays to ~1e-6 well inside it, so the sampled response is the response).

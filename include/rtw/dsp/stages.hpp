@@ -44,6 +44,10 @@ struct IntegrateStageOptions {
   IntegrateOptions integrate{.method = IntegrationMethod::spectral};
   bool differentiate = false;  // the central difference instead (dsp::CentralDifference)
   bool allow_short = false;    // no record-length rule for the drift high-pass
+  // The sensor to deconvolve (spectral only): a rtw-sensor(5) file (--sensor) or corners from a
+  // datasheet (--sensor-highpass, repeatable); read into integrate.sensor by integrate_stage.
+  std::string sensor_file;
+  std::vector<double> sensor_highpass;
   int threads = 0;
   std::vector<std::string> channels;
   stage::OutputChannels output;
@@ -57,7 +61,8 @@ std::string integrated_name(const std::string& name, int times);
 // With --differentiate: NAME_derivative (once) or NAME_derivative2 (twice).
 std::string differentiated_name(const std::string& name, int times);
 // The stage with the trust companions of each derived channel; the extent is the measured
-// impulse response's (trust::energy_extent).
+// impulse response's (trust::energy_extent). With a sensor, the header key `integrate_sensor`
+// records the response deconvolved (DataError naming the file if --sensor cannot be read).
 std::unique_ptr<stage::Stage> integrate_stage(const IntegrateStageOptions& o);
 // The kernel of integrate_stage for a stream and a number of channels.
 std::unique_ptr<stage::Kernel> integrate_kernel(const IntegrateStageOptions& o, const Header& in,
