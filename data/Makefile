@@ -48,7 +48,7 @@ $(OUT)/split.mk: $(S)/manifest.csv
 	awk -F, 'NR > 1 { s[$$6] = s[$$6] " " $$1 } END { print "TRAIN_J :=" s["train"]; print "VAL_J :=" s["val"]; print "TEST_J :=" s["test"] }' $< > $@
 -include $(OUT)/split.mk
 
-METHODS := dint qcar cnn_nophys cnn wiener oracle
+METHODS := dint dint_sensor qcar cnn_nophys cnn wiener oracle
 # The forward direction, profile -> ABA, on the aligned span (the reference profile is the input).
 FORWARD := fwd_d2 fwd_qcar fwd_wiener
 FIRST_TEST  = $(firstword $(TEST_J))
@@ -65,7 +65,10 @@ data: $(S)/manifest.csv
 $(S)/manifest.csv:
 	@mkdir -p $(OUT)
 	rtw-synth --out $(S) --seed $(SEED) $(SYNTH)
+# sensor.txt: the accelerometer chain rtw-synth simulated (rtw-sensor(5); a data set made before
+# rtw-synth wrote it has none: rtw-integrate --sensor names the missing file).
 $(S)/journey_%.rtw $(S)/truth/journey_%.rtw: $(S)/manifest.csv ;
+$(S)/sensor.txt: $(S)/manifest.csv ;
 $(S)/reference.rtw $(S)/truth/profile.rtw: $(S)/manifest.csv ;
 
 # 2. Per journey: band-pass 1-1000 Hz (2nd-order Butterworth, zero-phase), resample to 2667 Hz,
@@ -146,6 +149,9 @@ $(V)/cmp/fwd_%.forward.json: $(V)/est/fwd_%.rtw
 $(V)/est/dint/%.rtw: $(OUT)/pre/%.rtw
 	@mkdir -p $(@D)
 	$(STEP_dint)
+$(V)/est/dint_sensor/%.rtw: $(OUT)/pre/%.rtw $(S)/sensor.txt
+	@mkdir -p $(@D)
+	$(STEP_dint_sensor)
 $(V)/est/qcar/%.rtw: $(OUT)/pre/%.rtw $(OUT)/qcar.params
 	@mkdir -p $(@D)
 	$(STEP_qcar)
@@ -263,6 +269,7 @@ $(R)/summary.md: $(SCORES) $(BAND_SCORES) $(S)/manifest.csv $(FIGURES) study_sum
 CAL_J     = $(TRAIN_J) $(VAL_J)
 STEPOF_oracle := wiener
 IN_dint       :=
+IN_dint_sensor = $(S)/sensor.txt
 IN_qcar        = $(OUT)/qcar.params
 IN_wiener      = $(OUT)/wiener.response
 IN_oracle      = $(OUT)/oracle.response

@@ -37,6 +37,10 @@ STEP_qcar_fit = rtw-qcar fit -i $< -u profile_right -a aba_right --quiet -o $@
 # encoders' linear paths initialised from the Wiener filter) add no band of their
 # own. Inputs: pre-processed.
 STEP_dint = rtw-integrate --times 2 --channel aba_left --name profile -i $< -o $@
+# The same with the accelerometer chain's high-passes divided out first (rtw-sensor(5): the data
+# set's sensor.txt, or a user's datasheet corners). The band-pass before it is zero-phase, so the
+# order of the two does not matter. Inputs: pre-processed, the sensor file.
+STEP_dint_sensor = rtw-integrate --times 2 --sensor $(word 2,$^) --channel aba_left --name profile -i $< -o $@
 # Inputs: pre-processed, quarter-car parameters.
 STEP_qcar = rtw-qcar invert --params $(word 2,$^) --method exact --channel aba_left -i $< -o $@
 # Inputs: pre-processed, Wiener response (rtw-wiener(5)).

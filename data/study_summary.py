@@ -13,7 +13,8 @@ import math
 import os
 import sys
 
-NAMES = {"dint": "(a) double integration", "qcar": "(b) quarter car, fitted, inverted",
+NAMES = {"dint": "(a) double integration",
+         "dint_sensor": "(k) double integration, sensor deconvolved", "qcar": "(b) quarter car, fitted, inverted",
          "cnn_nophys": "(c) CNN without the physics term", "cnn": "(d) physics-informed CNN",
          "wiener": "(e) Wiener filter, fitted on the training journeys",
          "oracle": "oracle: the Wiener filter fitted on the test journeys themselves (hindsight)",
