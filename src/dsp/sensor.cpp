@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <numbers>
 #include <sstream>
 
 #include "rtw/error.hpp"
@@ -84,6 +85,61 @@ std::string format_sensor(const SensorResponse& s) {
   }
   out += "gain: " + format_number(s.gain) + "\n";
   return out;
+}
+
+SensorFilter::SensorFilter(const SensorResponse& s, double rate, int channels, bool inverse)
+    : gain_(s.gain), channels_(channels), inverse_(inverse) {
+  const double T = 1 / rate;
+  for (double f : s.highpass) {
+    Section c;
+    c.w = 2 * std::numbers::pi * f;
+    const double h = c.w * T;
+    c.a = std::exp(-h);
+    // I0 = int_0^T exp(-w (T - t)) dt, I1 = int_0^T exp(-w (T - t)) t / T dt.
+    const double i0 = -std::expm1(-h) / c.w;
+    const double i1 = (1 - (-std::expm1(-h)) / h) / c.w;
+    c.b0 = i0 - i1;
+    c.b1 = i1;
+    c.z = c.last = Eigen::VectorXd::Zero(channels);
+    sections_.push_back(std::move(c));
+  }
+}
+
+Eigen::MatrixXd SensorFilter::push(const Eigen::Ref<const Eigen::MatrixXd>& x) {
+  Eigen::MatrixXd y = x;
+  if (inverse_) y /= gain_;
+  const auto n = y.rows();
+  auto section = [&](Section& c) {
+    for (Eigen::Index i = 0; i < n; ++i) {
+      for (int j = 0; j < channels_; ++j) {
+        double& z = c.z[j];
+        const double in = y(i, j);
+        if (!inverse_) {
+          if (started_ || i > 0) z = c.a * z + c.b0 * c.last[j] + c.b1 * in;
+          c.last[j] = in;
+          y(i, j) = in - c.w * z;
+        } else {
+          if (started_ || i > 0) z += (c.b0 * c.last[j] + c.b1 * in) / (1 - c.b1 * c.w);
+          c.last[j] = in;
+          y(i, j) = in + c.w * z;
+        }
+      }
+    }
+  };
+  if (!inverse_) {
+    for (auto& c : sections_) section(c);
+  } else {
+    for (auto it = sections_.rbegin(); it != sections_.rend(); ++it) section(*it);
+  }
+  if (n > 0) started_ = true;
+  if (!inverse_) y *= gain_;
+  return y;
+}
+
+Eigen::VectorXd SensorFilter::run(const SensorResponse& s, double rate,
+                                  const Eigen::Ref<const Eigen::VectorXd>& x, bool inverse) {
+  SensorFilter f(s, rate, 1, inverse);
+  return f.push(x);
 }
 
 }  // namespace rtw::dsp

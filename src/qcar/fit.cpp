@@ -24,6 +24,7 @@ struct Model {
   const Eigen::VectorXd* profile;
   const Eigen::VectorXd* aba;
   double rate;
+  const dsp::SensorResponse* sensor = nullptr;
 
   QuarterCarParams params(const double* z) const {
     QuarterCarParams p = base;
@@ -34,7 +35,9 @@ struct Model {
   Eigen::VectorXd residual(const double* z, Eigen::Index n) const {
     IntegratorOptions o;
     o.method = Method::exact;
-    return simulate(params(z), profile->head(n), rate, o).aba - aba->head(n);
+    Eigen::VectorXd y = simulate(params(z), profile->head(n), rate, o).aba;
+    if (sensor && !sensor->ideal()) y = dsp::SensorFilter::run(*sensor, rate, y);
+    return y - aba->head(n);
   }
 };
 
@@ -145,7 +148,7 @@ FitResult fit(const Eigen::VectorXd& profile, const Eigen::VectorXd& aba, double
       throw DataError("fit needs positive start values; " + k + " is " + fmt(param(start, k)));
   std::vector<std::string> fixed = opt.free_scale ? std::vector<std::string>{"m_us"} : opt.fixed;
   for (const auto& f : fixed) param(start, f);  // throws UsageError on an unknown key
-  Model m{start, {}, &profile, &aba, rate};
+  Model m{start, {}, &profile, &aba, rate, &opt.sensor};
   for (const auto& k : lti_keys())
     if (std::find(fixed.begin(), fixed.end(), k) == fixed.end()) m.free.push_back(k);
   if (m.free.empty()) throw UsageError("every parameter is fixed: nothing to fit");

@@ -16,6 +16,12 @@ void QcarOptions::register_on(cli::Parser& p, Command c) {
   }
   p.option("params", &params, "FILE", "parameters, `key: value` lines (see rtw-qcar(1))",
            c == Command::fit ? cli::Default::words("the example set") : cli::Default{});
+  p.option("sensor", &sensor, "FILE",
+           c == Command::simulate
+               ? "record the ABA through this accelerometer chain (rtw-sensor(5))"
+           : c == Command::invert ? "undo this accelerometer chain (rtw-sensor(5)) before inverting"
+                                  : "the accelerometer chain (rtw-sensor(5)) in the forward model",
+           cli::Default::none());
   if (c == Command::fit) {
     register_fit(p);
     return;
@@ -190,6 +196,44 @@ std::unique_ptr<stage::Stage> channel_stage(const QcarOptions& o, const std::str
   return std::make_unique<stage::ChannelStage>(std::move(s));
 }
 
+// The simulated ABA (column 0 of the kernel's output) recorded through the sensor.
+class ThroughSensor : public stage::Kernel {
+ public:
+  ThroughSensor(std::unique_ptr<stage::Kernel> inner, const dsp::SensorResponse& s, double rate)
+      : inner_(std::move(inner)), sensor_(s, rate, 1) {}
+  Eigen::MatrixXd push(const Eigen::Ref<const Eigen::MatrixXd>& x) override {
+    return recorded(inner_->push(x));
+  }
+  Eigen::MatrixXd finish() override { return recorded(inner_->finish()); }
+
+ private:
+  Eigen::MatrixXd recorded(Eigen::MatrixXd y) {
+    if (y.rows()) y.col(0) = sensor_.push(y.col(0));
+    return y;
+  }
+  std::unique_ptr<stage::Kernel> inner_;
+  dsp::SensorFilter sensor_;
+};
+
+// The recorded ABA with the sensor undone (its exact inverse) before the inverse quarter car.
+class SensorUndone : public stage::Kernel {
+ public:
+  SensorUndone(std::unique_ptr<stage::Kernel> inner, const dsp::SensorResponse& s, double rate)
+      : inner_(std::move(inner)), sensor_(s, rate, 1, true) {}
+  Eigen::MatrixXd push(const Eigen::Ref<const Eigen::MatrixXd>& x) override {
+    return inner_->push(sensor_.push(x));
+  }
+  Eigen::MatrixXd finish() override { return inner_->finish(); }
+
+ private:
+  std::unique_ptr<stage::Kernel> inner_;
+  dsp::SensorFilter sensor_;
+};
+
+dsp::SensorResponse sensor_of(const QcarOptions& o) {
+  return o.sensor.empty() ? dsp::SensorResponse{} : dsp::read_sensor(o.sensor);
+}
+
 }  // namespace
 
 std::unique_ptr<stage::Stage> simulate_stage(const QuarterCarParams& p, const QcarOptions& o) {
@@ -199,9 +243,13 @@ std::unique_ptr<stage::Stage> simulate_stage(const QuarterCarParams& p, const Qc
   std::vector<stage::Channel> states;
   if (o.states)
     states = {{"x_s", "m"}, {"x_us", "m"}, {"v_s", "m/s"}, {"v_us", "m/s"}, {"f_contact", "N"}};
+  const dsp::SensorResponse sensor = sensor_of(o);
   return channel_stage(o, "profile", "m", {"aba", "m/s^2"}, states,
-                       [p, io, with_states = o.states](double rate) {
-                         return simulate_kernel(p, rate, io, with_states);
+                       [p, io, with_states = o.states, sensor](double rate) {
+                         auto k = simulate_kernel(p, rate, io, with_states);
+                         if (sensor.ideal()) return k;
+                         return std::unique_ptr<stage::Kernel>(
+                             std::make_unique<ThroughSensor>(std::move(k), sensor, rate));
                        });
 }
 
@@ -210,11 +258,16 @@ std::unique_ptr<stage::Stage> invert_stage(const QuarterCarParams& p, const Qcar
   if (!p.linear() && (io.regularize || io.integrator.method == Method::exact))
     throw UsageError("--regularize and --method exact need the LTI model (c_h, f_c, k_3 zero in " +
                      o.params + ")");
-  KernelFactory kernel = [p, io, params = o.params,
-                          threads = o.threads](double rate) -> std::unique_ptr<stage::Kernel> {
+  const dsp::SensorResponse sensor = sensor_of(o);
+  if (!sensor.ideal() && io.regularize)
+    throw UsageError("--sensor is not for --regularize (a whole-signal deconvolution)");
+  KernelFactory kernel = [p, io, params = o.params, threads = o.threads,
+                          sensor](double rate) -> std::unique_ptr<stage::Kernel> {
     if (io.highpass >= rate / 2) throw UsageError("--highpass must be below rate / 2");
     // An unusable inverse is a property of the parameters.
     with_source(params, [&] { check_invertible(p, io); });
+    if (!io.regularize && !sensor.ideal())
+      return std::make_unique<SensorUndone>(invert_kernel(p, rate, io, threads), sensor, rate);
     if (!io.regularize) return invert_kernel(p, rate, io, threads);
     // The regularised deconvolution is one FFT of the whole signal.
     return std::make_unique<stage::WholeKernel>([p, io, rate](const Eigen::MatrixXd& a) {
@@ -260,6 +313,7 @@ Signal read_span(const std::string& path, double seconds, Eigen::Index& skipped)
 std::string fit_streams(const std::string& input, const QcarOptions& o) {
   const FitOptions fo0 = o.fit_options();
   FitOptions fo = fo0;
+  fo.sensor = sensor_of(o);
   QuarterCarParams start = o.params.empty() ? example() : read_params(o.params);
   for (const auto& k : fo.fixed) param(start, k);  // UsageError on an unknown key
   if (!(o.fit_span > 0)) throw UsageError("--fit-span must be positive");
@@ -319,6 +373,7 @@ std::string fit_streams(const std::string& input, const QcarOptions& o) {
     std::cerr << "rtw-qcar: fit" << span << "\n";
   }
   std::string text = "# rtw-qcar fit" + span + ": RMSE " + format_number(r.rmse) + " m/s^2";
+  if (!fo.sensor.ideal()) text += "; sensor " + o.sensor + " in the model";
   text += "; predicting zero: RMSE " + format_number(r.zero_rmse) + " m/s^2";
   text += fo.free_scale ? "; --free-scale: only the ratios are determined\n" : "\n";
   for (const auto& w : r.warnings) text += "# warning: " + w + "\n";

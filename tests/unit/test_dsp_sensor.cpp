@@ -2,6 +2,7 @@
 // and the rtw-sensor(5) reader's errors.
 #include <gtest/gtest.h>
 
+#include <Eigen/Dense>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -106,6 +107,48 @@ TEST(Sensor, SpectralIntegratorDividesByTheResponse) {
   trap.method = rtw::dsp::IntegrationMethod::trapezoid;
   EXPECT_THROW(rtw::dsp::integrate(Eigen::VectorXd::Zero(100), 100, rtw::Domain::time, trap),
                rtw::UsageError);
+}
+
+// The first-order hold is exact for a ramp: s / (s + w) from rest gives (1 - exp(-w t)) / w.
+TEST(SensorFilter, ExactOnARampAndInvertible) {
+  const double rate = 100, f = 0.318, w = 2 * std::numbers::pi * f;
+  Eigen::VectorXd t = Eigen::VectorXd::LinSpaced(2000, 0, 1999 / rate);
+  const Eigen::VectorXd y = rtw::dsp::SensorFilter::run({.highpass = {f}}, rate, t);
+  for (Eigen::Index i = 0; i < t.size(); ++i)
+    EXPECT_NEAR(y[i], -std::expm1(-w * t[i]) / w, 1e-12) << i;
+  // In blocks as at once; the inverse undoes it (the cascade and the gain too).
+  const SensorResponse chain{.highpass = {0.318, 0.1}, .gain = 0.9};
+  Eigen::VectorXd x = (t * 7.0).array().sin() + (t * 0.5).array().cos();
+  const Eigen::VectorXd whole = rtw::dsp::SensorFilter::run(chain, rate, x);
+  rtw::dsp::SensorFilter blocks(chain, rate, 1);
+  Eigen::VectorXd parts(x.size());
+  parts << blocks.push(x.head(1)), blocks.push(x.segment(1, 700)), blocks.push(x.tail(1299));
+  EXPECT_LT((parts - whole).cwiseAbs().maxCoeff(), 1e-15);
+  const Eigen::VectorXd back = rtw::dsp::SensorFilter::run(chain, rate, whole, true);
+  EXPECT_LT((back - x).cwiseAbs().maxCoeff(), 1e-11);
+}
+
+// A steady sine through the cascade: gain and phase of H(f), to the hold's error.
+TEST(SensorFilter, SteadySineHasTheResponse) {
+  const double rate = 2667;
+  const SensorResponse chain{.highpass = {0.318, 0.1}};
+  for (double f : {0.5, 1.0, 3.0}) {
+    const auto n = static_cast<Eigen::Index>(120 * rate);
+    Eigen::VectorXd x(n);
+    for (Eigen::Index i = 0; i < n; ++i) x[i] = std::sin(2 * std::numbers::pi * f * i / rate);
+    const Eigen::VectorXd y = rtw::dsp::SensorFilter::run(chain, rate, x);
+    // Least squares of the last 60 s on sin and cos.
+    const Eigen::Index m = n / 2;
+    Eigen::MatrixXd a(m, 2);
+    for (Eigen::Index i = 0; i < m; ++i) {
+      const double ph = 2 * std::numbers::pi * f * (i + n - m) / rate;
+      a(i, 0) = std::sin(ph), a(i, 1) = std::cos(ph);
+    }
+    const Eigen::Vector2d c = a.colPivHouseholderQr().solve(y.tail(m));
+    const std::complex<double> h = chain.at(f);
+    EXPECT_NEAR(std::hypot(c[0], c[1]), std::abs(h), 1e-6) << f;
+    EXPECT_NEAR(std::atan2(c[1], c[0]), std::arg(h), 1e-6) << f;
+  }
 }
 
 }  // namespace

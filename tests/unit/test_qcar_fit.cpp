@@ -113,5 +113,25 @@ TEST(Fit, FixedKeysAreHeld) {
   expect_within(r.params, 0.01);
 }
 
+// Data recorded through the IEPE chain (0.318 and 0.1 Hz): fit with the sensor in the model
+// recovers the parameters as from sensor-free data; without it, the chain's low-frequency phase
+// lead is fitted by wrong suspension parameters.
+TEST(Fit, TheSensorInTheModelRemovesItsBias) {
+  Pair d = fit_data(0.0, 25);
+  const dsp::SensorResponse chain{.highpass = {1 / (2 * M_PI * 0.5), 0.1}};
+  d.a = dsp::SensorFilter::run(chain, 2667, d.a);
+  FitOptions with;
+  with.sensor = chain;
+  FitResult r = fit(d.u, d.a, 2667, three_times_off(), with);
+  expect_within(r.params, 0.01);
+  FitResult biased = fit(d.u, d.a, 2667, three_times_off());
+  double worst = 0;
+  for (const char* k : {"m_s", "k_s", "c", "k_us"})
+    worst = std::max(worst, std::abs(param(biased.params, k) / param(example(), k) - 1));
+  RecordProperty("bias_without_sensor", std::to_string(worst));
+  EXPECT_GT(worst, 0.05);
+  EXPECT_GT(biased.rmse, 10 * r.rmse);
+}
+
 }  // namespace
 }  // namespace rtw::qcar

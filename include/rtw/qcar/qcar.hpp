@@ -11,6 +11,7 @@
 #include <string_view>
 #include <vector>
 
+#include "rtw/dsp/sensor.hpp"
 #include "rtw/stage/stage.hpp"
 
 namespace rtw::qcar {
@@ -215,6 +216,10 @@ struct FitOptions {
   Eigen::Index global_samples = 20000;  // samples the global stage uses (the first ones)
   int max_iterations = 200;             // Ceres stage
   unsigned long seed = 1;               // of the global search: the same data give the same fit
+  // The accelerometer chain in the forward model: the simulated ABA through its high-passes
+  // (dsp::SensorFilter, the first-order hold's exact discretisation, as the quarter car's),
+  // so that the measured ABA is compared with what the sensor would have recorded.
+  dsp::SensorResponse sensor;
   std::function<void(const std::string&)> progress;  // null = quiet
 };
 std::vector<std::pair<std::string, Bounds>> default_bounds();
@@ -234,7 +239,8 @@ struct FitResult {
   std::vector<std::string> warnings;
   std::string report() const;  // for stderr
 };
-// Fits the LTI parameters so that simulate(profile) matches aba (exact discretisation).
+// Fits the LTI parameters so that simulate(profile) (through opt.sensor) matches aba (exact
+// discretisation).
 FitResult fit(const Eigen::VectorXd& profile, const Eigen::VectorXd& aba, double rate,
               const QuarterCarParams& start, const FitOptions& opt = {});
 // The identifiable ratios: k_s/m_s, c/m_s, k_us/m_us, m_s/m_us.

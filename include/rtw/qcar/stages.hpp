@@ -31,7 +31,9 @@ struct QcarOptions {
   InvertOptions invert;
   FitOptions fit;
   std::string u = "profile", a = "aba", measured;  // fit: channels; a second stream
-  std::vector<std::string> bounds;                 // fit: KEY=LO:HI
+  // simulate, invert, fit: the accelerometer chain (rtw-sensor(5)); empty: none.
+  std::string sensor;
+  std::vector<std::string> bounds;  // fit: KEY=LO:HI
   // fit: seconds of the streams fitted on, from their start; the rest is read and skipped, so
   // memory (about 300 bytes a frame) follows the span, not the recording's length.
   double fit_span = 60;
