@@ -20,6 +20,8 @@ SYNTH    ?=
 TRAIN    ?= --threads 2
 # Empty: rtw-train's default (tests/programs/study.sh scales the study down with it).
 EPOCHS   ?=
+# The quarter car with the data set's accelerometer chain (rtw-sensor(5), rtw-synth's sensor.txt).
+QCAR_SENSOR ?= --sensor $(OUT)/synth/sensor.txt
 # The commands of the per-journey steps, shared with workflow/Snakefile (BAND, RATE, ALIGN).
 include steps.mk
 # Welch segment of the Wiener filter: 4 s (0.25 Hz bins), chosen on the validation journeys (left
@@ -105,7 +107,7 @@ $(MODELS)/nophys.rtwm: $(TRAIN_DEPS)
 	@mkdir -p $(@D)
 	rtw-train $(TRAIN_FILES) $(VAL_FILES) $(JOURNEYS) --input aba_right --target profile_right --no-physics --seed $(SEED) $(if $(EPOCHS),--epochs $(EPOCHS)) $(TRAIN) --log $(OUT)/$(@F).log -o $@
 # The quarter car fitted on the right rail of the first training journey (m_us held).
-$(OUT)/qcar.params: $(OUT)/aligned/$(FIRST_TRAIN).rtw
+$(OUT)/qcar.params: $(OUT)/aligned/$(FIRST_TRAIN).rtw $(S)/sensor.txt
 	$(STEP_qcar_fit)
 
 # The Wiener filter ABA -> profile from Welch cross-spectra of the training journeys' right rail.
@@ -132,9 +134,9 @@ $(V)/est/fwd_wiener/%.rtw: $(OUT)/aligned/%.rtw $(OUT)/wiener_forward.response
 $(V)/est/fwd_d2/%.rtw: $(OUT)/aligned/%.rtw
 	@mkdir -p $(@D)
 	rtw-integrate --differentiate --times 2 --channel profile_left --name aba_predicted -i $< -o $@
-$(V)/est/fwd_qcar/%.rtw: $(OUT)/aligned/%.rtw $(OUT)/qcar.params
+$(V)/est/fwd_qcar/%.rtw: $(OUT)/aligned/%.rtw $(OUT)/qcar.params $(S)/sensor.txt
 	@mkdir -p $(@D)
-	rtw-qcar simulate --params $(OUT)/qcar.params --method exact --channel profile_left --name aba_predicted -i $< -o $@
+	rtw-qcar simulate --params $(OUT)/qcar.params $(QCAR_SENSOR) --method exact --channel profile_left --name aba_predicted -i $< -o $@
 $(V)/cmp/fwd_%.forward.json: $(V)/est/fwd_%.rtw
 	@mkdir -p $(@D)
 	rtw-compare $< $< --channels aba_predicted aba_left --json > $@
@@ -152,7 +154,7 @@ $(V)/est/dint/%.rtw: $(OUT)/pre/%.rtw
 $(V)/est/dint_sensor/%.rtw: $(OUT)/pre/%.rtw $(S)/sensor.txt
 	@mkdir -p $(@D)
 	$(STEP_dint_sensor)
-$(V)/est/qcar/%.rtw: $(OUT)/pre/%.rtw $(OUT)/qcar.params
+$(V)/est/qcar/%.rtw: $(OUT)/pre/%.rtw $(OUT)/qcar.params $(S)/sensor.txt
 	@mkdir -p $(@D)
 	$(STEP_qcar)
 $(V)/est/oracle/%.rtw: $(OUT)/pre/%.rtw $(OUT)/oracle.response

@@ -29,7 +29,11 @@ STEP_align = rtw-align --reference $(word 2,$^) --bandpass $(BAND) $(ALIGN) --re
 # position of the journey, the true profile.
 STEP_truth = rtw-resample --to-time --position position --reference $< -i $(word 2,$^) | rtw-filter --bandpass $(BAND) | rtw-resample --rate $(RATE) -o $@
 # The quarter car fitted on the right rail of one aligned journey (m_us held). Inputs: aligned.
-STEP_qcar_fit = rtw-qcar fit -i $< -u profile_right -a aba_right --quiet -o $@
+# QCAR_SENSOR: `--sensor FILE` (rtw-sensor(5)) puts the accelerometer chain into the quarter
+# car's fit and inverse; data/Makefile gives the data set's sensor.txt, the workflow its config's
+# `sensor`; empty: none.
+QCAR_SENSOR ?=
+STEP_qcar_fit = rtw-qcar fit -i $< -u profile_right -a aba_right $(QCAR_SENSOR) --quiet -o $@
 
 # Estimates of the left rail on the whole pre-processed journey. One band end to end:
 # double integration (exact over the band), the quarter-car inverse (drift high-pass far below
@@ -42,7 +46,7 @@ STEP_dint = rtw-integrate --times 2 --channel aba_left --name profile -i $< -o $
 # order of the two does not matter. Inputs: pre-processed, the sensor file.
 STEP_dint_sensor = rtw-integrate --times 2 --sensor $(word 2,$^) --channel aba_left --name profile -i $< -o $@
 # Inputs: pre-processed, quarter-car parameters.
-STEP_qcar = rtw-qcar invert --params $(word 2,$^) --method exact --channel aba_left -i $< -o $@
+STEP_qcar = rtw-qcar invert --params $(word 2,$^) $(QCAR_SENSOR) --method exact --channel aba_left -i $< -o $@
 # Inputs: pre-processed, Wiener response (rtw-wiener(5)).
 STEP_wiener = rtw-wiener apply --response $(word 2,$^) --channel aba_left --name profile -i $< -o $@
 # Inputs: aligned, model (default.rtwm for cnn, nophys.rtwm for cnn_nophys).

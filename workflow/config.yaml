@@ -8,6 +8,8 @@ methods: [dint, qcar, cnn_nophys, cnn]
 models: ""
 # Folder of the rtw programs, put first on PATH; empty: PATH as it is.
 bin: ""
+# The accelerometer chain (rtw-sensor(5)) in the quarter car's fit and inverse; empty: none.
+sensor: ""
 # Band (Hz) and rate (Hz) of the pre-processing; empty: data/steps.mk's BAND and RATE.
 band: ""
 rate: ""

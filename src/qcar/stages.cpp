@@ -215,19 +215,35 @@ class ThroughSensor : public stage::Kernel {
   dsp::SensorFilter sensor_;
 };
 
-// The recorded ABA with the sensor undone (its exact inverse) before the inverse quarter car.
+// The recorded ABA with the sensor undone (its exact inverse) before the inverse quarter car, and
+// the drift suppression once more between them: 1 / H adds a pole at 0 per high-pass, which
+// would use up the zero-phase high-pass's four zeros at DC with the inverse's double integration
+// (a finite gain at DC: a response that never ends); a second pass restores them.
 class SensorUndone : public stage::Kernel {
  public:
-  SensorUndone(std::unique_ptr<stage::Kernel> inner, const dsp::SensorResponse& s, double rate)
-      : inner_(std::move(inner)), sensor_(s, rate, 1, true) {}
-  Eigen::MatrixXd push(const Eigen::Ref<const Eigen::MatrixXd>& x) override {
-    return inner_->push(sensor_.push(x));
+  SensorUndone(std::unique_ptr<stage::Kernel> inner, const dsp::SensorResponse& s, double rate,
+               double highpass, int threads)
+      : inner_(std::move(inner)), sensor_(s, rate, 1, true) {
+    if (highpass > 0) drift_ = drift_kernel(rate, highpass, threads);
   }
-  Eigen::MatrixXd finish() override { return inner_->finish(); }
+  Eigen::MatrixXd push(const Eigen::Ref<const Eigen::MatrixXd>& x) override {
+    const Eigen::MatrixXd a = sensor_.push(x);
+    return inner_->push(drift_ ? drift_->push(a) : a);
+  }
+  Eigen::MatrixXd finish() override {
+    if (!drift_) return inner_->finish();
+    const Eigen::MatrixXd head = inner_->push(drift_->finish());
+    const Eigen::MatrixXd tail = inner_->finish();
+    Eigen::MatrixXd out(head.rows() + tail.rows(), std::max(head.cols(), tail.cols()));
+    if (head.rows()) out.topRows(head.rows()) = head;
+    if (tail.rows()) out.bottomRows(tail.rows()) = tail;
+    return out;
+  }
 
  private:
   std::unique_ptr<stage::Kernel> inner_;
   dsp::SensorFilter sensor_;
+  std::unique_ptr<stage::Kernel> drift_;
 };
 
 dsp::SensorResponse sensor_of(const QcarOptions& o) {
@@ -267,7 +283,8 @@ std::unique_ptr<stage::Stage> invert_stage(const QuarterCarParams& p, const Qcar
     // An unusable inverse is a property of the parameters.
     with_source(params, [&] { check_invertible(p, io); });
     if (!io.regularize && !sensor.ideal())
-      return std::make_unique<SensorUndone>(invert_kernel(p, rate, io, threads), sensor, rate);
+      return std::make_unique<SensorUndone>(invert_kernel(p, rate, io, threads), sensor, rate,
+                                            io.highpass, threads);
     if (!io.regularize) return invert_kernel(p, rate, io, threads);
     // The regularised deconvolution is one FFT of the whole signal.
     return std::make_unique<stage::WholeKernel>([p, io, rate](const Eigen::MatrixXd& a) {

@@ -20,7 +20,8 @@ make -s -n -C "$SRC/data" BIN="$RTW_BIN" OUT="$WORK/out" SYNTH="${synth[*]}" dem
 awk -F, 'BEGIN { print "journey,path,vehicle,axle,date,direction,reference,split,truth,truth_profile" }
   NR > 1 { printf "%s,%s,loco1,1,2026-02-%s,%s,reference.rtw,%s,truth/journey_%s.rtw,truth/profile.rtw\n", $1, $2, $1, $3, $6, $1 }' \
   "$WORK/out/synth/manifest.csv" > "$WORK/out/synth/recordings.csv"
-smk=(snakemake -s "$SRC/workflow/Snakefile" --config manifest="$WORK/out/synth/recordings.csv" bin="$RTW_BIN")
+smk=(snakemake -s "$SRC/workflow/Snakefile" --config manifest="$WORK/out/synth/recordings.csv" bin="$RTW_BIN"
+     sensor=../out/synth/sensor.txt)
 mkdir wf
 (cd wf && "${smk[@]}" -n -p > ../smk.txt 2> ../smk.err) || die "snakemake -n failed: $(tail -3 smk.err)"
 # Make's paths to the workflow's: its run folder and OUT are the working directory, the data set
