@@ -20,6 +20,8 @@ SYNTH    ?=
 TRAIN    ?= --threads 2
 # Empty: rtw-train's default (tests/programs/study.sh scales the study down with it).
 EPOCHS   ?=
+# The quarter car with the data set's accelerometer chain (rtw-sensor(5), rtw-synth's sensor.txt).
+QCAR_SENSOR ?= --sensor $(OUT)/synth/sensor.txt
 # The commands of the per-journey steps, shared with workflow/Snakefile (BAND, RATE, ALIGN).
 include steps.mk
 # Welch segment of the Wiener filter: 4 s (0.25 Hz bins), chosen on the validation journeys (left
@@ -48,7 +50,7 @@ $(OUT)/split.mk: $(S)/manifest.csv
 	awk -F, 'NR > 1 { s[$$6] = s[$$6] " " $$1 } END { print "TRAIN_J :=" s["train"]; print "VAL_J :=" s["val"]; print "TEST_J :=" s["test"] }' $< > $@
 -include $(OUT)/split.mk
 
-METHODS := dint qcar cnn_nophys cnn wiener oracle
+METHODS := dint dint_sensor qcar cnn_nophys cnn wiener oracle
 # The forward direction, profile -> ABA, on the aligned span (the reference profile is the input).
 FORWARD := fwd_d2 fwd_qcar fwd_wiener
 FIRST_TEST  = $(firstword $(TEST_J))
@@ -65,7 +67,10 @@ data: $(S)/manifest.csv
 $(S)/manifest.csv:
 	@mkdir -p $(OUT)
 	rtw-synth --out $(S) --seed $(SEED) $(SYNTH)
+# sensor.txt: the accelerometer chain rtw-synth simulated (rtw-sensor(5); a data set made before
+# rtw-synth wrote it has none: rtw-integrate --sensor names the missing file).
 $(S)/journey_%.rtw $(S)/truth/journey_%.rtw: $(S)/manifest.csv ;
+$(S)/sensor.txt: $(S)/manifest.csv ;
 $(S)/reference.rtw $(S)/truth/profile.rtw: $(S)/manifest.csv ;
 
 # 2. Per journey: band-pass 1-1000 Hz (2nd-order Butterworth, zero-phase), resample to 2667 Hz,
@@ -102,7 +107,7 @@ $(MODELS)/nophys.rtwm: $(TRAIN_DEPS)
 	@mkdir -p $(@D)
 	rtw-train $(TRAIN_FILES) $(VAL_FILES) $(JOURNEYS) --input aba_right --target profile_right --no-physics --seed $(SEED) $(if $(EPOCHS),--epochs $(EPOCHS)) $(TRAIN) --log $(OUT)/$(@F).log -o $@
 # The quarter car fitted on the right rail of the first training journey (m_us held).
-$(OUT)/qcar.params: $(OUT)/aligned/$(FIRST_TRAIN).rtw
+$(OUT)/qcar.params: $(OUT)/aligned/$(FIRST_TRAIN).rtw $(S)/sensor.txt
 	$(STEP_qcar_fit)
 
 # The Wiener filter ABA -> profile from Welch cross-spectra of the training journeys' right rail.
@@ -129,9 +134,9 @@ $(V)/est/fwd_wiener/%.rtw: $(OUT)/aligned/%.rtw $(OUT)/wiener_forward.response
 $(V)/est/fwd_d2/%.rtw: $(OUT)/aligned/%.rtw
 	@mkdir -p $(@D)
 	rtw-integrate --differentiate --times 2 --channel profile_left --name aba_predicted -i $< -o $@
-$(V)/est/fwd_qcar/%.rtw: $(OUT)/aligned/%.rtw $(OUT)/qcar.params
+$(V)/est/fwd_qcar/%.rtw: $(OUT)/aligned/%.rtw $(OUT)/qcar.params $(S)/sensor.txt
 	@mkdir -p $(@D)
-	rtw-qcar simulate --params $(OUT)/qcar.params --method exact --channel profile_left --name aba_predicted -i $< -o $@
+	rtw-qcar simulate --params $(OUT)/qcar.params $(QCAR_SENSOR) --method exact --channel profile_left --name aba_predicted -i $< -o $@
 $(V)/cmp/fwd_%.forward.json: $(V)/est/fwd_%.rtw
 	@mkdir -p $(@D)
 	rtw-compare $< $< --channels aba_predicted aba_left --json > $@
@@ -146,7 +151,10 @@ $(V)/cmp/fwd_%.forward.json: $(V)/est/fwd_%.rtw
 $(V)/est/dint/%.rtw: $(OUT)/pre/%.rtw
 	@mkdir -p $(@D)
 	$(STEP_dint)
-$(V)/est/qcar/%.rtw: $(OUT)/pre/%.rtw $(OUT)/qcar.params
+$(V)/est/dint_sensor/%.rtw: $(OUT)/pre/%.rtw $(S)/sensor.txt
+	@mkdir -p $(@D)
+	$(STEP_dint_sensor)
+$(V)/est/qcar/%.rtw: $(OUT)/pre/%.rtw $(OUT)/qcar.params $(S)/sensor.txt
 	@mkdir -p $(@D)
 	$(STEP_qcar)
 $(V)/est/oracle/%.rtw: $(OUT)/pre/%.rtw $(OUT)/oracle.response
@@ -263,6 +271,7 @@ $(R)/summary.md: $(SCORES) $(BAND_SCORES) $(S)/manifest.csv $(FIGURES) study_sum
 CAL_J     = $(TRAIN_J) $(VAL_J)
 STEPOF_oracle := wiener
 IN_dint       :=
+IN_dint_sensor = $(S)/sensor.txt
 IN_qcar        = $(OUT)/qcar.params
 IN_wiener      = $(OUT)/wiener.response
 IN_oracle      = $(OUT)/oracle.response

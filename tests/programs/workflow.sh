@@ -20,7 +20,8 @@ make -s -n -C "$SRC/data" BIN="$RTW_BIN" OUT="$WORK/out" SYNTH="${synth[*]}" dem
 awk -F, 'BEGIN { print "journey,path,vehicle,axle,date,direction,reference,split,truth,truth_profile" }
   NR > 1 { printf "%s,%s,loco1,1,2026-02-%s,%s,reference.rtw,%s,truth/journey_%s.rtw,truth/profile.rtw\n", $1, $2, $1, $3, $6, $1 }' \
   "$WORK/out/synth/manifest.csv" > "$WORK/out/synth/recordings.csv"
-smk=(snakemake -s "$SRC/workflow/Snakefile" --config manifest="$WORK/out/synth/recordings.csv" bin="$RTW_BIN")
+smk=(snakemake -s "$SRC/workflow/Snakefile" --config manifest="$WORK/out/synth/recordings.csv" bin="$RTW_BIN"
+     sensor=../out/synth/sensor.txt)
 mkdir wf
 (cd wf && "${smk[@]}" -n -p > ../smk.txt 2> ../smk.err) || die "snakemake -n failed: $(tail -3 smk.err)"
 # Make's paths to the workflow's: its run folder and OUT are the working directory, the data set
@@ -28,7 +29,7 @@ mkdir wf
 sed -e "s|$WORK/out/demo/||g; s|$WORK/out/synth/|../out/synth/|g; s|$WORK/out/||g" \
     -e "s|qcar.params|qcar/loco1.params|g; s| models/| $SRC/data/models/|g" make.txt \
   | grep '^rtw-' | grep -v '^rtw-synth\|^rtw-plot\|--both --channel aba_right' \
-  | grep -Ev '^rtw-wiener|est/wiener/|est/oracle/|est/fwd_|<\(rtw-filter|--sd-model|^rtw-calibrate' | sort -u > make.cmds
+  | grep -Ev '^rtw-wiener|est/wiener/|est/oracle/|est/dint_sensor/|est/fwd_|<\(rtw-filter|--sd-model|^rtw-calibrate' | sort -u > make.cmds
 grep '^rtw-' smk.txt | grep -v '^rtw-info' | sort -u > smk.cmds
 [ "$(wc -l < make.cmds)" -ge 40 ] || die "make -n printed only $(wc -l < make.cmds) step commands"
 missing=$(comm -23 make.cmds smk.cmds)

@@ -33,13 +33,15 @@ struct QcarOptions {
   InvertOptions invert;
   FitOptions fit;
   std::string u = "profile", a = "aba", measured;  // fit: channels; a second stream
-  std::vector<std::string> bounds;                 // fit: KEY=LO:HI
+  // simulate, invert, fit, smooth: the accelerometer chain (rtw-sensor(5)); empty: none.
+  std::string sensor;
+  std::vector<std::string> bounds;  // fit: KEY=LO:HI
   // fit: seconds of the streams fitted on, from their start; the rest is read and skipped, so
   // memory (about 300 bytes a frame) follows the span, not the recording's length.
   double fit_span = 60;
   // fit --output-only: the vehicle and the prior from the ABA and the speed (rtw/qcar/identify.hpp)
   bool output_only = false;
-  std::string aba = "aba", speed = "speed", sensor, prior_out;
+  std::string aba = "aba", speed = "speed", prior_out;
   std::vector<std::string> journeys;
   OutputOnlyOptions identify;
   stage::OutputChannels output;
