@@ -11,7 +11,8 @@
 //   with its four states in CVODE, not the default's exact wheel). For
 //   --method exact (the first-order hold, another problem) it is the difference of the two
 //   interpolants.
-// Plus the fit of the LTI parameters (exact discretisation).
+// Plus the fit of the LTI parameters (exact discretisation), and the Kalman/RTS smoother at
+// 2 667 Hz on a journey's speed profile (standing, accelerating, cruising, braking).
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -20,6 +21,7 @@
 
 #include "../tests/unit/qcar_test_util.hpp"
 #include "rtw/qcar/qcar.hpp"
+#include "rtw/qcar/smoother.hpp"
 
 namespace {
 
@@ -188,6 +190,30 @@ void Fit(benchmark::State& state) {
       seconds * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 
+// The smoother on 35 s at 2 667 Hz shaped like a study journey: 2 s standing, 10 s accelerating
+// at 0.7 m/s^2 to 7 m/s, 13 s cruising, 10 s braking. Its cost is the steady states of the speed
+// bins it passes (about 200: 1 % steps from 1 m/s, 0.1 m/s below) and the samples; the ABA's
+// values do not matter to it.
+// Arg: 0 the default (steady state), 1 --exact. Counter journey_x.
+void Smooth(benchmark::State& state) {
+  const double rate = 2667, seconds = 35;
+  const auto n = static_cast<Eigen::Index>(rate * seconds);
+  Eigen::VectorXd speed(n), aba = q::red_profile(n, rate) * 1e3;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double t = static_cast<double>(i) / rate;
+    speed[i] = t < 2 ? 0 : t < 12 ? 0.7 * (t - 2) : t < 25 ? 7 : std::max(0.0, 7 - 0.7 * (t - 25));
+  }
+  q::SmootherModel m;
+  m.vehicle = q::example();
+  m.sensor.highpass = {0.318, 0.1};
+  m.support.level = 0.1;
+  q::SmootherOptions o;
+  o.exact = state.range(0) == 1;
+  for (auto _ : state) benchmark::DoNotOptimize(q::smooth(m, aba, speed, rate, o).profile.data());
+  state.counters["journey_x"] = benchmark::Counter(
+      seconds * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+
 // Every model with CVODE's defaults, the LTI model exactly; the alternatives on the LTI and the
 // Hertz model.
 void methods(benchmark::internal::Benchmark* b) {
@@ -214,6 +240,7 @@ BENCHMARK(Simulate)->Name("SimulateAlt")->Apply(alternatives)->Unit(benchmark::k
 BENCHMARK(Invert)->Name("InvertAlt")->Apply(alternatives)->Unit(benchmark::kMillisecond);
 BENCHMARK(StepsVsRate)->Arg(20625)->Arg(41250)->Arg(82500)->Unit(benchmark::kMillisecond);
 BENCHMARK(Fit)->Arg(2667)->Arg(20625)->Unit(benchmark::kSecond)->Iterations(1);
+BENCHMARK(Smooth)->ArgName("exact")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -63,6 +63,8 @@ stage 'rtw-integrate --times 2' "$tmp/e.rtw" \
   rtw-integrate --times 2 --channel aba_left --name profile -i "$tmp/p.rtw"
 stage 'rtw-qcar invert --method exact' /dev/null \
   rtw-qcar invert --params "$tmp/car.params" --method exact --channel aba_left -i "$tmp/p.rtw"
+stage 'rtw-qcar smooth' /dev/null \
+  rtw-qcar smooth --params "$tmp/car.params" --channel aba_left -i "$tmp/p.rtw"
 stage 'rtw-wiener apply' /dev/null \
   rtw-wiener apply --response "$tmp/w.resp" --channel aba_left --name profile -i "$tmp/p.rtw"
 stage 'rtw-cnn --both' /dev/null rtw-cnn --model "$M" --both --channel aba_left -i "$tmp/p.rtw"

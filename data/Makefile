@@ -50,7 +50,7 @@ $(OUT)/split.mk: $(S)/manifest.csv
 	awk -F, 'NR > 1 { s[$$6] = s[$$6] " " $$1 } END { print "TRAIN_J :=" s["train"]; print "VAL_J :=" s["val"]; print "TEST_J :=" s["test"] }' $< > $@
 -include $(OUT)/split.mk
 
-METHODS := dint dint_sensor qcar cnn_nophys cnn wiener oracle
+METHODS := dint dint_sensor qcar smooth cnn_nophys cnn wiener oracle
 # The forward direction, profile -> ABA, on the aligned span (the reference profile is the input).
 FORWARD := fwd_d2 fwd_qcar fwd_wiener
 FIRST_TEST  = $(firstword $(TEST_J))
@@ -157,6 +157,9 @@ $(V)/est/dint_sensor/%.rtw: $(OUT)/pre/%.rtw $(S)/sensor.txt
 $(V)/est/qcar/%.rtw: $(OUT)/pre/%.rtw $(OUT)/qcar.params $(S)/sensor.txt
 	@mkdir -p $(@D)
 	$(STEP_qcar)
+$(V)/est/smooth/%.rtw: $(OUT)/pre/%.rtw $(OUT)/qcar.params $(S)/sensor.txt smooth.prior
+	@mkdir -p $(@D)
+	$(STEP_smooth)
 $(V)/est/oracle/%.rtw: $(OUT)/pre/%.rtw $(OUT)/oracle.response
 	@mkdir -p $(@D)
 	$(STEP_wiener)
@@ -273,6 +276,9 @@ STEPOF_oracle := wiener
 IN_dint       :=
 IN_dint_sensor = $(S)/sensor.txt
 IN_qcar        = $(OUT)/qcar.params
+IN_smooth      = $(OUT)/qcar.params $(S)/sensor.txt smooth.prior
+# The smoother's SD is its own posterior: no SD model is fitted for it.
+OWN_SD        := smooth
 IN_wiener      = $(OUT)/wiener.response
 IN_oracle      = $(OUT)/oracle.response
 IN_cnn         = $(MODELS)/default.rtwm
@@ -289,12 +295,12 @@ define TRUST_RULES
 $(V)/sd/$(1).sd: $(foreach j,$(CAL_J),$(V)/est/$(1)/$(j).rtw $(OUT)/aligned/$(j).rtw)
 	@mkdir -p $$(@D)
 	rtw-calibrate --input aba_left --reference profile_left $(foreach j,$(CAL_J),$(V)/est/$(1)/$(j).rtw:$(OUT)/aligned/$(j).rtw) -o $$@
-$(V)/trust/$(1)/%.rtw: $(OUT)/pre/%.rtw $(IN_$(1)) $(V)/sd/$(1).sd
+$(V)/trust/$(1)/%.rtw: $(OUT)/pre/%.rtw $(IN_$(1)) $(if $(filter $(1),$(OWN_SD)),,$(V)/sd/$(1).sd)
 	@mkdir -p $$(@D)
-	$$(STEP_$(or $(STEPOF_$(1)),$(1))) --sd-model $$(lastword $$^)
-$(V)/pieces/$(1)/%.rtw: $(OUT)/pieces/%.rtw $(IN_$(1)) $(V)/sd/$(1).sd
+	$$(STEP_$(or $(STEPOF_$(1)),$(1))) $(if $(filter $(1),$(OWN_SD)),,--sd-model $$(lastword $$^))
+$(V)/pieces/$(1)/%.rtw: $(OUT)/pieces/%.rtw $(IN_$(1)) $(if $(filter $(1),$(OWN_SD)),,$(V)/sd/$(1).sd)
 	@mkdir -p $$(@D)
-	$$(STEP_$(or $(STEPOF_$(1)),$(1))) --sd-model $$(lastword $$^)
+	$$(STEP_$(or $(STEPOF_$(1)),$(1))) $(if $(filter $(1),$(OWN_SD)),,--sd-model $$(lastword $$^))
 $(V)/trust/$(1).csv: $(foreach j,$(TEST_J),$(V)/trust/$(1)/$(j).rtw $(OUT)/truth/$(j).rtw $(OUT)/aligned/$(j).rtw) $$(foreach p,$$(PIECES),$(V)/pieces/$(1)/$$(p).rtw) trust_score.py
 	./trust_score.py --method $(1) --est $(V)/trust/$(1) --truth $(OUT)/truth --aligned $(OUT)/aligned --journeys $(TEST_J) --pieces $(V)/pieces/$(1) > $$@
 endef

@@ -47,6 +47,10 @@ STEP_dint = rtw-integrate --times 2 --channel aba_left --name profile -i $< -o $
 STEP_dint_sensor = rtw-integrate --times 2 --sensor $(word 2,$^) --channel aba_left --name profile -i $< -o $@
 # Inputs: pre-processed, quarter-car parameters.
 STEP_qcar = rtw-qcar invert --params $(word 2,$^) $(QCAR_SENSOR) --method exact --channel aba_left -i $< -o $@
+# The model-based twin: the Kalman/RTS smoother on the fitted quarter car with the accelerometer
+# chain and a speed-following prior; its own posterior SD. Inputs: pre-processed, quarter-car
+# parameters, the sensor file, the prior file (rtw-prior(5)).
+STEP_smooth = rtw-qcar smooth --params $(word 2,$^) --sensor $(word 3,$^) --prior $(word 4,$^) --channel aba_left -i $< -o $@
 # Inputs: pre-processed, Wiener response (rtw-wiener(5)).
 STEP_wiener = rtw-wiener apply --response $(word 2,$^) --channel aba_left --name profile -i $< -o $@
 # Inputs: aligned, model (default.rtwm for cnn, nophys.rtwm for cnn_nophys).

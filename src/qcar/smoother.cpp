@@ -258,10 +258,17 @@ struct KalmanSmoother::Impl {
     R = model.noise_density * rate / 2;
   }
 
-  // Speeds below 1 mm/s share the model of a standing train (the prior frozen in time).
+  // The speed bins: relative steps of speed_step from 1 m/s up, steps of 0.1 m/s below it (a
+  // train starting or stopping passes hundreds of relative steps below 1 m/s, where no estimate
+  // is valid; 0 is a standing train, the prior frozen in time). Keys below 0 are the low ones.
+  static constexpr double kLowStep = 0.1;  // m/s
   long key_of(double v) const {
-    return v < 1e-3 ? std::numeric_limits<long>::min()
-                    : std::lround(std::log(v) / std::log1p(opt.speed_step));
+    if (v < 1) return -1 - std::lround(v / kLowStep);
+    return std::lround(std::log(v) / std::log1p(opt.speed_step));
+  }
+  double speed_of(long key) const {
+    if (key < 0) return static_cast<double>(-1 - key) * kLowStep;
+    return std::exp(static_cast<double>(key) * std::log1p(opt.speed_step));
   }
 
   const Transition& transition(double v) {
@@ -269,7 +276,7 @@ struct KalmanSmoother::Impl {
     const long key = key_of(v);
     auto it = transitions.find(key);
     if (it != transitions.end()) return it->second;
-    const double vq = v < 1e-3 ? 0 : std::exp(key * std::log1p(opt.speed_step));
+    const double vq = speed_of(key);
     return transitions.emplace(key, discretise(augmented_system(model, vq), 1 / rate, scale))
         .first->second;
   }

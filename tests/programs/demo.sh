@@ -77,12 +77,13 @@ shown=$(sed -n '/^<!-- trust table -->/,/^<!-- end -->/p' "$RTW_SOURCE/docs/trus
 /usr/bin/python3 - "$WORK/out/demo/results/trust.csv" <<'PY' || die "trust: $(cat "$WORK/out/demo/results/trust.csv")"
 import csv, sys
 rows = list(csv.DictReader(open(sys.argv[1])))
-assert {r["method"] for r in rows} == {"dint", "dint_sensor", "qcar", "cnn_nophys", "cnn", "wiener", "oracle"}
+assert {r["method"] for r in rows} == {"dint", "dint_sensor", "qcar", "smooth", "cnn_nophys", "cnn", "wiener", "oracle"}
 for r in rows:
     v = {k: float(x) for k, x in r.items() if k != "method"}
     assert v["valid_fraction"] >= 0.8, r
     assert v["max_error_sd"] <= 10, r
-    assert 0.80 <= v["coverage90"] <= 0.95, r
+    # The smoother's SD is the model's posterior, not calibrated on journeys: it may be wider.
+    assert 0.80 <= v["coverage90"] <= (0.995 if r["method"] == "smooth" else 0.95), r
 PY
 # ... and rtw-align's table of both modes (make alignment), in which the drift mode beats the
 # rigid shift on every journey.

@@ -40,7 +40,8 @@ struct SmootherOptions {
   // is smoothed exactly.
   double lag = 4;
   double block = 2;  // s: samples finished per backward pass
-  // Relative step of the speeds at which the model is discretised (the speed rounded to it).
+  // Relative step of the speeds at which the model is discretised from 1 m/s up (the speed
+  // rounded to it; below 1 m/s, steps of 0.1 m/s).
   double speed_step = 1e-2;
   // The covariances recursed sample by sample (the exact conditional moments of the model, from
   // the record's first sample on), or, by default, the filter and smoother in their steady state
