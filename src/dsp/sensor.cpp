@@ -2,11 +2,11 @@
 #include "rtw/dsp/sensor.hpp"
 
 #include <cmath>
-#include <fstream>
 #include <numbers>
 #include <sstream>
 
 #include "rtw/error.hpp"
+#include "rtw/io/io.hpp"
 #include "rtw/io/keyvalues.hpp"
 #include "rtw/stream/stream.hpp"
 
@@ -23,17 +23,11 @@ std::complex<double> SensorResponse::at(double f) const {
 namespace {
 // A positive finite number, or a DataError naming the line (the source is added by the caller).
 double positive(const std::string& text, int line, const std::string& key) {
-  std::size_t used = 0;
-  double v = 0;
-  try {
-    v = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used == 0 || used != text.size() || !std::isfinite(v) || !(v > 0))
+  const auto v = parse_number(text);
+  if (!v || !std::isfinite(*v) || !(*v > 0))
     throw DataError("line " + std::to_string(line) + ": " + key +
                     ": a positive number expected, got '" + text + "'");
-  return v;
+  return *v;
 }
 }  // namespace
 
@@ -69,11 +63,7 @@ SensorResponse parse_sensor(std::string_view text, const std::string& source) {
 }
 
 SensorResponse read_sensor(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw DataError(path, "cannot open the sensor file");
-  std::stringstream text;
-  text << in.rdbuf();
-  return parse_sensor(text.str(), path);
+  return parse_sensor(read_small_text(path, "sensor file"), Input::name_of(path));
 }
 
 std::string format_sensor(const SensorResponse& s) {

@@ -365,4 +365,13 @@ void TempDir::release() {
   path_.clear();
 }
 
+std::string read_small_text(const std::string& path, const std::string& what) {
+  constexpr std::size_t kMaxBytes = 1 << 20;
+  Input in(path);
+  std::string text(kMaxBytes + 1, '\0');
+  text.resize(in.read(text.data(), text.size()));
+  if (text.size() > kMaxBytes) throw DataError(in.name(), what + " larger than 1 MiB");
+  return text;
+}
+
 }  // namespace rtw

@@ -80,14 +80,7 @@ QuarterCarParams parse_params(std::string_view text, const std::string& source,
 }
 
 QuarterCarParams read_params(const std::string& path, bool allow_negative) {
-  // Through rtw::Input: a directory or a missing file is named as such, and a params file is
-  // a page of text, so more than 1 MiB is not one (a device or a wrong file).
-  constexpr std::size_t kMaxBytes = 1 << 20;
-  Input in(path);
-  std::string text(kMaxBytes + 1, '\0');
-  text.resize(in.read(text.data(), text.size()));
-  if (text.size() > kMaxBytes) throw DataError(in.name(), "params file larger than 1 MiB");
-  return parse_params(text, in.name(), allow_negative);
+  return parse_params(read_small_text(path, "params file"), Input::name_of(path), allow_negative);
 }
 
 std::string format_params(const QuarterCarParams& p) {

@@ -80,12 +80,7 @@ Stochastics parse_prior(std::string_view text, const std::string& source) {
 }
 
 Stochastics read_prior(const std::string& path) {
-  constexpr std::size_t kMaxBytes = 1 << 20;
-  Input in(path);
-  std::string text(kMaxBytes + 1, '\0');
-  text.resize(in.read(text.data(), text.size()));
-  if (text.size() > kMaxBytes) throw DataError(in.name(), "prior file larger than 1 MiB");
-  return parse_prior(text, in.name());
+  return parse_prior(read_small_text(path, "prior file"), Input::name_of(path));
 }
 
 std::string format_prior(const Stochastics& s) {

@@ -180,9 +180,7 @@ TEST(QcarSmoother, EqualsTheExactConditionalMeanAt20625Hz) {
   expect_exact(20625, ramp(400, 30, 30.2));
 }
 
-// Over many draws from the model, the error's SD is the smoother's SD (within 5 %), and the
-// streamed smoother (lag and block far shorter than the record) is the exact one to 1 % of
-// the SD where it had its lag.
+// Over many draws from the model, the error's SD is the smoother's SD (within 5 %).
 TEST(QcarSmoother, SdIsTheErrorsSpreadOverDraws) {
   const SmootherModel m = model();
   const double rate = 1000;
@@ -206,6 +204,8 @@ TEST(QcarSmoother, SdIsTheErrorsSpreadOverDraws) {
   EXPECT_NEAR(spread / predicted, 1, 0.05);
 }
 
+// Streamed (lag and block far shorter than the record), the smoother is the whole-record one to
+// 1 % of the SD, and its likelihood the same.
 TEST(QcarSmoother, StreamedBlocksMatchTheWholeRecordWhereTheLagSuffices) {
   const SmootherModel m = model();
   const double rate = 1000;

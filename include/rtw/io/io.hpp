@@ -41,6 +41,11 @@ class Input {
   std::size_t begin_ = 0, end_ = 0, offset_ = 0;
 };
 
+// The whole of a small text file (a parameter, prior or sensor file): through Input, so that a
+// missing file or a directory is named as such; more than 1 MiB is not one of those (a device or
+// a wrong file): DataError "`what` larger than 1 MiB".
+std::string read_small_text(const std::string& path, const std::string& what);
+
 // A buffered writer to a file or standard output ("-" or ""). A file is created under a
 // temporary name beside the target and renamed to it by commit(); destroyed uncommitted, the
 // temporary file is removed, so a failed run never leaves a half-written output file. An
