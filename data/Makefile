@@ -224,7 +224,7 @@ BAND_SCORES := $(foreach b,$(BANDS),$(foreach m,$(METHODS),$(foreach j,$(TEST_J)
 
 # 6. The table and the figures like the paper's 5 (training), 6 (test) and 7 (test, no physics).
 R := $(V)/results
-FIGURES := $(R)/fig5_train.png $(R)/fig6_test.png $(R)/fig7_test_nophys.png
+FIGURES := $(R)/fig5_train.png $(R)/fig6_test.png $(R)/fig7_test_nophys.png $(R)/fig8_test_smooth.png
 # Panel 1 the profile (the estimate drawn first, the true one on top; grey where profile_valid
 # is 0, the +-2 SD band where profile_sd exists), panels 2-3 the ABA, and a zoom of 1 s in the
 # middle of the aligned span, where the detail can be seen.
@@ -238,6 +238,11 @@ $(R)/fig6_test.png: $(V)/trust/cnn/$(FIRST_TEST).rtw $(OUT)/aligned/$(FIRST_TEST
 $(R)/fig7_test_nophys.png: $(V)/trust/cnn_nophys/$(FIRST_TEST).rtw $(OUT)/aligned/$(FIRST_TEST).rtw
 	@mkdir -p $(@D)
 	$(call FIG,$<,Test journey $(FIRST_TEST)$(,) left rail$(,) CNN without the physics term,profile_left,aba_left,$(OUT)/aligned/$(FIRST_TEST).rtw,$(OUT)/aligned/$(FIRST_TEST).rtw, with its +-2 SD band)
+# The model-based twin (row (i)) on the same journey: its profile with its posterior SD band, and
+# the speed its prior follows.
+$(R)/fig8_test_smooth.png: $(V)/trust/smooth/$(FIRST_TEST).rtw $(OUT)/aligned/$(FIRST_TEST).rtw
+	@mkdir -p $(@D)
+	rtw-plot -o $@ --title "Test journey $(FIRST_TEST), left rail, quarter-car smoother (Kalman/RTS)" --panel-title "Profile (mm): the estimate +-2 SD (its posterior) and the trolley; grey: not valid" $<:profile:estimate $(word 2,$^):profile_left:trolley --panel $<:speed:speed --panel-title "Speed (m/s), which the smoother's prior follows" --zoom $$(./cut_pieces.py --span $(word 2,$^) --middle 1)
 , := ,
 
 # The drift curve rtw-align found for the first test journey, against the true position error.

@@ -28,7 +28,7 @@ for m, r in rows.items():
 # The physics term is what makes the physics ABA right (paper, section 4).
 assert float(rows["cnn"]["physics_all"]) < float(rows["cnn_nophys"]["physics_all"]), rows
 PY
-for f in fig5_train fig6_test fig7_test_nophys; do
+for f in fig5_train fig6_test fig7_test_nophys fig8_test_smooth; do
   [ "$(head -c 4 "$WORK/out/study/results/$f.png" | od -An -tx1 | tr -d ' ')" = 89504e47 ] || die "$f.png"
 done
 # Same seed, same options: the same bytes (the training logs, which hold times, aside).
