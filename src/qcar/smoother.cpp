@@ -1,8 +1,8 @@
-// The Kalman filter and block Rauch-Tung-Striebel smoother of the quarter car
-// (rtw/qcar/smoother.hpp).
+// The Kalman filter and the blocked state smoother of the quarter car (the Rauch-Tung-Striebel
+// smoother in Durbin and Koopman's form; rtw/qcar/smoother.hpp).
 #include "rtw/qcar/smoother.hpp"
 
-#include <Eigen/Cholesky>
+#include <Eigen/LU>
 #include <cmath>
 #include <map>
 #include <numbers>
