@@ -83,5 +83,4 @@ SmootherModel smoother_model(const QcarOptions& o);
 // unless quiet.
 std::string fit_streams(const std::string& input, const QcarOptions& o);
 
-
 }  // namespace rtw::qcar

@@ -1,7 +1,8 @@
-// Trust in an estimate, sample by sample, so that an estimate can be used where no trolley has been: every estimator appends, beside each channel
-// NAME it derives, NAME_valid (1 where the estimate can be used, 0 where not) and NAME_sd (the
-// predicted standard deviation of its error, in NAME's unit). One decorator, with_trust(), adds
-// both to any estimator's stage, so that the rules are written once:
+// Trust in an estimate, sample by sample, so that an estimate can be used where no trolley has
+// been: every estimator appends, beside each channel NAME it derives, NAME_valid (1 where the
+// estimate can be used, 0 where not) and NAME_sd (the predicted standard deviation of its error, in
+// NAME's unit). One decorator, with_trust(), adds both to any estimator's stage, so that the rules
+// are written once:
 // - valid: output sample j depends on the input samples j - before .. j + after (the method's
 //   Extent); it is valid when every one of them exists (the record's ends) and is sound: finite,
 //   below the clipping level, at or above the minimum speed where a `speed` channel exists, and
