@@ -109,6 +109,11 @@ $(MODELS)/nophys.rtwm: $(TRAIN_DEPS)
 # The quarter car fitted on the right rail of the first training journey (m_us held).
 $(OUT)/qcar.params: $(OUT)/aligned/$(FIRST_TRAIN).rtw $(S)/sensor.txt
 	$(STEP_qcar_fit)
+# The smoother's vehicle and its prior's level, fitted by the smoother's own profile error on the
+# same pair; the prior file beside it (smooth_fitted.prior) comes from the same command.
+$(OUT)/smooth.params: $(OUT)/aligned/$(FIRST_TRAIN).rtw $(S)/sensor.txt smooth.prior
+	$(STEP_smooth_fit)
+$(OUT)/smooth_fitted.prior: $(OUT)/smooth.params ;
 
 # The Wiener filter ABA -> profile from Welch cross-spectra of the training journeys' right rail.
 $(OUT)/wiener.response: $(patsubst %,$(OUT)/aligned/%.rtw,$(TRAIN_J))
@@ -157,7 +162,7 @@ $(V)/est/dint_sensor/%.rtw: $(OUT)/pre/%.rtw $(S)/sensor.txt
 $(V)/est/qcar/%.rtw: $(OUT)/pre/%.rtw $(OUT)/qcar.params $(S)/sensor.txt
 	@mkdir -p $(@D)
 	$(STEP_qcar)
-$(V)/est/smooth/%.rtw: $(OUT)/pre/%.rtw $(OUT)/qcar.params $(S)/sensor.txt smooth.prior
+$(V)/est/smooth/%.rtw: $(OUT)/pre/%.rtw $(OUT)/smooth.params $(S)/sensor.txt $(OUT)/smooth_fitted.prior
 	@mkdir -p $(@D)
 	$(STEP_smooth)
 $(V)/est/oracle/%.rtw: $(OUT)/pre/%.rtw $(OUT)/oracle.response
@@ -281,7 +286,7 @@ STEPOF_oracle := wiener
 IN_dint       :=
 IN_dint_sensor = $(S)/sensor.txt
 IN_qcar        = $(OUT)/qcar.params
-IN_smooth      = $(OUT)/qcar.params $(S)/sensor.txt smooth.prior
+IN_smooth      = $(OUT)/smooth.params $(S)/sensor.txt $(OUT)/smooth_fitted.prior
 # The smoother's SD is its own posterior: no SD model is fitted for it.
 OWN_SD        := smooth
 IN_wiener      = $(OUT)/wiener.response

@@ -34,6 +34,10 @@ STEP_truth = rtw-resample --to-time --position position --reference $< -i $(word
 # `sensor`; empty: none.
 QCAR_SENSOR ?=
 STEP_qcar_fit = rtw-qcar fit -i $< -u profile_right -a aba_right $(QCAR_SENSOR) --quiet -o $@
+# The smoother's vehicle and prior level (a_v), fitted on the same pair by the smoother's own
+# profile error (the noise is the sensor's, the rest of the prior the start file's). Inputs:
+# aligned, the sensor file, the starting prior. Second output: the fitted prior.
+STEP_smooth_fit = rtw-qcar fit --objective profile -i $< -u profile_right -a aba_right --sensor $(word 2,$^) --prior $(word 3,$^) --prior-out $(@:.params=_fitted.prior) --quiet -o $@
 
 # Estimates of the left rail on the whole pre-processed journey. One band end to end:
 # double integration (exact over the band), the quarter-car inverse (drift high-pass far below
@@ -47,9 +51,9 @@ STEP_dint = rtw-integrate --times 2 --channel aba_left --name profile -i $< -o $
 STEP_dint_sensor = rtw-integrate --times 2 --sensor $(word 2,$^) --channel aba_left --name profile -i $< -o $@
 # Inputs: pre-processed, quarter-car parameters.
 STEP_qcar = rtw-qcar invert --params $(word 2,$^) $(QCAR_SENSOR) --method exact --channel aba_left -i $< -o $@
-# The model-based twin: the Kalman/RTS smoother on the fitted quarter car with the accelerometer
-# chain and a speed-following prior; its own posterior SD. Inputs: pre-processed, quarter-car
-# parameters, the sensor file, the prior file (rtw-prior(5)).
+# The model-based twin: the Kalman/RTS smoother on the quarter car with the accelerometer
+# chain and a speed-following prior; its own posterior SD. Inputs: pre-processed, the smoother's
+# parameters (STEP_smooth_fit), the sensor file, the prior file (rtw-prior(5)).
 STEP_smooth = rtw-qcar smooth --params $(word 2,$^) --sensor $(word 3,$^) --prior $(word 4,$^) --channel aba_left -i $< -o $@
 # Inputs: pre-processed, Wiener response (rtw-wiener(5)).
 STEP_wiener = rtw-wiener apply --response $(word 2,$^) --channel aba_left --name profile -i $< -o $@

@@ -82,10 +82,15 @@ Eigen::VectorXd impulse(const SmootherModel& m, const SmootherOptions& so, doubl
 
 SmootherModel smoother_model(const QcarOptions& o) {
   if (o.params.empty()) throw UsageError("smooth needs --params FILE");
-  SmootherModel m;
-  m.vehicle = read_params(o.params);
-  if (!m.vehicle.linear())
+  const QuarterCarParams p = read_params(o.params);
+  if (!p.linear())
     throw UsageError("smooth needs the LTI model (c_h, f_c, k_3 zero in " + o.params + ")");
+  return smoother_model(p, o);
+}
+
+SmootherModel smoother_model(const QuarterCarParams& vehicle, const QcarOptions& o) {
+  SmootherModel m;
+  m.vehicle = vehicle;
   if (!o.prior.empty()) {
     const Stochastics s = read_prior(o.prior);
     m.prior = s.profile;

@@ -246,6 +246,7 @@ struct KalmanSmoother::Impl {
   std::vector<const Steady*> steady_at;
   Eigen::Index first = 0, count = 0;  // ring positions
   Eigen::VectorXd x;                  // the newest prediction (scaled)
+  Eigen::VectorXd work;               // a state-sized product, allocated once
   Eigen::MatrixXd P;
   bool started = false, settling = true;
   double loglik = 0;
@@ -300,6 +301,7 @@ struct KalmanSmoother::Impl {
     H = s.H * scale.asDiagonal();
     profile = s.profile * scale.asDiagonal();
     x = Eigen::VectorXd::Zero(n);
+    work.resize(n);
     a.resize(n, cap), innovation.resize(cap), Finv.resize(cap);
     next.assign(static_cast<std::size_t>(cap), nullptr);
     steady_at.assign(static_cast<std::size_t>(cap), nullptr);
@@ -352,7 +354,8 @@ struct KalmanSmoother::Impl {
       if (!st) P -= PH * PH.transpose() / F;
     }
     ++count;
-    x = t.Phi * x;
+    work.noalias() = t.Phi * x;
+    x.swap(work);
     if (!st) P = (t.Phi * P * t.Phi.transpose() + t.Q).eval(), P = 0.5 * (P + P.transpose());
   }
 
@@ -361,17 +364,20 @@ struct KalmanSmoother::Impl {
     Eigen::MatrixXd out(emit, 2);
     Eigen::VectorXd r = Eigen::VectorXd::Zero(n);
     Eigen::MatrixXd N = Eigen::MatrixXd::Zero(n, n);
+    const Eigen::MatrixXd* steady_N = nullptr;  // N is this steady one (not copied per sample)
     for (Eigen::Index k = count - 1; k >= 0; --k) {
       const Eigen::Index s = slot(k);
       const auto i = static_cast<std::size_t>(s);
       if (const Steady* st = steady_at[i]) {
         // r_{k-1} = H' v / F + L' r (L the steady one; 1 / F is 0 for a missing sample).
-        r = H.transpose() * (innovation[s] * Finv[s]) +
-            (Finv[s] > 0 ? st->L : st->t->Phi).transpose() * r;
-        if (k < emit) out(k, 0) = profile.dot(a.col(s) + st->P * r), out(k, 1) = st->sd;
-        N = st->N;  // for a settling sample before it
+        work.noalias() = (Finv[s] > 0 ? st->L : st->t->Phi).transpose() * r;
+        work += H.transpose() * (innovation[s] * Finv[s]);
+        r.swap(work);
+        if (k < emit) out(k, 0) = profile.dot(a.col(s)) + st->Pu.dot(r), out(k, 1) = st->sd;
+        steady_N = &st->N;  // for a settling sample before it
         continue;
       }
+      if (steady_N) N = *steady_N, steady_N = nullptr;
       const Eigen::MatrixXd& Pm = Pk[i];
       const Eigen::MatrixXd& Phi = next[i]->Phi;
       const Eigen::VectorXd g = Pm * H.transpose() * Finv[s];  // the filter gain (0: missing)

@@ -104,20 +104,33 @@ void QcarOptions::register_fit(cli::Parser& p) {
   p.flag("free-scale", &fit.free_scale, "fix nothing, report the four identifiable ratios");
   p.option("bounds", &bounds, "KEY=LO:HI", "search range of KEY (repeatable)");
   p.option("fit-span", &fit_span, "S", "fit on the first S seconds of the streams, skip the rest");
-  p.option("global-evals", &fit.global_evals, "N", "evaluations of the global search");
+  // The smoother's objective costs a Kalman smoother per evaluation: a smaller global search.
+  auto with_smoother = [](auto value, auto smoother) {
+    return cli::Default::words(std::to_string(value) +
+                               "; --objective profile: " + std::to_string(smoother));
+  };
+  p.option(
+      "global-evals", 1, "N", "evaluations of the global search",
+      [this](auto v) { global_evals = cli::to_int("--global-evals", v[0]); },
+      with_smoother(fit.global_evals, kSmootherSearch.evals));
   p.option(
       "global-samples", 1, "N", "samples the global search uses",
-      [this](auto v) { fit.global_samples = cli::to_int("--global-samples", v[0]); },
-      cli::Default::value(static_cast<double>(fit.global_samples)));
+      [this](auto v) { global_samples = cli::to_int("--global-samples", v[0]); },
+      with_smoother(fit.global_samples, kSmootherSearch.samples));
   p.option("max-iterations", &fit.max_iterations, "N", "Levenberg-Marquardt iterations");
+  p.option("objective", &objective, "aba|profile",
+           "what the fit matches: the simulated ABA to the measured one, or the smoother's "
+           "profile (with --prior, --sensor, --speed) to the reference");
+  p.option("prior", &prior, "FILE", "--objective profile: the smoother's prior (rtw-prior(5))",
+           cli::Default::words("the German low-disturbance spectrum, an IEPE acquisition's noise"));
   p.flag("output-only", &output_only,
          "fit the vehicle, the prior's level and the noise from the ABA and the speed alone");
   p.files("journeys", &journeys, "FILE...",
           "--output-only: more journeys of the vehicle (one rate), fitted together with -i");
   p.option("aba", &aba, "NAME", "--output-only: the acceleration channel");
-  p.option("speed", &speed, "NAME", "--output-only: the speed channel");
+  p.option("speed", &speed, "NAME", "--output-only, --objective profile: the speed channel");
   p.option("prior-out", &prior_out, "FILE",
-           "--output-only: write the fitted prior and noise density to FILE",
+           "--output-only, --objective profile: write the fitted prior and noise density to FILE",
            cli::Default::words("none"));
   p.option("window", &identify.whittle.window, "S", "--output-only: periodogram window (Hann)");
   p.option("f-lo", &identify.whittle.f_lo, "HZ",
@@ -183,6 +196,10 @@ InvertOptions QcarOptions::invert_options() const {
 
 FitOptions QcarOptions::fit_options() const {
   FitOptions o = fit;
+  const bool smoother = objective == "profile";
+  o.global_evals = global_evals.value_or(smoother ? kSmootherSearch.evals : fit.global_evals);
+  o.global_samples =
+      global_samples.value_or(smoother ? kSmootherSearch.samples : fit.global_samples);
   if (o.free_scale && (o.fixed != FitOptions{}.fixed))
     throw UsageError("give --free-scale or --fix, not both");
   if (o.global_evals < 0) throw UsageError("--global-evals must be >= 0");
@@ -370,6 +387,25 @@ Signal read_span(const std::string& path, double seconds, Eigen::Index& skipped)
   return s;
 }
 
+// A fitted prior: written to `path` (rtw-prior(5); none if empty) and returned as the
+// parameter file's comments (its format has no such keys).
+std::string fitted_prior(const Stochastics& s, const std::string& command,
+                         const std::string& path) {
+  const std::string prior = "# rtw-qcar " + command +
+                            ": the profile's prior and the ABA's noise (rtw-prior(5))\n" +
+                            format_prior(s);
+  if (!path.empty()) {
+    Output out(path);
+    out.write(prior);
+    out.commit();
+  }
+  std::string text;
+  std::istringstream lines(prior);
+  for (std::string line; std::getline(lines, line);)
+    if (!line.empty() && line[0] != '#') text += "# prior_" + line + "\n";
+  return text;
+}
+
 // fit --output-only: the ABA and the speed of one stream.
 std::string fit_output_only_stream(const std::string& input, const QcarOptions& o,
                                    const FitOptions& fo) {
@@ -436,25 +472,13 @@ std::string fit_output_only_stream(const std::string& input, const QcarOptions& 
   Stochastics fitted;
   fitted.profile = r.prior;
   fitted.noise_density = r.noise;
-  const std::string prior =
-      "# rtw-qcar fit --output-only: the profile's prior and the ABA's noise (rtw-prior(5))\n" +
-      format_prior(fitted);
   if (inputs.size() > 1)
     span += " on " + std::to_string(inputs.size()) + " streams (-i and --journeys)";
-  if (!o.prior_out.empty()) {
-    Output out(o.prior_out);
-    out.write(prior);
-    out.commit();
-  }
   std::string text = "# rtw-qcar fit --output-only" + span + ": -log L " + format_number(r.nll) +
                      ", " + std::to_string(r.windows) + " windows\n";
   for (const auto& w : r.warnings) text += "# warning: " + w + "\n";
   for (const auto& [k, v] : r.ratios) text += "# " + k + ": " + format_number(v) + "\n";
-  // The prior beside the vehicle, as comments: the params format has no such keys.
-  std::istringstream lines(prior);
-  for (std::string line; std::getline(lines, line);)
-    if (!line.empty() && line[0] != '#') text += "# prior_" + line + "\n";
-  return text + format_params(r.params);
+  return text + fitted_prior(fitted, "fit --output-only", o.prior_out) + format_params(r.params);
 }
 
 }  // namespace
@@ -464,6 +488,10 @@ std::string fit_streams(const std::string& input, const QcarOptions& o) {
   FitOptions fo = fo0;
   if (o.output_only) return fit_output_only_stream(input, o, fo);
   if (!o.journeys.empty()) throw UsageError("--journeys needs --output-only");
+  const bool smoother = o.objective == "profile";
+  if (!smoother && o.objective != "aba") throw UsageError("--objective must be aba or profile");
+  if (!smoother && !o.prior_out.empty())
+    throw UsageError("--prior-out needs --output-only or --objective profile");
   fo.sensor = sensor_of(o);
   QuarterCarParams start = o.params.empty() ? example() : read_params(o.params);
   for (const auto& k : fo.fixed) param(start, k);  // UsageError on an unknown key
@@ -493,8 +521,14 @@ std::string fit_streams(const std::string& input, const QcarOptions& o) {
     fo.progress = [](const std::string& s) {
       std::cerr << "rtw-qcar: " << s << "\r" << std::flush;
     };
+  const int cs =
+      smoother ? with_source(
+                     src_a, [&] { return quarter_car_channel(sa.header, o.speed, "speed", "m/s"); })
+               : -1;
   const FitResult r = with_source(src_a, [&] {
-    return fit(su.frames.col(cu), sa.frames.col(ca), su.header.rate(), start, fo);
+    if (!smoother) return fit(su.frames.col(cu), sa.frames.col(ca), su.header.rate(), start, fo);
+    return fit_smoother(su.frames.col(cu), sa.frames.col(ca), sa.frames.col(cs), su.header.rate(),
+                        smoother_model(start, o), fo, o.smoother);
   });
   if (fo.progress) std::cerr << "\n";
   if (!o.quiet) {
@@ -523,13 +557,26 @@ std::string fit_streams(const std::string& input, const QcarOptions& o) {
            " s (--fit-span)";
     std::cerr << "rtw-qcar: fit" << span << "\n";
   }
-  std::string text = "# rtw-qcar fit" + span + ": RMSE " + format_number(r.rmse) + " m/s^2";
+  std::string text = "# rtw-qcar fit" + span + ": RMSE " + format_number(r.rmse) + " " + r.unit;
+  if (smoother)
+    text += " (the smoother's profile; prior " + (o.prior.empty() ? "the default" : o.prior) + ")";
   if (!fo.sensor.ideal()) text += "; sensor " + o.sensor + " in the model";
-  text += "; predicting zero: RMSE " + format_number(r.zero_rmse) + " m/s^2";
+  text += "; predicting zero: RMSE " + format_number(r.zero_rmse) + " " + r.unit;
   text += fo.free_scale ? "; --free-scale: only the ratios are determined\n" : "\n";
   for (const auto& w : r.warnings) text += "# warning: " + w + "\n";
   if (fo.free_scale)
     for (const auto& [k, v] : r.ratios) text += "# " + k + ": " + format_number(v) + "\n";
+  if (smoother) {
+    Stochastics s = o.prior.empty() ? Stochastics{} : read_prior(o.prior);
+    for (const auto& [k, v] : r.extra)
+      (k == "a_v"             ? s.profile.a_v
+       : k == "a_r"           ? s.profile.a_r
+       : k == "support_level" ? s.support.level
+                              : s.noise_density) = v;
+    text += "# the posterior SD calibrated on the pair: every noise intensity scaled by " +
+            format_number(r.sd_scale * r.sd_scale) + " (the estimate unchanged)\n";
+    text += fitted_prior(s, "fit --objective profile", o.prior_out);
+  }
   return text + format_params(r.params);
 }
 

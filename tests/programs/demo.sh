@@ -82,8 +82,7 @@ for r in rows:
     v = {k: float(x) for k, x in r.items() if k != "method"}
     assert v["valid_fraction"] >= 0.8, r
     assert v["max_error_sd"] <= 10, r
-    # The smoother's SD is the model's posterior, not calibrated on journeys: it may be wider.
-    assert 0.80 <= v["coverage90"] <= (0.995 if r["method"] == "smooth" else 0.95), r
+    assert 0.80 <= v["coverage90"] <= 0.95, r
 PY
 # ... and rtw-align's table of both modes (make alignment), in which the drift mode beats the
 # rigid shift on every journey.

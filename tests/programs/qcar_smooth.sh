@@ -32,10 +32,33 @@ q=$(sd_mean s.rtw); n=$(sd_mean n.rtw)
 awk -v q="$q" -v n="$n" 'BEGIN { exit !(q > 0 && n > 3 * q) }' || die "SD quiet $q, noisy $n"
 rtw-info s.rtw | grep -q '^ *estimate_sd m ' || die "SD unit"
 
-# Bad input: no speed channel, a bad prior file, bad options.
-check rtw-qcar simulate --params p.txt --method exact --channel profile --replace -i u.rtw -o a2.rtw
+# fit --objective profile: the vehicle and the prior's level that serve the smoother best on a
+# pair, from a start off by a factor 2 in k_us; the params file carries the fitted prior and
+# the SD's calibration, --prior-out the prior as a file the smoother reads.
+sed 's/^k_us: 1e8 /k_us: 2e8 /' p.txt > off.txt
+grep -q '^k_us: 2e8 ' off.txt || die "off.txt"
+check rtw-qcar fit --objective profile --params off.txt -u profile -a aba --fit-span 4 \
+  --global-evals 0 --max-iterations 8 --quiet --prior-out fitted.prior -i a.rtw -o fitted.txt
+grep -q "^# rtw-qcar fit on the first 4 s of 12 s (--fit-span): RMSE .* m (the smoother's profile" fitted.txt ||
+  die "fit comment: $(head -1 fitted.txt)"
+grep -q '^# the posterior SD calibrated on the pair: every noise intensity scaled by ' fitted.txt ||
+  die "no calibration line"
+grep -q '^# prior_a_v: ' fitted.txt || die "no prior comment"
+fit_rmse=$(sed -n '1s/.*: RMSE \([^ ]*\) m (.*/\1/p' fitted.txt)
+zero_rmse=$(sed -n '1s/.*predicting zero: RMSE \([^ ]*\) m$/\1/p' fitted.txt)
+awk -v f="$fit_rmse" -v z="$zero_rmse" 'BEGIN { exit !(f > 0 && f < 0.1 * z) }' ||
+  die "fit RMSE $fit_rmse against zero's $zero_rmse"
+check rtw-qcar smooth --params fitted.txt --prior fitted.prior --name estimate -i a.rtw -o fs.rtw
+fails 2 "--objective must be aba or profile" rtw-qcar fit --objective nope -u profile -a aba -i a.rtw
+fails 2 "--prior-out needs --output-only or --objective profile" \
+  rtw-qcar fit -u profile -a aba --global-evals 0 --max-iterations 1 --prior-out x.prior -i a.rtw
+no_file x.prior
 check rtw-convert --from csv --rate 2667 --units m -i <(cut -d, -f1 u.csv | head -3000) -o u1.rtw
 check rtw-qcar simulate --params p.txt --method exact -i u1.rtw -o a1.rtw
+fails 1 "a1.rtw: no channel 'speed'" rtw-qcar fit --objective profile -u profile -a aba -i a1.rtw
+
+# Bad input: no speed channel, a bad prior file, bad options.
+check rtw-qcar simulate --params p.txt --method exact --channel profile --replace -i u.rtw -o a2.rtw
 fails 1 "a1.rtw: no channel 'speed'" rtw-qcar smooth --params p.txt --channel aba -i a1.rtw
 printf 'a_v: 1e-7\nw_x: 3\n' > badprior.txt
 fails 1 "badprior.txt: line 2: unknown key 'w_x'" rtw-qcar smooth --params p.txt --prior badprior.txt -i a.rtw -o out.rtw

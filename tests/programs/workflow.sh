@@ -31,7 +31,7 @@ mkdir wf
 sed -e "s|$WORK/out/demo/||g; s|$WORK/out/synth/|../out/synth/|g; s|$WORK/out/||g" \
     -e "s|qcar.params|qcar/loco1.params|g; s| models/| $SRC/data/models/|g" make.txt \
   | grep '^rtw-' | grep -v '^rtw-synth\|^rtw-plot\|--both --channel aba_right' \
-  | grep -Ev '^rtw-wiener|est/wiener/|est/oracle/|est/dint_sensor/|/smooth/|est/fwd_|<\(rtw-filter|--sd-model|^rtw-calibrate' | sort -u > make.cmds
+  | grep -Ev '^rtw-wiener|est/wiener/|est/oracle/|est/dint_sensor/|/smooth/|--objective profile|est/fwd_|<\(rtw-filter|--sd-model|^rtw-calibrate' | sort -u > make.cmds
 grep '^rtw-' smk.txt | grep -v '^rtw-info' | sort -u > smk.cmds
 [ "$(wc -l < make.cmds)" -ge 40 ] || die "make -n printed only $(wc -l < make.cmds) step commands"
 missing=$(comm -23 make.cmds smk.cmds)

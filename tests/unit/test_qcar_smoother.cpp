@@ -270,4 +270,74 @@ TEST(QcarSmoother, SteadyStateEqualsExactAwayFromTheEnds) {
   }
 }
 
+// fit_smoother on data drawn from a known model. The smoother's profile error is smallest, in
+// expectation, at the model that made the data (its posterior mean is the least-squares
+// estimate); on one record the optimum scatters about it (a_v by tens of per cent on 40 s), so
+// what is asserted is what a user gets: from a start far off, the fitted smoother is as good as
+// the true model's on the record it was fitted on and on an independent one.
+TEST(QcarSmootherFit, FittedSmootherIsAsGoodAsTheTrueModels) {
+  SmootherModel truth_model = model();
+  truth_model.sensor.highpass.clear();
+  truth_model.prior.a_r = 0;
+  const double rate = 400;
+  const Eigen::Index N = 8000;
+  const Eigen::VectorXd speed = Eigen::VectorXd::Constant(N, 15);
+  const Discrete d = discrete(truth_model, speed, rate);
+  std::mt19937_64 rng(11);
+  Eigen::VectorXd profile, other_profile;
+  const Eigen::VectorXd y = draw(d, &profile, rng), other_y = draw(d, &other_profile, rng);
+
+  SmootherModel start = truth_model;
+  start.vehicle.k_us *= 4;
+  start.vehicle.k_s *= 2;
+  start.vehicle.c *= 0.5;
+  start.prior.a_v *= 10;
+  FitOptions o;
+  o.global_evals = 0;  // the local search alone: the start is in the basin
+  const FitResult r = fit_smoother(profile, y, speed, rate, start, o);
+  ASSERT_EQ(r.extra.size(), 4u);
+  EXPECT_EQ(r.unit, "m");
+  // The fitted model (a_v) and its SD's calibration (every intensity scaled alike).
+  SmootherModel fitted = truth_model, calibrated = truth_model;
+  fitted.vehicle = calibrated.vehicle = r.params;
+  const double alpha = r.sd_scale * r.sd_scale;
+  fitted.prior.a_v = r.extra[0].second / alpha;
+  for (const auto& [k, v] : r.extra) {
+    if (k == "a_v") calibrated.prior.a_v = v;
+    if (k == "a_r") calibrated.prior.a_r = v;
+    if (k == "support_level") calibrated.support.level = v;
+    if (k == "noise_density") calibrated.noise_density = v;
+  }
+  // On data the model made, the SD needs little calibration (what it gets makes up for the
+  // fitted a_v's scatter).
+  EXPECT_NEAR(r.sd_scale, 1, 0.25);
+  // The RMSE the fit reports is the smoother's, without the first and last second.
+  auto rmse = [&](const SmootherModel& m, const Eigen::VectorXd& aba, const Eigen::VectorXd& u) {
+    const Eigen::VectorXd e = smooth(m, aba, speed, rate).profile - u;
+    const auto edge = static_cast<Eigen::Index>(rate);
+    return std::sqrt(e.segment(edge, N - 2 * edge).squaredNorm() /
+                     static_cast<double>(N - 2 * edge));
+  };
+  EXPECT_NEAR(rmse(fitted, y, profile), r.rmse, 1e-9 * r.rmse);
+  EXPECT_LT(r.rmse, 1.001 * rmse(truth_model, y, profile));
+  const double truth_other = rmse(truth_model, other_y, other_profile);
+  EXPECT_GT(rmse(start, other_y, other_profile), 1.05 * truth_other);  // the start is off
+  EXPECT_LT(rmse(fitted, other_y, other_profile), 1.02 * truth_other);
+  // The calibration leaves the estimate and scales the SD to the error on the fitted record.
+  const Smoothed a = smooth(fitted, y, speed, rate), b = smooth(calibrated, y, speed, rate);
+  const auto edge = static_cast<Eigen::Index>(rate);
+  EXPECT_LT((a.profile - b.profile).cwiseAbs().maxCoeff(), 1e-9 * r.rmse);
+  EXPECT_NEAR(b.sd.segment(edge, N - 2 * edge).norm() / a.sd.segment(edge, N - 2 * edge).norm(),
+              r.sd_scale, 1e-6 * r.sd_scale);
+  EXPECT_NEAR(
+      std::sqrt(b.sd.segment(edge, N - 2 * edge).squaredNorm() / static_cast<double>(N - 2 * edge)),
+      r.rmse, 1e-6 * r.rmse);
+  // On the independent record, the calibrated +-1.645 SD covers 90 % of the errors.
+  const Smoothed c = smooth(calibrated, other_y, speed, rate);
+  const Eigen::ArrayXd e = (c.profile - other_profile).segment(edge, N - 2 * edge).array().abs();
+  const double covered =
+      (e < 1.645 * c.sd.segment(edge, N - 2 * edge).array()).cast<double>().mean();
+  EXPECT_NEAR(covered, 0.90, 0.05);
+}
+
 }  // namespace

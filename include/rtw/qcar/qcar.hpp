@@ -225,10 +225,15 @@ struct FitOptions {
 std::vector<std::pair<std::string, Bounds>> default_bounds();
 struct FitResult {
   QuarterCarParams params;
-  std::vector<std::string> free;                       // keys fitted
-  double cost = 0;                                     // 0.5 sum r^2 (m^2/s^4)
-  double rmse = 0;                                     // m/s^2
-  double global_rmse = 0;                              // after the NLopt stage, on its samples
+  std::vector<std::string> free;  // keys fitted
+  std::string unit = "m/s^2";     // of the residual: the objective's
+  double cost = 0;                // 0.5 sum r^2 (unit^2)
+  double rmse = 0;                // unit
+  double global_rmse = 0;         // after the NLopt stage, on its samples
+  // Keys fitted beside the vehicle's (fit_smoother: the prior's a_v, a_r, support_level and
+  // noise_density, after the SD's calibration).
+  std::vector<std::pair<std::string, double>> extra;
+  double sd_scale = 0;  // fit_smoother: the factor its calibration scaled the posterior SD by
   std::vector<std::pair<std::string, double>> sigma;   // 1-sigma per free key (or ratio)
   std::vector<std::pair<std::string, double>> ratios;  // the four identifiable ratios
   std::vector<std::pair<std::string, double>> ratio_sigma;

@@ -79,4 +79,13 @@ struct Smoothed {
 Smoothed smooth(const SmootherModel& m, const Eigen::VectorXd& aba, const Eigen::VectorXd& speed,
                 double rate, const SmootherOptions& o = {});
 
+// Fits the vehicle of `start` (its free keys as in fit(), the same global search and
+// Levenberg-Marquardt) so that the smoother's profile from (aba, speed) matches `profile`, the
+// reference of a training pair: the parameters that serve the smoother best, whatever the ABA's
+// own misfit. The first and last second (the smoother settling) are left out. FitResult's unit
+// is m. opt.sensor is not used: the sensor is start.sensor.
+FitResult fit_smoother(const Eigen::VectorXd& profile, const Eigen::VectorXd& aba,
+                       const Eigen::VectorXd& speed, double rate, const SmootherModel& start,
+                       const FitOptions& opt, const SmootherOptions& so = {});
+
 }  // namespace rtw::qcar

@@ -23,6 +23,13 @@ namespace rtw::qcar {
 enum class Command { params, simulate, invert, fit, smooth };
 
 // Every option of rtw-qcar, each default taken from the library's option structs.
+// The global search of fit --objective profile, whose every evaluation runs the smoother.
+struct SmootherSearch {
+  int evals;
+  Eigen::Index samples;
+};
+inline constexpr SmootherSearch kSmootherSearch{200, 10000};
+
 struct QcarOptions {
   std::string params, channel, method = "cvode", multistep = "adams", solver = "none",
                                interpolant = "cubic";
@@ -33,6 +40,11 @@ struct QcarOptions {
   InvertOptions invert;
   FitOptions fit;
   std::string u = "profile", a = "aba", measured;  // fit: channels; a second stream
+  std::string objective = "aba";                   // fit: aba or profile (fit_smoother)
+  // fit: --global-evals, --global-samples; none: FitOptions' defaults, or kSmootherSearch's
+  // with --objective profile.
+  std::optional<int> global_evals;
+  std::optional<Eigen::Index> global_samples;
   // simulate, invert, fit, smooth: the accelerometer chain (rtw-sensor(5)); empty: none.
   std::string sensor;
   std::vector<std::string> bounds;  // fit: KEY=LO:HI
@@ -77,6 +89,8 @@ std::unique_ptr<stage::Stage> invert_stage(const QuarterCarParams& p, const Qcar
 std::unique_ptr<stage::Stage> smooth_stage(const SmootherModel& m, const QcarOptions& o);
 // The smoother's model from the files the options name (UsageError, DataError naming the file).
 SmootherModel smoother_model(const QcarOptions& o);
+// The same with the vehicle given (the prior and the sensor from o's files).
+SmootherModel smoother_model(const QuarterCarParams& vehicle, const QcarOptions& o);
 
 // fit: the parameters from the profile and ABA channels of `input` (or the ABA of o.measured);
 // returns the parameter file's text (with the fit's RMSE as a comment) and reports on stderr
