@@ -190,18 +190,30 @@ SdModel fit_sd_model(const std::vector<CalibrationWindows>& windows,
         f(static_cast<Eigen::Index>(i)) =
             fmean[i] > 0 ? f(static_cast<Eigen::Index>(i)) / fmean[i] : 0;
   Fit fit{&scaled, mean};
-  nlopt::opt opt(nlopt::LD_LBFGS, static_cast<unsigned>(k));
-  opt.set_min_objective(objective, &fit);
-  opt.set_lower_bounds(std::vector<double>(k, -40.0));
-  opt.set_upper_bounds(std::vector<double>(k, 10.0));
-  opt.set_xtol_rel(1e-10);
-  opt.set_maxeval(2000);
-  std::vector<double> theta(k, std::log(1.0 / static_cast<double>(k)));
-  double best = 0;
-  try {
+  const std::vector<double> start(k, std::log(1.0 / static_cast<double>(k)));
+  auto minimise = [&](nlopt::algorithm a, std::vector<double>& theta) {
+    nlopt::opt opt(a, static_cast<unsigned>(k));
+    opt.set_min_objective(objective, &fit);
+    opt.set_lower_bounds(std::vector<double>(k, -40.0));
+    opt.set_upper_bounds(std::vector<double>(k, 10.0));
+    opt.set_xtol_rel(1e-10);
+    opt.set_maxeval(2000);
+    double best = 0;
     opt.optimize(theta, best);
-  } catch (const std::exception& e) {
-    throw DataError(std::string("the SD model's fit failed: ") + e.what());
+  };
+  std::vector<double> theta = start;
+  try {
+    minimise(nlopt::LD_LBFGS, theta);
+  } catch (const std::exception&) {
+    // L-BFGS's line search can end in NLopt's generic failure near a flat optimum (a feature
+    // the data hardly use): the derivative-free BOBYQA from the same start does not need one.
+    theta = start;
+    try {
+      minimise(nlopt::LN_BOBYQA, theta);
+    } catch (const nlopt::roundoff_limited&) {
+    } catch (const std::exception& e) {
+      throw DataError(std::string("the SD model's fit failed: ") + e.what());
+    }
   }
   SdModel m;
   m.window = window;
