@@ -50,7 +50,7 @@ $(OUT)/split.mk: $(S)/manifest.csv
 	awk -F, 'NR > 1 { s[$$6] = s[$$6] " " $$1 } END { print "TRAIN_J :=" s["train"]; print "VAL_J :=" s["val"]; print "TEST_J :=" s["test"] }' $< > $@
 -include $(OUT)/split.mk
 
-METHODS := dint dint_sensor qcar smooth cnn_nophys cnn wiener oracle
+METHODS := dint dint_sensor qcar smooth smooth_oo cnn_nophys cnn wiener oracle
 # The forward direction, profile -> ABA, on the aligned span (the reference profile is the input).
 FORWARD := fwd_d2 fwd_qcar fwd_wiener
 FIRST_TEST  = $(firstword $(TEST_J))
@@ -114,6 +114,10 @@ $(OUT)/qcar.params: $(OUT)/aligned/$(FIRST_TRAIN).rtw $(S)/sensor.txt
 $(OUT)/smooth.params: $(OUT)/aligned/$(FIRST_TRAIN).rtw $(S)/sensor.txt smooth.prior
 	$(STEP_smooth_fit)
 $(OUT)/smooth_fitted.prior: $(OUT)/smooth.params ;
+# The same smoother from the training journeys' right-rail ABA alone (output-only: no reference).
+$(OUT)/smooth_oo.params: $(S)/sensor.txt $(patsubst %,$(OUT)/pre/%.rtw,$(TRAIN_J))
+	$(STEP_smooth_oo_fit)
+$(OUT)/smooth_oo_fitted.prior: $(OUT)/smooth_oo.params ;
 
 # The Wiener filter ABA -> profile from Welch cross-spectra of the training journeys' right rail.
 $(OUT)/wiener.response: $(patsubst %,$(OUT)/aligned/%.rtw,$(TRAIN_J))
@@ -163,6 +167,9 @@ $(V)/est/qcar/%.rtw: $(OUT)/pre/%.rtw $(OUT)/qcar.params $(S)/sensor.txt
 	@mkdir -p $(@D)
 	$(STEP_qcar)
 $(V)/est/smooth/%.rtw: $(OUT)/pre/%.rtw $(OUT)/smooth.params $(S)/sensor.txt $(OUT)/smooth_fitted.prior
+	@mkdir -p $(@D)
+	$(STEP_smooth)
+$(V)/est/smooth_oo/%.rtw: $(OUT)/pre/%.rtw $(OUT)/smooth_oo.params $(S)/sensor.txt $(OUT)/smooth_oo_fitted.prior
 	@mkdir -p $(@D)
 	$(STEP_smooth)
 $(V)/est/oracle/%.rtw: $(OUT)/pre/%.rtw $(OUT)/oracle.response
@@ -287,8 +294,10 @@ IN_dint       :=
 IN_dint_sensor = $(S)/sensor.txt
 IN_qcar        = $(OUT)/qcar.params
 IN_smooth      = $(OUT)/smooth.params $(S)/sensor.txt $(OUT)/smooth_fitted.prior
+IN_smooth_oo   = $(OUT)/smooth_oo.params $(S)/sensor.txt $(OUT)/smooth_oo_fitted.prior
+STEPOF_smooth_oo := smooth
 # The smoother's SD is its own posterior: no SD model is fitted for it.
-OWN_SD        := smooth
+OWN_SD        := smooth smooth_oo
 IN_wiener      = $(OUT)/wiener.response
 IN_oracle      = $(OUT)/oracle.response
 IN_cnn         = $(MODELS)/default.rtwm

@@ -38,6 +38,13 @@ STEP_qcar_fit = rtw-qcar fit -i $< -u profile_right -a aba_right $(QCAR_SENSOR) 
 # profile error (the noise is the sensor's, the rest of the prior the start file's). Inputs:
 # aligned, the sensor file, the starting prior. Second output: the fitted prior.
 STEP_smooth_fit = rtw-qcar fit --objective profile -i $< -u profile_right -a aba_right --sensor $(word 2,$^) --prior $(word 3,$^) --prior-out $(@:.params=_fitted.prior) --quiet -o $@
+# The same smoother's vehicle and prior from the ABA and speed alone (no reference): the
+# Whittle likelihood over 2-60 Hz, below the wheel-on-track resonance the quarter car lacks, the
+# support's lines fitted, the noise density the sensor's (an IEPE acquisition's default), the SD
+# calibrated by the method of moments. 60 Hz and the journeys (all, not the first alone) were
+# chosen on the validation journeys (docs/qcar.md). Inputs: the sensor file, then the
+# pre-processed journeys. Second output: the fitted prior.
+STEP_smooth_oo_fit = rtw-qcar fit --output-only --sensor $< -i $(word 2,$^) $(if $(word 3,$^),--journeys $(wordlist 3,$(words $^),$^)) --aba aba_right --lowpass 1000 --f-hi 60 --fit-support --datasheet-noise --calibrate-sd --prior-out $(@:.params=_fitted.prior) --quiet -o $@
 
 # Estimates of the left rail on the whole pre-processed journey. One band end to end:
 # double integration (exact over the band), the quarter-car inverse (drift high-pass far below

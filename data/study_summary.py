@@ -16,6 +16,7 @@ import sys
 NAMES = {"dint": "(a) double integration",
          "dint_sensor": "(k) double integration, sensor deconvolved", "qcar": "(b) quarter car, fitted, inverted",
          "smooth": "(i) quarter-car smoother (Kalman/RTS), fitted on a training pair",
+         "smooth_oo": "(j) the same smoother, output-only: fitted on the training journeys' ABA alone",
          "cnn_nophys": "(c) CNN without the physics term", "cnn": "(d) physics-informed CNN",
          "wiener": "(e) Wiener filter, fitted on the training journeys",
          "oracle": "oracle: the Wiener filter fitted on the test journeys themselves (hindsight)",

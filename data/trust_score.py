@@ -201,8 +201,8 @@ def table(rows_files, csv_path):
         w.writerows(rows)
     print("Trust channels, test journeys, left rail, against the truth (profile_valid, profile_sd;"
           " the SD model of each method fitted by rtw-calibrate on the training and validation"
-          " journeys' left rail against the trolley; the smoother's (i) its own posterior SD,"
-          " calibrated on its fitting pair)."
+          " journeys' left rail against the trolley; the smoothers' their own posterior SD,"
+          " calibrated on the fitting pair (i) or on the ABA alone (j))."
           " Targets: valid fraction >= 0.95, coverage"
           " 0.85-0.95, correlation >= 0.6, max abs(error) / SD <= 10; pieces valid >= 0.80,"
           " RMSE ratio <= 1.5.")

@@ -20,7 +20,7 @@ const char* kFit =
     "                    [--free-scale] [--fit-span S] [-o FITTED]\n"
     "       rtw-qcar fit -i u.rtw --measured a.rtw [--params P] [-o FITTED]\n"
     "       rtw-qcar fit --output-only -i journey.rtw [--aba NAME] [--speed NAME] [--sensor FILE]\n"
-    "                    [--journeys FILE...] [--prior-out FILE] [-o FITTED]\n";
+    "                    [--journeys FILE...] [--prior F] [--prior-out FILE] [-o FITTED]\n";
 const char* kDescription =
     "The quarter-car model of the vehicle-track interaction. simulate: profile (m) in, the\n"
     "axle-box acceleration (m/s^2) appended as 'aba'. invert: acceleration in, the profile\n"

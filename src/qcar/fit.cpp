@@ -404,10 +404,11 @@ void calibrate_sd(FitResult& r, SmootherModel m, const Eigen::VectorXd& profile,
   if (!(alpha > 0) || !std::isfinite(alpha))
     throw DataError("the smoother's SD is zero or not finite");
   r.sd_scale = std::sqrt(alpha);
-  r.extra = {{"a_v", alpha * m.prior.a_v},
-             {"a_r", alpha * m.prior.a_r},
-             {"support_level", r.sd_scale * m.support.level},
-             {"noise_density", alpha * m.noise_density}};
+  const SmootherModel c = scale_intensities(m, alpha);
+  r.extra = {{"a_v", c.prior.a_v},
+             {"a_r", c.prior.a_r},
+             {"support_level", c.support.level},
+             {"noise_density", c.noise_density}};
   for (auto& [k, v] : r.sigma)
     if (k == "a_v") v *= alpha;
 }

@@ -137,29 +137,33 @@ Periodograms periodograms(const Eigen::VectorXd& aba, const Eigen::VectorXd& spe
 
 double aba_density(const QuarterCarParams& p, const ProfilePrior& prior,
                    const dsp::SensorResponse& sensor, double noise, double f, double speed,
-                   double lowpass) {
+                   double lowpass, const SupportModel& support) {
   const double gain = std::norm(sensor.at(f) * Response(state_space(p)).at(f));
   return lowpass_power(f, lowpass) *
-         (gain * prior_density(prior, f, speed) + noise * highpass_power(f, prior.band_low));
+         (gain * prior_density(prior, f, speed) +
+          (noise + support_density(support, f, speed)) * highpass_power(f, prior.band_low));
 }
 
 double whittle_nll(const Periodograms& data, const QuarterCarParams& p, const ProfilePrior& prior,
-                   const dsp::SensorResponse& sensor, double noise, double lowpass) {
+                   const dsp::SensorResponse& sensor, double noise, double lowpass,
+                   const SupportModel& support) {
   const Eigen::Index nb = data.f.size();
   const Response h(state_space(p));
   // The speed-independent parts once per bin: the chain's power gain and the noise's floor.
-  Eigen::VectorXd gain(nb), floor(nb), lp(nb);
+  Eigen::VectorXd gain(nb), hp(nb), lp(nb);
   for (Eigen::Index k = 0; k < nb; ++k) {
     const double f = data.f[k];
     lp[k] = lowpass_power(f, lowpass);
     gain[k] = std::norm(sensor.at(f) * h.at(f));
-    floor[k] = noise * highpass_power(f, prior.band_low);
+    hp[k] = highpass_power(f, prior.band_low);
   }
   double nll = 0;
   for (Eigen::Index w = 0; w < data.I.cols(); ++w) {
     const double v = data.speed[w];
     for (Eigen::Index k = 0; k < nb; ++k) {
-      const double s = lp[k] * (gain[k] * prior_density(prior, data.f[k], v) + floor[k]);
+      const double f = data.f[k];
+      const double s = lp[k] * (gain[k] * prior_density(prior, f, v) +
+                                (noise + support_density(support, f, v)) * hp[k]);
       nll += std::log(s) + data.I(k, w) / s;
     }
   }
@@ -167,7 +171,10 @@ double whittle_nll(const Periodograms& data, const QuarterCarParams& p, const Pr
 }
 
 std::vector<std::pair<std::string, Bounds>> output_only_bounds() {
-  return {{"a_v", {1e-10, 1e-3}}, {"a_r", {1e-16, 1e-4}}, {"noise", {1e-14, 1e2}}};
+  return {{"a_v", {1e-10, 1e-3}},
+          {"a_r", {1e-16, 1e-4}},
+          {"noise", {1e-14, 1e2}},
+          {"support_level", {1e-4, 10}}};
 }
 
 namespace {
@@ -176,14 +183,16 @@ namespace {
 struct Model {
   QuarterCarParams base;
   ProfilePrior prior;
+  SupportModel support;
   double noise;
   std::vector<std::string> free;
   const Periodograms* data;
   const dsp::SensorResponse* sensor;
   double lowpass;
 
-  void apply(const double* z, QuarterCarParams& p, ProfilePrior& q, double& s) const {
-    p = base, q = prior, s = noise;
+  void apply(const double* z, QuarterCarParams& p, ProfilePrior& q, SupportModel& l,
+             double& s) const {
+    p = base, q = prior, l = support, s = noise;
     for (std::size_t j = 0; j < free.size(); ++j) {
       const double v = std::exp(z[j]);
       if (free[j] == "a_v")
@@ -192,6 +201,8 @@ struct Model {
         q.a_r = v;
       else if (free[j] == "noise")
         s = v;
+      else if (free[j] == "support_level")
+        l.level = v;
       else
         param(p, free[j]) = v;
     }
@@ -199,9 +210,10 @@ struct Model {
   double nll(const double* z) const {
     QuarterCarParams p;
     ProfilePrior q;
+    SupportModel l;
     double s = 0;
-    apply(z, p, q, s);
-    const double f = whittle_nll(*data, p, q, *sensor, s, lowpass);
+    apply(z, p, q, l, s);
+    const double f = whittle_nll(*data, p, q, *sensor, s, lowpass, l);
     return std::isfinite(f) ? f : HUGE_VAL;
   }
 };
@@ -298,12 +310,15 @@ OutputOnlyResult fit_output_only(const std::vector<AbaRecord>& records, double r
   if (opt.fit_roughness && !(prior.a_r > 0)) prior.a_r = 1e-10;
   double noise = opt.noise;
   if (!(noise > 0)) noise = std::max(1e-14, data.I.rowwise().mean().minCoeff());
-  Model m{start, prior, noise, {}, &data, &sensor, opt.whittle.lowpass};
+  SupportModel support = opt.support;
+  if (opt.fit_support && !(support.level > 0)) support.level = 0.1;
+  Model m{start, prior, support, noise, {}, &data, &sensor, opt.whittle.lowpass};
   for (const auto& k : lti_keys())
     if (std::find(fixed.begin(), fixed.end(), k) == fixed.end()) m.free.push_back(k);
   m.free.push_back("a_v");
   if (opt.fit_roughness) m.free.push_back("a_r");
   m.free.push_back("noise");
+  if (opt.fit_support) m.free.push_back("support_level");
   const int nf = static_cast<int>(m.free.size());
 
   auto bounds = default_bounds();
@@ -316,7 +331,11 @@ OutputOnlyResult fit_output_only(const std::vector<AbaRecord>& records, double r
     if (!(b.lo > 0 && b.hi > b.lo)) throw UsageError("--bounds " + key + ": need 0 < LO < HI");
   }
   auto value = [&](const std::string& k) {
-    return k == "a_v" ? prior.a_v : k == "a_r" ? prior.a_r : k == "noise" ? noise : param(start, k);
+    return k == "a_v"             ? prior.a_v
+           : k == "a_r"           ? prior.a_r
+           : k == "noise"         ? noise
+           : k == "support_level" ? support.level
+                                  : param(start, k);
   };
   std::vector<double> lo(nf), hi(nf), z(nf);
   for (int j = 0; j < nf; ++j) {
@@ -345,7 +364,7 @@ OutputOnlyResult fit_output_only(const std::vector<AbaRecord>& records, double r
   if (opt.global_evals > 0 && r.global_nll < f) f = r.global_nll, z = z_global;
   if (!std::isfinite(f)) throw DataError("the likelihood is not finite anywhere the search went");
 
-  m.apply(z.data(), r.params, r.prior, r.noise);
+  m.apply(z.data(), r.params, r.prior, r.support, r.noise);
   r.free = m.free;
   r.nll = f;
   r.windows = static_cast<int>(data.I.cols());
@@ -425,10 +444,11 @@ std::string OutputOnlyResult::report() const {
        std::to_string(bins) + " bins each\n";
   for (const auto& w : warnings) s += "warning: " + w + "\n";
   for (const auto& [k, v] : sigma) {
-    const double x = k == "a_v"     ? prior.a_v
-                     : k == "a_r"   ? prior.a_r
-                     : k == "noise" ? noise
-                                    : param(params, k);
+    const double x = k == "a_v"             ? prior.a_v
+                     : k == "a_r"           ? prior.a_r
+                     : k == "noise"         ? noise
+                     : k == "support_level" ? support.level
+                                            : param(params, k);
     s += "  " + k + " = " + fmt(x) + " +- " + fmt(v) + " (" + fmt(100 * v / x) + "%)\n";
   }
   for (std::size_t i = 0; i < ratios.size(); ++i) {

@@ -24,6 +24,34 @@ double prior_density(const ProfilePrior& p, double f, double speed) {
   return 2 * std::numbers::pi / speed * (german + rough) * band;
 }
 
+double prior_variance(const ProfilePrior& p, double speed) {
+  // Trapezoids in log W from 1e-6 to 1e6 rad/m, 100 per decade (the integrand is smooth in
+  // log W), the roughness term's 1 / W^2 tail beyond added exactly.
+  const double lo = std::log(1e-6), hi = std::log(1e6);
+  const int n = 1200;
+  const double h = (hi - lo) / n;
+  double sum = 0;
+  for (int i = 0; i <= n; ++i) {
+    const double W = std::exp(lo + i * h), f = W * speed / (2 * std::numbers::pi);
+    const double g =
+        prior_density(p, f, speed) * speed / (2 * std::numbers::pi) * W;  // dW = W dlnW
+    sum += (i == 0 || i == n ? 0.5 : 1) * g;
+  }
+  return sum * h + p.a_r / std::exp(hi);
+}
+
+double support_density(const SupportModel& s, double f, double speed) {
+  if (!(s.level > 0)) return 0;
+  const double w = 2 * std::numbers::pi * f, z = s.damping;
+  double sum = 0;
+  for (int h = 1; h <= s.harmonics; ++h) {
+    const double wh = 2 * std::numbers::pi * h * speed / s.spacing, d = wh * wh - w * w,
+                 b = 2 * z * wh * w;
+    sum += 2 * (4 * z * wh * s.level * s.level) * w * w / (d * d + b * b);
+  }
+  return sum;
+}
+
 namespace {
 
 double* field(Stochastics& s, const std::string& key) {

@@ -442,4 +442,40 @@ Smoothed smooth(const SmootherModel& m, const Eigen::VectorXd& aba, const Eigen:
   return s;
 }
 
+SmootherModel scale_intensities(SmootherModel m, double alpha) {
+  m.prior.a_v *= alpha;
+  m.prior.a_r *= alpha;
+  m.support.level *= std::sqrt(alpha);
+  m.noise_density *= alpha;
+  return m;
+}
+
+double moment_scale(const SmootherModel& m, const std::vector<AbaRecord>& records, double rate,
+                    Eigen::Index edge, const SmootherOptions& o) {
+  // V(v) on the speeds rounded to 0.1 % (V changes by less than that between them).
+  std::map<long, double> variance;
+  auto V = [&](double v) {
+    const long key = std::lround(std::log(v) / 1e-3);
+    auto [it, fresh] = variance.try_emplace(key, 0.0);
+    if (fresh) it->second = prior_variance(m.prior, std::exp(static_cast<double>(key) * 1e-3));
+    return it->second;
+  };
+  double estimate = 0, predicted = 0;
+  Eigen::Index used = 0;
+  for (const auto& r : records) {
+    const Smoothed s = smooth(m, r.aba, r.speed, rate, o);
+    for (Eigen::Index k = edge; k < r.aba.size() - edge; ++k) {
+      const double v = std::abs(r.speed[k]);
+      if (!(v >= 1) || !std::isfinite(s.profile[k]) || !std::isfinite(s.sd[k])) continue;
+      estimate += s.profile[k] * s.profile[k];
+      predicted += V(v) - s.sd[k] * s.sd[k];
+      ++used;
+    }
+  }
+  if (used == 0) throw DataError("no sample at 1 m/s or more away from the records' ends");
+  if (!(predicted > 0) || !(estimate > 0))
+    throw DataError("the model predicts no variance for its estimate: no scale of its noise");
+  return estimate / predicted;
+}
+
 }  // namespace rtw::qcar

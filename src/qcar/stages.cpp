@@ -121,7 +121,9 @@ void QcarOptions::register_fit(cli::Parser& p) {
   p.option("objective", &objective, "aba|profile",
            "what the fit matches: the simulated ABA to the measured one, or the smoother's "
            "profile (with --prior, --sensor, --speed) to the reference");
-  p.option("prior", &prior, "FILE", "--objective profile: the smoother's prior (rtw-prior(5))",
+  p.option("prior", &prior, "FILE",
+           "--objective profile: the smoother's prior; --output-only: the start of the fitted "
+           "prior (rtw-prior(5))",
            cli::Default::words("the German low-disturbance spectrum, an IEPE acquisition's noise"));
   p.flag("output-only", &output_only,
          "fit the vehicle, the prior's level and the noise from the ABA and the speed alone");
@@ -143,6 +145,14 @@ void QcarOptions::register_fit(cli::Parser& p) {
            "--output-only: skip windows whose speed varies by more than R of its mean");
   p.flag("fit-roughness", &identify.fit_roughness,
          "--output-only: fit the prior's roughness level a_r too");
+  p.flag("fit-support", &identify.fit_support,
+         "--output-only: fit the level of the support's lines (sleeper passing) too");
+  p.flag("calibrate-sd", &calibrate_sd,
+         "--output-only: scale every noise intensity so that the smoother's estimate has the "
+         "variance the model predicts for it (method of moments; the estimate unchanged)");
+  p.flag("datasheet-noise", &datasheet_noise,
+         "--output-only: the fitted prior carries the noise density of --prior (the sensor's "
+         "datasheet; default an IEPE acquisition's), the fitted one only the likelihood's");
   p.option("local-evals", &identify.local_evals, "N",
            "--output-only: evaluations of the local search (BOBYQA)");
   p.flag("quiet", &quiet, "no progress and no report on stderr (warnings are still shown)");
@@ -450,8 +460,13 @@ std::string fit_output_only_stream(const std::string& input, const QcarOptions& 
       std::cerr << "rtw-qcar: " << m << "\r" << std::flush;
     };
   const std::string srcs = inputs.size() == 1 ? src : src + " and --journeys";
+  // The start of the stochastic model: the prior file's, else its defaults (and the noise's
+  // start from the data).
+  const Stochastics prior_start = o.prior.empty() ? Stochastics{} : read_prior(o.prior);
+  if (!o.prior.empty()) io.noise = prior_start.noise_density;
+  io.support = prior_start.support;
   const OutputOnlyResult r = with_source(
-      srcs, [&] { return fit_output_only(records, rate, start, ProfilePrior{}, sensor, io); });
+      srcs, [&] { return fit_output_only(records, rate, start, prior_start.profile, sensor, io); });
   if (io.progress) std::cerr << "\n";
   if (!o.quiet)
     std::cerr << "rtw-qcar: fit --output-only: the suspension (k_s, c, m_s) shapes the ABA's "
@@ -469,16 +484,34 @@ std::string fit_output_only_stream(const std::string& input, const QcarOptions& 
            format_number(static_cast<double>(kept + skipped) / rate) + " s (--fit-span)";
     std::cerr << "rtw-qcar: fit" << span << "\n";
   }
-  Stochastics fitted;
-  fitted.profile = r.prior;
-  fitted.noise_density = r.noise;
+  SmootherModel sm;
+  sm.vehicle = r.params;
+  sm.prior = r.prior;
+  sm.sensor = sensor;
+  sm.support = r.support;
+  sm.noise_density = o.datasheet_noise ? prior_start.noise_density : r.noise;
+  std::string calibration;
+  if (o.calibrate_sd) {
+    const auto edge = static_cast<Eigen::Index>(std::ceil(rate));  // the smoother settling
+    const double alpha = with_source(srcs, [&] { return moment_scale(sm, records, rate, edge); });
+    sm = scale_intensities(sm, alpha);
+    calibration =
+        "# the posterior SD calibrated on the ABA alone (method of moments): every noise "
+        "intensity scaled by " +
+        format_number(alpha) + " (the estimate unchanged)\n";
+  }
+  Stochastics fitted = prior_start;
+  fitted.profile = sm.prior;
+  fitted.support = sm.support;
+  fitted.noise_density = sm.noise_density;
   if (inputs.size() > 1)
     span += " on " + std::to_string(inputs.size()) + " streams (-i and --journeys)";
   std::string text = "# rtw-qcar fit --output-only" + span + ": -log L " + format_number(r.nll) +
                      ", " + std::to_string(r.windows) + " windows\n";
   for (const auto& w : r.warnings) text += "# warning: " + w + "\n";
   for (const auto& [k, v] : r.ratios) text += "# " + k + ": " + format_number(v) + "\n";
-  return text + fitted_prior(fitted, "fit --output-only", o.prior_out) + format_params(r.params);
+  return text + calibration + fitted_prior(fitted, "fit --output-only", o.prior_out) +
+         format_params(r.params);
 }
 
 }  // namespace

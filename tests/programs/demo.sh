@@ -77,7 +77,7 @@ shown=$(sed -n '/^<!-- trust table -->/,/^<!-- end -->/p' "$RTW_SOURCE/docs/trus
 /usr/bin/python3 - "$WORK/out/demo/results/trust.csv" <<'PY' || die "trust: $(cat "$WORK/out/demo/results/trust.csv")"
 import csv, sys
 rows = list(csv.DictReader(open(sys.argv[1])))
-assert {r["method"] for r in rows} == {"dint", "dint_sensor", "qcar", "smooth", "cnn_nophys", "cnn", "wiener", "oracle"}
+assert {r["method"] for r in rows} == {"dint", "dint_sensor", "qcar", "smooth", "smooth_oo", "cnn_nophys", "cnn", "wiener", "oracle"}
 for r in rows:
     v = {k: float(x) for k, x in r.items() if k != "method"}
     assert v["valid_fraction"] >= 0.8, r

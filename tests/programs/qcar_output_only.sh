@@ -31,6 +31,31 @@ check rtw-qcar fit --output-only -i a.rtw --sensor sensor.txt --global-evals 200
   --quiet -o fitted2.txt
 same fitted.txt fitted2.txt
 
+# --prior: the start of the prior, its keys carried; --datasheet-noise: its noise density
+# written, not the fitted one; --calibrate-sd: every intensity then scaled by the one alpha
+# the params file records (noise, a_v by alpha, the support's level by its root).
+printf 'support_spacing: 0.7\nsupport_level: 0.02\nnoise_density: 3e-5\n' > start.prior
+check rtw-qcar fit --output-only -i a.rtw --sensor sensor.txt --prior start.prior --fit-support \
+  --datasheet-noise --global-evals 100 --local-evals 300 --prior-out ds.prior --quiet -o ds.txt
+grep -q '^noise_density: 3e-05$' ds.prior || die "--datasheet-noise: $(cat ds.prior)"
+grep -q '^support_spacing: 0.7$' ds.prior || die "--prior's spacing not kept: $(cat ds.prior)"
+check rtw-qcar fit --output-only -i a.rtw --sensor sensor.txt --prior start.prior --fit-support \
+  --datasheet-noise --calibrate-sd --global-evals 100 --local-evals 300 --prior-out cal.prior \
+  --quiet -o cal.txt
+alpha=$(sed -n 's/^# the posterior SD calibrated on the ABA alone (method of moments): every noise intensity scaled by \([^ ]*\) .*/\1/p' cal.txt)
+[ -n "$alpha" ] || die "--calibrate-sd: no scale in $(cat cal.txt)"
+/usr/bin/python3 - "$alpha" ds.prior cal.prior <<'PY' || die "--calibrate-sd: $(cat ds.prior cal.prior)"
+import math, sys
+alpha = float(sys.argv[1])
+ds, cal = ({k: float(v) for k, v in (l.split(": ") for l in open(f) if not l.startswith("#"))}
+           for f in sys.argv[2:4])
+assert 0 < alpha and math.isfinite(alpha), alpha
+for k, power in (("noise_density", 1), ("a_v", 1), ("support_level", 0.5)):
+    assert math.isclose(cal[k], ds[k] * alpha ** power, rel_tol=1e-9), (k, cal[k], ds[k], alpha)
+PY
+check rtw-qcar smooth --params cal.txt --prior cal.prior --sensor sensor.txt --channel aba --name smoothed -i a.rtw -o cal.rtw
+fails 1 "noprior.txt" rtw-qcar fit --output-only -i a.rtw --prior noprior.txt
+
 # --journeys: a second stream's windows add to the likelihood.
 rtw-qcar fit --output-only -i a.rtw --journeys a.rtw --sensor sensor.txt --global-evals 200 \
   --local-evals 300 -o two.txt 2> report2.txt || die "--journeys failed: $(cat report2.txt)"

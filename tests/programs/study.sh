@@ -10,11 +10,11 @@ csv="$WORK/out/study/results/summary.csv"
 /usr/bin/python3 - "$csv" <<'PY' || die "summary: $(cat "$csv")"
 import csv, math, sys
 rows = {r["method"]: r for r in csv.DictReader(open(sys.argv[1]))}
-assert set(rows) == {"dint", "dint_sensor", "qcar", "smooth", "cnn_nophys", "cnn", "wiener", "fwd_d2", "fwd_qcar",
+assert set(rows) == {"dint", "dint_sensor", "qcar", "smooth", "smooth_oo", "cnn_nophys", "cnn", "wiener", "fwd_d2", "fwd_qcar",
                      "fwd_wiener", "oracle"}, rows.keys()
 # The cells each row must have, every one a finite number (a "-" elsewhere); any value given is finite.
 profile = [k for k in rows["dint"] if k.startswith(("ref_", "truth_"))]
-need = {m: profile for m in ("dint", "dint_sensor", "qcar", "smooth", "wiener", "oracle")}
+need = {m: profile for m in ("dint", "dint_sensor", "qcar", "smooth", "smooth_oo", "wiener", "oracle")}
 need.update({m: profile + ["decoder_all", "decoder_pct", "physics_all"] for m in ("cnn", "cnn_nophys")})
 need.update({m: ["forward_all", "forward_pct"] for m in ("fwd_d2", "fwd_qcar", "fwd_wiener")})
 for m, r in rows.items():

@@ -27,11 +27,12 @@ mkdir wf
 # Make's paths to the workflow's: its run folder and OUT are the working directory, the data set
 # is where the manifest is, the shipped models are found from data/. The rows the workflow does
 # not run are left out: the Wiener filters, the sensor row (an archive has no sensor file yet)
-# and the smoother's (its prior file is the study's), est/, trust/ and pieces/ alike.
+# and the smoothers' (the prior file of (i) is the study's; (j) is not in the workflow yet), est/,
+# trust/ and pieces/ alike.
 sed -e "s|$WORK/out/demo/||g; s|$WORK/out/synth/|../out/synth/|g; s|$WORK/out/||g" \
     -e "s|qcar.params|qcar/loco1.params|g; s| models/| $SRC/data/models/|g" make.txt \
   | grep '^rtw-' | grep -v '^rtw-synth\|^rtw-plot\|--both --channel aba_right' \
-  | grep -Ev '^rtw-wiener|est/wiener/|est/oracle/|est/dint_sensor/|/smooth/|--objective profile|est/fwd_|<\(rtw-filter|--sd-model|^rtw-calibrate' | sort -u > make.cmds
+  | grep -Ev '^rtw-wiener|est/wiener/|est/oracle/|est/dint_sensor/|/smooth/|/smooth_oo/|--objective profile|--output-only|est/fwd_|<\(rtw-filter|--sd-model|^rtw-calibrate' | sort -u > make.cmds
 grep '^rtw-' smk.txt | grep -v '^rtw-info' | sort -u > smk.cmds
 [ "$(wc -l < make.cmds)" -ge 40 ] || die "make -n printed only $(wc -l < make.cmds) step commands"
 missing=$(comm -23 make.cmds smk.cmds)

@@ -84,6 +84,37 @@ TEST(Identify, AbaDensityIsTheChainOnThePrior) {
   }
 }
 
+TEST(Identify, SupportDensityIsTheSmoothersResonators) {
+  SupportModel l;
+  l.level = 0.3, l.harmonics = 3;
+  const double v = 6;  // m/s: lines at 10, 20, 30 Hz
+  // Each harmonic integrates to level^2 (the resonator's rate has variance q / (4 zeta w_h)):
+  // trapezoids on 1 mHz up to 2 kHz, the tails beyond falling as 1 / f^2.
+  double sum = 0, peak = 0, at_peak = 0;
+  for (double f = 0.0005; f < 2000; f += 0.001) {
+    const double d = support_density(l, f, v);
+    sum += d * 0.001;
+    if (f > 5 && f < 15 && d > peak) peak = d, at_peak = f;
+  }
+  EXPECT_NEAR(sum / (3 * l.level * l.level), 1, 2e-3);
+  EXPECT_NEAR(at_peak, v / l.spacing, 0.01);
+  // The peak of one resonator's rate: 2 q / (2 zeta w_h)^2 = 2 level^2 / (zeta w_h).
+  EXPECT_NEAR(peak / (2 * l.level * l.level / (l.damping * 2 * kPi * 10)), 1, 0.01);
+  EXPECT_EQ(support_density(SupportModel{}, 10, v), 0);  // level 0: no lines
+  // In the ABA's density it adds where the noise adds: after the chain, through LP and HP.
+  const QuarterCarParams p = example();
+  const ProfilePrior prior;
+  const dsp::SensorResponse sensor;
+  for (double f : {1.5, 10.0, 21.0}) {
+    const double hp = std::pow(std::pow(f, 4) / (1 + std::pow(f, 4)), 2);
+    const double lp = 1 / std::pow(1 + std::pow(f / 800, 4), 2);
+    EXPECT_NEAR(aba_density(p, prior, sensor, 2e-5, f, v, 800, l) -
+                    aba_density(p, prior, sensor, 2e-5, f, v, 800),
+                lp * hp * support_density(l, f, v), 1e-12 * support_density(l, f, v))
+        << f << " Hz";
+  }
+}
+
 // A profile of the prior's one-sided density at constant speed: random complex Gaussian bins of
 // the density's variance (E|X_k|^2 = S(f_k) rate n / 2) and an inverse FFT.
 Eigen::VectorXd prior_profile(const ProfilePrior& prior, double speed, Eigen::Index n, double rate,
@@ -98,13 +129,14 @@ Eigen::VectorXd prior_profile(const ProfilePrior& prior, double speed, Eigen::In
   return dsp::irfft(X, n);
 }
 
-TEST(Identify, OutputOnlyFitRecoversSimulatedParameters) {
-  const double rate = 2667, speed = 7, noise = 2e-5;  // (m/s^2)^2/Hz
-  const Eigen::Index n = 90 * 2667;
-  const QuarterCarParams truth = example();
-  ProfilePrior prior;  // German low disturbance, a_v 4.032e-7
+// The recorded ABA of `truth` on a profile drawn from `prior` at constant speed: the quarter car,
+// white noise of density `noise`, the support's lines of `support` (drawn as prior_profile draws),
+// the IEPE sensor's high-passes and the pre-processing's zero-phase 1 Hz high-pass.
+Eigen::VectorXd simulated_aba(const QuarterCarParams& truth, ProfilePrior prior, double speed,
+                              Eigen::Index n, double rate, double noise,
+                              const SupportModel& support, std::mt19937& gen,
+                              const dsp::SensorResponse& sensor) {
   prior.band_low = 0;  // the raw profile; the band-pass is applied to the ABA below
-  std::mt19937 gen(3);
   const Eigen::VectorXd u = prior_profile(prior, speed, n, rate, gen);
   IntegratorOptions io;
   io.method = Method::exact;
@@ -112,13 +144,33 @@ TEST(Identify, OutputOnlyFitRecoversSimulatedParameters) {
   std::normal_distribution<double> g(0, std::sqrt(noise * rate / 2));
   for (auto& v : y) v += g(gen);
   // The sensor's analog high-passes, by their response on the record's spectrum.
-  dsp::SensorResponse sensor;
-  sensor.highpass = {0.31831, 0.1};
   Eigen::VectorXcd Y = dsp::rfft(y);
   for (Eigen::Index k = 0; k < Y.size(); ++k) Y[k] *= sensor.at(k * rate / static_cast<double>(n));
   y = dsp::irfft(Y, n);
+  if (support.level > 0) {  // the lines are recorded after the sensor (rtw-prior(5))
+    std::normal_distribution<double> z(0, 1);
+    Eigen::VectorXcd L = Eigen::VectorXcd::Zero(n / 2 + 1);
+    for (Eigen::Index k = 1; k < n / 2; ++k) {
+      const double a =
+          std::sqrt(support_density(support, k * rate / static_cast<double>(n), speed) * rate *
+                    static_cast<double>(n) / 4);
+      L[k] = {a * z(gen), a * z(gen)};
+    }
+    y += dsp::irfft(L, n);
+  }
   // The pre-processing's zero-phase 1 Hz high-pass, which the prior's band_low models.
-  y = highpass_zero_phase(y, rate, 1.0);
+  return highpass_zero_phase(y, rate, 1.0);
+}
+
+TEST(Identify, OutputOnlyFitRecoversSimulatedParameters) {
+  const double rate = 2667, speed = 7, noise = 2e-5;  // (m/s^2)^2/Hz
+  const Eigen::Index n = 90 * 2667;
+  const QuarterCarParams truth = example();
+  const ProfilePrior prior;  // German low disturbance, a_v 4.032e-7
+  std::mt19937 gen(3);
+  dsp::SensorResponse sensor;
+  sensor.highpass = {0.31831, 0.1};
+  const Eigen::VectorXd y = simulated_aba(truth, prior, speed, n, rate, noise, {}, gen, sensor);
   const Eigen::VectorXd v = Eigen::VectorXd::Constant(n, speed);
 
   QuarterCarParams start = truth;
@@ -147,6 +199,43 @@ TEST(Identify, OutputOnlyFitRecoversSimulatedParameters) {
   EXPECT_NEAR(r.noise / noise, 1, 0.03) << "S_n";
   // The +- are the inverse Hessian's: finite and positive.
   for (const auto& [k, s] : r.sigma) EXPECT_TRUE(s > 0 && std::isfinite(s)) << k;
+}
+
+TEST(Identify, OutputOnlyFitRecoversTheSupportsLines) {
+  // Sleeper passing at 7 m/s and 0.6 m: lines at 11.7 and 23.3 Hz, 0.05 m/s^2 rms each, in the
+  // band where the profile's ABA is ~0.1 m/s^2 rms; the likelihood over 2-60 Hz (the study's).
+  const double rate = 2667, speed = 7, noise = 2e-5;
+  const Eigen::Index n = 90 * 2667;
+  const QuarterCarParams truth = example();
+  const ProfilePrior prior;
+  SupportModel support;
+  support.level = 0.05;
+  std::mt19937 gen(5);
+  const dsp::SensorResponse sensor;
+  const Eigen::VectorXd y =
+      simulated_aba(truth, prior, speed, n, rate, noise, support, gen, sensor);
+  const Eigen::VectorXd v = Eigen::VectorXd::Constant(n, speed);
+  OutputOnlyOptions o;
+  o.global_evals = 300;
+  o.whittle.f_hi = 60;
+  o.fit_support = true;  // from 0.1 m/s^2
+  o.fixed = {"m_us", "m_s", "k_s"};
+  QuarterCarParams start = truth;
+  start.k_us *= 0.7;
+  ProfilePrior start_prior;
+  start_prior.a_v *= 3;
+  const OutputOnlyResult r = fit_output_only(y, v, rate, start, start_prior, sensor, o);
+  std::cerr << r.report();
+  ASSERT_EQ(r.free.back(), "support_level");
+  // 43 windows of 4 s, each line about two bins wide. Over six draws (seeds 1-6) the largest
+  // errors were support_level 7.4 %, a_v 4.3 %, k_us 0.6 %.
+  EXPECT_NEAR(r.support.level / support.level, 1, 0.12) << "support_level";
+  EXPECT_NEAR(r.prior.a_v / prior.a_v, 1, 0.08) << "a_v";
+  EXPECT_NEAR(r.params.k_us / truth.k_us, 1, 0.02) << "k_us";
+  EXPECT_EQ(r.support.spacing, support.spacing);
+  // S_n is not determined below 60 Hz, where the profile's ABA lies far above it (the fit ends
+  // orders of magnitude off, the Hessian singular): why the study writes the sensor's noise
+  // density into the smoother's prior (--datasheet-noise) rather than the fitted one.
 }
 
 }  // namespace

@@ -270,6 +270,49 @@ TEST(QcarSmoother, SteadyStateEqualsExactAwayFromTheEnds) {
   }
 }
 
+// The prior's variance is the stationary variance of the model's profile state (the discrete
+// Lyapunov equation, solved above independently of prior_variance's quadrature).
+TEST(QcarSmoother, PriorVarianceIsTheStationaryVarianceOfTheProfile) {
+  for (double v : {3.0, 15.0}) {
+    const Discrete d = discrete(model(), Eigen::VectorXd::Constant(1, v), 400);
+    const double want = d.u * d.P0 * d.u.transpose();
+    EXPECT_NEAR(prior_variance(model().prior, v) / want, 1, 1e-4) << v << " m/s";
+  }
+}
+
+// The method of moments on records drawn from the model: the true model's scale is 1 (to the
+// scatter of five 20 s records' mean square), a model whose every intensity is 4 times too large
+// gets exactly a quarter of it, and scaling by it makes the SD cover the errors.
+TEST(QcarSmoother, MomentScaleRecoversTheIntensitiesScale) {
+  const SmootherModel truth = model();
+  const double rate = 400;
+  const Eigen::Index N = 8000;
+  const Eigen::VectorXd speed = Eigen::VectorXd::Constant(N, 15);
+  const Discrete d = discrete(truth, speed, rate);
+  std::mt19937_64 rng(5);
+  std::vector<AbaRecord> records;
+  std::vector<Eigen::VectorXd> profiles(5);
+  for (auto& u : profiles) records.push_back({draw(d, &u, rng), speed});
+  const auto edge = static_cast<Eigen::Index>(rate);
+  const double alpha = moment_scale(truth, records, rate, edge);
+  std::cerr << "moment scale of the true model: " << alpha << "\n";
+  EXPECT_NEAR(alpha, 1, 0.1);  // seeds 1-7: 0.93-1.04
+  const SmootherModel wrong = scale_intensities(truth, 4);
+  const double a4 = moment_scale(wrong, records, rate, edge);
+  EXPECT_NEAR(a4 * 4 / alpha, 1, 1e-6);
+  // The calibrated wrong model is the true one scaled by 4 a4 = alpha: its +-1.645 SD covers
+  // about 90 % of the errors.
+  const SmootherModel calibrated = scale_intensities(wrong, a4);
+  double covered = 0, count = 0;
+  for (std::size_t r = 0; r < records.size(); ++r) {
+    const Smoothed s = smooth(calibrated, records[r].aba, speed, rate);
+    const Eigen::ArrayXd e = (s.profile - profiles[r]).segment(edge, N - 2 * edge).array().abs();
+    covered += (e < 1.645 * s.sd.segment(edge, N - 2 * edge).array()).cast<double>().sum();
+    count += static_cast<double>(N - 2 * edge);
+  }
+  EXPECT_NEAR(covered / count, 0.90, 0.05);
+}
+
 // fit_smoother on data drawn from a known model. The smoother's profile error is smallest, in
 // expectation, at the model that made the data (its posterior mean is the least-squares
 // estimate); on one record the optimum scatters about it (a_v by tens of per cent on 40 s), so

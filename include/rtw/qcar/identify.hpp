@@ -13,6 +13,7 @@
 #include "rtw/dsp/sensor.hpp"
 #include "rtw/qcar/prior.hpp"
 #include "rtw/qcar/qcar.hpp"
+#include "rtw/qcar/smoother.hpp"
 
 namespace rtw::qcar {
 
@@ -48,21 +49,27 @@ Periodograms periodograms(const Eigen::VectorXd& aba, const Eigen::VectorXd& spe
                           const WhittleOptions& opt);
 
 // The model's one-sided ABA density at f (Hz) and speed v, (m/s^2)^2/Hz:
-//   S_y(f) = LP(f) (|H_sensor(f) H_qcar(f)|^2 prior_density(f, v) + S_n HP(f)),
+//   S_y(f) = LP(f) (|H_sensor(f) H_qcar(f)|^2 prior_density(f, v)
+//                   + (S_n + support_density(f, v)) HP(f)),
 // H_qcar(f) = C (j w I - A)^-1 B + D (state_space(p)), HP the prior's band high-pass (the
-// pre-processing filtered the noise too), LP the options' low-pass.
+// pre-processing filtered the noise and the support's lines too), LP the options' low-pass.
 double aba_density(const QuarterCarParams& p, const ProfilePrior& prior,
                    const dsp::SensorResponse& sensor, double noise, double f, double speed,
-                   double lowpass = 0);
+                   double lowpass = 0, const SupportModel& support = {});
 // -log L = sum_w sum_f (log S_y(f; v_w) + I_w(f) / S_y(f; v_w)), the constant dropped.
 double whittle_nll(const Periodograms& data, const QuarterCarParams& p, const ProfilePrior& prior,
-                   const dsp::SensorResponse& sensor, double noise, double lowpass = 0);
+                   const dsp::SensorResponse& sensor, double noise, double lowpass = 0,
+                   const SupportModel& support = {});
 
 struct OutputOnlyOptions {
   WhittleOptions whittle;
   std::vector<std::string> fixed = {"m_us"};  // vehicle keys held at the start
   bool free_scale = false;                    // m_us held, the four ratios reported
-  bool fit_roughness = false;                 // a_r free too (from the start's a_r, or 1e-12)
+  bool fit_roughness = false;                 // a_r free too (from the start's a_r, or 1e-10)
+  // The support's lines (spacing, damping, harmonics as given); with fit_support its level is
+  // free (from the start's level, or 0.1 m/s^2), else held (level 0: no lines).
+  SupportModel support;
+  bool fit_support = false;
   double noise = 0;  // start of S_n, (m/s^2)^2/Hz; 0: the smallest mean periodogram in the band
   // Overrides of the search ranges: the LTI keys (default_bounds()), a_v, a_r and noise.
   std::vector<std::pair<std::string, Bounds>> bounds;
@@ -71,14 +78,16 @@ struct OutputOnlyOptions {
   unsigned long seed = 1;
   std::function<void(const std::string&)> progress;  // null = quiet
 };
-// a_v, a_r, noise.
+// a_v, a_r, noise, support_level.
 std::vector<std::pair<std::string, Bounds>> output_only_bounds();
 
 struct OutputOnlyResult {
   QuarterCarParams params;
   ProfilePrior prior;
-  double noise = 0;                // S_n, (m/s^2)^2/Hz
-  std::vector<std::string> free;   // keys fitted: vehicle keys, then a_v, [a_r,] noise
+  SupportModel support;
+  double noise = 0;  // S_n, (m/s^2)^2/Hz
+  // keys fitted: vehicle keys, then a_v, [a_r,] noise[, support_level]
+  std::vector<std::string> free;
   double nll = 0, global_nll = 0;  // -log L at the end and after the global stage
   int windows = 0, skipped = 0, bins = 0;
   // 1-sigma of each free key from the inverse of the numerical Hessian of -log L in the log
@@ -93,17 +102,15 @@ struct OutputOnlyResult {
   std::string report() const;         // for stderr
 };
 
-// Minimises whittle_nll over the free vehicle parameters, a_v (and a_r) and S_n, in log space:
+// Minimises whittle_nll over the free vehicle parameters, a_v (and a_r), S_n (and the support's
+// level), in log space:
 // NLopt's global search (as fit()), then BOBYQA. Throws DataError when no window is usable.
 OutputOnlyResult fit_output_only(const Eigen::VectorXd& aba, const Eigen::VectorXd& speed,
                                  double rate, const QuarterCarParams& start,
                                  const ProfilePrior& start_prior, const dsp::SensorResponse& sensor,
                                  const OutputOnlyOptions& opt = {});
-// The same over several records of one rate (journeys of one vehicle): their windows summed in
-// one likelihood.
-struct AbaRecord {
-  Eigen::VectorXd aba, speed;
-};
+// The same over several records of one rate (journeys of one vehicle, AbaRecord of
+// rtw/qcar/smoother.hpp): their windows summed in one likelihood.
 OutputOnlyResult fit_output_only(const std::vector<AbaRecord>& records, double rate,
                                  const QuarterCarParams& start, const ProfilePrior& start_prior,
                                  const dsp::SensorResponse& sensor,

@@ -26,6 +26,9 @@ struct ProfilePrior {
 // The prior's one-sided density in time, m^2/Hz, at frequency f (Hz) and speed v (m/s):
 // 2 pi / v * S(2 pi f / v) * |HP(f)|^4.
 double prior_density(const ProfilePrior& p, double f, double speed);
+// The prior's variance of the profile at speed v (m^2): prior_density integrated over f, that is
+// the integral of S(W) |HP(v W / 2 pi)|^4 over W (quadrature on a log grid, 1e-4 relative).
+double prior_variance(const ProfilePrior& p, double speed);
 
 // The ABA the discrete support causes: the wheel passes a sleeper every `spacing` m, and the
 // support's stiffness varies over each bay, so the ABA has a narrow-band part at the passing
@@ -37,6 +40,10 @@ struct SupportModel {
   double damping = 0.02;  // the resonators' damping ratio
   int harmonics = 2;
 };
+// The support's one-sided ABA density at f (Hz) and speed v (m/s), (m/s^2)^2/Hz: per harmonic h
+// (w_h = 2 pi h v / spacing, q = 4 zeta w_h level^2) the rate of the resonator,
+// 2 q w^2 / ((w_h^2 - w^2)^2 + (2 zeta w_h w)^2) at w = 2 pi f; each integrates to level^2.
+double support_density(const SupportModel& s, double f, double speed);
 
 // The stochastic half of the model-based twin: the profile's prior and the ABA's white noise.
 struct Stochastics {

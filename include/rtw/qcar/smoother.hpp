@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 #include <memory>
+#include <vector>
 
 #include "rtw/dsp/sensor.hpp"
 #include "rtw/qcar/prior.hpp"
@@ -20,6 +21,11 @@ struct SmootherModel {
   SupportModel support;
   double noise_density = Stochastics{}.noise_density;  // (m/s^2)^2/Hz, one-sided, white
 };
+
+// The same model with every noise intensity scaled by alpha (the prior's a_v and a_r, the
+// support's level squared, the noise density): the Kalman gain, and so the estimate, unchanged,
+// the posterior variance scaled by alpha.
+SmootherModel scale_intensities(SmootherModel m, double alpha);
 
 // The augmented continuous system at speed v: x' = A x + L w, w white with two-sided
 // intensities `intensity`, the recorded ABA y = H x (+ noise), the profile u = profile x.
@@ -78,6 +84,19 @@ struct Smoothed {
 // The whole record through KalmanSmoother.
 Smoothed smooth(const SmootherModel& m, const Eigen::VectorXd& aba, const Eigen::VectorXd& speed,
                 double rate, const SmootherOptions& o = {});
+
+// The common scale of m's noise intensities from ABA and speed alone (method of moments): under
+// the model the estimate's mean square is the prior's variance minus the posterior's,
+// E[u_hat^2] = E[V(v)] - E[sd^2] (V = prior_variance), and scaling every intensity by alpha
+// leaves u_hat unchanged and scales the right side by alpha, so
+// alpha = sum u_hat^2 / sum (V(v) - sd^2) over the samples at 1 m/s or more, the first and last
+// `edge` samples of each record left out. DataError when no sample is left or the sum is not
+// positive.
+struct AbaRecord {
+  Eigen::VectorXd aba, speed;
+};
+double moment_scale(const SmootherModel& m, const std::vector<AbaRecord>& records, double rate,
+                    Eigen::Index edge, const SmootherOptions& o = {});
 
 // Fits the vehicle of `start` (its free keys as in fit(), the same global search and
 // Levenberg-Marquardt) so that the smoother's profile from (aba, speed) matches `profile`, the

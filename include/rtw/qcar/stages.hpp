@@ -53,6 +53,10 @@ struct QcarOptions {
   double fit_span = 60;
   // fit --output-only: the vehicle and the prior from the ABA and the speed (rtw/qcar/identify.hpp)
   bool output_only = false;
+  // The fitted prior's noise density: the prior file's (the sensor's datasheet), not the fit's.
+  bool datasheet_noise = false;
+  // The fitted intensities scaled by the method of moments (moment_scale, rtw/qcar/smoother.hpp).
+  bool calibrate_sd = false;
   std::string aba = "aba", speed = "speed", prior_out;
   std::vector<std::string> journeys;
   OutputOnlyOptions identify;
