@@ -7,7 +7,8 @@
 #                             and the drift figure (results/fig_drift.png)
 #   make -C data calibration  the vehicle's phase delay for rtw-align (steps.mk's ALIGN), measured
 #                             on the training and validation journeys
-#   make -C data -j2 condition  after the demo: the defect list and the roughness spectra, scored
+#   make -C data -j2 condition  after the demo: the defect list, the roughness spectra and the
+#                             section indices, scored
 #
 # Every recipe is one line of rtw programs that can be copied into a pipeline of one's own.
 # Outputs go below $(OUT); nothing is rebuilt unless an input changed. Variables:
@@ -414,6 +415,19 @@ $(R)/roughness_test.png: $(C)/rough_cnn/$(FIRST_TEST).csv $(C)/rough_dint/$(FIRS
 $(R)/condition.md: $(CONDITION) $(CFIGURES) $(S)/manifest.csv condition_score.py
 	./condition_score.py --manifest $(S)/manifest.csv --truth $(S)/truth/defects.csv --aba $(CD)/aba --left CNN=$(C)/cnn --left trolley=$(CD)/trolley --left-once "true profile=$(CD)/truth.csv" --rough CNN=$(C)/rough_cnn --rough "double integration=$(C)/rough_dint" --rough trolley=$(CD)/rough_trolley --rough-truth $(CD)/rough_truth.csv --csv $(R)/defects.csv --roughness-csv $(R)/roughness.csv --readme $(R)/condition_readme.md -o $@
 
+# Section indices (rtw-indices, 20 m sections) of every profile method's estimate and of the
+# true profile at the same frames, both put on the track by the recorded positions
+# (paste_channels.py), so that a section's indices differ by the estimate's error alone; scored
+# per speed class by indices_score.py.
+INDICES := $(foreach m,$(METHODS) truth,$(foreach j,$(TEST_J),$(C)/indices/$(m)/$(j).csv))
+$(C)/indices/truth/%.csv: $(OUT)/truth/%.rtw $(OUT)/pre/%.rtw paste_channels.py
+	@mkdir -p $(@D)
+	./paste_channels.py -o /dev/stdout $(word 2,$^):position $(word 2,$^):speed $<:profile_left=profile | rtw-indices --section 20 --channel profile -o $@
+$(C)/indices/%.csv: $(V)/est/%.rtw
+	@mkdir -p $(@D)
+	rtw-indices --section 20 --channel profile -i $< -o $@
+$(R)/indices.md: $(INDICES) $(S)/manifest.csv indices_score.py
+	./indices_score.py --manifest $(S)/manifest.csv --truth $(C)/indices/truth $(foreach m,$(METHODS),--method $(m)=$(C)/indices/$(m)) --journeys $(TEST_J) --csv $(R)/indices_error.csv -o $@
 
 # The error spectra of the profile methods against the trolley (Welch over the test journeys'
 # aligned spans; data/error_spectra.py) and their figure: `make spectra` after the demo.
@@ -438,8 +452,8 @@ summary: $(R)/summary.md $(R)/trust.md
 # tests/programs/workflow.sh checks): run after it.
 .PHONY: condition condition-results
 condition: ; $(MAKE) RUN=demo MODELS=models condition-results
-condition-results: $(R)/condition.md
-	@cat $<
+condition-results: $(R)/condition.md $(R)/indices.md
+	@cat $^
 	@echo "figures: $(abspath $(CFIGURES))"
 
 clean:

@@ -105,9 +105,10 @@ set_tests_properties(program.workflow_slurm PROPERTIES SKIP_RETURN_CODE 77 LABEL
 rtw_add_program_test(demo)
 set_tests_properties(program.demo PROPERTIES LABELS slow TIMEOUT 1500)
 rtw_add_unit_test(test_condition unit/test_condition.cpp unit/test_roughness_stream.cpp
-                  unit/test_defects_stream.cpp)
+                  unit/test_defects_stream.cpp unit/test_indices.cpp)
 rtw_add_program_test(defects)
 rtw_add_program_test(roughness)
+rtw_add_program_test(indices)
 rtw_add_program_test(roughness_memory)
 rtw_add_program_test(defects_memory)
 # Peak-memory ratios mean nothing under AddressSanitizer (its quarantine holds freed blocks):

@@ -2,11 +2,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iostream>
+#include <optional>
 
 #include "rtw/cli/cli.hpp"
 #include "rtw/dsp/domain.hpp"
 #include "rtw/dsp/integrate.hpp"
 #include "rtw/error.hpp"
+#include "rtw/stage/companions.hpp"
 
 namespace rtw::condition {
 
@@ -98,10 +101,11 @@ namespace {
 // The frames at or above the minimum speed, as (positions, values) ready for dsp::to_space.
 struct Moving {
   Eigen::VectorXd position;
-  Eigen::MatrixXd values;  // the channel, then the speed
+  Eigen::MatrixXd values;  // the channel, the speed, then the validity companion if any
 };
 
-Moving moving_frames(const Signal& s, int channel, const TrackOptions& o) {
+Moving moving_frames(const Signal& s, int channel, std::optional<int> valid,
+                     const TrackOptions& o) {
   const Eigen::VectorXd x = track_position(s, o.position);
   const Eigen::Index n = x.size();
   Eigen::VectorXd v(n);
@@ -121,11 +125,12 @@ Moving moving_frames(const Signal& s, int channel, const TrackOptions& o) {
   if (keep.size() < 2)
     throw DataError("fewer than two frames at or above the minimum speed of " +
                     format_number(o.min_speed) + " m/s");
-  Moving m{Eigen::VectorXd(keep.size()), Eigen::MatrixXd(keep.size(), 2)};
+  Moving m{Eigen::VectorXd(keep.size()), Eigen::MatrixXd(keep.size(), valid ? 3 : 2)};
   for (std::size_t k = 0; k < keep.size(); ++k) {
     m.position[k] = x[keep[k]];
     m.values(k, 0) = s.frames(keep[k], channel);
     m.values(k, 1) = v[keep[k]];
+    if (valid) m.values(k, 2) = s.frames(keep[k], *valid);
   }
   return m;
 }
@@ -138,10 +143,28 @@ double largest_step(const Eigen::VectorXd& x) {
 
 }  // namespace
 
+void report_left_out(const std::string& program, long long left_out, std::size_t kept) {
+  if (left_out > 0)
+    std::cerr << program << ": " << left_out << " of " << left_out + static_cast<long long>(kept)
+              << " whole sections left out: they hold samples the channel's _valid companion "
+                 "marks invalid\n";
+}
+
+std::string default_profile_channel(const Header& h) {
+  const auto names = h.names(), units = h.units();
+  for (const char* n : {"profile_left", "profile"})
+    if (std::find(names.begin(), names.end(), n) != names.end()) return n;
+  for (std::size_t c = 0; c < names.size(); ++c)
+    if (units[c] == "m" && names[c] != "position" && !stage::is_companion(names[c]))
+      return names[c];
+  throw DataError("no profile channel (unit m): name one with --channel");
+}
+
 TrackProfile track_profile(const Signal& s, const std::string& channel, const TrackOptions& o) {
   o.validate();
   const int c = s.header.channel_index(channel);
   const std::string unit = s.header.units()[c];
+  const std::optional<int> valid = stage::valid_column(s.header, c);
   TrackProfile t;
   if (s.header.domain() == Domain::space) {
     if (unit != "m")
@@ -150,19 +173,29 @@ TrackProfile track_profile(const Signal& s, const std::string& channel, const Tr
     t.spacing = 1.0 / s.header.rate();
     t.z = s.frames.col(c);
     t.sample_distance = t.spacing;
+    if (valid)
+      t.valid =
+          s.frames.col(*valid).unaryExpr([](double v) { return stage::is_valid(v) ? 1.0 : 0.0; });
+    const auto names = s.header.names();
+    if (std::find(names.begin(), names.end(), o.speed) != names.end())
+      t.speed = s.frames.col(s.header.channel_index(o.speed)).cwiseAbs();
     return t;
   }
   const bool aba = unit == "m/s^2" || unit == "m/s2";
   if (!aba && unit != "m")
     throw DataError("channel " + channel + " has unit '" + unit +
                     "': expected a profile (m) or an ABA (m/s^2)");
-  const Moving m = moving_frames(s, c, o);
-  const dsp::SpaceSignal sp =
-      dsp::to_space(m.position, m.values, {.spacing = o.spacing, .drop_reversals = true});
+  const Moving m = moving_frames(s, c, valid, o);
+  dsp::ToSpaceOptions to{.spacing = o.spacing, .drop_reversals = true};
+  if (valid) to.carry = {dsp::Carry::signal, dsp::Carry::signal, dsp::Carry::validity};
+  const dsp::SpaceSignal sp = dsp::to_space(m.position, m.values, to);
   if (sp.values.rows() < 16) throw DataError("the journey covers less than 16 grid points");
   t.start = sp.start;
   t.spacing = o.spacing;
   t.sample_distance = std::max(largest_step(m.position), o.spacing);
+  t.speed = sp.values.col(1);
+  if (valid)
+    t.valid = sp.values.col(2).unaryExpr([](double v) { return stage::is_valid(v) ? 1.0 : 0.0; });
   if (!aba) {
     t.z = sp.values.col(0);
     return t;

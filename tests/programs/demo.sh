@@ -121,4 +121,15 @@ fused = rows[("ABA, both rails", "10 fused")]
 half = rows[("ABA, both rails", "10 fused, seen on half the passes or more")]
 assert float(half["precision"]) > float(fused["precision"]), (half, fused)
 PY
+# ... and its section indices (docs/condition.md's indices table), with the claims made of them:
+# in 1-3 m the best method's section RMS within 15 % and its peak within 20 % of the truth's.
+table=$(grep '^|' "$WORK/out/demo/results/indices.md")
+shown=$(sed -n '/^<!-- indices table -->/,/^<!-- end -->/p' "$RTW_SOURCE/docs/condition.md" | grep '^|')
+[ "$table" = "$shown" ] || die "docs/condition.md's indices table is not this run's: $table"
+/usr/bin/python3 - "$WORK/out/demo/results/indices_error.csv" <<'PY' || die "indices claims"
+import csv, sys
+rows = [r for r in csv.DictReader(open(sys.argv[1])) if r["speed_kmh"] == "all"]
+best = lambda index: min(float(r["mean_rel_error_pct"]) for r in rows if r["index"] == index)
+assert best("rms_1-3m_mm") <= 15 and best("peak_1-3m_mm") <= 20, (best("rms_1-3m_mm"), best("peak_1-3m_mm"))
+PY
 echo "demo: ok"

@@ -154,7 +154,9 @@ void expect_without(const RoughnessSpectrum& got, const RoughnessSpectrum& all, 
     int n = 0;
     for (const auto& sec : got.sections)
       if (std::isfinite(sec.level[b])) sum += std::pow(10.0, sec.level[b] / 10), ++n;
-    if (n > 0) EXPECT_NEAR(got.all[b], 10 * std::log10(sum / n), 1e-9) << what << " " << b;
+    if (n > 0) {
+      EXPECT_NEAR(got.all[b], 10 * std::log10(sum / n), 1e-9) << what << " " << b;
+    }
   }
 }
 

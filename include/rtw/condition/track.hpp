@@ -35,6 +35,13 @@ struct TrackProfile {
   // The largest distance between the samples the grid was interpolated from (m): wavelengths
   // shorter than twice this were never measured.
   double sample_distance = 0;
+  // The speed (m/s) at each grid point where the stream has one (a time-domain stream's speed
+  // channel, or the positions' rate; a space-domain stream's speed channel); else empty.
+  Eigen::VectorXd speed;
+  // 1 where the channel's validity companion (NAME_valid, rtw/stage/companions.hpp) says valid,
+  // 0 where not, at each grid point (in the time domain carried as dsp::Carry::validity); empty
+  // without a companion.
+  Eigen::VectorXd valid;
   double x(Eigen::Index i) const { return start + spacing * static_cast<double>(i); }
   double end() const { return x(z.size() - 1); }
 };
@@ -69,6 +76,14 @@ class MovingFrames {
 
 // The header key align_shift (rtw-align(1)) as a number, 0 without it; DataError if not one.
 double align_shift(const Header& h);
+
+// A section tool's line on standard error when `left_out` whole sections (of left_out + kept)
+// held samples the channel's validity companion marks invalid; nothing when none did.
+void report_left_out(const std::string& program, long long left_out, std::size_t kept);
+
+// The profile channel a condition tool reads when none is named: profile_left, profile, or the
+// first other channel in m that is not the position or a companion. DataError if there is none.
+std::string default_profile_channel(const Header& h);
 
 // Channel `channel` of a stream as a profile along the track.
 // - space-domain stream: the channel as it is (unit m);
