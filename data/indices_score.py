@@ -16,9 +16,13 @@ import argparse
 import csv
 import math
 import os
-import sys
 
-INDEX_COLUMNS = lambda header: [c for c in header if c.endswith("_mm")]
+
+def index_columns(header):
+    """The CSV's index columns (in mm), after the section and band columns."""
+    return [c for c in header if c.endswith("_mm")]
+
+
 TABLE = ["rms_0.3-1m_mm", "peak_0.3-1m_mm", "rms_1-3m_mm", "peak_1-3m_mm", "versine_1m_mm",
          "versine_3m_mm", "ptv_30-100mm_mm", "ptv_100-300mm_mm", "ptv_300-1000mm_mm",
          "isolated_peak_mm"]
@@ -53,7 +57,7 @@ def main():
                 e = est.get(start)
                 if e is None:
                     continue
-                for col in INDEX_COLUMNS(header):
+                for col in index_columns(header):
                     if t[col] != "" and e.get(col, "") != "":
                         for c in (speed[j], "all"):
                             pairs.setdefault((c, col), []).append((float(e[col]), float(t[col])))

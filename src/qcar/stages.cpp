@@ -521,6 +521,10 @@ std::string fit_streams(const std::string& input, const QcarOptions& o) {
   FitOptions fo = fo0;
   if (o.output_only) return fit_output_only_stream(input, o, fo);
   if (!o.journeys.empty()) throw UsageError("--journeys needs --output-only");
+  for (const auto& [given, name] : {std::pair{o.identify.fit_support, "--fit-support"},
+                                    {o.datasheet_noise, "--datasheet-noise"},
+                                    {o.calibrate_sd, "--calibrate-sd"}})
+    if (given) throw UsageError(std::string(name) + " needs --output-only");
   const bool smoother = o.objective == "profile";
   if (!smoother && o.objective != "aba") throw UsageError("--objective must be aba or profile");
   if (!smoother && !o.prior_out.empty())

@@ -65,6 +65,8 @@ check rtw-resample --rate 2000 -i a.rtw -o a2000.rtw
 fails 1 "a2000.rtw: rate 2000 differs from 2667 of a.rtw" \
   rtw-qcar fit --output-only -i a.rtw --journeys a2000.rtw
 fails 2 "--journeys needs --output-only" rtw-qcar fit -i a.rtw --journeys a.rtw
+fails 2 "--calibrate-sd needs --output-only" rtw-qcar fit -i a.rtw --calibrate-sd
+fails 2 "--fit-support needs --output-only" rtw-qcar fit -i a.rtw --fit-support
 fails 2 "--output-only reads one stream" rtw-qcar fit --output-only -i a.rtw --measured a.rtw
 fails 1 "a.rtw: .*no window of 4 s with a steady speed above 1 m/s" \
   rtw-qcar fit --output-only -i a.rtw --speed slow -o none.txt

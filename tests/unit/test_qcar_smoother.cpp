@@ -270,6 +270,26 @@ TEST(QcarSmoother, SteadyStateEqualsExactAwayFromTheEnds) {
   }
 }
 
+// The support's lines in the ABA, from the state space (the response of H to the resonators'
+// noise inputs, the last columns of L), equal support_density: the density the output-only fit
+// (rtw/qcar/identify.hpp) puts in its likelihood is the smoother's.
+TEST(QcarSmoother, SupportLinesInTheStateSpaceAreSupportDensity) {
+  SmootherModel m = model();
+  m.support.level = 0.1;
+  m.support.harmonics = 3;
+  for (double v : {4.0, 20.0}) {
+    const AugmentedSystem s = augmented_system(m, v);
+    const auto first = s.L.cols() - m.support.harmonics;
+    for (double f : {1.0, v / 0.6, 1.7 * v / 0.6, 2 * v / 0.6, 90.0}) {
+      double density = 0;
+      for (auto c = first; c < s.L.cols(); ++c)
+        density += 2 * s.intensity[c] * std::norm(response(s.A, s.L, s.H, f, static_cast<int>(c)));
+      EXPECT_NEAR(density / support_density(m.support, f, v), 1, 1e-9)
+          << v << " m/s, " << f << " Hz";
+    }
+  }
+}
+
 // The prior's variance is the stationary variance of the model's profile state (the discrete
 // Lyapunov equation, solved above independently of prior_variance's quadrature).
 TEST(QcarSmoother, PriorVarianceIsTheStationaryVarianceOfTheProfile) {
