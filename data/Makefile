@@ -402,6 +402,15 @@ $(CD)/rough_trolley/%.csv: $(OUT)/aligned/%.rtw
 $(CD)/rough_truth.csv: $(S)/truth/profile.rtw
 	@mkdir -p $(@D)
 	rtw-roughness --channel profile_left -i $< -o $@
+# ... and the spectral route from the ABA (rtw-roughness --from-aba): the left rail's ABA of the
+# aligned journey over the forward Wiener response fitted on the training journeys' right rail
+# (the ratio of its auto-spectra), scored per speed class with the profile spectra above.
+$(CD)/rough_aba/%.csv: $(OUT)/aligned/%.rtw $(OUT)/wiener_forward.response
+	@mkdir -p $(@D)
+	rtw-roughness --from-aba --response $(word 2,$^) --lowpass 1000 --channel aba_left -i $< -o $@
+ROUGH_ABA := $(foreach j,$(TEST_J),$(CD)/rough_aba/$(j).csv)
+$(R)/roughness_aba.md: $(ROUGH_ABA) $(CONDITION) $(S)/manifest.csv roughness_score.py
+	./roughness_score.py --manifest $(S)/manifest.csv --truth $(CD)/rough_truth.csv --method "ABA (spectral)=$(CD)/rough_aba" --method CNN=$(C)/rough_cnn --method "double integration=$(C)/rough_dint" --method trolley=$(CD)/rough_trolley --journeys $(TEST_J) --csv $(R)/roughness_error.csv -o $@
 CONDITION := $(CD)/aba/fused.csv $(CD)/trolley/fused.csv $(C)/cnn/fused.csv $(CD)/truth.csv $(CD)/rough_truth.csv \
   $(foreach j,$(TEST_J),$(CD)/aba/$(j).csv $(CD)/trolley/$(j).csv $(C)/cnn/$(j).csv \
     $(C)/rough_cnn/$(j).csv $(C)/rough_dint/$(j).csv $(CD)/rough_trolley/$(j).csv)
@@ -452,7 +461,7 @@ summary: $(R)/summary.md $(R)/trust.md
 # tests/programs/workflow.sh checks): run after it.
 .PHONY: condition condition-results
 condition: ; $(MAKE) RUN=demo MODELS=models condition-results
-condition-results: $(R)/condition.md $(R)/indices.md
+condition-results: $(R)/condition.md $(R)/roughness_aba.md $(R)/indices.md
 	@cat $^
 	@echo "figures: $(abspath $(CFIGURES))"
 

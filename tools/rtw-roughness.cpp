@@ -10,7 +10,14 @@ const char* kUsage =
     "profile along the track, 40 cm to 3.15 mm) for every whole section of M metres\n"
     "on the track, beside the ISO 3095 limit. The input is a profile (unit m) in the space\n"
     "domain, or in the time domain with a position channel (less rtw-align's align_shift).\n"
-    "CSV, one row per band: wavelength, limit, one column per section (s<START>), all, exceed.\n";
+    "CSV, one row per band: wavelength, limit, one column per section (s<START>), all, exceed.\n"
+    "\n"
+    "       rtw-roughness --from-aba --response FWD.response [--channel ABA] [--window M]\n"
+    "                     [--noise-density S] [--lowpass HZ] [--section M] [-i IN] [-o OUT.csv]\n"
+    "The levels estimated spectrally from an ABA (time domain, with position and speed): the\n"
+    "ABA's band power less the sensor noise over the transfer of a forward Wiener response\n"
+    "(rtw-wiener fit --input PROFILE --target ABA), with a 90 % interval per band and section\n"
+    "(columns s<START>_lo, s<START>_hi); where the noise dominates, an upper bound.\n";
 
 }  // namespace
 

@@ -305,7 +305,13 @@ std::string roughness_csv(const RoughnessSpectrum& s) {
     return std::string(buf);
   };
   std::vector<std::string> head = {"wavelength", "limit"};
-  for (const auto& sec : s.sections) head.push_back("s" + section_name(sec.start));
+  for (const auto& sec : s.sections) {
+    head.push_back("s" + section_name(sec.start));
+    if (sec.lo.size() > 0) {
+      head.push_back(head.back() + "_lo");
+      head.push_back("s" + section_name(sec.start) + "_hi");
+    }
+  }
   head.push_back("all");
   head.push_back("exceed");
   std::string out = csv_line(head);
@@ -316,6 +322,8 @@ std::string roughness_csv(const RoughnessSpectrum& s) {
     double worst = -std::numeric_limits<double>::infinity();
     for (const auto& sec : s.sections) {
       row.push_back(fixed(sec.level[bi], 2));
+      if (sec.lo.size() > 0)
+        row.push_back(fixed(sec.lo[bi], 2)), row.push_back(fixed(sec.hi[bi], 2));
       if (std::isfinite(sec.level[bi])) worst = std::max(worst, sec.level[bi]);
     }
     row.push_back(fixed(s.all[bi], 2));

@@ -14,6 +14,7 @@ PASTES = [  # (file, marker, result file)
     ("docs/study.md", "study table", "summary.md"),
     ("docs/study.md", "alignment table", "alignment.md"),
     ("docs/condition.md", "condition full", "condition.md"),
+    ("docs/condition.md", "roughness aba table", "roughness_aba.md"),
     ("docs/condition.md", "indices table", "indices.md"),
     ("docs/trust.md", "trust table", "trust.md"),
 ]
