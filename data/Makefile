@@ -402,15 +402,25 @@ $(CD)/rough_trolley/%.csv: $(OUT)/aligned/%.rtw
 $(CD)/rough_truth.csv: $(S)/truth/profile.rtw
 	@mkdir -p $(@D)
 	rtw-roughness --channel profile_left -i $< -o $@
-# ... and the spectral route from the ABA (rtw-roughness --from-aba): the left rail's ABA of the
-# aligned journey over the forward Wiener response fitted on the training journeys' right rail
-# (the ratio of its auto-spectra), scored per speed class with the profile spectra above.
-$(CD)/rough_aba/%.csv: $(OUT)/aligned/%.rtw $(OUT)/wiener_forward.response
+# ... and the spectral route from the ABA (rtw-roughness --from-aba): the transfer fitted on the
+# training journeys' right rail (ABA and trolley, aligned), the lines no rail causes left out:
+# the gear mesh of the vehicle (2 pi 0.5 m / 70 teeth and its second harmonic) and the sleeper
+# spacing (0.6 m and 0.3 m); then the left rail's ABA of each test journey, scored per speed
+# class with the profile spectra above.
+ROUGH_LINES := --line 0.0448799 --line 0.0224399 --line 0.6 --line 0.3
+$(CD)/roughness.transfer: $(patsubst %,$(OUT)/aligned/%.rtw,$(TRAIN_J))
 	@mkdir -p $(@D)
-	rtw-roughness --from-aba --response $(word 2,$^) --lowpass 1000 --channel aba_left -i $< -o $@
+	rtw-roughness --fit-transfer $(TRAIN_FILES) --channel aba_right --reference profile_right --lowpass 1000 $(ROUGH_LINES) -o $@
+$(CD)/rough_aba/%.csv: $(OUT)/aligned/%.rtw $(CD)/roughness.transfer
+	@mkdir -p $(@D)
+	rtw-roughness --from-aba --transfer $(word 2,$^) --lowpass 1000 --channel aba_left -i $< -o $@
 ROUGH_ABA := $(foreach j,$(TEST_J),$(CD)/rough_aba/$(j).csv)
 $(R)/roughness_aba.md: $(ROUGH_ABA) $(CONDITION) $(S)/manifest.csv roughness_score.py
 	./roughness_score.py --manifest $(S)/manifest.csv --truth $(CD)/rough_truth.csv --method "ABA (spectral)=$(CD)/rough_aba" --method CNN=$(C)/rough_cnn --method "double integration=$(C)/rough_dint" --method trolley=$(CD)/rough_trolley --journeys $(TEST_J) --csv $(R)/roughness_error.csv -o $@
+# The spectral route alone, scored against the truth (for a data set without the CNN's or the
+# double integration's condition runs, such as another seed's): `make roughness-aba`.
+$(R)/roughness_aba_only.md: $(ROUGH_ABA) $(CD)/rough_truth.csv $(S)/manifest.csv roughness_score.py
+	./roughness_score.py --manifest $(S)/manifest.csv --truth $(CD)/rough_truth.csv --method "ABA (spectral)=$(CD)/rough_aba" --journeys $(TEST_J) --csv $(R)/roughness_aba_only.csv -o $@
 CONDITION := $(CD)/aba/fused.csv $(CD)/trolley/fused.csv $(C)/cnn/fused.csv $(CD)/truth.csv $(CD)/rough_truth.csv \
   $(foreach j,$(TEST_J),$(CD)/aba/$(j).csv $(CD)/trolley/$(j).csv $(C)/cnn/$(j).csv \
     $(C)/rough_cnn/$(j).csv $(C)/rough_dint/$(j).csv $(CD)/rough_trolley/$(j).csv)
@@ -418,9 +428,9 @@ CFIGURES := $(R)/defects_test.png $(R)/roughness_test.png
 $(R)/defects_test.png: $(CD)/aba/$(FIRST_TEST).csv
 	@mkdir -p $(@D)
 	rtw-plot -o $@ --title "Test journey $(FIRST_TEST): ABA and the defects rtw-defects marks (depth$(,) + a dip)" $(CD)/aba/$(FIRST_TEST).marks.rtw:aba_left:left --panel $(CD)/aba/$(FIRST_TEST).marks.rtw:defect_left:left --panel $(CD)/aba/$(FIRST_TEST).marks.rtw:aba_right:right --panel $(CD)/aba/$(FIRST_TEST).marks.rtw:defect_right:right
-$(R)/roughness_test.png: $(C)/rough_cnn/$(FIRST_TEST).csv $(C)/rough_dint/$(FIRST_TEST).csv $(CD)/rough_trolley/$(FIRST_TEST).csv $(CD)/rough_truth.csv
+$(R)/roughness_test.png: $(C)/rough_cnn/$(FIRST_TEST).csv $(C)/rough_dint/$(FIRST_TEST).csv $(CD)/rough_trolley/$(FIRST_TEST).csv $(CD)/rough_truth.csv $(CD)/rough_aba/$(FIRST_TEST).csv
 	@mkdir -p $(@D)
-	rtw-plot --xy --log-x --reverse-x --xlabel "wavelength (m)" --ylabel "dB re 1 um" -o $@ --title "Left rail roughness$(,) section 20-40 m$(,) test journey $(FIRST_TEST)" $(C)/rough_cnn/$(FIRST_TEST).csv:wavelength:s20:CNN $(CD)/rough_truth.csv:wavelength:s20:truth $(C)/rough_dint/$(FIRST_TEST).csv:wavelength:s20:"double integration" $(CD)/rough_trolley/$(FIRST_TEST).csv:wavelength:s20:trolley $(CD)/rough_truth.csv:wavelength:limit:"ISO 3095 limit"
+	rtw-plot --xy --log-x --reverse-x --xlabel "wavelength (m)" --ylabel "dB re 1 um" -o $@ --title "Left rail roughness$(,) section 20-40 m$(,) test journey $(FIRST_TEST)" $(C)/rough_cnn/$(FIRST_TEST).csv:wavelength:s20:CNN $(CD)/rough_truth.csv:wavelength:s20:truth $(C)/rough_dint/$(FIRST_TEST).csv:wavelength:s20:"double integration" $(CD)/rough_trolley/$(FIRST_TEST).csv:wavelength:s20:trolley $(CD)/rough_aba/$(FIRST_TEST).csv:wavelength:s20:"from the ABA (spectral)" $(CD)/rough_truth.csv:wavelength:limit:"ISO 3095 limit"
 $(R)/condition.md: $(CONDITION) $(CFIGURES) $(S)/manifest.csv condition_score.py
 	./condition_score.py --manifest $(S)/manifest.csv --truth $(S)/truth/defects.csv --aba $(CD)/aba --left CNN=$(C)/cnn --left trolley=$(CD)/trolley --left-once "true profile=$(CD)/truth.csv" --rough CNN=$(C)/rough_cnn --rough "double integration=$(C)/rough_dint" --rough trolley=$(CD)/rough_trolley --rough-truth $(CD)/rough_truth.csv --csv $(R)/defects.csv --roughness-csv $(R)/roughness.csv --readme $(R)/condition_readme.md -o $@
 
@@ -459,7 +469,10 @@ summary: $(R)/summary.md $(R)/trust.md
 	@echo "figures: $(abspath $(FIGURES))"
 # Not part of the demo (the demo runs exactly the workflow's per-journey steps, which
 # tests/programs/workflow.sh checks): run after it.
-.PHONY: condition condition-results
+.PHONY: condition condition-results roughness-aba roughness-aba-results
+roughness-aba: ; $(MAKE) RUN=demo MODELS=models roughness-aba-results
+roughness-aba-results: $(R)/roughness_aba_only.md
+	@cat $<
 condition: ; $(MAKE) RUN=demo MODELS=models condition-results
 condition-results: $(R)/condition.md $(R)/roughness_aba.md $(R)/indices.md
 	@cat $^

@@ -107,6 +107,21 @@ def main():
             cells += [fmt(by[(cls, b, m)]["carried"], 2) for m in spectral]
             lines.append("| " + " | ".join(cells) + " |")
         lines.append("")
+        for m in spectral:
+            carried = [b for b in bands if by[(cls, b, m)]["carried"] >= 0.5]
+            within, reached = None, True
+            for b in bands:  # long to short: the last band of an unbroken run within 2 dB
+                r = by[(cls, b, m)]
+                if reached and not math.isnan(r["mean_db"]) and abs(r["mean_db"]) <= 2:
+                    within = b
+                else:
+                    reached = False
+            lines.append(f"{m} at {cls} km/h: the shortest band carried as a number in at least "
+                         f"half the sections {fmt(float(carried[-1]) * 1000, 1) if carried else '-'}"
+                         f" mm; every band from 400 mm down to "
+                         f"{fmt(float(within) * 1000, 1) if within else '-'} mm within 2 dB of the "
+                         "truth.")
+            lines.append("")
     with open(args.o, "w") as f:
         f.write("\n".join(lines))
 

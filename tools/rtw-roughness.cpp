@@ -12,12 +12,16 @@ const char* kUsage =
     "domain, or in the time domain with a position channel (less rtw-align's align_shift).\n"
     "CSV, one row per band: wavelength, limit, one column per section (s<START>), all, exceed.\n"
     "\n"
-    "       rtw-roughness --from-aba --response FWD.response [--channel ABA] [--window M]\n"
+    "       rtw-roughness --from-aba --transfer FILE [--channel ABA] [--window M]\n"
     "                     [--noise-density S] [--lowpass HZ] [--section M] [-i IN] [-o OUT.csv]\n"
     "The levels estimated spectrally from an ABA (time domain, with position and speed): the\n"
-    "ABA's band power less the sensor noise over the transfer of a forward Wiener response\n"
-    "(rtw-wiener fit --input PROFILE --target ABA), with a 90 % interval per band and section\n"
-    "(columns s<START>_lo, s<START>_hi); where the noise dominates, an upper bound.\n";
+    "ABA's band power less the sensor noise over the vehicle-track transfer (rtw-transfer(5)),\n"
+    "with a 90 % interval per band and section (columns s<START>_lo, s<START>_hi); where the\n"
+    "noise dominates, an upper bound.\n"
+    "\n"
+    "       rtw-roughness --fit-transfer --train FILE... [--channel ABA] [--reference NAME]\n"
+    "                     [--line M]... [--contact-length M] [-o OUT.transfer]\n"
+    "The transfer fitted on training pairs (the ABA and a reference profile of the same rail).\n";
 
 }  // namespace
 

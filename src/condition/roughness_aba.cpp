@@ -1,29 +1,23 @@
 // The spectral route of rtw-roughness(1) --from-aba (rtw/condition/roughness.hpp): the profile's
 // band power from the ABA's periodograms over the vehicle-track transfer, with its interval.
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <complex>
+#include <cstring>
+#include <fstream>
 #include <limits>
 #include <map>
+#include <numbers>
+#include <set>
+#include <sstream>
 
 #include "rtw/condition/roughness.hpp"
 #include "rtw/convert/csv.hpp"
+#include "rtw/dsp/fft.hpp"
 #include "rtw/error.hpp"
-#include "rtw/qcar/identify.hpp"
 
 namespace rtw::condition {
-
-double AbaTransfer::at(double f) const {
-  if (!(f >= 0) || gain2.size() < 2) return 0;
-  const double k = f / df;
-  const auto i = static_cast<Eigen::Index>(std::floor(k));
-  if (i + 1 >= gain2.size())
-    return i + 1 == gain2.size() && k == static_cast<double>(i) ? gain2[i] : 0;
-  const double t = k - static_cast<double>(i);
-  // A bin that carries nothing makes its neighbourhood carry nothing.
-  if (gain2[i] <= 0 || gain2[i + 1] <= 0) return 0;
-  return (1 - t) * gain2[i] + t * gain2[i + 1];
-}
 
 double AbaNoise::at(double f) const {
   if (lowpass <= 0) return density;
@@ -31,26 +25,44 @@ double AbaNoise::at(double f) const {
   return density / ((1 + r4) * (1 + r4));  // |LP|^4 of the zero-phase Butterworth
 }
 
-AbaTransfer transfer_from_response(const wiener::Response& r, const AbaNoise& noise) {
-  if (r.input_unit != "m" || r.target_unit != "m/s^2")
-    throw DataError(
-        "the response maps " + r.input + " (" + r.input_unit + ") to " + r.target + " (" +
-        r.target_unit +
-        "); the spectral route needs a forward response, a profile (m) to an ABA (m/s^2)");
-  AbaTransfer t;
-  t.df = r.rate / r.welch.segment;
-  t.gain2 = Eigen::VectorXd::Zero(r.h.size());
-  const double n = static_cast<double>(r.segments);
-  for (Eigen::Index k = 1; k < r.h.size(); ++k) {
-    const double g2 = r.coherence[k], syy = r.syy[k];
-    if (!(g2 > 0) || std::norm(r.h[k]) == 0) continue;
-    // The shrinkage w = 1 / (1 + e^2) undone (wiener::Regularisation): |H1|^2 = |h / w|^2.
-    const double w = r.regularisation.shrink ? 1 / (1 + (1 - g2) / (2 * n * g2)) : 1.0;
-    const double ratio = std::norm(r.h[k] / w) / g2;  // S_yy / S_xx
-    const double signal = 1 - noise.at(r.frequency(k)) / syy;
-    if (signal > 0) t.gain2[k] = ratio * signal;
-  }
-  return t;
+namespace {
+
+// The contact filter in power at wavelength v / f: sinc^2 of the contact length over it.
+double contact_power(double length, double f, double speed) {
+  const double u = std::numbers::pi * length * f / speed;
+  if (u < 1e-9) return 1;
+  const double c = std::sin(u) / u;
+  return c * c;
+}
+
+}  // namespace
+
+double AbaTransfer::at(double f, double speed) const {
+  if (frequency.size() < 2 || !(f >= frequency.front()) || !(f <= frequency.back())) return 0;
+  const auto hi = std::lower_bound(frequency.begin(), frequency.end(), f);
+  const std::size_t k = std::max<std::size_t>(1, static_cast<std::size_t>(hi - frequency.begin()));
+  const double g0 = gain2[k - 1], g1 = gain2[k];
+  if (!(g0 > 0) || !(g1 > 0)) return 0;
+  const double t = std::log(f / frequency[k - 1]) / std::log(frequency[k] / frequency[k - 1]);
+  return std::exp((1 - t) * std::log(g0) + t * std::log(g1)) *
+         contact_power(contact_length, f, speed);
+}
+
+double AbaTransfer::log_variance(double f, double section_windows) const {
+  if (frequency.size() < 2 || !(f >= frequency.front()) || !(f <= frequency.back())) return 0;
+  const auto k = static_cast<std::size_t>(std::min<std::ptrdiff_t>(
+      std::lower_bound(frequency.begin(), frequency.end(), f) - frequency.begin(),
+      static_cast<std::ptrdiff_t>(frequency.size()) - 1));
+  const double s2 = spread.size() > k ? spread[k] * spread[k] : 0;
+  const double m = windows.size() > k && windows[k] > 0 ? windows[k] : 1;
+  return s2 / std::max(section_windows, 1.0) + std::numbers::pi / 2 * s2 / m;
+}
+
+bool AbaTransfer::on_line(double f, double speed) const {
+  const double wavelength = speed / f;
+  for (double line : lines)
+    if (std::abs(wavelength / line - 1) < line_width) return true;
+  return false;
 }
 
 namespace {
@@ -94,114 +106,47 @@ double chi2_quantile(double p, double nu) {
 }
 
 void FromAbaOptions::validate() const {
-  if (!(window > 0)) throw UsageError("--window must be positive");
+  if (!(window >= 0)) throw UsageError("--window must not be negative");
   if (!(confidence > 0 && confidence < 1)) throw UsageError("--confidence must be in (0, 1)");
   if (!(noise.density >= 0)) throw UsageError("--noise-density must not be negative");
   if (!(noise.lowpass >= 0)) throw UsageError("--lowpass must not be negative");
   if (!(max_speed_change > 0)) throw UsageError("the speed change must be positive");
 }
 
+void TransferFitOptions::validate() const {
+  if (!(window > 0)) throw UsageError("--window must be positive");
+  if (!(contact_length >= 0)) throw UsageError("--contact-length must not be negative");
+  if (!(line_width > 0 && line_width < 0.5)) throw UsageError("--line-width must be in (0, 0.5)");
+  for (double l : lines)
+    if (!(l > 0)) throw UsageError("--line must be a positive wavelength, m");
+  if (!(shortest_reference >= 0)) throw UsageError("--shortest-reference must not be negative");
+  if (!(despike_length >= 0 && despike_threshold > 0))
+    throw UsageError("--despike must be a non-negative length");
+  if (!(noise.density >= 0)) throw UsageError("--noise-density must not be negative");
+}
+
 namespace {
 
-// Per band, the sums of one section over its windows.
-struct BandSums {
-  double total = 0, noise = 0;  // sum over windows of sum_f I / G df, S_n / G df
-  double bins = 0;
-  int windows = 0;
+// A window of a journey on the track: frames [i0, i1), one run, at a steady mean speed.
+struct Window {
+  Eigen::Index i0, i1;
+  double speed;
 };
 
-// The Hann window's variance factors: neighbouring bins of one periodogram correlate by
-// (2/3)^2 and (1/6)^2 in power, windows overlapping by half by (1/3)^2.
-constexpr double kBinFactor = 1 + 2 * (4.0 / 9) + 2 * (1.0 / 36);
-constexpr double kOverlapCorrelation = 1.0 / 9;
-
-// Adds one window (frames [i0, i1)) to the section's sums, band by band.
-void add_window(const Eigen::VectorXd& aba, Eigen::Index i0, Eigen::Index i1, double rate,
-                double speed, double window, const std::vector<Band>& bands,
-                const AbaTransfer& transfer, const AbaNoise& noise, std::vector<BandSums>& sums) {
-  const Eigen::VectorXd I = qcar::periodogram(aba.segment(i0, i1 - i0), rate);
-  const double df = rate / static_cast<double>(i1 - i0);
-  for (std::size_t b = 0; b < bands.size(); ++b) {
-    if (bands[b].longest > window / 4) continue;
-    double total = 0, nn = 0, bins = 0;
-    bool carried = true;
-    for (Eigen::Index k = 1; k < I.size(); ++k) {
-      const double f = static_cast<double>(k) * df, wavelength = speed / f;
-      if (wavelength > bands[b].longest) continue;
-      if (wavelength <= bands[b].shortest) break;
-      const double g = transfer.at(f);
-      if (!(g > 0)) {
-        carried = false;
-        break;
-      }
-      total += I[k] / g * df, nn += noise.at(f) / g * df, bins += 1;
-    }
-    if (!carried || bins == 0) continue;
-    sums[b].total += total, sums[b].noise += nn, sums[b].bins += bins, ++sums[b].windows;
-  }
-}
-
-// The level and interval of one band of a section from its sums.
-void band_estimate(const BandSums& s, double confidence, double& level, double& lo, double& hi) {
-  level = lo = hi = std::nan("");
-  if (s.windows == 0) return;
-  const double w = s.windows, total = s.total / w, noise = s.noise / w;
-  const double overlap = 1 + 2 * kOverlapCorrelation * (w - 1) / w;
-  const double nu = 2 * s.bins / (kBinFactor * overlap);
-  const double alpha = 1 - confidence;
-  const double q_lo = chi2_quantile(alpha / 2, nu), q_hi = chi2_quantile(1 - alpha / 2, nu);
-  const double mean_lo = total * nu / q_hi, mean_hi = total * nu / q_lo;
-  auto db = [](double p) { return 10 * std::log10(p / 1e-12); };
-  if (mean_lo - noise > 0 && total - noise > 0) {
-    level = db(total - noise), lo = db(mean_lo - noise), hi = db(mean_hi - noise);
-    return;
-  }
-  // An upper bound: at least the excess the noise alone could show at this confidence.
-  hi = db(std::max(mean_hi - noise, noise * (nu / q_lo - 1)));
-}
-
-}  // namespace
-
-RoughnessSpectrum roughness_from_aba(const Signal& s, const std::string& aba_channel,
-                                     const AbaTransfer& transfer, const TrackOptions& track,
-                                     const RoughnessOptions& o, const FromAbaOptions& opt) {
-  o.validate();
-  track.validate();
-  opt.validate();
-  const Header& h = s.header;
-  if (h.domain() != Domain::time)
-    throw DataError("--from-aba needs a time-domain stream (the ABA with its position and speed)");
-  const int c = h.channel_index(aba_channel);
-  if (h.units()[static_cast<std::size_t>(c)] != "m/s^2")
-    throw DataError("channel '" + aba_channel + "' is in " +
-                    h.units()[static_cast<std::size_t>(c)] +
-                    ", not m/s^2: --from-aba reads an ABA");
-  if (!h.find_channel(track.speed))
-    throw DataError("no speed channel '" + track.speed +
-                    "': --from-aba needs the speed of every window");
-  const Eigen::VectorXd x = track_position(s, track.position);
-  const Eigen::VectorXd v = s.frames.col(h.channel_index(track.speed)).cwiseAbs();
-  const Eigen::VectorXd aba = s.frames.col(c);
-  const double rate = h.rate();
-  const Eigen::Index n = x.size();
-  double lowest = std::numeric_limits<double>::infinity(), highest = -lowest;
-  for (Eigen::Index i = 0; i < n; ++i)
-    if (v[i] >= track.min_speed && std::isfinite(x[i]))
-      lowest = std::min(lowest, x[i]), highest = std::max(highest, x[i]);
-  if (!(highest > lowest)) throw DataError("no frame moves at or above the minimum speed");
-
-  RoughnessSpectrum out;
-  out.bands = roughness_bands();
-  const auto nb = static_cast<Eigen::Index>(out.bands.size());
-  // The windows on one grid along the track, [j step, j step + window), step half a window: one
-  // pass over the frames finds each window's run of frames (each frame is in two windows).
-  const double step = opt.window / 2;
+// The windows [j step, j step + window) on one grid along the track (step half a window), each
+// one contiguous run of frames (a stop that turns back, or a journey that leaves and returns,
+// splits it: left out), at or above the minimum speed, its speed within max_change of its mean,
+// at least 16 frames. One pass finds every window's run (each frame
+// is in two windows).
+std::map<long long, Window> steady_windows(const Eigen::VectorXd& x, const Eigen::VectorXd& v,
+                                           double window, double min_speed, double max_change) {
+  const double step = window / 2;
   struct Run {
     Eigen::Index i0 = -1, i1 = -1;
     bool contiguous = true;
   };
   std::map<long long, Run> runs;
-  for (Eigen::Index i = 0; i < n; ++i) {
+  for (Eigen::Index i = 0; i < x.size(); ++i) {
     if (!std::isfinite(x[i])) continue;
     const auto j = static_cast<long long>(std::floor(x[i] / step));
     for (long long w = j - 1; w <= j; ++w) {
@@ -213,6 +158,354 @@ RoughnessSpectrum roughness_from_aba(const Signal& s, const std::string& aba_cha
       r.i1 = i + 1;
     }
   }
+  std::map<long long, Window> out;
+  for (const auto& [j, r] : runs) {
+    if (!r.contiguous || r.i1 - r.i0 < 16) continue;
+    const Eigen::VectorXd vw = v.segment(r.i0, r.i1 - r.i0);
+    const double mean = vw.mean();
+    if (!(mean >= min_speed) || vw.maxCoeff() - vw.minCoeff() > max_change * mean) continue;
+    out[j] = Window{r.i0, r.i1, mean};
+  }
+  return out;
+}
+
+// The one-sided Hann periodogram of x, scaled as qcar::periodogram (white noise of density S
+// gives S), zero-padded to the next fast FFT length (2^a 3^b 5^c) so that no window's length
+// meets a large prime factor: its bins rate / size() apart, x.size() / size() of a bin apart
+// in resolution.
+Eigen::VectorXd padded_periodogram(const Eigen::Ref<const Eigen::VectorXd>& x, double rate,
+                                   Eigen::Index& fft_size) {
+  const Eigen::Index n = x.size();
+  fft_size = dsp::fast_size(n);
+  Eigen::VectorXd y(n);
+  double w2 = 0;
+  const double mean = x.mean();
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double w = 0.5 * (1 - std::cos(2 * std::numbers::pi * static_cast<double>(i) / n));
+    y[i] = w * (x[i] - mean), w2 += w * w;
+  }
+  Eigen::VectorXd I = (2 / (rate * w2)) * dsp::rfft(y, fft_size).cwiseAbs2();
+  I[0] /= 2;
+  if (fft_size % 2 == 0) I[fft_size / 2] /= 2;
+  return I;
+}
+
+// A journey's track position and |speed| per frame, and the channel `name` in `unit`.
+struct Journey {
+  Eigen::VectorXd x, v, y;
+};
+Journey journey_of(const Signal& s, const std::string& name, const std::string& unit,
+                   const TrackOptions& track) {
+  const Header& h = s.header;
+  if (h.domain() != Domain::time)
+    throw DataError("the spectral route needs a time-domain stream (with position and speed)");
+  const int c = h.channel_index(name);
+  if (h.units()[static_cast<std::size_t>(c)] != unit)
+    throw DataError("channel '" + name + "' is in " + h.units()[static_cast<std::size_t>(c)] +
+                    ", not " + unit);
+  if (!h.find_channel(track.speed))
+    throw DataError("no speed channel '" + track.speed +
+                    "': the spectral route needs the speed of every window");
+  return {track_position(s, track.position), s.frames.col(h.channel_index(track.speed)).cwiseAbs(),
+          s.frames.col(c)};
+}
+
+// Dirt spikes out of a reference: samples more than `threshold` robust SDs above the running
+// median over `samples` (odd) take the median; NaN stays NaN.
+Eigen::VectorXd despike(const Eigen::VectorXd& z, Eigen::Index samples, double threshold) {
+  const Eigen::Index n = z.size(), half = samples / 2;
+  if (half < 1) return z;
+  Eigen::VectorXd median(n), deviation(n);
+  std::vector<double> w;
+  std::vector<double> finite_dev;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    w.clear();
+    for (Eigen::Index k = std::max<Eigen::Index>(0, i - half); k <= std::min(n - 1, i + half); ++k)
+      if (std::isfinite(z[k])) w.push_back(z[k]);
+    median[i] = std::nan("");
+    if (w.empty() || !std::isfinite(z[i])) continue;
+    std::nth_element(w.begin(), w.begin() + static_cast<std::ptrdiff_t>(w.size() / 2), w.end());
+    median[i] = w[w.size() / 2];
+    finite_dev.push_back(std::abs(z[i] - median[i]));
+  }
+  if (finite_dev.empty()) return z;
+  std::nth_element(finite_dev.begin(),
+                   finite_dev.begin() + static_cast<std::ptrdiff_t>(finite_dev.size() / 2),
+                   finite_dev.end());
+  const double sd = 1.4826 * finite_dev[finite_dev.size() / 2];
+  Eigen::VectorXd out = z;
+  for (Eigen::Index i = 0; i < n; ++i)
+    if (std::isfinite(z[i]) && z[i] - median[i] > threshold * sd) out[i] = median[i];
+  return out;
+}
+
+// The 1/6-octave bands of the fit: edges 2^(e / 6) Hz from 1 Hz up to the Nyquist frequency.
+std::vector<double> fit_edges(double nyquist) {
+  std::vector<double> edges;
+  for (int e = 0; std::pow(2.0, e / 6.0) <= nyquist; ++e) edges.push_back(std::pow(2.0, e / 6.0));
+  return edges;
+}
+
+}  // namespace
+
+AbaTransfer fit_aba_transfer(const std::vector<Signal>& pairs, const std::string& aba,
+                             const std::string& reference, const TrackOptions& track,
+                             const TransferFitOptions& o) {
+  track.validate();
+  o.validate();
+  if (pairs.empty()) throw UsageError("--fit-transfer needs --train FILE");
+  AbaTransfer t;
+  t.contact_length = o.contact_length, t.lines = o.lines, t.line_width = o.line_width;
+  const double rate = pairs.front().header.rate();
+  const std::vector<double> edges = fit_edges(rate / 2);
+  std::vector<std::vector<double>> ratios(edges.size());
+  for (const Signal& s : pairs) {
+    if (s.header.rate() != rate)
+      throw DataError("the training streams have different rates (" + format_number(rate) +
+                      " and " + format_number(s.header.rate()) + " Hz)");
+    const Journey j = journey_of(s, aba, "m/s^2", track);
+    Eigen::VectorXd z = s.frames.col(s.header.channel_index(reference));
+    if (s.header.units()[static_cast<std::size_t>(s.header.channel_index(reference))] != "m")
+      throw DataError("the reference '" + reference + "' is not a profile in m");
+    for (const auto& [k, w] :
+         steady_windows(j.x, j.v, o.window, track.min_speed, o.max_speed_change)) {
+      const Eigen::Index n = w.i1 - w.i0;
+      Eigen::VectorXd zw = z.segment(w.i0, n);
+      if (!zw.allFinite() || !j.y.segment(w.i0, n).allFinite()) continue;
+      const double spacing = w.speed / rate;
+      if (o.despike_length > 0)
+        zw = despike(zw, 2 * static_cast<Eigen::Index>(o.despike_length / spacing / 2) + 1,
+                     o.despike_threshold);
+      Eigen::Index size = 0;
+      const Eigen::VectorXd Iy = padded_periodogram(j.y.segment(w.i0, n), rate, size);
+      const Eigen::VectorXd Ix = padded_periodogram(zw, rate, size);
+      const double df = rate / static_cast<double>(size);
+      for (std::size_t e = 0; e + 1 < edges.size(); ++e) {
+        if (w.speed / edges[e + 1] < o.shortest_reference) break;  // the reference's floor
+        double num = 0, den = 0;
+        int bins = 0;
+        for (auto b = static_cast<Eigen::Index>(std::ceil(edges[e] / df));
+             b < Iy.size() && static_cast<double>(b) * df < edges[e + 1]; ++b) {
+          const double f = static_cast<double>(b) * df;
+          if (f <= 0 || t.on_line(f, w.speed)) continue;
+          num += Iy[b] - o.noise.at(f);
+          den += Ix[b] * contact_power(o.contact_length, f, w.speed);
+          ++bins;
+        }
+        if (bins >= 2 && den > 0) ratios[e].push_back(num / den);
+      }
+    }
+  }
+  for (std::size_t e = 0; e + 1 < edges.size(); ++e) {
+    auto& r = ratios[e];
+    if (static_cast<int>(r.size()) < o.min_windows) continue;
+    std::nth_element(r.begin(), r.begin() + static_cast<std::ptrdiff_t>(r.size() / 2), r.end());
+    const double median = r[r.size() / 2];
+    t.frequency.push_back(std::sqrt(edges[e] * edges[e + 1]));
+    t.gain2.push_back(median > 0 ? median : 0);
+    // The spread of ln(ratio): 1.4826 MAD of the logs of the positive ratios.
+    std::vector<double> dev;
+    for (double x : r)
+      if (x > 0 && median > 0) dev.push_back(std::abs(std::log(x / median)));
+    double spread = 0;
+    if (!dev.empty()) {
+      std::nth_element(dev.begin(), dev.begin() + static_cast<std::ptrdiff_t>(dev.size() / 2),
+                       dev.end());
+      spread = 1.4826 * dev[dev.size() / 2];
+    }
+    t.spread.push_back(spread);
+    t.windows.push_back(static_cast<int>(r.size()));
+  }
+  if (t.frequency.size() < 2)
+    throw DataError("no band of the transfer has " + std::to_string(o.min_windows) +
+                    " windows of steady speed in the training streams");
+  return t;
+}
+
+std::string format_transfer(const AbaTransfer& t) {
+  std::string out =
+      "# rtw-transfer(5): the vehicle-track transfer in power of rtw-roughness --from-aba\n";
+  out += "contact_length: " + format_number(t.contact_length) + "\n";
+  out += "line_width: " + format_number(t.line_width) + "\n";
+  if (!t.lines.empty()) {
+    out += "lines:";
+    for (double l : t.lines) out += " " + format_number(l);
+    out += "\n";
+  }
+  for (std::size_t k = 0; k < t.frequency.size(); ++k)
+    out += "band: " + format_number(t.frequency[k]) + " " + format_number(t.gain2[k]) + " " +
+           format_number(t.spread[k]) + " " + std::to_string(t.windows[k]) + "\n";
+  return out;
+}
+
+AbaTransfer parse_transfer(const std::string& text, const std::string& source) {
+  AbaTransfer t;
+  t.lines.clear();
+  std::istringstream in(text);
+  std::string line;
+  int number = 0;
+  std::set<std::string> seen;
+  auto bad = [&](const std::string& why) {
+    return DataError(source + ":" + std::to_string(number) + ": " + why);
+  };
+  auto numbers = [&](const std::string& rest) {
+    std::istringstream r(rest);
+    std::vector<double> v;
+    std::string word;
+    while (r >> word) {
+      char* end = nullptr;
+      const double d = std::strtod(word.c_str(), &end);
+      if (end == word.c_str() || *end || !std::isfinite(d) || d < 0)
+        throw bad("not a number: " + word);
+      v.push_back(d);
+    }
+    return v;
+  };
+  while (std::getline(in, line)) {
+    ++number;
+    if (line.empty() || line[0] == '#') continue;
+    const auto colon = line.find(':');
+    if (colon == std::string::npos) throw bad("expected 'key: value'");
+    const std::string key = line.substr(0, colon);
+    const std::vector<double> v = numbers(line.substr(colon + 1));
+    if (key != "band" && !seen.insert(key).second) throw bad("repeated key '" + key + "'");
+    if (key == "contact_length" && v.size() == 1) {
+      t.contact_length = v[0];
+    } else if (key == "line_width" && v.size() == 1) {
+      t.line_width = v[0];
+    } else if (key == "lines") {
+      t.lines = v;
+    } else if (key == "band" && v.size() == 4) {
+      if (!t.frequency.empty() && !(v[0] > t.frequency.back()))
+        throw bad("band frequencies must increase");
+      if (v[3] != std::floor(v[3])) throw bad("a band's windows must be a whole number");
+      t.frequency.push_back(v[0]), t.gain2.push_back(v[1]), t.spread.push_back(v[2]);
+      t.windows.push_back(static_cast<int>(v[3]));
+    } else {
+      throw bad("unknown key or wrong number of values: '" + key + "'");
+    }
+  }
+  if (t.frequency.size() < 2) throw DataError(source + ": fewer than two bands");
+  return t;
+}
+
+AbaTransfer read_transfer(const std::string& path) {
+  std::ifstream f(path);
+  if (!f) throw DataError(path + ": cannot open: " + std::strerror(errno));
+  std::stringstream text;
+  text << f.rdbuf();
+  return parse_transfer(text.str(), path);
+}
+
+namespace {
+
+// Per band, the sums of one section over its windows.
+struct BandSums {
+  double total = 0, noise = 0;  // sum over windows of sum_f I / G df, S_n / G df
+  double bins = 0;
+  int windows = 0;
+  double centre_frequency = 0;  // sum over windows of the band centre's frequency there
+};
+
+// erf^-1(p) by bisection (the interval's normal quantile: sqrt 2 erf^-1(confidence)).
+double erf_inverse(double p) {
+  double lo = 0, hi = 6;
+  for (int i = 0; i < 100; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (std::erf(mid) < p ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+// The Hann window's variance factors: neighbouring bins of one periodogram correlate by
+// (2/3)^2 and (1/6)^2 in power, windows overlapping by half by (1/3)^2.
+constexpr double kBinFactor = 1 + 2 * (4.0 / 9) + 2 * (1.0 / 36);
+constexpr double kOverlapCorrelation = 1.0 / 9;
+
+// Adds one window to the section's sums, band by band: the bins on a line left out and the
+// band's sum scaled by its bins over those kept.
+void add_window(const Eigen::VectorXd& aba, const Window& w, double rate, double window,
+                const std::vector<Band>& bands, const AbaTransfer& transfer, const AbaNoise& noise,
+                std::vector<BandSums>& sums) {
+  Eigen::Index size = 0;
+  const Eigen::VectorXd I = padded_periodogram(aba.segment(w.i0, w.i1 - w.i0), rate, size);
+  const double df = rate / static_cast<double>(size);
+  // The padded bins are closer than the window resolves: the degrees of freedom count them at
+  // n / size each.
+  const double resolved = static_cast<double>(w.i1 - w.i0) / static_cast<double>(size);
+  for (std::size_t b = 0; b < bands.size(); ++b) {
+    if (bands[b].longest > window / 4) continue;
+    double total = 0, nn = 0, bins = 0, all = 0;
+    bool carried = true;
+    for (Eigen::Index k = 1; k < I.size(); ++k) {
+      const double f = static_cast<double>(k) * df, wavelength = w.speed / f;
+      if (wavelength > bands[b].longest) continue;
+      if (wavelength <= bands[b].shortest) break;
+      ++all;
+      if (transfer.on_line(f, w.speed)) continue;
+      const double g = transfer.at(f, w.speed);
+      if (!(g > 0)) {
+        carried = false;
+        break;
+      }
+      total += I[k] / g * df, nn += noise.at(f) / g * df, bins += 1;
+    }
+    if (!carried || bins == 0) continue;
+    const double scale = all / bins;
+    sums[b].total += total * scale, sums[b].noise += nn * scale, sums[b].bins += bins * resolved;
+    sums[b].centre_frequency += w.speed / bands[b].centre;
+    ++sums[b].windows;
+  }
+}
+// The level and interval of one band of a section from its sums.
+void band_estimate(const BandSums& s, const AbaTransfer& transfer, double confidence, double& level,
+                   double& lo, double& hi) {
+  level = lo = hi = std::nan("");
+  if (s.windows == 0) return;
+  const double w = s.windows, total = s.total / w, noise = s.noise / w;
+  const double overlap = 1 + 2 * kOverlapCorrelation * (w - 1) / w;
+  const double nu = 2 * s.bins / (kBinFactor * overlap);
+  const double alpha = 1 - confidence;
+  const double q_lo = chi2_quantile(alpha / 2, nu), q_hi = chi2_quantile(1 - alpha / 2, nu);
+  const double mean_lo = total * nu / q_hi, mean_hi = total * nu / q_lo;
+  auto db = [](double p) { return 10 * std::log10(p / 1e-12); };
+  // The transfer's uncertainty in dB, a normal in ln G.
+  const double z = std::sqrt(2.0) * erf_inverse(confidence);
+  const double g =
+      z * 10 / std::log(10.0) * std::sqrt(transfer.log_variance(s.centre_frequency / w, w));
+  if (mean_lo - noise > 0 && total - noise > 0) {
+    level = db(total - noise), lo = db(mean_lo - noise), hi = db(mean_hi - noise);
+    // ... in quadrature with each half-width of the chi-square interval.
+    lo = level - std::hypot(level - lo, g), hi = level + std::hypot(hi - level, g);
+    return;
+  }
+  // An upper bound: at least the excess the noise alone could show at this confidence.
+  hi = db(std::max(mean_hi - noise, noise * (nu / q_lo - 1))) + g;
+}
+
+}  // namespace
+
+RoughnessSpectrum roughness_from_aba(const Signal& s, const std::string& aba_channel,
+                                     const AbaTransfer& transfer, const TrackOptions& track,
+                                     const RoughnessOptions& o, const FromAbaOptions& opt) {
+  o.validate();
+  track.validate();
+  opt.validate();
+  const Journey j = journey_of(s, aba_channel, "m/s^2", track);
+  const double rate = s.header.rate();
+  double lowest = std::numeric_limits<double>::infinity(), highest = -lowest;
+  for (Eigen::Index i = 0; i < j.x.size(); ++i)
+    if (j.v[i] >= track.min_speed && std::isfinite(j.x[i]))
+      lowest = std::min(lowest, j.x[i]), highest = std::max(highest, j.x[i]);
+  if (!(highest > lowest)) throw DataError("no frame moves at or above the minimum speed");
+
+  RoughnessSpectrum out;
+  out.bands = roughness_bands();
+  const auto nb = static_cast<Eigen::Index>(out.bands.size());
+  // (0: one window per section, weighting its track as the profile route's one Hann window does)
+  const double window = opt.window > 0 ? opt.window : o.section;
+  const double step = window / 2;
+  const auto windows = steady_windows(j.x, j.v, window, track.min_speed, opt.max_speed_change);
   Eigen::VectorXd power_sum = Eigen::VectorXd::Zero(nb), count = Eigen::VectorXd::Zero(nb);
   for (double k = std::ceil(lowest / o.section - 1e-9); (k + 1) * o.section <= highest + 1e-9;
        k += 1) {
@@ -220,19 +513,12 @@ RoughnessSpectrum roughness_from_aba(const Signal& s, const std::string& aba_cha
     std::vector<BandSums> sums(out.bands.size());
     int used = 0;
     const auto j0 = static_cast<long long>(std::ceil(a / step - 1e-9));
-    for (long long j = j0; static_cast<double>(j) * step + opt.window <= a + o.section + 1e-9;
-         ++j) {
-      // The window's frames: one contiguous run, moving, of steady speed, finite.
-      const auto it = runs.find(j);
-      if (it == runs.end() || !it->second.contiguous) continue;
-      const Eigen::Index i0 = it->second.i0, i1 = it->second.i1;
-      if (i1 - i0 < 16) continue;
-      const Eigen::VectorXd vw = v.segment(i0, i1 - i0);
-      const double mean = vw.mean();
-      if (mean < track.min_speed || vw.maxCoeff() - vw.minCoeff() > opt.max_speed_change * mean ||
-          !aba.segment(i0, i1 - i0).allFinite())
+    for (long long w = j0; static_cast<double>(w) * step + window <= a + o.section + 1e-9; ++w) {
+      const auto it = windows.find(w);
+      if (it == windows.end() ||
+          !j.y.segment(it->second.i0, it->second.i1 - it->second.i0).allFinite())
         continue;
-      add_window(aba, i0, i1, rate, mean, opt.window, out.bands, transfer, opt.noise, sums);
+      add_window(j.y, it->second, rate, window, out.bands, transfer, opt.noise, sums);
       ++used;
     }
     if (used == 0) {
@@ -241,8 +527,8 @@ RoughnessSpectrum roughness_from_aba(const Signal& s, const std::string& aba_cha
     }
     Section sec{a, a + o.section, Eigen::VectorXd(nb), Eigen::VectorXd(nb), Eigen::VectorXd(nb)};
     for (Eigen::Index b = 0; b < nb; ++b) {
-      band_estimate(sums[static_cast<std::size_t>(b)], opt.confidence, sec.level[b], sec.lo[b],
-                    sec.hi[b]);
+      band_estimate(sums[static_cast<std::size_t>(b)], transfer, opt.confidence, sec.level[b],
+                    sec.lo[b], sec.hi[b]);
       if (std::isfinite(sec.level[b]))
         power_sum[b] += std::pow(10.0, sec.level[b] / 10), ++count[b];
     }

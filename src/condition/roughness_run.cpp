@@ -14,14 +14,29 @@ void RoughnessRun::register_on(cli::Parser& p) {
            "the profile channel (without it profile_left, profile, or the first in m)");
   p.option("section", &rough.section, "M", "section length on the track, m");
   p.flag("from-aba", &from_aba,
-         "estimate the roughness spectrally from an ABA channel (needs --response)");
-  p.option("response", &response, "FILE",
-           "--from-aba: the forward Wiener response profile -> ABA (rtw-wiener(5))");
-  p.option("window", &aba.window, "M", "--from-aba: the windows' length on the track, m");
+         "estimate the roughness spectrally from an ABA channel (needs --transfer)");
+  p.option("transfer", &transfer, "FILE", "--from-aba: the transfer (rtw-transfer(5))");
+  p.option("window", &aba.window, "M",
+           "--from-aba, --fit-transfer: the windows' length, m (0: the section's)");
   p.option("noise-density", &aba.noise.density, "S",
-           "--from-aba: the sensor's white noise density, (m/s^2)^2/Hz");
+           "--from-aba, --fit-transfer: the sensor's white noise density, (m/s^2)^2/Hz");
   p.option("lowpass", &aba.noise.lowpass, "HZ",
-           "--from-aba: the pre-processing's low-pass (the noise through it); 0 none");
+           "--from-aba, --fit-transfer: the pre-processing's low-pass (the noise through it); 0 "
+           "none");
+  p.flag("fit-transfer", &fit_transfer,
+         "fit the transfer on --train streams (ABA --channel, --reference) and write it");
+  p.files("train", &train, "FILE", "--fit-transfer: a training stream (repeatable)");
+  p.option("reference", &reference, "NAME", "--fit-transfer: the reference profile channel");
+  p.option("contact-length", &fit.contact_length, "M",
+           "--fit-transfer: the wheel's contact patch length (running mean), m");
+  p.option(
+      "line", 1, "M", "--fit-transfer: a wavelength no rail causes (the gear mesh), m; repeatable",
+      [this](auto v) { fit.lines.push_back(cli::to_double("--line", v[0])); },
+      cli::Default::words("none"));
+  p.option("shortest-reference", &fit.shortest_reference, "M",
+           "--fit-transfer: the shortest wavelength the reference is trusted at, m");
+  p.option("despike", &fit.despike_length, "M",
+           "--fit-transfer: the running median of the reference's despiking, m (0: none)");
   track.register_on(p, false);  // (an ABA is integrated with the default drift high-pass)
   p.input(&input);
   p.output(&output);
@@ -31,8 +46,17 @@ void RoughnessRun::validate() const {
   rough.validate();
   track.validate();
   aba.validate();
-  if (from_aba && response.empty()) throw UsageError("--from-aba needs --response FILE");
-  if (!from_aba && !response.empty()) throw UsageError("--response needs --from-aba");
+  if (from_aba && fit_transfer)
+    throw UsageError("--from-aba and --fit-transfer exclude each other");
+  if (from_aba && transfer.empty()) throw UsageError("--from-aba needs --transfer FILE");
+  if (!from_aba && !transfer.empty()) throw UsageError("--transfer needs --from-aba");
+  if (fit_transfer && train.empty()) throw UsageError("--fit-transfer needs --train FILE");
+  if (!fit_transfer && !train.empty()) throw UsageError("--train needs --fit-transfer");
+  if (fit_transfer) {
+    TransferFitOptions f = fit;
+    f.noise = aba.noise;
+    f.validate();
+  }
 }
 
 namespace {
@@ -47,9 +71,7 @@ std::string default_aba_channel(const Header& h) {
 }
 
 RoughnessSpectrum spectrum_from_aba(const RoughnessRun& run, StreamReader& reader) {
-  const AbaTransfer transfer = with_source(run.response, [&] {
-    return transfer_from_response(wiener::read_response(run.response), run.aba.noise);
-  });
+  const AbaTransfer transfer = read_transfer(run.transfer);
   return with_source(reader.source(), [&] {
     const std::string channel =
         run.channel.empty() ? default_aba_channel(reader.header()) : run.channel;
@@ -58,10 +80,42 @@ RoughnessSpectrum spectrum_from_aba(const RoughnessRun& run, StreamReader& reade
   });
 }
 
+// --fit-transfer: every training stream read whole, the transfer fitted and written.
+void fit_and_write(const RoughnessRun& run) {
+  std::vector<Signal> pairs;
+  std::string channel = run.channel;
+  for (const auto& path : run.train)
+    with_source(path, [&] {
+      Input in(path);
+      StreamReader reader(in);
+      if (channel.empty()) channel = default_aba_channel(reader.header());
+      // (the channels checked here, so that an error names the file)
+      const Header& h = reader.header();
+      if (h.domain() != Domain::time) throw DataError("not a time-domain stream");
+      if (h.units()[static_cast<std::size_t>(h.channel_index(channel))] != "m/s^2")
+        throw DataError("channel '" + channel + "' is not an ABA in m/s^2");
+      if (h.units()[static_cast<std::size_t>(h.channel_index(run.reference))] != "m")
+        throw DataError("the reference '" + run.reference + "' is not a profile in m");
+      h.channel_index(run.track.speed), h.channel_index(run.track.position);
+      pairs.push_back(Signal{h, reader.read_all()});
+    });
+  TransferFitOptions f = run.fit;
+  f.noise = run.aba.noise;
+  f.window = run.aba.window > 0 ? run.aba.window : run.rough.section;
+  const AbaTransfer t = fit_aba_transfer(pairs, channel, run.reference, run.track, f);
+  Output out(run.output);
+  out.write(format_transfer(t));
+  out.commit();
+}
+
 }  // namespace
 
 void run_roughness(const RoughnessRun& run) {
   run.validate();
+  if (run.fit_transfer) {
+    fit_and_write(run);
+    return;
+  }
   Input in(run.input);
   StreamReader reader(in);
   if (run.from_aba) {

@@ -121,16 +121,23 @@ fused = rows[("ABA, both rails", "10 fused")]
 half = rows[("ABA, both rails", "10 fused, seen on half the passes or more")]
 assert float(half["precision"]) > float(fused["precision"]), (half, fused)
 PY
-# ... the roughness from the ABA (docs/condition.md's roughness aba table), with the claim made of
-# it: within 2.6 dB of the truth from 315 to 63 mm at every speed ...
+# ... the roughness from the ABA (docs/condition.md's roughness aba table), with the claims made of
+# it: every band from 400 to 50 mm within 2 dB of the truth at every speed, its interval covering
+# the truth in 80 % of band-sections there, and closer to the truth than the CNN's spectrum in
+# every band below 100 mm it carries.
 table=$(grep '^|' "$WORK/out/demo/results/roughness_aba.md")
 shown=$(sed -n '/^<!-- roughness aba table -->/,/^<!-- end -->/p' "$RTW_SOURCE/docs/condition.md" | grep '^|')
 [ "$table" = "$shown" ] || die "docs/condition.md's roughness aba table is not this run's: $table"
 /usr/bin/python3 - "$WORK/out/demo/results/roughness_error.csv" <<'PY' || die "roughness claims"
-import csv, sys
-rows = [r for r in csv.DictReader(open(sys.argv[1])) if r["method"] == "ABA (spectral)"]
-mid = [r for r in rows if 0.063 <= float(r["wavelength"]) <= 0.315]
-assert mid and all(abs(float(r["mean_db"])) <= 2.6 for r in mid), [(r["speed_class"], r["wavelength"], r["mean_db"]) for r in mid]
+import csv, math, sys
+rows = {(r["speed_class"], r["wavelength"], r["method"]): r for r in csv.DictReader(open(sys.argv[1]))}
+aba = {k[:2]: r for k, r in rows.items() if k[2] == "ABA (spectral)"}
+for (cls, wl), r in aba.items():
+    mean, cnn = float(r["mean_db"]), float(rows[(cls, wl, "CNN")]["mean_db"])
+    if 0.05 <= float(wl) <= 0.4:
+        assert abs(mean) <= 2 and float(r["coverage"]) >= 0.8, (cls, wl, r)
+    if float(wl) < 0.1 and not math.isnan(mean):
+        assert abs(mean) < abs(cnn), (cls, wl, mean, cnn)
 PY
 # ... and its section indices (docs/condition.md's indices table), with the claims made of them:
 # in 1-3 m the best method's section RMS within 15 % and its peak within 20 % of the truth's.

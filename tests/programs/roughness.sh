@@ -63,9 +63,9 @@ same v1.csv sine.csv
 rtw-convert --to csv -i sine.rtw | awk -F, 'NR == 1 { print $0 ",profile_valid"; next } { print $0 ",0" }' |
   rtw-convert --from csv --rate 2000 --domain space --units 'm -' > sine0.rtw
 fails 1 'sine0.rtw: every whole section \(3\) holds a sample profile_valid marks invalid' rtw-roughness -i sine0.rtw
-# --from-aba: a journey at 5 m/s whose ABA is the profile (a 10 um sine of 8 cm and 1 um of
-# white roughness) times 1e6 plus the sensor's noise; the forward response fitted on it; the
-# 80 mm band at 16.99 dB within 1 dB, with its interval columns.
+# --fit-transfer and --from-aba: a journey at 5 m/s whose ABA is the profile (a 10 um sine of
+# 8 cm and 1 um of white roughness) times 1e6 plus the sensor's noise; the transfer fitted on it
+# (no contact filter, no despiking); the 80 mm band at 16.99 dB within 1 dB, in its interval.
 /usr/bin/python3 -c '
 import math, random
 random.seed(5)
@@ -75,15 +75,21 @@ for i in range(120000):
     z = 10e-6 * math.sin(2 * math.pi * x / 0.08) + 1e-6 * random.gauss(0, 1)
     print(f"{1e6 * z + 0.01 * random.gauss(0, 1)!r},{x!r},5,{z!r}")
 ' | rtw-convert --from csv --rate 2000 --units 'm/s^2 m m/s m' > aba.rtw
-check rtw-wiener fit --train aba.rtw --input profile --target aba --segment 1 -o fwd.response
-check rtw-roughness --from-aba --response fwd.response --noise-density 1e-7 -i aba.rtw -o aba.csv
+check rtw-roughness --fit-transfer --train aba.rtw --channel aba --reference profile --contact-length 0 \
+  --despike 0 --shortest-reference 0 --noise-density 1e-7 -o aba.transfer
+grep -q '^contact_length: 0$' aba.transfer || die "transfer file: $(head -5 aba.transfer)"
+check rtw-roughness --from-aba --transfer aba.transfer --noise-density 1e-7 -i aba.rtw -o aba.csv
 head -1 aba.csv | grep -q '^wavelength,limit,s0,s0_lo,s0_hi,s20,s20_lo,s20_hi,' || die "--from-aba header: $(head -1 aba.csv)"
 awk -F, '$1 == "0.08" { for (c = 3; c < NF - 1; c += 3) if ($c < 15.99 || $c > 17.99 || $(c + 1) > $c || $(c + 2) < $c) exit 1; found = 1 }
          END { exit !found }' aba.csv || die "--from-aba sine level: $(grep '^0.08,' aba.csv)"
-fails 2 "from-aba needs --response" rtw-roughness --from-aba -i aba.rtw
-fails 2 "response needs --from-aba" rtw-roughness --response fwd.response -i aba.rtw
-check rtw-wiener fit --train aba.rtw --input aba --target profile --segment 1 -o back.response
-fails 1 "back.response: the response maps aba" rtw-roughness --from-aba --response back.response -i aba.rtw -o out.csv
+fails 2 "from-aba needs --transfer" rtw-roughness --from-aba -i aba.rtw
+fails 2 "transfer needs --from-aba" rtw-roughness --transfer aba.transfer -i aba.rtw
+fails 2 "fit-transfer needs --train" rtw-roughness --fit-transfer -o t.transfer
+no_file t.transfer
+fails 1 "aba.rtw: the reference 'aba' is not a profile in m" rtw-roughness --fit-transfer --train aba.rtw --channel aba --reference aba -o t.transfer
+no_file t.transfer
+printf 'band: 1 2 0 3\n' > bad.transfer
+fails 1 "bad.transfer: fewer than two bands" rtw-roughness --from-aba --transfer bad.transfer -i aba.rtw -o out.csv
 no_file out.csv
-fails 1 "sine.rtw: --from-aba needs a time-domain stream" rtw-roughness --from-aba --response fwd.response --channel profile -i sine.rtw
+fails 1 "sine.rtw: the spectral route needs a time-domain stream" rtw-roughness --from-aba --transfer aba.transfer --channel profile -i sine.rtw
 echo "roughness: ok"

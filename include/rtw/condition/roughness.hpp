@@ -9,7 +9,6 @@
 #include <vector>
 
 #include "rtw/condition/track.hpp"
-#include "rtw/wiener/wiener.hpp"
 
 namespace rtw::cli {
 class Parser;
@@ -76,36 +75,84 @@ inline constexpr double kRoughnessMargin = 5;  // m
 RoughnessSpectrum roughness_stream(StreamReader& reader, const std::string& channel,
                                    const TrackOptions& track, const RoughnessOptions& o);
 
-// The vehicle-track transfer of the spectral route from the ABA, in power: the ABA's density
-// per unit density of the profile at frequency f (Hz) in time, G(f) = (S_yy(f) - S_n LP(f)) /
-// S_xx(f), from a forward Wiener response fitted on training pairs (rtw-wiener fit --input
-// PROFILE --target ABA, rtw-wiener(5)): S_yy / S_xx is |H1|^2 / g2 with H1 the response before
-// its shrinkage. It is the ratio of auto-spectra, so the alignment errors of the training pairs
-// (which take the coherence down at short wavelengths) do not bias it; the wheel's contact
-// filter is in it as the training speeds averaged it. 0 where the training ABA is not above the
-// noise (that frequency carries nothing).
-struct AbaTransfer {
-  double df = 0;              // Hz between the bins
-  Eigen::VectorXd gain2;      // (m/s^2)^2 / m^2 at k df
-  double at(double f) const;  // linear between the bins, 0 beyond them
-};
+// The sensor's noise in the ABA the spectral route subtracts.
 struct AbaNoise {
   double density = 6.25e-6;   // (m/s^2)^2/Hz, one-sided white: the sensor's, from its datasheet
   double lowpass = 0;         // Hz: the pre-processing's 2nd-order zero-phase low-pass; 0 none
   double at(double f) const;  // density x |LP(f)|^4
 };
-AbaTransfer transfer_from_response(const wiener::Response& r, const AbaNoise& noise);
+
+// The vehicle-track transfer of the spectral route, in power: the ABA's density per unit
+// density of the profile, G(f, v) = |H(f)|^2 C(v / f)^2, with |H|^2 the vehicle and track's
+// (in time: one function of frequency at every speed) and C the wheel's contact filter (in
+// space), a running mean over the contact length: C = sin(pi L / wavelength) / (pi L /
+// wavelength). The ABA near the wavelengths of ordered lines no rail causes (the drive train's
+// gear mesh: wheel circumference / teeth, and its harmonics) is left out at both ends.
+struct AbaTransfer {
+  std::vector<double> frequency, gain2;  // Hz, (m/s^2)^2 / m^2: |H|^2 at band centres
+  // Per centre: the spread of ln(ratio) over the fit's windows (1.4826 MAD: how much the ABA's
+  // power per unit roughness power varies from one window of track to the next) and the number
+  // of windows its median is of.
+  std::vector<double> spread;
+  std::vector<int> windows;
+  double contact_length = 0.012;  // m
+  std::vector<double> lines;      // m, wavelengths left out
+  double line_width = 0.04;       // relative half-width of a line's gap
+  // G(f, v): |H|^2 interpolated in log-log between the centres (0 outside them or next to a
+  // centre without a value) times C^2.
+  double at(double f, double speed) const;
+  bool on_line(double f, double speed) const;
+  // The variance of ln G(f) as a section of `section_windows` windows sees it: the window-to-
+  // window spread over those windows, and the median's own (pi / 2) spread^2 / windows. 0
+  // outside the centres.
+  double log_variance(double f, double section_windows) const;
+};
+
+// Fitting the transfer on training pairs (rtw-roughness --fit-transfer): the same windows as
+// the estimate, the reference despiked, and per 1/6-octave band of frequency the median over
+// the windows of sum (I_aba - S_n) / sum (I_reference C^2), the bins on a line left out.
+struct TransferFitOptions {
+  double window = 20;  // m, the windows of roughness_from_aba (its default: the section's)
+  double max_speed_change = 0.05;
+  double contact_length = 0.012;  // m: a wheel's contact patch is 10-15 mm long
+  std::vector<double> lines;      // m
+  double line_width = 0.04;
+  // The reference is trusted at wavelengths of this and longer only (a band of a window is used
+  // where speed / its upper frequency is at least this): a trolley's noise and its dirt
+  // spikes dominate the rail's roughness below a few centimetres.
+  double shortest_reference = 0.03;  // m
+  // Dirt spikes: reference samples more than `despike_threshold` robust SDs (1.4826 MAD of the
+  // deviations) above the running median over `despike_length` take the median. 0: none.
+  double despike_length = 0.03;  // m
+  double despike_threshold = 4;
+  int min_windows = 3;  // a band with fewer windows has no value
+  AbaNoise noise;
+  void validate() const;
+};
+// One training stream: its ABA channel and the reference profile channel (m) of the same rail at
+// the same frames (rtw-align's output), with the track position and speed.
+AbaTransfer fit_aba_transfer(const std::vector<Signal>& pairs, const std::string& aba,
+                             const std::string& reference, const TrackOptions& track,
+                             const TransferFitOptions& o);
+// The transfer file (rtw-transfer(5)): `key: value` lines, '#' comments: contact_length,
+// line_width, lines (wavelengths, m), then one `band: FREQUENCY GAIN2` line per centre.
+std::string format_transfer(const AbaTransfer& t);
+AbaTransfer parse_transfer(const std::string& text, const std::string& source);
+AbaTransfer read_transfer(const std::string& path);
 
 // The chi-square quantile with nu degrees of freedom at probability p: the regularised
 // incomplete gamma function P(nu / 2, q / 2) = p solved by bisection (to 1e-12 relative).
 double chi2_quantile(double p, double nu);
 
 struct FromAbaOptions {
-  double window = 10;  // m along the track: Hann windows with 50 % overlap inside a section
+  // m along the track: Hann windows with 50 % overlap inside a section; 0: one window of the
+  // section's length, which weights the section's track as the profile route's single Hann
+  // window does (a defect near a section's end counts as little in both).
+  double window = 0;
   double max_speed_change = 0.05;  // a window whose speed varies more than this is skipped
   double confidence = 0.9;         // of the interval per band and section
   AbaNoise noise;
-  void validate() const;  // UsageError unless the window is positive and confidence in (0, 1)
+  void validate() const;  // UsageError unless the window is >= 0 and confidence in (0, 1)
 };
 
 // Third-octave roughness levels per section estimated spectrally from the ABA (channel `aba`,
@@ -113,10 +160,13 @@ struct FromAbaOptions {
 // without a profile estimate: in each window (of steady speed, at or above the minimum speed)
 // the ABA's periodogram I(f), and per band the bins whose wavelength v / f lies in it:
 //   r^2 = mean over windows of sum_f (I(f) - S_n(f)) / G(f) df,
-// L = 10 log10(r^2 / 1 um^2). The interval: sum_f I / G is a chi-square of nu = 2 K / 1.94
+// L = 10 log10(r^2 / 1 um^2), the bins on a line left out and the sum scaled by the band's bins
+// over the bins kept. The interval: sum_f I / G is a chi-square of nu = 2 K / 1.94
 // degrees of freedom (K bins over the windows, 1.94 the Hann window's neighbouring-bin
-// correlation) times its mean; the interval of the mean less the noise's share. Where its lower
-// end is not above the noise the band is an upper bound (Section::hi). A section with no window
+// correlation) times its mean; the interval of the mean less the noise's share, widened in dB by
+// the transfer's own uncertainty (AbaTransfer::log_variance at the band's centre, added in
+// quadrature to each half-width). Where the chi-square interval's lower end is not above the
+// noise the band is an upper bound (Section::hi). A section with no window
 // of steady speed is not written (RoughnessSpectrum::left_out counts it). DataError when no
 // section is whole.
 RoughnessSpectrum roughness_from_aba(const Signal& s, const std::string& aba,
@@ -138,10 +188,13 @@ struct RoughnessRun {
   std::string input = "-", output = "-", channel;
   TrackOptions track{.spacing = 0.001};  // EN 15610's 1 mm
   RoughnessOptions rough;
-  // --from-aba: the spectral route (roughness_from_aba), the transfer from `response`.
-  bool from_aba = false;
-  std::string response;
+  // --from-aba: the spectral route (roughness_from_aba) with the transfer file `transfer`;
+  // --fit-transfer: the transfer fitted on the `train` streams (channel: the ABA).
+  bool from_aba = false, fit_transfer = false;
+  std::string transfer, reference = "profile_right";
+  std::vector<std::string> train;
   FromAbaOptions aba;
+  TransferFitOptions fit;
   void register_on(cli::Parser& p);
   void validate() const;
 };
