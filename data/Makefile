@@ -415,11 +415,11 @@ $(CD)/rough_aba/%.csv: $(OUT)/aligned/%.rtw $(CD)/roughness.transfer
 	@mkdir -p $(@D)
 	rtw-roughness --from-aba --transfer $(word 2,$^) --lowpass 1000 --channel aba_left -i $< -o $@
 ROUGH_ABA := $(foreach j,$(TEST_J),$(CD)/rough_aba/$(j).csv)
-$(R)/roughness_aba.md: $(ROUGH_ABA) $(CONDITION) $(S)/manifest.csv roughness_score.py
+$(R)/roughness_aba.md: $(ROUGH_ABA) $(CONDITION) $(S)/manifest.csv roughness_score.py scoring.py
 	./roughness_score.py --manifest $(S)/manifest.csv --truth $(CD)/rough_truth.csv --method "ABA (spectral)=$(CD)/rough_aba" --method CNN=$(C)/rough_cnn --method "double integration=$(C)/rough_dint" --method trolley=$(CD)/rough_trolley --journeys $(TEST_J) --csv $(R)/roughness_error.csv -o $@
 # The spectral route alone, scored against the truth (for a data set without the CNN's or the
 # double integration's condition runs, such as another seed's): `make roughness-aba`.
-$(R)/roughness_aba_only.md: $(ROUGH_ABA) $(CD)/rough_truth.csv $(S)/manifest.csv roughness_score.py
+$(R)/roughness_aba_only.md: $(ROUGH_ABA) $(CD)/rough_truth.csv $(S)/manifest.csv roughness_score.py scoring.py
 	./roughness_score.py --manifest $(S)/manifest.csv --truth $(CD)/rough_truth.csv --method "ABA (spectral)=$(CD)/rough_aba" --journeys $(TEST_J) --csv $(R)/roughness_aba_only.csv -o $@
 CONDITION := $(CD)/aba/fused.csv $(CD)/trolley/fused.csv $(C)/cnn/fused.csv $(CD)/truth.csv $(CD)/rough_truth.csv \
   $(foreach j,$(TEST_J),$(CD)/aba/$(j).csv $(CD)/trolley/$(j).csv $(C)/cnn/$(j).csv \
@@ -445,7 +445,7 @@ $(C)/indices/truth/%.csv: $(OUT)/truth/%.rtw $(OUT)/pre/%.rtw paste_channels.py
 $(C)/indices/%.csv: $(V)/est/%.rtw
 	@mkdir -p $(@D)
 	rtw-indices --section 20 --channel profile -i $< -o $@
-$(R)/indices.md: $(INDICES) $(S)/manifest.csv indices_score.py
+$(R)/indices.md: $(INDICES) $(S)/manifest.csv indices_score.py scoring.py
 	./indices_score.py --manifest $(S)/manifest.csv --truth $(C)/indices/truth $(foreach m,$(METHODS),--method $(m)=$(C)/indices/$(m)) --journeys $(TEST_J) --csv $(R)/indices_error.csv -o $@
 
 # The error spectra of the profile methods against the trolley (Welch over the test journeys'

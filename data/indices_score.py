@@ -12,10 +12,11 @@ RMS error (mm) and the mean relative error |est - truth| / truth (%). The CSV ha
 the table the ones the issue's targets name (RMS and peak in the bands carried at every speed,
 the 1 m and 3 m versines, the reprofiling bands' peak-to-valley, the isolated peak).
 """
-import argparse
 import csv
 import math
 import os
+
+import scoring
 
 
 def index_columns(header):
@@ -35,17 +36,7 @@ def read(path):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--manifest", required=True)
-    ap.add_argument("--truth", required=True)
-    ap.add_argument("--method", action="append", required=True, metavar="NAME=DIR")
-    ap.add_argument("--journeys", nargs="+", required=True)
-    ap.add_argument("--csv", required=True)
-    ap.add_argument("-o", required=True)
-    args = ap.parse_args()
-    with open(args.manifest) as f:
-        speed = {r["journey"]: r["speed_class"] for r in csv.DictReader(f)}
-    classes = sorted({speed[j] for j in args.journeys}, key=lambda c: -float(c))
+    args, speed, classes = scoring.study_arguments(__doc__)
     out = []
     for spec in args.method:
         name, _, folder = spec.partition("=")

@@ -11,10 +11,11 @@ the difference (dB). A method from the ABA (rtw-roughness --from-aba: columns s<
 _hi) also has the share of band-sections whose interval holds the truth's level (an upper bound
 holds it when the truth is at or below it) and the share it carries as a number, not a bound.
 """
-import argparse
 import csv
 import math
 import os
+
+import scoring
 
 
 def read(path):
@@ -37,17 +38,7 @@ def fmt(v, digits=1):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--manifest", required=True)
-    ap.add_argument("--truth", required=True)
-    ap.add_argument("--method", action="append", required=True, metavar="NAME=DIR")
-    ap.add_argument("--journeys", nargs="+", required=True)
-    ap.add_argument("--csv", required=True)
-    ap.add_argument("-o", required=True)
-    args = ap.parse_args()
-    with open(args.manifest) as f:
-        speed = {r["journey"]: r["speed_class"] for r in csv.DictReader(f)}
-    classes = sorted({speed[j] for j in args.journeys}, key=lambda c: -float(c))
+    args, speed, classes = scoring.study_arguments(__doc__)
     truth = read(args.truth)
     bands = list(truth.keys())
     rows = []
