@@ -5,7 +5,9 @@
 #include <cmath>
 #include <complex>
 #include <cstring>
+#include <deque>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <map>
 #include <numbers>
@@ -110,7 +112,7 @@ void FromAbaOptions::validate() const {
   if (!(confidence > 0 && confidence < 1)) throw UsageError("--confidence must be in (0, 1)");
   if (!(noise.density >= 0)) throw UsageError("--noise-density must not be negative");
   if (!(noise.lowpass >= 0)) throw UsageError("--lowpass must not be negative");
-  if (!(max_speed_change > 0)) throw UsageError("the speed change must be positive");
+  if (!(max_speed_change > 0)) throw UsageError("--max-speed-change must be positive");
 }
 
 void TransferFitOptions::validate() const {
@@ -127,47 +129,102 @@ void TransferFitOptions::validate() const {
 
 namespace {
 
-// A window of a journey on the track: frames [i0, i1), one run, at a steady mean speed.
-struct Window {
-  Eigen::Index i0, i1;
-  double speed;
-};
+// The windows [j step, j step + window) on one grid along the track (step half a window) of a
+// stream as it arrives. A window's run of frames ends when a frame outside it (or without a
+// finite position) follows frames inside it; a run at or above the minimum speed, its speed
+// within max_change of its mean, of at least 16 frames is handed to `emit(j, speed, columns)`
+// (the chosen columns of its frames). A window entered again later is `split`: not one run,
+// left out as a whole by the caller (its emission void). Only the frames of the open windows
+// whose speed is still steady are held: a window of track, not the journey.
+class WindowRuns {
+ public:
+  using Emit = std::function<void(long long, double, const Eigen::MatrixXd&)>;
+  WindowRuns(const Header& h, const TrackOptions& t, double window, double max_change,
+             std::vector<int> columns, Emit emit)
+      : step_(window / 2),
+        max_change_(max_change),
+        min_speed_(t.min_speed),
+        shift_(align_shift(h)),
+        position_(h.channel_index(t.position)),
+        speed_(h.channel_index(t.speed)),
+        columns_(std::move(columns)),
+        emit_(std::move(emit)) {}
 
-// The windows [j step, j step + window) on one grid along the track (step half a window), each
-// one contiguous run of frames (a stop that turns back, or a journey that leaves and returns,
-// splits it: left out), at or above the minimum speed, its speed within max_change of its mean,
-// at least 16 frames. One pass finds every window's run (each frame
-// is in two windows).
-std::map<long long, Window> steady_windows(const Eigen::VectorXd& x, const Eigen::VectorXd& v,
-                                           double window, double min_speed, double max_change) {
-  const double step = window / 2;
-  struct Run {
-    Eigen::Index i0 = -1, i1 = -1;
-    bool contiguous = true;
+  void push(const Frames& block) {
+    for (Eigen::Index r = 0; r < block.rows(); ++r) frame(block.row(r));
+  }
+  void finish() {
+    while (!open_.empty()) close(open_.begin()->first, next_);
+  }
+  const std::set<long long>& split() const { return split_; }
+  double lowest = std::numeric_limits<double>::infinity(), highest = -lowest;
+
+ private:
+  struct Open {
+    long long first;  // frame index
+    double vmin = std::numeric_limits<double>::infinity(), vmax = 0, vsum = 0;
+    bool steady = true;
   };
-  std::map<long long, Run> runs;
-  for (Eigen::Index i = 0; i < x.size(); ++i) {
-    if (!std::isfinite(x[i])) continue;
-    const auto j = static_cast<long long>(std::floor(x[i] / step));
-    for (long long w = j - 1; w <= j; ++w) {
-      Run& r = runs[w];
-      if (r.i0 < 0)
-        r.i0 = i;
-      else if (i != r.i1)
-        r.contiguous = false;
-      r.i1 = i + 1;
+  double step_, max_change_, min_speed_, shift_;
+  int position_, speed_;
+  std::vector<int> columns_;
+  Emit emit_;
+  std::map<long long, Open> open_;
+  std::set<long long> seen_, split_;
+  std::deque<std::vector<double>> held_;  // speed, then the columns, of frames base_...
+  long long base_ = 0, next_ = 0;
+
+  void frame(const Eigen::Ref<const Eigen::RowVectorXd>& f) {
+    const double x = f[position_] - shift_, v = std::abs(f[speed_]);
+    const long long i = next_++;
+    if (std::isfinite(x) && v >= min_speed_)
+      lowest = std::min(lowest, x), highest = std::max(highest, x);
+    long long j0 = 1, j1 = 0;  // the windows holding x (none without a position)
+    if (std::isfinite(x)) j1 = static_cast<long long>(std::floor(x / step_)), j0 = j1 - 1;
+    for (auto it = open_.begin(); it != open_.end();) {
+      const long long w = (it++)->first;
+      if (w < j0 || w > j1) close(w, i);
     }
+    for (long long w = j0; w <= j1; ++w) {
+      if (open_.count(w)) continue;
+      if (seen_.count(w))
+        split_.insert(w);
+      else
+        open_[w] = Open{i};
+    }
+    for (long long w = j0; w <= j1; ++w) {
+      Open& o = open_[w];
+      o.vmin = std::min(o.vmin, v), o.vmax = std::max(o.vmax, v), o.vsum += v;
+      // Unsteady whatever comes: the mean is at most vmax.
+      if (o.vmax - o.vmin > max_change_ * o.vmax) o.steady = false;
+    }
+    std::vector<double> row{v};
+    for (int c : columns_) row.push_back(f[c]);
+    held_.push_back(std::move(row));
+    // Drop the frames no steady open window needs.
+    long long keep = next_;
+    for (const auto& [w, o] : open_)
+      if (o.steady) keep = std::min(keep, o.first);
+    while (base_ < keep) held_.pop_front(), ++base_;
   }
-  std::map<long long, Window> out;
-  for (const auto& [j, r] : runs) {
-    if (!r.contiguous || r.i1 - r.i0 < 16) continue;
-    const Eigen::VectorXd vw = v.segment(r.i0, r.i1 - r.i0);
-    const double mean = vw.mean();
-    if (!(mean >= min_speed) || vw.maxCoeff() - vw.minCoeff() > max_change * mean) continue;
-    out[j] = Window{r.i0, r.i1, mean};
+
+  // The run of window w: frames [first, end).
+  void close(long long w, long long end) {
+    const Open o = open_.at(w);
+    open_.erase(w);
+    seen_.insert(w);
+    const long long n = end - o.first;
+    const double mean = o.vsum / static_cast<double>(std::max(n, 1LL));
+    if (n < 16 || !o.steady || !(mean >= min_speed_) || o.vmax - o.vmin > max_change_ * mean)
+      return;
+    Eigen::MatrixXd cols(n, static_cast<Eigen::Index>(columns_.size()));
+    for (long long k = 0; k < n; ++k)
+      for (std::size_t c = 0; c < columns_.size(); ++c)
+        cols(k, static_cast<Eigen::Index>(c)) =
+            held_[static_cast<std::size_t>(o.first + k - base_)][c + 1];
+    emit_(w, mean, cols);
   }
-  return out;
-}
+};
 
 // The one-sided Hann periodogram of x, scaled as qcar::periodogram (white noise of density S
 // gives S), zero-padded to the next fast FFT length (2^a 3^b 5^c) so that no window's length
@@ -190,24 +247,21 @@ Eigen::VectorXd padded_periodogram(const Eigen::Ref<const Eigen::VectorXd>& x, d
   return I;
 }
 
-// A journey's track position and |speed| per frame, and the channel `name` in `unit`.
-struct Journey {
-  Eigen::VectorXd x, v, y;
-};
-Journey journey_of(const Signal& s, const std::string& name, const std::string& unit,
-                   const TrackOptions& track) {
-  const Header& h = s.header;
+// The index of channel `name` of a time-domain stream, which must be in `unit`, with the
+// position and speed channels the windows need.
+int spectral_channel(const Header& h, const std::string& name, const std::string& unit,
+                     const TrackOptions& track) {
   if (h.domain() != Domain::time)
     throw DataError("the spectral route needs a time-domain stream (with position and speed)");
   const int c = h.channel_index(name);
   if (h.units()[static_cast<std::size_t>(c)] != unit)
     throw DataError("channel '" + name + "' is in " + h.units()[static_cast<std::size_t>(c)] +
                     ", not " + unit);
+  h.channel_index(track.position);
   if (!h.find_channel(track.speed))
     throw DataError("no speed channel '" + track.speed +
                     "': the spectral route needs the speed of every window");
-  return {track_position(s, track.position), s.frames.col(h.channel_index(track.speed)).cwiseAbs(),
-          s.frames.col(c)};
+  return c;
 }
 
 // Dirt spikes out of a reference: samples more than `threshold` robust SDs above the running
@@ -248,60 +302,84 @@ std::vector<double> fit_edges(double nyquist) {
 
 }  // namespace
 
-AbaTransfer fit_aba_transfer(const std::vector<Signal>& pairs, const std::string& aba,
-                             const std::string& reference, const TrackOptions& track,
-                             const TransferFitOptions& o) {
-  track.validate();
-  o.validate();
-  if (pairs.empty()) throw UsageError("--fit-transfer needs --train FILE");
-  AbaTransfer t;
-  t.contact_length = o.contact_length, t.lines = o.lines, t.line_width = o.line_width;
-  const double rate = pairs.front().header.rate();
-  const std::vector<double> edges = fit_edges(rate / 2);
-  std::vector<std::vector<double>> ratios(edges.size());
-  for (const Signal& s : pairs) {
-    if (s.header.rate() != rate)
-      throw DataError("the training streams have different rates (" + format_number(rate) +
-                      " and " + format_number(s.header.rate()) + " Hz)");
-    const Journey j = journey_of(s, aba, "m/s^2", track);
-    Eigen::VectorXd z = s.frames.col(s.header.channel_index(reference));
-    if (s.header.units()[static_cast<std::size_t>(s.header.channel_index(reference))] != "m")
-      throw DataError("the reference '" + reference + "' is not a profile in m");
-    for (const auto& [k, w] :
-         steady_windows(j.x, j.v, o.window, track.min_speed, o.max_speed_change)) {
-      const Eigen::Index n = w.i1 - w.i0;
-      Eigen::VectorXd zw = z.segment(w.i0, n);
-      if (!zw.allFinite() || !j.y.segment(w.i0, n).allFinite()) continue;
-      const double spacing = w.speed / rate;
-      if (o.despike_length > 0)
-        zw = despike(zw, 2 * static_cast<Eigen::Index>(o.despike_length / spacing / 2) + 1,
-                     o.despike_threshold);
-      Eigen::Index size = 0;
-      const Eigen::VectorXd Iy = padded_periodogram(j.y.segment(w.i0, n), rate, size);
-      const Eigen::VectorXd Ix = padded_periodogram(zw, rate, size);
-      const double df = rate / static_cast<double>(size);
-      for (std::size_t e = 0; e + 1 < edges.size(); ++e) {
-        if (w.speed / edges[e + 1] < o.shortest_reference) break;  // the reference's floor
-        double num = 0, den = 0;
-        int bins = 0;
-        for (auto b = static_cast<Eigen::Index>(std::ceil(edges[e] / df));
-             b < Iy.size() && static_cast<double>(b) * df < edges[e + 1]; ++b) {
-          const double f = static_cast<double>(b) * df;
-          if (f <= 0 || t.on_line(f, w.speed)) continue;
-          num += Iy[b] - o.noise.at(f);
-          den += Ix[b] * contact_power(o.contact_length, f, w.speed);
-          ++bins;
+TransferFit::TransferFit(std::string aba, std::string reference, const TrackOptions& track,
+                         const TransferFitOptions& o)
+    : aba_(std::move(aba)), reference_(std::move(reference)), track_(track), o_(o) {
+  track_.validate();
+  o_.validate();
+}
+
+template <class Feed>
+void TransferFit::add(const Header& h, Feed&& feed) {
+  if (rate_ == 0) rate_ = h.rate(), edges_ = fit_edges(rate_ / 2);
+  if (h.rate() != rate_)
+    throw DataError("the training streams have different rates (" + format_number(rate_) + " and " +
+                    format_number(h.rate()) + " Hz)");
+  const int y = spectral_channel(h, aba_, "m/s^2", track_);
+  const int z = h.channel_index(reference_);
+  if (h.units()[static_cast<std::size_t>(z)] != "m")
+    throw DataError("the reference '" + reference_ + "' is not a profile in m");
+  AbaTransfer lines;
+  lines.lines = o_.lines, lines.line_width = o_.line_width;
+  // Per window, the ratio of each band of frequency it reaches: (band, ratio).
+  std::map<long long, std::vector<std::pair<std::size_t, double>>> found;
+  WindowRuns runs(
+      h, track_, o_.window, o_.max_speed_change, {y, z},
+      [&](long long j, double speed, const Eigen::MatrixXd& cols) {
+        if (!cols.allFinite()) return;
+        Eigen::VectorXd zw = cols.col(1);
+        if (o_.despike_length > 0)
+          zw = despike(zw,
+                       2 * static_cast<Eigen::Index>(o_.despike_length / (speed / rate_) / 2) + 1,
+                       o_.despike_threshold);
+        Eigen::Index size = 0;
+        const Eigen::VectorXd Iy = padded_periodogram(cols.col(0), rate_, size);
+        const Eigen::VectorXd Ix = padded_periodogram(zw, rate_, size);
+        const double df = rate_ / static_cast<double>(size);
+        auto& out = found[j];
+        for (std::size_t e = 0; e + 1 < edges_.size(); ++e) {
+          if (speed / edges_[e + 1] < o_.shortest_reference) break;  // its floor
+          double num = 0, den = 0;
+          int bins = 0;
+          for (auto b = static_cast<Eigen::Index>(std::ceil(edges_[e] / df));
+               b < Iy.size() && static_cast<double>(b) * df < edges_[e + 1]; ++b) {
+            const double f = static_cast<double>(b) * df;
+            if (f <= 0 || lines.on_line(f, speed)) continue;
+            num += Iy[b] - o_.noise.at(f);
+            den += Ix[b] * contact_power(o_.contact_length, f, speed);
+            ++bins;
+          }
+          if (bins >= 2 && den > 0) out.emplace_back(e, num / den);
         }
-        if (bins >= 2 && den > 0) ratios[e].push_back(num / den);
-      }
-    }
-  }
-  for (std::size_t e = 0; e + 1 < edges.size(); ++e) {
-    auto& r = ratios[e];
-    if (static_cast<int>(r.size()) < o.min_windows) continue;
+      });
+  feed(runs);
+  runs.finish();
+  if (ratios_.size() < edges_.size()) ratios_.resize(edges_.size());
+  for (const auto& [j, list] : found)
+    if (!runs.split().count(j))
+      for (const auto& [e, r] : list) ratios_[e].push_back(r);
+}
+
+void TransferFit::add(StreamReader& reader) {
+  add(reader.header(), [&](WindowRuns& runs) {
+    Frames block;
+    while (reader.read(block)) runs.push(block);
+  });
+}
+
+void TransferFit::add(const Signal& s) {
+  add(s.header, [&](WindowRuns& runs) { runs.push(s.frames); });
+}
+
+AbaTransfer TransferFit::result() const {
+  AbaTransfer t;
+  t.contact_length = o_.contact_length, t.lines = o_.lines, t.line_width = o_.line_width;
+  for (std::size_t e = 0; e < ratios_.size(); ++e) {
+    std::vector<double> r = ratios_[e];
+    if (r.empty() || static_cast<int>(r.size()) < o_.min_windows) continue;
     std::nth_element(r.begin(), r.begin() + static_cast<std::ptrdiff_t>(r.size() / 2), r.end());
     const double median = r[r.size() / 2];
-    t.frequency.push_back(std::sqrt(edges[e] * edges[e + 1]));
+    t.frequency.push_back(std::sqrt(edges_[e] * edges_[e + 1]));
     t.gain2.push_back(median > 0 ? median : 0);
     // The spread of ln(ratio): 1.4826 MAD of the logs of the positive ratios.
     std::vector<double> dev;
@@ -317,9 +395,18 @@ AbaTransfer fit_aba_transfer(const std::vector<Signal>& pairs, const std::string
     t.windows.push_back(static_cast<int>(r.size()));
   }
   if (t.frequency.size() < 2)
-    throw DataError("no band of the transfer has " + std::to_string(o.min_windows) +
+    throw DataError("no band of the transfer has " + std::to_string(o_.min_windows) +
                     " windows of steady speed in the training streams");
   return t;
+}
+
+AbaTransfer fit_aba_transfer(const std::vector<Signal>& pairs, const std::string& aba,
+                             const std::string& reference, const TrackOptions& track,
+                             const TransferFitOptions& o) {
+  if (pairs.empty()) throw UsageError("--fit-transfer needs --train FILE");
+  TransferFit fit(aba, reference, track, o);
+  for (const Signal& s : pairs) fit.add(s);
+  return fit.result();
 }
 
 std::string format_transfer(const AbaTransfer& t) {
@@ -405,6 +492,11 @@ struct BandSums {
   double bins = 0;
   int windows = 0;
   double centre_frequency = 0;  // sum over windows of the band centre's frequency there
+  BandSums& operator+=(const BandSums& o) {
+    total += o.total, noise += o.noise, bins += o.bins, windows += o.windows;
+    centre_frequency += o.centre_frequency;
+    return *this;
+  }
 };
 
 // erf^-1(p) by bisection (the interval's normal quantile: sqrt 2 erf^-1(confidence)).
@@ -424,26 +516,26 @@ constexpr double kOverlapCorrelation = 1.0 / 9;
 
 // Adds one window to the section's sums, band by band: the bins on a line left out and the
 // band's sum scaled by its bins over those kept.
-void add_window(const Eigen::VectorXd& aba, const Window& w, double rate, double window,
-                const std::vector<Band>& bands, const AbaTransfer& transfer, const AbaNoise& noise,
-                std::vector<BandSums>& sums) {
+void add_window(const Eigen::Ref<const Eigen::VectorXd>& aba, double speed, double rate,
+                double window, const std::vector<Band>& bands, const AbaTransfer& transfer,
+                const AbaNoise& noise, std::vector<BandSums>& sums) {
   Eigen::Index size = 0;
-  const Eigen::VectorXd I = padded_periodogram(aba.segment(w.i0, w.i1 - w.i0), rate, size);
+  const Eigen::VectorXd I = padded_periodogram(aba, rate, size);
   const double df = rate / static_cast<double>(size);
   // The padded bins are closer than the window resolves: the degrees of freedom count them at
   // n / size each.
-  const double resolved = static_cast<double>(w.i1 - w.i0) / static_cast<double>(size);
+  const double resolved = static_cast<double>(aba.size()) / static_cast<double>(size);
   for (std::size_t b = 0; b < bands.size(); ++b) {
     if (bands[b].longest > window / 4) continue;
     double total = 0, nn = 0, bins = 0, all = 0;
     bool carried = true;
     for (Eigen::Index k = 1; k < I.size(); ++k) {
-      const double f = static_cast<double>(k) * df, wavelength = w.speed / f;
+      const double f = static_cast<double>(k) * df, wavelength = speed / f;
       if (wavelength > bands[b].longest) continue;
       if (wavelength <= bands[b].shortest) break;
       ++all;
-      if (transfer.on_line(f, w.speed)) continue;
-      const double g = transfer.at(f, w.speed);
+      if (transfer.on_line(f, speed)) continue;
+      const double g = transfer.at(f, speed);
       if (!(g > 0)) {
         carried = false;
         break;
@@ -453,7 +545,7 @@ void add_window(const Eigen::VectorXd& aba, const Window& w, double rate, double
     if (!carried || bins == 0) continue;
     const double scale = all / bins;
     sums[b].total += total * scale, sums[b].noise += nn * scale, sums[b].bins += bins * resolved;
-    sums[b].centre_frequency += w.speed / bands[b].centre;
+    sums[b].centre_frequency += speed / bands[b].centre;
     ++sums[b].windows;
   }
 }
@@ -485,27 +577,38 @@ void band_estimate(const BandSums& s, const AbaTransfer& transfer, double confid
 
 }  // namespace
 
-RoughnessSpectrum roughness_from_aba(const Signal& s, const std::string& aba_channel,
-                                     const AbaTransfer& transfer, const TrackOptions& track,
-                                     const RoughnessOptions& o, const FromAbaOptions& opt) {
+namespace {
+
+// The spectral route over a stream fed to the windows by `feed`: each window's band sums when
+// its run ends, the sections assembled at the end.
+template <class Feed>
+RoughnessSpectrum from_aba(const Header& h, const std::string& aba_channel,
+                           const AbaTransfer& transfer, const TrackOptions& track,
+                           const RoughnessOptions& o, const FromAbaOptions& opt, Feed&& feed) {
   o.validate();
   track.validate();
   opt.validate();
-  const Journey j = journey_of(s, aba_channel, "m/s^2", track);
-  const double rate = s.header.rate();
-  double lowest = std::numeric_limits<double>::infinity(), highest = -lowest;
-  for (Eigen::Index i = 0; i < j.x.size(); ++i)
-    if (j.v[i] >= track.min_speed && std::isfinite(j.x[i]))
-      lowest = std::min(lowest, j.x[i]), highest = std::max(highest, j.x[i]);
-  if (!(highest > lowest)) throw DataError("no frame moves at or above the minimum speed");
-
+  const int c = spectral_channel(h, aba_channel, "m/s^2", track);
+  const double rate = h.rate();
   RoughnessSpectrum out;
   out.bands = roughness_bands();
   const auto nb = static_cast<Eigen::Index>(out.bands.size());
   // (0: one window per section, weighting its track as the profile route's one Hann window does)
   const double window = opt.window > 0 ? opt.window : o.section;
   const double step = window / 2;
-  const auto windows = steady_windows(j.x, j.v, window, track.min_speed, opt.max_speed_change);
+  std::map<long long, std::vector<BandSums>> sums_of;
+  WindowRuns runs(h, track, window, opt.max_speed_change, {c},
+                  [&](long long j, double speed, const Eigen::MatrixXd& cols) {
+                    if (!cols.allFinite()) return;
+                    auto& sums = sums_of[j];
+                    sums.resize(out.bands.size());
+                    add_window(cols.col(0), speed, rate, window, out.bands, transfer, opt.noise,
+                               sums);
+                  });
+  feed(runs);
+  runs.finish();
+  const double lowest = runs.lowest, highest = runs.highest;
+  if (!(highest > lowest)) throw DataError("no frame moves at or above the minimum speed");
   Eigen::VectorXd power_sum = Eigen::VectorXd::Zero(nb), count = Eigen::VectorXd::Zero(nb);
   for (double k = std::ceil(lowest / o.section - 1e-9); (k + 1) * o.section <= highest + 1e-9;
        k += 1) {
@@ -514,11 +617,9 @@ RoughnessSpectrum roughness_from_aba(const Signal& s, const std::string& aba_cha
     int used = 0;
     const auto j0 = static_cast<long long>(std::ceil(a / step - 1e-9));
     for (long long w = j0; static_cast<double>(w) * step + window <= a + o.section + 1e-9; ++w) {
-      const auto it = windows.find(w);
-      if (it == windows.end() ||
-          !j.y.segment(it->second.i0, it->second.i1 - it->second.i0).allFinite())
-        continue;
-      add_window(j.y, it->second, rate, window, out.bands, transfer, opt.noise, sums);
+      const auto it = sums_of.find(w);
+      if (it == sums_of.end() || runs.split().count(w)) continue;
+      for (std::size_t b = 0; b < sums.size(); ++b) sums[b] += it->second[b];
       ++used;
     }
     if (used == 0) {
@@ -545,6 +646,24 @@ RoughnessSpectrum roughness_from_aba(const Signal& s, const std::string& aba_cha
   for (Eigen::Index b = 0; b < nb; ++b)
     if (count[b] > 0) out.all[b] = 10 * std::log10(power_sum[b] / count[b]);
   return out;
+}
+
+}  // namespace
+
+RoughnessSpectrum roughness_from_aba(const Signal& s, const std::string& aba_channel,
+                                     const AbaTransfer& transfer, const TrackOptions& track,
+                                     const RoughnessOptions& o, const FromAbaOptions& opt) {
+  return from_aba(s.header, aba_channel, transfer, track, o, opt,
+                  [&](WindowRuns& runs) { runs.push(s.frames); });
+}
+
+RoughnessSpectrum roughness_from_aba(StreamReader& reader, const std::string& aba_channel,
+                                     const AbaTransfer& transfer, const TrackOptions& track,
+                                     const RoughnessOptions& o, const FromAbaOptions& opt) {
+  return from_aba(reader.header(), aba_channel, transfer, track, o, opt, [&](WindowRuns& runs) {
+    Frames block;
+    while (reader.read(block)) runs.push(block);
+  });
 }
 
 }  // namespace rtw::condition

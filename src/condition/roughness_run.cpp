@@ -1,6 +1,7 @@
 // rtw-roughness(1) over its file: the options it is told, the stream read block by block, the
 // CSV written (rtw/condition/roughness.hpp, run_roughness).
 #include <cstdio>
+#include <optional>
 
 #include "rtw/cli/cli.hpp"
 #include "rtw/condition/roughness.hpp"
@@ -23,6 +24,9 @@ void RoughnessRun::register_on(cli::Parser& p) {
   p.option("lowpass", &aba.noise.lowpass, "HZ",
            "--from-aba, --fit-transfer: the pre-processing's low-pass (the noise through it); 0 "
            "none");
+  p.option("max-speed-change", &aba.max_speed_change, "F",
+           "--from-aba, --fit-transfer: a window whose speed varies by more than F of its mean is "
+           "left out");
   p.flag("fit-transfer", &fit_transfer,
          "fit the transfer on --train streams (ABA --channel, --reference) and write it");
   p.files("train", &train, "FILE", "--fit-transfer: a training stream (repeatable)");
@@ -75,34 +79,27 @@ RoughnessSpectrum spectrum_from_aba(const RoughnessRun& run, StreamReader& reade
   return with_source(reader.source(), [&] {
     const std::string channel =
         run.channel.empty() ? default_aba_channel(reader.header()) : run.channel;
-    const Signal s{reader.header(), reader.read_all()};
-    return roughness_from_aba(s, channel, transfer, run.track, run.rough, run.aba);
+    return roughness_from_aba(reader, channel, transfer, run.track, run.rough, run.aba);
   });
 }
 
-// --fit-transfer: every training stream read whole, the transfer fitted and written.
+// --fit-transfer: every training stream read block by block into the fit, the transfer written.
 void fit_and_write(const RoughnessRun& run) {
-  std::vector<Signal> pairs;
+  TransferFitOptions f = run.fit;
+  f.noise = run.aba.noise;
+  f.window = run.aba.window > 0 ? run.aba.window : run.rough.section;
+  f.max_speed_change = run.aba.max_speed_change;
   std::string channel = run.channel;
+  std::optional<TransferFit> fit;
   for (const auto& path : run.train)
     with_source(path, [&] {
       Input in(path);
       StreamReader reader(in);
       if (channel.empty()) channel = default_aba_channel(reader.header());
-      // (the channels checked here, so that an error names the file)
-      const Header& h = reader.header();
-      if (h.domain() != Domain::time) throw DataError("not a time-domain stream");
-      if (h.units()[static_cast<std::size_t>(h.channel_index(channel))] != "m/s^2")
-        throw DataError("channel '" + channel + "' is not an ABA in m/s^2");
-      if (h.units()[static_cast<std::size_t>(h.channel_index(run.reference))] != "m")
-        throw DataError("the reference '" + run.reference + "' is not a profile in m");
-      h.channel_index(run.track.speed), h.channel_index(run.track.position);
-      pairs.push_back(Signal{h, reader.read_all()});
+      if (!fit) fit.emplace(channel, run.reference, run.track, f);
+      fit->add(reader);
     });
-  TransferFitOptions f = run.fit;
-  f.noise = run.aba.noise;
-  f.window = run.aba.window > 0 ? run.aba.window : run.rough.section;
-  const AbaTransfer t = fit_aba_transfer(pairs, channel, run.reference, run.track, f);
+  const AbaTransfer t = fit->result();
   Output out(run.output);
   out.write(format_transfer(t));
   out.commit();

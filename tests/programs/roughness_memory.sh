@@ -26,3 +26,27 @@ short=$(cat short.rss) long=$(cat long.rss)
 /usr/bin/python3 -c "import sys; s, l = int(sys.argv[1]), int(sys.argv[2]); sys.exit(0 if l < 1.2 * s else 1)" "$short" "$long" \
   || die "peak memory grows with the journey: $short kB for 1 km, $long kB for 8 km"
 echo "peak RSS: $short kB (1 km), $long kB (8 km)"
+# --from-aba and --fit-transfer read block by block too: the same journeys with an ABA (the
+# profile through a flat transfer) and a speed channel.
+/usr/bin/python3 - <<'PY' || die "making the ABA journeys failed"
+import numpy as np, rtwstream
+for name in ("short", "long"):
+    hdr, d = rtwstream.read(name + ".rtw")
+    t = np.arange(len(d)) / 2000
+    v = 10 + 3 * 2 * np.pi / 13 * np.cos(2 * np.pi * t / 13)
+    out = rtwstream.make_header(4, "time", 2000, fmt="f32", channel_names=["aba", "position", "speed", "profile"], units=["m/s^2", "m", "m/s", "m"])
+    rtwstream.write(name + "_aba.rtw", out, np.column_stack([1e6 * d[:, 0], d[:, 1], v, d[:, 0]]))
+PY
+for n in short long; do
+  /usr/bin/time -f %M -o $n.fit.rss rtw-roughness --fit-transfer --train ${n}_aba.rtw --channel aba --reference profile \
+    --contact-length 0 --despike 0 --shortest-reference 0 --max-speed-change 1 -o $n.transfer 2> $n.err || die "$n fit: $(cat $n.err)"
+  /usr/bin/time -f %M -o $n.aba.rss rtw-roughness --from-aba --transfer short.transfer --max-speed-change 1 \
+    -i ${n}_aba.rtw -o $n.aba.csv 2> $n.err || die "$n --from-aba: $(cat $n.err)"
+done
+[ "$(cut -d, -f1-30 short.aba.csv)" = "$(cut -d, -f1-30 long.aba.csv)" ] || die "--from-aba: the first sections differ"
+for what in fit aba; do
+  short=$(cat short.$what.rss) long=$(cat long.$what.rss)
+  /usr/bin/python3 -c "import sys; s, l = int(sys.argv[1]), int(sys.argv[2]); sys.exit(0 if l < 1.2 * s else 1)" "$short" "$long" \
+    || die "$what: peak memory grows with the journey: $short kB for 1 km, $long kB for 8 km"
+  echo "$what peak RSS: $short kB (1 km), $long kB (8 km)"
+done

@@ -11,6 +11,7 @@
 
 #include "rtw/condition/roughness.hpp"
 #include "rtw/error.hpp"
+#include "test_util.hpp"
 
 namespace rtw::condition {
 namespace {
@@ -279,6 +280,41 @@ TEST(AbaTransfer, FileRoundTripAndErrors) {
   fails("contact_length: x\n", "t.transfer:1: not a number: x");
   fails("colour: 3\n", "unknown key");
   fails("contact_length: 1\ncontact_length: 1\n", "repeated key");
+}
+
+TEST(RoughnessFromAba, StopsAndRollBacksAreLeftOutAndTheStreamIsTheWhole) {
+  // -1 to 140 m at 5 m/s of white ABA, but a stop at 50 m (a section of unsteady speed) and a
+  // roll back from 101 m to 98 m (the windows [80, 100) and [100, 120) entered twice): those
+  // three sections are left out, the others kept; read block by block, the same bit for bit.
+  std::mt19937 rng(4);
+  std::normal_distribution<double> white(0, 1);
+  std::vector<double> xs, vs;
+  double x = -1;
+  auto go = [&](double to, double v) {
+    while (v > 0 ? x < to : x > to) x += v / kRate, xs.push_back(x), vs.push_back(v);
+  };
+  go(49, 5);
+  for (double v = 5; v > 0.01; v *= 0.999) x += v / kRate, xs.push_back(x), vs.push_back(v);
+  for (double v = 0.01; v < 5; v *= 1.001) x += v / kRate, xs.push_back(x), vs.push_back(v);
+  go(101, 5), go(98, -2), go(140, 5);
+  const auto n = static_cast<Eigen::Index>(xs.size());
+  Signal s{Header::make(3, Domain::time, kRate), Frames(n, 3)};
+  s.header.set_channels({"aba", "position", "speed"}, {"m/s^2", "m", "m/s"});
+  for (Eigen::Index i = 0; i < n; ++i)
+    s.frames(i, 0) = white(rng), s.frames(i, 1) = xs[static_cast<std::size_t>(i)],
+                s.frames(i, 2) = vs[static_cast<std::size_t>(i)];
+  const auto t = transfer([](double) { return 1e6; });
+  const auto whole = roughness_from_aba(s, "aba", t, {}, {}, {});
+  std::vector<double> starts;
+  for (const auto& sec : whole.sections) starts.push_back(sec.start);
+  EXPECT_EQ(starts, (std::vector<double>{0, 20, 60, 120}));
+  EXPECT_EQ(whole.left_out, 3);
+  test::TempFile file;
+  test::write_stream(file.path(), s.header, s.frames);
+  Input in(file.path());
+  StreamReader reader(in);
+  const auto streamed = roughness_from_aba(reader, "aba", t, {}, {}, {});
+  EXPECT_EQ(roughness_csv(streamed), roughness_csv(whole));
 }
 
 TEST(RoughnessFromAba, BadInput) {

@@ -129,8 +129,30 @@ struct TransferFitOptions {
   AbaNoise noise;
   void validate() const;
 };
-// One training stream: its ABA channel and the reference profile channel (m) of the same rail at
-// the same frames (rtw-align's output), with the track position and speed.
+// The fit over training streams as they are read (block by block: memory of a window of track,
+// not of the journey): add each, then result(). One training stream: its ABA channel and the
+// reference profile channel (m) of the same rail at the same frames (rtw-align's output), with
+// the track position and speed; all of one rate.
+class TransferFit {
+ public:
+  TransferFit(std::string aba, std::string reference, const TrackOptions& track,
+              const TransferFitOptions& o);
+  void add(StreamReader& reader);
+  void add(const Signal& s);
+  // DataError when fewer than two bands have min_windows windows.
+  AbaTransfer result() const;
+
+ private:
+  template <class Feed>
+  void add(const Header& h, Feed&& feed);
+  std::string aba_, reference_;
+  TrackOptions track_;
+  TransferFitOptions o_;
+  double rate_ = 0;
+  std::vector<double> edges_;
+  std::vector<std::vector<double>> ratios_;  // per band of the fit: a ratio per window
+};
+// The same over streams held whole.
 AbaTransfer fit_aba_transfer(const std::vector<Signal>& pairs, const std::string& aba,
                              const std::string& reference, const TrackOptions& track,
                              const TransferFitOptions& o);
@@ -170,6 +192,12 @@ struct FromAbaOptions {
 // of steady speed is not written (RoughnessSpectrum::left_out counts it). DataError when no
 // section is whole.
 RoughnessSpectrum roughness_from_aba(const Signal& s, const std::string& aba,
+                                     const AbaTransfer& transfer, const TrackOptions& track,
+                                     const RoughnessOptions& o, const FromAbaOptions& f);
+// The same, the stream read block by block: only the frames of the windows the train is in are
+// held (about a window of track; a window with a stop in it holds none once its speed is
+// unsteady), the same sections and levels bit for bit.
+RoughnessSpectrum roughness_from_aba(StreamReader& reader, const std::string& aba,
                                      const AbaTransfer& transfer, const TrackOptions& track,
                                      const RoughnessOptions& o, const FromAbaOptions& f);
 
