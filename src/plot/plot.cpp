@@ -107,8 +107,23 @@ cv::Scalar over_white(const cv::Scalar& colour, double alpha) {
   return colour * alpha + kWhite * (1 - alpha);
 }
 
-// Legend in the top-left corner of the panel, on white so the data does not hide it: each
-// series, its +-2 SD band where it has one, and the shading where the panel shows some.
+// Pixels of `img` in `area` that are drawn: neither the background nor the grid.
+int drawn_pixels(const cv::Mat& img, cv::Rect area) {
+  int n = 0;
+  const cv::Vec3b white(255, 255, 255);
+  const cv::Vec3b grid(static_cast<uchar>(kGrid[0]), static_cast<uchar>(kGrid[1]),
+                       static_cast<uchar>(kGrid[2]));
+  for (int y = area.y; y < area.y + area.height; ++y)
+    for (int x = area.x; x < area.x + area.width; ++x) {
+      const auto& p = img.at<cv::Vec3b>(y, x);
+      n += p != white && p != grid;
+    }
+  return n;
+}
+
+// Legend in the corner of the panel that hides the fewest drawn pixels (the top left where
+// several tie), on white so the data does not hide it: each series, its +-2 SD band where it
+// has one, and the shading where the panel shows some.
 void draw_legend(cv::Mat& img, const std::vector<Trace>& traces, cv::Rect box, bool shaded) {
   struct Row {
     std::string label;
@@ -125,7 +140,18 @@ void draw_legend(cv::Mat& img, const std::vector<Trace>& traces, cv::Rect box, b
   int widest = 0, base = 0;
   for (const auto& r : rows)
     widest = std::max(widest, cv::getTextSize(r.label, kFont, 0.5, 1, &base).width);
-  cv::Rect area(box.x + 6, box.y + 6, widest + 50, 20 * static_cast<int>(rows.size()) + 8);
+  const int w = widest + 50, h = 20 * static_cast<int>(rows.size()) + 8;
+  cv::Rect area(box.x + 6, box.y + 6, w, h);
+  int least = -1;
+  for (const cv::Point corner :
+       {cv::Point(box.x + 6, box.y + 6), cv::Point(box.x + box.width - 6 - w, box.y + 6),
+        cv::Point(box.x + 6, box.y + box.height - 6 - h),
+        cv::Point(box.x + box.width - 6 - w, box.y + box.height - 6 - h)}) {
+    const cv::Rect candidate = cv::Rect(corner, cv::Size(w, h)) & box;
+    if (candidate.area() < w * h) continue;  // a legend larger than the panel: the top left
+    const int n = drawn_pixels(img, candidate);
+    if (least < 0 || n < least) least = n, area = candidate;
+  }
   cv::rectangle(img, area, kWhite, cv::FILLED);
   cv::rectangle(img, area, kGrid);
   for (std::size_t k = 0; k < rows.size(); ++k) {

@@ -605,5 +605,34 @@ TEST(Render, TheLaterSeriesIsDrawnOnTop) {
   EXPECT_GT(blue, 0);
 }
 
+TEST(Render, TheLegendGoesToTheCornerTheDataLeaveFree) {
+  // A falling line crosses the top-left and bottom-right corners: the legend (its dark label
+  // text) moves to the top right; a rising one leaves the top left free, where it stays.
+  auto legend_dark = [](const cv::Mat& img, int col0, int col1) {
+    int dark = 0;
+    for (int row = 56; row < 80; ++row)
+      for (int col = col0; col < col1; ++col) {
+        const auto p = img.at<cv::Vec3b>(row, col);
+        dark += p[0] < 90 && p[1] < 90 && p[2] < 90;
+      }
+    return dark;
+  };
+  for (double slope : {-1.0, 1.0}) {
+    Figure f;
+    f.panels = {{trace(Eigen::VectorXd::LinSpaced(3000, -slope, slope), 100)}};
+    const cv::Mat img = render(f);
+    // Inside the plot area's frame (x 110 to width - 31).
+    const int left = legend_dark(img, 112, 300),
+              right = legend_dark(img, f.width - 300, f.width - 40);
+    if (slope < 0) {
+      EXPECT_EQ(left, 0);
+      EXPECT_GT(right, 5);
+    } else {
+      EXPECT_GT(left, 5);
+      EXPECT_EQ(right, 0);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace rtw::plot
