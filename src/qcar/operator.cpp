@@ -1,5 +1,9 @@
 #include "rtw/qcar/operator.hpp"
 
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+
 #include "rtw/error.hpp"
 
 namespace rtw::qcar {
@@ -40,6 +44,34 @@ Eigen::VectorXd QuarterCarOperator::adjoint(const Eigen::Ref<const Eigen::Vector
   }
   g[0] += kRest.dot(lambda);
   return g;
+}
+
+Eigen::Index QuarterCarOperator::settling(double fraction) const {
+  // The step response from rest at 0 (u = 1 from sample 1 on, the hold ramping between samples 0
+  // and 1), run until its slowest mode (the largest |eigenvalue| of Phi) has decayed a further
+  // 1000-fold since the response last exceeded the threshold.
+  const double rho = d_.Phi.eigenvalues().cwiseAbs().maxCoeff();
+  if (!(rho < 1)) throw DataError("the quarter car is not stable: its response never settles");
+  const double forget = std::log(1e-3) / std::log(rho);
+  Eigen::Vector4d x = d_.G1;  // x[1]
+  double peak = 0;
+  Eigen::Index last = 0;
+  for (Eigen::Index k = 1; k - last <= forget + 16; ++k) {
+    const double y = std::abs(d_.C.dot(x) + d_.D);
+    peak = std::max(peak, y);
+    if (y > fraction * peak) last = k;
+    x = d_.Phi * x + d_.G0 + d_.G1;
+  }
+  return last;
+}
+
+double QuarterCarOperator::Stream::push(double u) {
+  if (!started_)
+    x_ = kRest * u, started_ = true;
+  else
+    x_ = d_->Phi * x_ + d_->G0 * previous_ + d_->G1 * u;
+  previous_ = u;
+  return d_->C.dot(x_) + d_->D * u;
 }
 
 }  // namespace rtw::qcar

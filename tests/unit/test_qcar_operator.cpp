@@ -62,6 +62,31 @@ TEST(QuarterCarOperator, AdjointIsTheGradientOfTheLoss) {
   }
 }
 
+TEST(QuarterCarOperator, StreamIsApplySampleBySample) {
+  const QuarterCarOperator H(example(), kRate);
+  const Eigen::VectorXd u = random_profile(3000, 7, 1e-5);
+  const Eigen::VectorXd want = H.apply(u);
+  QuarterCarOperator::Stream s(H);
+  for (Eigen::Index k = 0; k < u.size(); ++k) ASSERT_EQ(s.push(u[k]), want[k]) << k;
+}
+
+TEST(QuarterCarOperator, SettlingIsWhereTheStepResponseStaysSmall) {
+  // The step response from rest (apply of 0, 1, 1, ...) exceeds the fraction of its peak at
+  // sample W and never after it, over a record many times W long.
+  const QuarterCarOperator H(example(), kRate);
+  for (double fraction : {0.1, 0.01, 0.001}) {
+    const Eigen::Index W = H.settling(fraction);
+    ASSERT_GT(W, 10) << fraction;
+    Eigen::VectorXd step = Eigen::VectorXd::Ones(20 * W + 100);
+    step[0] = 0;
+    const Eigen::VectorXd y = H.apply(step).cwiseAbs();
+    const double peak = y.maxCoeff();
+    EXPECT_GT(y[W], fraction * peak) << fraction;
+    EXPECT_LE(y.tail(y.size() - W - 1).maxCoeff(), fraction * peak) << fraction;
+  }
+  EXPECT_GT(H.settling(0.001), H.settling(0.01));
+}
+
 TEST(QuarterCarOperator, NeedsTheLinearModel) {
   QuarterCarParams p = example();
   p.c_h = 1e10;

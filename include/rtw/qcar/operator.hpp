@@ -21,6 +21,24 @@ class QuarterCarOperator {
   Eigen::VectorXd apply(const Eigen::Ref<const Eigen::VectorXd>& profile) const;
   // H^T r: <H u, r> = <u, H^T r> for every u and r of one length.
   Eigen::VectorXd adjoint(const Eigen::Ref<const Eigen::VectorXd>& residual) const;
+  // The samples after which the response to a unit step of the profile stays within `fraction`
+  // of its largest value: how long a start from rest takes to be forgotten, to that fraction of
+  // the ABA (a start from rest on u[0] differs from the true state by a step).
+  Eigen::Index settling(double fraction) const;
+
+  // The same recursion sample by sample: push(u[k]) returns y[k], equal to apply()'s, for a
+  // stream read block by block.
+  class Stream {
+   public:
+    explicit Stream(const QuarterCarOperator& op) : d_(&op.d_) {}
+    double push(double profile);
+
+   private:
+    const Discrete* d_;
+    Eigen::Vector4d x_ = Eigen::Vector4d::Zero();
+    double previous_ = 0;
+    bool started_ = false;
+  };
 
  private:
   Discrete d_;
