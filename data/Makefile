@@ -9,6 +9,8 @@
 #                             on the training and validation journeys
 #   make -C data -j2 condition  after the demo: the defect list, the roughness spectra and the
 #                             section indices, scored
+#   make -C data -j2 efficiency  after the demo: every data-driven method trained on less and
+#                             less reference data (docs/nn.md), its table and figure
 #
 # Every recipe is one line of rtw programs that can be copied into a pipeline of one's own.
 # Outputs go below $(OUT); nothing is rebuilt unless an input changed. Variables:
@@ -477,6 +479,9 @@ condition: ; $(MAKE) RUN=demo MODELS=models condition-results
 condition-results: $(R)/condition.md $(R)/roughness_aba.md $(R)/indices.md
 	@cat $^
 	@echo "figures: $(abspath $(CFIGURES))"
+
+# The data-efficiency study (make -C data -j2 efficiency), after the demo.
+include efficiency.mk
 
 clean:
 	rm -rf $(OUT)

@@ -7,7 +7,8 @@ study's short records: each test journey's aligned span cut to 3 s pieces, every
 writes pieces/03_0.rtw, pieces/03_1.rtw, ... (the frames of pre/03.rtw inside consecutive
 3 s windows of the span, their start the piece's first time, the header otherwise kept, with a
 history line) and prints the pieces' names, one a line. --middle prints START:LENGTH of the
-span's middle LENGTH seconds instead (the figures' zoom).
+span's middle LENGTH seconds instead (the figures' zoom). --fraction F writes one piece, the
+first F of the span (the data-efficiency study's part of a journey).
 """
 import argparse
 import sys
@@ -27,6 +28,7 @@ def main():
     p.add_argument("--seconds", type=float, default=3.0)
     p.add_argument("--count", type=int,
                    help="exactly this many pieces, spread evenly over the span")
+    p.add_argument("--fraction", type=float, help="one piece: the first FRACTION of the span")
     p.add_argument("--out")
     p.add_argument("--middle", type=float, help="print START:LENGTH of the span's middle")
     p.add_argument("stream", nargs="?")
@@ -45,7 +47,12 @@ def main():
     last = int(round((t1 - start) * rate))
     k = 0
     lo, hi = max(0, first), min(len(d), last + 1)
-    if a.count is not None:
+    if a.fraction is not None:
+        if not 0 < a.fraction <= 1:
+            p.error("--fraction must lie in (0, 1]")
+        n = int(round(a.fraction * (hi - lo)))
+        starts = [lo]
+    elif a.count is not None:
         # Exactly COUNT pieces spread evenly over the span (overlapping where it is shorter than
         # COUNT pieces; the whole span, each, where it is shorter than one).
         n = min(n, hi - lo)
@@ -59,7 +66,9 @@ def main():
                       ("start", repr(start + i / rate)))
         name = f"{a.out}_{k}"
         rtwstream.write(name + ".rtw", header, d[i:i + n],
-                        history=f"cut_pieces.py --span {a.span} --seconds {a.seconds:g} {a.stream}")
+                        history=f"cut_pieces.py --span {a.span} "
+                        + (f"--fraction {a.fraction:g}" if a.fraction else f"--seconds {a.seconds:g}")
+                        + f" {a.stream}")
         print(name.split("/")[-1])
         k += 1
     if k == 0:

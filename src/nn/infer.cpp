@@ -84,6 +84,10 @@ Runner::Runner(const Model& model, const Header& in, RunOptions o)
   ring_dec_.clear();
   ring_ph_.clear();
   pending_.resize(0, in_columns_);
+  if (o_.mode == Mode::both && model.physics == Physics::qcar) {
+    vehicle_ = std::make_shared<const qcar::QuarterCarOperator>(model.vehicle, model.rate);
+    vehicle_stream_.emplace(*vehicle_);
+  }
 }
 
 double Runner::input_at(Eigen::Index t) const {
@@ -135,6 +139,11 @@ Mat<double> Runner::compute(Eigen::Index begin, Eigen::Index end, Eigen::Index s
         static_cast<float>(2.0 * u(rows - 1, 0) - static_cast<double>(u(rows - 1 - k, 0)));
   Mat<float> a = m.decoder.forward_rows(ux, pre + uo, n);
   out.col(1) = (a.col(0).cast<double>().array() * m.input.std + m.input.mean).matrix();
+  // A quarter-car model's physics ABA is a recursion over the whole stream (emit).
+  if (vehicle_) {
+    out.col(2).setZero();
+    return out;
+  }
   // a_ph = d^2 u / dt^2 by the central second difference (the physics model of equation (9)),
   // in the ABA's unit; at the first and last sample of the stream the neighbour's value.
   const double k = m.physics_scale() * m.rate * m.rate * m.target.std;
@@ -188,6 +197,8 @@ Frames Runner::emit(Eigen::Index out_end, bool at_end) {
 
   Frames out(n, out_header_.channels());
   const auto& to = out_columns_;
+  const double metres = length_to_metres(model_.target_unit),
+               si = acceleration_to_si(model_.input_unit);
   Eigen::Index row = 0;
   for (const auto& r : results)
     for (Eigen::Index i = 0; i < r.rows(); ++i, ++row) {
@@ -197,7 +208,7 @@ Frames Runner::emit(Eigen::Index out_end, bool at_end) {
       if (o_.mode != Mode::both) continue;
       const double a = src(in_channel_);
       out(row, to[1]) = r(i, 1);
-      out(row, to[2]) = r(i, 2);
+      out(row, to[2]) = vehicle_ ? vehicle_stream_->push(r(i, 0) * metres) / si : r(i, 2);
       // Trailing RMS over trust_n_ samples of decoder and physics reconstruction errors: the
       // paper's measure of trustworthiness without reference data.
       const double ed = (r(i, 1) - a) * (r(i, 1) - a), ep = (r(i, 2) - a) * (r(i, 2) - a);

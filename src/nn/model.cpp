@@ -67,7 +67,65 @@ std::string format_linear(const Network<float>& n) {
   return std::to_string(n.linear().taps()) + ":" + std::to_string(n.linear().lead);
 }
 
+// The vehicle line: the quarter car's five LTI parameters, SI units.
+constexpr const char* kVehicleKeys[] = {"m_s", "m_us", "k_s", "c", "k_us"};
+double* vehicle_field(qcar::QuarterCarParams& p, int i) {
+  double* f[] = {&p.m_s, &p.m_us, &p.k_s, &p.c, &p.k_us};
+  return f[i];
+}
+
+std::string format_vehicle(qcar::QuarterCarParams p) {
+  std::string s;
+  for (int i = 0; i < 5; ++i)
+    s += (i ? " " : "") + std::string(kVehicleKeys[i]) + "=" + format_number(*vehicle_field(p, i));
+  return s;
+}
+
+// The five `key=value` words of format_vehicle, in its order, each finite and positive.
+bool parse_vehicle(std::string_view text, qcar::QuarterCarParams& p) {
+  p = {};
+  for (int i = 0; i < 5; ++i) {
+    const std::string key = std::string(kVehicleKeys[i]) + "=";
+    if (!text.starts_with(key)) return false;
+    text.remove_prefix(key.size());
+    const auto space = std::min(text.find(' '), text.size());
+    const auto v = parse_number(text.substr(0, space));
+    if (!v || !std::isfinite(*v) || !(*v > 0)) return false;
+    *vehicle_field(p, i) = *v;
+    text.remove_prefix(space);
+    if (i < 4 && !text.starts_with(' ')) return false;
+    if (i < 4) text.remove_prefix(1);
+  }
+  return text.empty();
+}
+
+// Each physics term's name (rtw-train --physics) and its header value: on/off as before the
+// quarter car, so that such a model stays readable by older readers.
+struct PhysicsNames {
+  Physics physics;
+  const char* name;
+  const char* key;
+};
+constexpr PhysicsNames kPhysicsNames[] = {{Physics::none, "none", "off"},
+                                          {Physics::second_derivative, "second-derivative", "on"},
+                                          {Physics::qcar, "qcar", "qcar"}};
+const PhysicsNames& names_of(Physics p) {
+  return *std::find_if(std::begin(kPhysicsNames), std::end(kPhysicsNames),
+                       [p](const PhysicsNames& n) { return n.physics == p; });
+}
+
 }  // namespace
+
+const char* to_string(Physics p) {
+  return names_of(p).name;
+}
+
+Physics parse_physics(std::string_view text) {
+  for (const auto& n : kPhysicsNames)
+    if (text == n.name) return n.physics;
+  throw std::invalid_argument("'" + std::string(text) +
+                              "' is not a physics term (second-derivative, qcar or none)");
+}
 
 Model Model::make(const std::vector<LayerSpec>& encoder_arch,
                   const std::vector<LayerSpec>& decoder_arch, Activation act) {
@@ -135,7 +193,8 @@ std::string serialize_model(const Model& m) {
   line("target_std", format_number(m.target.std));
   line("lambda", format_number(m.lambda));
   line("beta", format_number(m.beta));
-  line("physics", m.physics ? "on" : "off");
+  line("physics", names_of(m.physics).key);
+  if (m.physics == Physics::qcar) line("vehicle", format_vehicle(m.vehicle));
   for (const auto& [k, v] : m.info) line(k, v);
   line("parameters", std::to_string(n));
   // The checksum covers the header above it and the weights: damage anywhere is detected.
@@ -162,11 +221,11 @@ Model parse_model(const std::string& bytes, const std::string& source) {
     throw fail(end == std::string::npos && bytes.size() < kMaxModelHeader
                    ? "truncated model file: the header does not end"
                    : "model header longer than 64 KiB");
-  static const char* kKnown[] = {"format",      "rate",       "activation",     "encoder",
-                                 "decoder",     "input",      "input_unit",     "target",
-                                 "target_unit", "input_mean", "input_std",      "target_mean",
-                                 "target_std",  "lambda",     "beta",           "physics",
-                                 "parameters",  "checksum",   "encoder_linear", "decoder_linear"};
+  static const char* kKnown[] = {
+      "format",         "rate",           "activation",  "encoder",    "decoder",    "input",
+      "input_unit",     "target",         "target_unit", "input_mean", "input_std",  "target_mean",
+      "target_std",     "lambda",         "beta",        "physics",    "parameters", "checksum",
+      "encoder_linear", "decoder_linear", "vehicle"};
   auto known = [](std::string_view k) {
     return std::any_of(std::begin(kKnown), std::end(kKnown), [&](const char* s) { return k == s; });
   };
@@ -254,8 +313,16 @@ Model parse_model(const std::string& bytes, const std::string& source) {
   if (!(m.rate > 0) || !(m.input.std > 0) || !(m.target.std > 0))
     throw fail("damaged model header: rate and standard deviations must be positive");
   const std::string physics = get("physics");
-  if (physics != "on" && physics != "off") throw fail("damaged model header: bad 'physics'");
-  m.physics = physics == "on";
+  const auto named = std::find_if(std::begin(kPhysicsNames), std::end(kPhysicsNames),
+                                  [&](const PhysicsNames& n) { return physics == n.key; });
+  if (named == std::end(kPhysicsNames))
+    throw fail("damaged model header: bad 'physics' (on, off or qcar)");
+  m.physics = named->physics;
+  if ((m.physics == Physics::qcar) != kv.get("vehicle").has_value())
+    throw fail("damaged model header: 'vehicle' goes with 'physics: qcar', and only with it");
+  if (m.physics == Physics::qcar && !parse_vehicle(get("vehicle"), m.vehicle))
+    throw fail(
+        "damaged model header: bad 'vehicle' (m_s=.. m_us=.. k_s=.. c=.. k_us=.., positive)");
   m.info = std::move(info);
   const auto n = static_cast<std::size_t>(m.parameter_count());
   if (get("parameters") != std::to_string(n))

@@ -14,15 +14,80 @@
 
 namespace rtw::nn {
 
+namespace {
+// a_ph (ABA units) = scale * rate^2 * D2(u_raw), u_raw = sd_u * u_n + mu_u; then normalised.
+double second_difference_gain(const Model& m) {
+  return m.physics_scale() * m.rate * m.rate * m.target.std / m.input.std;
+}
+}  // namespace
+
 LossConfig loss_config(const Model& m) {
   LossConfig c;
   c.decoder_weight = m.lambda * m.beta;
-  c.physics_weight = m.physics ? m.lambda * (1 - m.beta) : 0.0;
-  // a_ph (ABA units) = scale * rate^2 * D2(u_raw), u_raw = sd_u * u_n + mu_u; then normalised.
-  c.k = m.physics_scale() * m.rate * m.rate * m.target.std / m.input.std;
+  c.physics_weight = m.physics != Physics::none ? m.lambda * (1 - m.beta) : 0.0;
+  c.k = second_difference_gain(m);
   c.offset = -m.input.mean / m.input.std;
+  if (m.physics == Physics::qcar) {
+    // a_ph (ABA units) = scale * H(u_raw) = scale * sd_u * H(u_n): H of a constant is 0 (the
+    // rest state on u[0] is the static equilibrium).
+    c.vehicle = std::make_shared<const qcar::QuarterCarOperator>(m.vehicle, m.rate);
+    c.k = m.physics_scale() * m.target.std / m.input.std;
+    c.warmup = c.vehicle->settling(0.01);
+  }
   return c;
 }
+
+Eigen::Index context_before(const Model& m, const LossConfig& cfg) {
+  return m.encoder.receptive_half() +
+         std::max({Eigen::Index{m.decoder.receptive_half()}, Eigen::Index{1}, cfg.warmup});
+}
+
+namespace {
+
+// The second-difference physics term over the window's samples that have both neighbours (u_hat
+// `w` samples before the window, `e` after), its gradient added to du.
+template <typename S, typename U, typename A>
+double second_difference_term(const LossConfig& cfg, const U& ux, const A& a, Eigen::Index w,
+                              Eigen::Index e, Mat<S>* du) {
+  const Eigen::Index T = a.size();
+  const Eigen::Index t0 = e > 0 ? 0 : 1, t1 = e > 0 ? T : T - 1;
+  if (t1 <= t0) return 0;
+  const S k = S(cfg.k), off = S(cfg.offset);
+  const S g2 = S(2.0 * cfg.physics_weight / static_cast<double>(t1 - t0));
+  double sum = 0;
+  for (Eigen::Index t = t0; t < t1; ++t) {
+    const Eigen::Index i = t + w;
+    const S r = k * (ux(i + 1) - S(2) * ux(i) + ux(i - 1)) + off - a(t);
+    sum += static_cast<double>(r) * static_cast<double>(r);
+    if (du && cfg.physics_weight != 0) {
+      const S g = g2 * r * k;
+      (*du)(i + 1, 0) += g;
+      (*du)(i, 0) -= S(2) * g;
+      (*du)(i - 1, 0) += g;
+    }
+  }
+  return sum / static_cast<double>(t1 - t0);
+}
+
+// The quarter car's physics term: H run from rest over all of u_hat, scored from the window's
+// sample warmup - w on (where the start is forgotten), its gradient H^T of the residual.
+template <typename S, typename U, typename A>
+double vehicle_term(const LossConfig& cfg, const U& ux, const A& a, Eigen::Index w, Mat<S>* du) {
+  const Eigen::Index T = a.size(), s0 = std::max<Eigen::Index>(0, cfg.warmup - w);
+  if (s0 >= T) return 0;
+  const Eigen::VectorXd y = cfg.vehicle->apply(ux.template cast<double>());
+  Eigen::VectorXd r = Eigen::VectorXd::Zero(y.size());
+  for (Eigen::Index t = s0; t < T; ++t)
+    r(w + t) = cfg.k * y(w + t) + cfg.offset - static_cast<double>(a(t));
+  const double mean = r.squaredNorm() / static_cast<double>(T - s0);
+  if (du && cfg.physics_weight != 0) {
+    r *= 2.0 * cfg.physics_weight * cfg.k / static_cast<double>(T - s0);
+    du->col(0) += cfg.vehicle->adjoint(r).cast<S>();
+  }
+  return mean;
+}
+
+}  // namespace
 
 template <typename S>
 LossTerms window_loss(const Network<S>& enc, const Network<S>& dec, const LossConfig& cfg,
@@ -31,51 +96,38 @@ LossTerms window_loss(const Network<S>& enc, const Network<S>& dec, const LossCo
   const Eigen::Index T = u.size();
   const bool grad = grad_enc != nullptr;
   const auto a = a_ext.segment(context, T);
-  // With enough context, u_hat is computed `e` samples beyond the window each side, so that the
-  // decoder and the second difference see the profile around the window, as in inference
-  // (otherwise the decoder's 'same' zero padding at the window's edges, and the physics term
-  // over the interior samples only).
+  // With enough context, u_hat is computed `e` samples beyond the window after it and `w`
+  // before it, so that the decoder and the physics model see the profile around the window, as
+  // in inference (otherwise the decoder's 'same' zero padding at the window's edges, and the
+  // physics term over the interior samples only). The quarter car starts `w` samples early.
   const Eigen::Index rd = std::max(dec.receptive_half(), 1);
   const Eigen::Index e = context >= enc.receptive_half() + rd ? rd : 0;
+  const Eigen::Index w =
+      cfg.vehicle ? std::max(e, std::min(cfg.warmup, context - enc.receptive_half())) : e;
   // Per-thread tapes, reused from window to window.
   thread_local Tape<S> te, td;
   thread_local Mat<S> x;
   x = a_ext;
-  enc.forward_rows(x, context - e, T + 2 * e, te);
-  const auto ux = te.output.col(0);  // u_hat, e samples beyond the window each side
-  const auto uh = ux.segment(e, T);
-  dec.forward_rows(te.output, e, T, td);
+  enc.forward_rows(x, context - w, T + w + e, te);
+  const auto ux = te.output.col(0);  // u_hat, w samples before the window and e after it
+  const auto uh = ux.segment(w, T);
+  dec.forward_rows(te.output, w, T, td);
   const auto ad = td.output.col(0);
 
   LossTerms L;
   Vec<S> eu = (uh - u).cwiseProduct(mask), ea = ad - a;
   L.profile = static_cast<double>(eu.squaredNorm()) / T;
   L.decoder = static_cast<double>(ea.squaredNorm()) / T;
-  Mat<S> du = Mat<S>::Zero(T + 2 * e, 1);
-  if (grad) du.col(0).segment(e, T) = eu * S(2.0 / T);  // mask^2 = mask
+  Mat<S> du = Mat<S>::Zero(T + w + e, 1);
+  if (grad) du.col(0).segment(w, T) = eu * S(2.0 / T);  // mask^2 = mask
   if (grad && cfg.decoder_weight != 0) {
     Mat<S> dad = ea * S(2.0 * cfg.decoder_weight / T);
     du += dec.backward(td, dad, grad_dec);
   }
-  // The physics term over the window's samples that have both neighbours.
-  const Eigen::Index t0 = e > 0 ? 0 : 1, t1 = e > 0 ? T : T - 1;
-  if (t1 > t0) {
-    const S k = S(cfg.k), off = S(cfg.offset);
-    const S g2 = S(2.0 * cfg.physics_weight / static_cast<double>(t1 - t0));
-    double sum = 0;
-    for (Eigen::Index t = t0; t < t1; ++t) {
-      const Eigen::Index i = t + e;
-      const S r = k * (ux(i + 1) - S(2) * ux(i) + ux(i - 1)) + off - a(t);
-      sum += static_cast<double>(r) * static_cast<double>(r);
-      if (grad && cfg.physics_weight != 0) {
-        const S g = g2 * r * k;
-        du(i + 1, 0) += g;
-        du(i, 0) -= S(2) * g;
-        du(i - 1, 0) += g;
-      }
-    }
-    L.physics = sum / static_cast<double>(t1 - t0);
-  }
+  if (cfg.vehicle)
+    L.physics = vehicle_term<S>(cfg, ux, a, w, grad ? &du : nullptr);
+  else
+    L.physics = second_difference_term<S>(cfg, ux, a, w, e, grad ? &du : nullptr);
   if (grad) enc.backward(te, du, grad_enc);
   L.total = L.profile + cfg.decoder_weight * L.decoder + cfg.physics_weight * L.physics;
   return L;
@@ -359,7 +411,8 @@ LinearPath<float> wiener_path(const Normalised& n, double rate, double seconds) 
 // profile -> ABA directly, keeps the FIR's leakage small (the direct response's gain grows by
 // 10^6 over the band; README, row (g)).
 LinearPath<float> physics_path(const Normalised& n, const LinearPath<float>& encoder,
-                               const LossConfig& cfg, double rate, double seconds) {
+                               const Model& m, double rate, double seconds) {
+  const double k = second_difference_gain(m), offset = -m.input.mean / m.input.std;
   const int seg = segment_for(n, rate, seconds);
   wiener::CrossSpectra cs(wiener::WelchOptions{seg, seg / 2}, rate);
   for (std::size_t r = 0; r < n.u.size(); ++r) {
@@ -367,8 +420,7 @@ LinearPath<float> physics_path(const Normalised& n, const LinearPath<float>& enc
     if (len < seg) continue;
     const Vec<float> u = encoder.apply(Mat<float>(n.a[r]), n.context + b - 1, len + 2);
     Eigen::VectorXd d2(len);
-    for (Eigen::Index t = 0; t < len; ++t)
-      d2(t) = cfg.k * (double(u(t + 2)) - 2.0 * u(t + 1) + u(t));
+    for (Eigen::Index t = 0; t < len; ++t) d2(t) = k * (double(u(t + 2)) - 2.0 * u(t + 1) + u(t));
     cs.add(d2, n.a[r].segment(n.context + b, len).cast<double>());
   }
   wiener::Response resp = wiener::fit(cs);
@@ -376,10 +428,9 @@ LinearPath<float> physics_path(const Normalised& n, const LinearPath<float>& enc
   LinearPath<float> p;
   p.g = Vec<float>::Zero(w.size() + 2);
   for (Eigen::Index j = 0; j < w.size(); ++j)
-    for (int d = 0; d < 3; ++d)
-      p.g(j + d) += static_cast<float>(w(j) * cfg.k * (d == 1 ? -2.0 : 1.0));
+    for (int d = 0; d < 3; ++d) p.g(j + d) += static_cast<float>(w(j) * k * (d == 1 ? -2.0 : 1.0));
   p.lead = seg / 2 + 1;
-  p.bias = static_cast<float>(cfg.offset);
+  p.bias = static_cast<float>(offset);
   return p;
 }
 
@@ -393,8 +444,7 @@ void zero_last_layer(Network<float>& net) {
 
 LossTerms evaluate(const Model& model, const TrainingSet& set, Eigen::Index window, int threads) {
   check_length(set, window);
-  Normalised n = normalise(
-      model, set, model.encoder.receptive_half() + std::max(model.decoder.receptive_half(), 1));
+  Normalised n = normalise(model, set, context_before(model, loss_config(model)));
   return evaluate_windows(model, n, tiling(n, window), window, threads);
 }
 
@@ -419,13 +469,13 @@ void train(Model& model, const TrainingSet& train_set, const TrainingSet& val_se
     const Normalised n0 = normalise(model, train_set, 0);
     model.encoder.set_linear(wiener_path(n0, model.rate, o.linear_segment));
     model.decoder.set_linear(
-        physics_path(n0, model.encoder.linear(), cfg, model.rate, o.decoder_segment));
+        physics_path(n0, model.encoder.linear(), model, model.rate, o.decoder_segment));
     zero_last_layer(model.encoder);
     zero_last_layer(model.decoder);
   }
-  // The whole journey around a window: what the encoder, and the decoder after it, depend on.
-  const Eigen::Index context =
-      model.encoder.receptive_half() + std::max(model.decoder.receptive_half(), 1);
+  // The whole journey around a window: what the encoder, and the decoder and the physics model
+  // after it, depend on.
+  const Eigen::Index context = context_before(model, cfg);
   const Normalised tr = normalise(model, train_set, context),
                    va = normalise(model, val_set, context);
   const auto val_windows = tiling(va, o.window);

@@ -33,7 +33,12 @@ void TrainerOptions::register_on(cli::Parser& p) {
   p.option("beta", &beta, "B",
            "share of the decoder term in the ABA terms, 0..1; 1 removes the physics term, 0 the "
            "decoder term");
-  p.flag("no-physics", &no_physics, "remove the physics term from the loss");
+  p.option("physics", &physics, "second-derivative|qcar|none",
+           "the physics term: the ABA as the profile's second time derivative (eq. 9), as the "
+           "quarter car's response to it (--params), or no physics term");
+  p.option("params", &vehicle, "FILE",
+           "the quarter car of --physics qcar (rtw-qcar fit's params file, the LTI model)");
+  p.flag("no-physics", &no_physics, "the same as --physics none");
   p.option(
       "window", 1, "N", "samples per training window",
       [&t](auto v) { t.window = cli::to_int("--window", v[0]); },
@@ -73,6 +78,18 @@ void TrainerOptions::validate() const {
   if (!(t.linear_segment > 0)) throw UsageError("--linear-segment must be positive");
   if (!(t.decoder_segment > 0)) throw UsageError("--decoder-segment must be positive");
   if (!(t.linear_lr >= 0)) throw UsageError("--linear-lr must be >= 0");
+  Physics ph;
+  try {
+    ph = parse_physics(physics);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("--physics: ") + e.what());
+  }
+  if (no_physics && ph != Physics::none && ph != Model{}.physics)
+    throw UsageError("--no-physics and --physics " + physics + " contradict each other");
+  if (ph == Physics::qcar && vehicle.empty())
+    throw UsageError("--physics qcar needs the quarter car: give --params FILE");
+  if (ph != Physics::qcar && !vehicle.empty())
+    throw UsageError("--params goes with --physics qcar");
   if (!train_journeys.empty() && train_journeys.size() != train.size())
     throw UsageError("--train-journeys needs one journey per --train file");
   if (!val_journeys.empty() && val_journeys.size() != val.size())
@@ -104,7 +121,13 @@ Model TrainerOptions::make_model() const {
   model.target_name = target;
   model.lambda = lambda;
   model.beta = beta;
-  model.physics = !no_physics;
+  model.physics = no_physics ? Physics::none : parse_physics(physics);
+  if (model.physics == Physics::qcar) {
+    model.vehicle = qcar::read_params(vehicle);
+    if (!model.vehicle.linear())
+      throw DataError(vehicle,
+                      "the physics term needs the LTI quarter car: c_h, f_c and k_3 must be 0");
+  }
   return model;
 }
 

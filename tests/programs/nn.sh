@@ -54,6 +54,34 @@ fails 1 "train.rtw: is not a part of the journey part.rtw" \
 fails 2 "--train-journeys needs one journey per --train file" \
   rtw-train --train train.rtw --train-journeys j.rtw j.rtw --val val.rtw "${ARCH[@]}" -o x.rtwm
 fails 2 "--linear must be wiener or none" rtw-train --train train.rtw --val val.rtw --linear fir -o x.rtwm
+# --physics: the term and its quarter car (rtw-train(1)); the model records both (rtwm(5)).
+fails 2 "--physics: 'd2' is not a physics term" rtw-train --train train.rtw --val val.rtw --physics d2 -o x.rtwm
+fails 2 "--physics qcar needs the quarter car: give --params FILE" \
+  rtw-train --train train.rtw --val val.rtw --physics qcar -o x.rtwm
+fails 2 "--params goes with --physics qcar" \
+  rtw-train --train train.rtw --val val.rtw --params q.params -o x.rtwm
+fails 2 "--no-physics and --physics qcar contradict" \
+  rtw-train --train train.rtw --val val.rtw --physics qcar --params q.params --no-physics -o x.rtwm
+rtw-qcar params --example >q.params
+sed 's/^k_3: 0 /k_3: 1e9 /' q.params >cubic.params
+grep -q '^k_3: 1e9' cubic.params || die "no cubic term in cubic.params"
+fails 1 "cubic.params: the physics term needs the LTI quarter car" \
+  rtw-train --train train.rtw --val val.rtw --physics qcar --params cubic.params -o x.rtwm
+no_file x.rtwm
+check rtw-train --train train.rtw --val val.rtw --encoder 4:5:1,1:5:1 --decoder 4:5:1,1:5:1 \
+  --window 256 --batch 4 --epochs 2 --physics qcar --params q.params --log qlog.csv -o q.rtwm
+grep -aqx 'physics: qcar' q.rtwm || die "physics not recorded: $(grep -a physics q.rtwm)"
+grep -aqE '^vehicle: m_s=4000 m_us=750 k_s=[0-9.e+]+ c=[0-9.e+]+ k_us=[0-9.e+]+$' q.rtwm ||
+  die "vehicle not recorded: $(grep -a vehicle q.rtwm)"
+# rtw-cnn --both: a quarter-car model's aba_physics is that quarter car simulated on its profile.
+check rtw-cnn --model q.rtwm --both -i val.rtw -o qboth.rtw
+check rtw-qcar simulate --params q.params --method exact --channel profile --name aba_sim -i qboth.rtw -o qsim.rtw
+rtw-compare qsim.rtw qsim.rtw --channels aba_physics aba_sim | awk 'NR == 2 { exit !($4 < 1e-9 && $4 >= 0) }' ||
+  die "aba_physics is not the quarter car on the profile: $(rtw-compare qsim.rtw qsim.rtw --channels aba_physics aba_sim)"
+awk -F, 'NR > 1 && !($5 > 0 && $9 > 0) { exit 1 }' qlog.csv || die "no quarter-car physics term in the log"
+check rtw-train --train train.rtw --val val.rtw --encoder 4:5:1,1:5:1 --decoder 4:5:1,1:5:1 \
+  --window 256 --batch 4 --epochs 2 --no-physics -o none.rtwm
+grep -aqx 'physics: off' none.rtwm || die "--no-physics: $(grep -a physics none.rtwm)"
 grep -aq '^encoder: 4:5:1,4:5:2,1:5:1$' m.rtwm || die "encoder architecture not recorded"
 grep -aq '^command: rtw-train --train train.rtw' m.rtwm || die "command line not recorded"
 grep -aq '^rate: 2667$' m.rtwm || die "rate not recorded"

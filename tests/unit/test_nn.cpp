@@ -15,6 +15,7 @@
 #include "rtw/nn/model.hpp"
 #include "rtw/nn/parallel.hpp"
 #include "rtw/nn/train.hpp"
+#include "rtw/qcar/operator.hpp"
 #include "test_util.hpp"
 
 namespace rtw::nn {
@@ -202,6 +203,64 @@ TEST(Loss, PhysicsTermIsTheSecondDerivative) {
   double ms = 0;
   for (int t = 1; t < 49; ++t) ms += a(t) * a(t) / 48;
   EXPECT_NEAR(window_loss<double>(enc, dec, cfg, a, u, nullptr, nullptr).physics, ms, 1e-12);
+}
+
+TEST(Loss, GradientWithTheQuarterCarPhysics) {
+  // The quarter car's term started `warmup` samples before the window, its gradient by the
+  // operator's adjoint; the window's context reaches the warm-up.
+  std::mt19937_64 rng(13);
+  Network<double> enc(1, parse_arch("3:5:1,1:3:2"), Activation::tanh),
+      dec(1, parse_arch("3:3:1,1:3:1"), Activation::elu);
+  randomise(enc, rng, 0.5);
+  randomise(dec, rng, 0.5);
+  LossConfig cfg{.decoder_weight = 0.7, .physics_weight = 0.3, .k = 1e-4, .offset = 0.1};
+  cfg.vehicle = std::make_shared<const qcar::QuarterCarOperator>(qcar::example(), 2667.0);
+  cfg.warmup = 30;
+  const Eigen::Index T = 60, c = enc.receptive_half() + cfg.warmup;
+  Vec<double> a = random_mat(T + 2 * c, 1, rng), u = random_mat(T, 1, rng);
+  const Vec<double> mask = Vec<double>::Ones(T);
+  auto loss = [&] {
+    return window_loss<double>(enc, dec, cfg, a, c, u, mask, nullptr, nullptr).total;
+  };
+  std::vector<double> ge(enc.parameter_count(), 0.0), gd(dec.parameter_count(), 0.0);
+  const LossTerms t = window_loss<double>(enc, dec, cfg, a, c, u, mask, ge.data(), gd.data());
+  EXPECT_GT(t.physics, 0);
+  EXPECT_NEAR(t.total, t.profile + 0.7 * t.decoder + 0.3 * t.physics, 1e-12);
+  expect_gradient(enc, ge, loss, "encoder");
+  expect_gradient(dec, gd, loss, "decoder");
+}
+
+TEST(Loss, QuarterCarTermIsTheWholeRecordsResponseAfterTheWarmup) {
+  // An identity encoder returns u_hat = its input, so the term is the mean over the window of
+  // (k H(input) + offset - a)^2. Started `warmup` samples early, H there is the response of the
+  // whole record (simulate, from the record's start) to within the fraction forgotten; started
+  // at the window, the start from rest shows.
+  Network<double> enc(1, parse_arch("1:1:1"), Activation::tanh), dec = enc;
+  enc.layers()[0].w(0, 0) = 1;
+  const qcar::QuarterCarParams p = qcar::example();
+  LossConfig cfg{.decoder_weight = 0, .physics_weight = 1, .k = 1e-3, .offset = 0.2};
+  cfg.vehicle = std::make_shared<const qcar::QuarterCarOperator>(p, 2667.0);
+  cfg.warmup = cfg.vehicle->settling(0.01);
+  const Eigen::Index T = 2000, c = cfg.warmup + 5;
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> g(0, 1);
+  Vec<double> a(T + 2 * c);
+  double lp = 0;  // a red signal, as a profile is
+  for (Eigen::Index i = 0; i < a.size(); ++i) a(i) = lp = 0.99 * lp + g(rng);
+  qcar::IntegratorOptions exact;
+  exact.method = qcar::Method::exact;
+  const Eigen::VectorXd y = qcar::simulate(p, a, 2667.0, exact).aba;
+  double want = 0;
+  for (Eigen::Index t = 0; t < T; ++t)
+    want += std::pow(cfg.k * y(c + t) + cfg.offset - a(c + t), 2) / static_cast<double>(T);
+  const Vec<double> u = Vec<double>::Zero(T), mask = Vec<double>::Ones(T);
+  auto physics = [&] {
+    return window_loss<double>(enc, dec, cfg, a, c, u, mask, nullptr, nullptr).physics;
+  };
+  const double warm = physics();
+  EXPECT_NEAR(warm, want, 1e-3 * want);
+  cfg.warmup = 0;
+  EXPECT_GT(std::abs(physics() - want), 10 * std::abs(warm - want));
 }
 
 // --- the linear paths (so the network can learn a long response) ---
@@ -412,6 +471,69 @@ TEST(ModelFile, RejectsForeignDamagedAndTruncatedFiles) {
   expect_model_error(bad_std, "must be positive");
 }
 
+// `text` with the header line starting `from` replaced by `to` and the checksum recomputed: a
+// file another writer could have written (FNV-1a 64, its published offset basis and prime).
+std::string reseal(const std::string& text, const std::string& from, const std::string& to) {
+  std::string s = text;
+  const std::size_t at = s.find(from);
+  s.replace(at, s.find('\n', at) - at, to);
+  const std::size_t sum = s.find("checksum: "), body = s.find("\n\n") + 2;
+  std::uint64_t h = 0xcbf29ce484222325ull;
+  for (char c : s.substr(0, sum) + s.substr(body)) {
+    h ^= static_cast<unsigned char>(c);
+    h *= 0x100000001b3ull;
+  }
+  char line[40];
+  std::snprintf(line, sizeof line, "checksum: fnv1a64:%016llx", static_cast<unsigned long long>(h));
+  return s.substr(0, sum) + line + s.substr(body - 2);
+}
+
+TEST(ModelFile, AnotherSpellingOfAValueLoadsAndIsWrittenAsRtwWritesIt) {
+  const std::string good = serialize_model(random_model());
+  ASSERT_NE(good.find("target_std: 3e-04\n"), std::string::npos);
+  const std::string other = reseal(good, "target_std: ", "target_std: 3.00e-4");
+  TempFile f(other);
+  const Model back = load_model(f.path());
+  EXPECT_EQ(back.target.std, 3e-4);
+  EXPECT_EQ(serialize_model(back), good);
+  // The resealing is right: a changed value under it is read as that value.
+  TempFile g(reseal(good, "target_std: ", "target_std: 4e-4"));
+  EXPECT_EQ(load_model(g.path()).target.std, 4e-4);
+}
+
+TEST(ModelFile, RecordsItsPhysicsAndTheQuarterCar) {
+  // The paper's two models keep their version-1 lines (physics: on / off); a quarter-car model
+  // writes physics: qcar and its vehicle, which come back exactly.
+  Model m = random_model();
+  EXPECT_NE(serialize_model(m).find("\nphysics: on\n"), std::string::npos);
+  m.physics = Physics::none;
+  EXPECT_NE(serialize_model(m).find("\nphysics: off\n"), std::string::npos);
+  m.physics = Physics::qcar;
+  m.vehicle = qcar::example();
+  m.vehicle.c = 1234.5678;
+  const std::string text = serialize_model(m);
+  EXPECT_NE(text.find("\nphysics: qcar\nvehicle: m_s=" + format_number(m.vehicle.m_s) + " m_us=" +
+                      format_number(m.vehicle.m_us) + " k_s=" + format_number(m.vehicle.k_s) +
+                      " c=1234.5678 k_us=" + format_number(m.vehicle.k_us) + "\n"),
+            std::string::npos)
+      << text.substr(0, text.find("\n\n"));
+  TempFile f(text);
+  const Model back = load_model(f.path());
+  EXPECT_EQ(back.physics, Physics::qcar);
+  EXPECT_EQ(back.vehicle.c, 1234.5678);
+  EXPECT_EQ(back.vehicle.k_us, m.vehicle.k_us);
+  EXPECT_EQ(serialize_model(back), text);
+  expect_model_error(reseal(text, "vehicle: ", "vehicle: m_s=1 m_us=2 k_s=3 c=4"), "bad 'vehicle'");
+  expect_model_error(reseal(text, "vehicle: ", "vehicle: m_s=1 m_us=2 k_s=3 c=-4 k_us=5"),
+                     "bad 'vehicle'");
+  expect_model_error(reseal(text, "vehicle: ", "vehicle: m_us=2 m_s=1 k_s=3 c=4 k_us=5"),
+                     "bad 'vehicle'");
+  expect_model_error(reseal(text, "physics: ", "physics: on"), "'vehicle' goes with");
+  expect_model_error(reseal(text, "physics: ", "physics: maybe"), "bad 'physics'");
+  EXPECT_EQ(parse_physics("second-derivative"), Physics::second_derivative);
+  EXPECT_THROW(parse_physics("on"), std::invalid_argument);
+}
+
 TEST(ModelFile, HeaderLinesAreNamedAndKnownKeysAppearOnce) {
   Model m = random_model();
   m.info.emplace_back("note", "a");
@@ -566,6 +688,28 @@ void expect_blockwise_equals_whole_signal(const Model& m, double tol) {
         ASSERT_NEAR(out(t, 7), std::sqrt(std::max(0.0, ssp) / w), 1e-9 * (1 + out(t, 7))) << t;
       }
     }
+}
+
+TEST(Runner, AQuarterCarModelsPhysicsAbaIsTheVehiclesResponseToTheProfile) {
+  // --both with a qcar model: aba_physics is the quarter car run over the whole profile output
+  // from rest on its first sample (in metres, the ABA in m/s^2), block by block or at once.
+  Model m = random_model();
+  m.physics = Physics::qcar;
+  m.vehicle = qcar::example();
+  const Eigen::Index n = 4000;
+  auto a = signal(n, 2.0, 1), u = signal(n, 3e-4, 2);
+  Frames in(n, 3);
+  for (Eigen::Index t = 0; t < n; ++t) in.row(t) << double(t), a[t], u[t];
+  RunOptions o;
+  o.mode = Mode::both;
+  for (auto [chunk, block, threads] : {std::tuple{100, 77, 1}, {333, 1000, 2}}) {
+    o.chunk = chunk;
+    o.threads = threads;
+    const Frames out = run_stream(m, in, o, block);
+    const Eigen::VectorXd want = qcar::QuarterCarOperator(m.vehicle, 2667).apply(out.col(3));
+    EXPECT_LT((out.col(5) - want).cwiseAbs().maxCoeff(), 1e-12 * want.cwiseAbs().maxCoeff());
+    EXPECT_GT(want.cwiseAbs().maxCoeff(), 0);
+  }
 }
 
 TEST(Runner, ResponseExtentIsTheStackOrTheLinearPath) {

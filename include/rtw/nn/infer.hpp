@@ -13,11 +13,13 @@
 //   --decode applied to --encode's profile.
 #pragma once
 
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "rtw/nn/model.hpp"
+#include "rtw/qcar/operator.hpp"
 #include "rtw/stage/stage.hpp"
 #include "rtw/stream/stream.hpp"
 #include "rtw/trust/trust.hpp"
@@ -109,6 +111,10 @@ class Runner {
   Eigen::Index trust_n_ = 1, trust_count_ = 0;
   std::vector<double> ring_dec_, ring_ph_;
   double sum_dec_ = 0, sum_ph_ = 0;
+  // A quarter-car model's physics ABA: the recursion run over the profile in order, from rest
+  // on the first sample (the operator shared, so that the stream's view of it stays valid).
+  std::shared_ptr<const qcar::QuarterCarOperator> vehicle_;
+  std::optional<qcar::QuarterCarOperator::Stream> vehicle_stream_;
 };
 
 // rtw-cnn as a stage: the Runner made for the input's header.

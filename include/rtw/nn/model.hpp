@@ -3,16 +3,26 @@
 #pragma once
 
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
 #include "rtw/nn/network.hpp"
+#include "rtw/qcar/qcar.hpp"
 
 namespace rtw::nn {
 
 // Version 2 adds the linear paths (encoder_linear, decoder_linear); version 1 files load.
 inline constexpr int kModelVersion = 2;
 inline constexpr const char* kDefaultArch = "16:9:1,16:9:2,16:9:4,16:9:8,16:9:16,1:9:1";
+
+// The physics term of the loss (rtw-train --physics, docs/nn.md): the ABA as the profile's
+// second time derivative (eq. 9: the wheel follows the rail, the vehicle is a rigid mass), as
+// the quarter car's response to the profile (the fitted vehicle), or no physics term.
+enum class Physics { none, second_derivative, qcar };
+// "none", "second-derivative", "qcar"; parse_physics throws std::invalid_argument otherwise.
+const char* to_string(Physics p);
+Physics parse_physics(std::string_view text);
 
 struct Normalisation {
   double mean = 0, std = 1;
@@ -26,7 +36,9 @@ struct Model {
   Normalisation input, target;
   // lambda 0.01: chosen on the study's validation journeys (docs/study.md).
   double lambda = 0.01, beta = 0.5;
-  bool physics = true;
+  Physics physics = Physics::second_derivative;
+  // Physics::qcar: the quarter car of the loss and of the physics ABA (its LTI parameters).
+  qcar::QuarterCarParams vehicle;
   // Further `key: value` lines (training summary, command line), kept in order.
   std::vector<std::pair<std::string, std::string>> info;
   Network<float> encoder, decoder;

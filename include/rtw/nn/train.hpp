@@ -6,10 +6,12 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "rtw/nn/model.hpp"
+#include "rtw/qcar/operator.hpp"
 
 namespace rtw::cli {
 class Parser;
@@ -18,15 +20,24 @@ class Parser;
 namespace rtw::nn {
 
 // Equation (9): L = |u_hat - u|^2 + lambda*beta*|a_d - a|^2 + lambda*(1-beta)*|a_ph - a|^2,
-// means over samples, everything in normalised units. The physics model (the axle follows the
-// rail): a_ph = d^2 u_hat / dt^2 by the central second difference of the de-normalised u_hat,
-// normalised with the ABA statistics: a_ph_n = k * (u[t+1] - 2u[t] + u[t-1]) + offset.
+// means over samples, everything in normalised units. The physics model a_ph of the
+// de-normalised u_hat, normalised with the ABA statistics:
+// - second derivative (the axle follows the rail): the central second difference,
+//   a_ph_n = k * (u[t+1] - 2u[t] + u[t-1]) + offset;
+// - quarter car (`vehicle` set): a_ph_n = k * H(u)[t] + offset, H the exact discretisation
+//   started at rest `warmup` samples before the window (the start forgotten to 1 % of the ABA),
+//   its gradient by H's adjoint.
 struct LossConfig {
   double decoder_weight = 0.5;  // lambda * beta
-  double physics_weight = 0.5;  // lambda * (1 - beta), 0 with --no-physics
+  double physics_weight = 0.5;  // lambda * (1 - beta), 0 with --physics none
   double k = 1, offset = 0;
+  std::shared_ptr<const qcar::QuarterCarOperator> vehicle;
+  Eigen::Index warmup = 0;
 };
 LossConfig loss_config(const Model& m);
+// The u_hat samples the loss needs beyond the window before it (after it: the decoder's
+// receptive half, at least 1): the decoder's, the second difference's or the quarter car's.
+Eigen::Index context_before(const Model& m, const LossConfig& cfg);
 
 struct LossTerms {
   double profile = 0, decoder = 0, physics = 0;  // unweighted means
@@ -35,7 +46,8 @@ struct LossTerms {
 
 // The loss of one window (a, u normalised) and, when grad_enc/grad_dec are given, its gradient
 // added to them (parameter order of each network). The physics term is a mean over the
-// interior samples, where the central difference exists.
+// interior samples, where the central difference exists (the quarter car's: over the samples
+// from `warmup` on).
 template <typename S>
 LossTerms window_loss(const Network<S>& enc, const Network<S>& dec, const LossConfig& cfg,
                       const Vec<S>& a, const Vec<S>& u, S* grad_enc, S* grad_dec);
@@ -102,7 +114,9 @@ struct TrainerOptions {
   std::string input = "aba_right", target = "profile_right";
   std::string encoder = kDefaultArch, decoder = kDefaultArch, activation = "tanh";
   double lambda = Model{}.lambda, beta = Model{}.beta;
-  bool no_physics = false;
+  std::string physics = to_string(Model{}.physics);
+  std::string vehicle;      // --params: the quarter car of --physics qcar
+  bool no_physics = false;  // --no-physics, the same as --physics none
   TrainOptions training;
   void register_on(cli::Parser& p);
   void validate() const;  // UsageError
