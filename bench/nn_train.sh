@@ -13,7 +13,9 @@ for s in 1 2 3 4 5; do
   "$src/tools/dev/make_nn_demo.py" --seconds 60 --seed $s |
     "$build/tools/rtw-convert" --from csv --rate 2667 --units 'm/s^2 m' -o d$s.rtw
 done
-args=(--train d1.rtw --train d2.rtw --train d3.rtw --train d4.rtw --val d5.rtw --threads 2 --log log.csv)
+# The paper's physics term: the configuration docs/nn.md's training times were measured with.
+args=(--train d1.rtw --train d2.rtw --train d3.rtw --train d4.rtw --val d5.rtw --threads 2
+  --physics second-derivative --log log.csv)
 [ "$epochs" = full ] || args+=(--epochs "$epochs" --patience 0)
 start=$(date +%s.%N)
 "$build/tools/rtw-train" "${args[@]}" -o model.rtwm

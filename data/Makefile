@@ -105,10 +105,10 @@ TRAIN_DEPS = $(ALIGNED_TV)
 endif
 $(MODELS)/default.rtwm: $(TRAIN_DEPS)
 	@mkdir -p $(@D)
-	rtw-train $(TRAIN_FILES) $(VAL_FILES) $(JOURNEYS) --input aba_right --target profile_right --seed $(SEED) $(if $(EPOCHS),--epochs $(EPOCHS)) $(TRAIN) --log $(OUT)/$(@F).log -o $@
+	rtw-train $(TRAIN_FILES) $(VAL_FILES) $(JOURNEYS) --input aba_right --target profile_right --physics second-derivative --seed $(SEED) $(if $(EPOCHS),--epochs $(EPOCHS)) $(TRAIN) --log $(OUT)/$(@F).log -o $@
 $(MODELS)/nophys.rtwm: $(TRAIN_DEPS)
 	@mkdir -p $(@D)
-	rtw-train $(TRAIN_FILES) $(VAL_FILES) $(JOURNEYS) --input aba_right --target profile_right --no-physics --seed $(SEED) $(if $(EPOCHS),--epochs $(EPOCHS)) $(TRAIN) --log $(OUT)/$(@F).log -o $@
+	rtw-train $(TRAIN_FILES) $(VAL_FILES) $(JOURNEYS) --input aba_right --target profile_right --physics none --seed $(SEED) $(if $(EPOCHS),--epochs $(EPOCHS)) $(TRAIN) --log $(OUT)/$(@F).log -o $@
 # The quarter car fitted on the right rail of the first training journey (m_us held).
 $(OUT)/qcar.params: $(OUT)/aligned/$(FIRST_TRAIN).rtw $(S)/sensor.txt
 	$(STEP_qcar_fit)

@@ -44,3 +44,18 @@ print((c["rms"] ** 2 - c["mean"] ** 2) ** 0.5)')
 ratio=$(awk -v a="$rmse" -v b="$sd" 'BEGIN { print a / b }')
 echo "held-out profile RMSE $rmse m, standard deviation $sd m: ratio $ratio"
 awk -v r="$ratio" 'BEGIN { exit !(r < 0.2) }' || die "held-out profile error $ratio x the standard deviation, not below 0.2"
+
+# The physics terms on data that are a quarter car: with the true vehicle (--physics qcar) the
+# model's physics ABA is that vehicle on its profile, nearer the measured ABA than the second
+# derivative's (an axle that follows the rail); the profile stays as accurate as the default's.
+score() { rtw-compare "$1" "$1" --channels "$2" "$3" | awk 'NR == 2 { print $4 }'; }
+check rtw-train --train train.rtw --val val.rtw --input aba --target rail --physics qcar --params qcar.params -o mq.rtwm
+check rtw-train --train train.rtw --val val.rtw --input aba --target rail --physics second-derivative -o md.rtwm
+check rtw-cnn --model mq.rtwm --both -i test.rtw -o bq.rtw
+check rtw-cnn --model md.rtwm --both -i test.rtw -o bd.rtw
+pq=$(score bq.rtw profile rail) aq=$(score bq.rtw aba_physics aba) ad=$(score bd.rtw aba_physics aba)
+echo "quarter-car physics: profile RMSE $pq m, physics ABA RMSE $aq m/s^2; second derivative: $ad m/s^2"
+awk -v a="$aq" -v d="$ad" 'BEGIN { exit !(a < 0.95 * d) }' ||
+  die "the quarter car's physics ABA ($aq) is not below 0.95 x the second derivative's ($ad)"
+awk -v q="$pq" -v p="$rmse" 'BEGIN { exit !(q < 1.05 * p) }' ||
+  die "the quarter-car model's profile RMSE $pq is above 1.05 x the default's $rmse"

@@ -505,6 +505,7 @@ TEST(ModelFile, RecordsItsPhysicsAndTheQuarterCar) {
   // The paper's two models keep their version-1 lines (physics: on / off); a quarter-car model
   // writes physics: qcar and its vehicle, which come back exactly.
   Model m = random_model();
+  m.physics = Physics::second_derivative;
   EXPECT_NE(serialize_model(m).find("\nphysics: on\n"), std::string::npos);
   m.physics = Physics::none;
   EXPECT_NE(serialize_model(m).find("\nphysics: off\n"), std::string::npos);

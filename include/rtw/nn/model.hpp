@@ -36,7 +36,8 @@ struct Model {
   Normalisation input, target;
   // lambda 0.01: chosen on the study's validation journeys (docs/study.md).
   double lambda = 0.01, beta = 0.5;
-  Physics physics = Physics::second_derivative;
+  // none: what the data-efficiency study shows best without a fitted vehicle (docs/nn.md).
+  Physics physics = Physics::none;
   // Physics::qcar: the quarter car of the loss and of the physics ABA (its LTI parameters).
   qcar::QuarterCarParams vehicle;
   // Further `key: value` lines (training summary, command line), kept in order.

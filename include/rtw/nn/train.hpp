@@ -29,7 +29,7 @@ namespace rtw::nn {
 //   its gradient by H's adjoint.
 struct LossConfig {
   double decoder_weight = 0.5;  // lambda * beta
-  double physics_weight = 0.5;  // lambda * (1 - beta), 0 with --physics none
+  double physics_weight = 0.5;  // lambda * (1 - beta), 0 for Physics::none
   double k = 1, offset = 0;
   std::shared_ptr<const qcar::QuarterCarOperator> vehicle;
   Eigen::Index warmup = 0;
