@@ -37,6 +37,11 @@ def fmt(v, digits=1):
     return "-" if v is None or math.isnan(v) else f"{v:.{digits}f}"
 
 
+def mm(wavelength):
+    """A band's wavelength (m) in mm as it is named: 40, 31.5, 6.3."""
+    return f"{round(float(wavelength) * 1000, 1):g}"
+
+
 def main():
     args, speed, classes = scoring.study_arguments(__doc__)
     truth = read(args.truth)
@@ -108,9 +113,9 @@ def main():
                 else:
                     reached = False
             lines.append(f"{m} at {cls} km/h: the shortest band carried as a number in at least "
-                         f"half the sections {fmt(float(carried[-1]) * 1000, 1) if carried else '-'}"
+                         f"half the sections {mm(carried[-1]) if carried else '-'}"
                          f" mm; every band from 400 mm down to "
-                         f"{fmt(float(within) * 1000, 1) if within else '-'} mm within 2 dB of the "
+                         f"{mm(within) if within else '-'} mm within 2 dB of the "
                          "truth.")
             lines.append("")
     with open(args.o, "w") as f:

@@ -117,11 +117,8 @@ void run_roughness(const RoughnessRun& run) {
   StreamReader reader(in);
   if (run.from_aba) {
     const auto spectrum = spectrum_from_aba(run, reader);
-    if (spectrum.left_out > 0)
-      std::fprintf(
-          stderr, "rtw-roughness: %lld of %zu whole sections left out: no window of steady speed\n",
-          spectrum.left_out,
-          static_cast<std::size_t>(spectrum.left_out) + spectrum.sections.size());
+    report_left_out("rtw-roughness", spectrum.left_out, spectrum.sections.size(),
+                    "no window of steady speed");
     Output out(run.output);
     out.write(roughness_csv(spectrum));
     out.commit();

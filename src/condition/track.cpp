@@ -143,11 +143,11 @@ double largest_step(const Eigen::VectorXd& x) {
 
 }  // namespace
 
-void report_left_out(const std::string& program, long long left_out, std::size_t kept) {
+void report_left_out(const std::string& program, long long left_out, std::size_t kept,
+                     const char* reason) {
   if (left_out > 0)
     std::cerr << program << ": " << left_out << " of " << left_out + static_cast<long long>(kept)
-              << " whole sections left out: they hold samples the channel's _valid companion "
-                 "marks invalid\n";
+              << " whole sections left out: " << reason << "\n";
 }
 
 std::string default_profile_channel(const Header& h) {

@@ -78,8 +78,12 @@ class MovingFrames {
 double align_shift(const Header& h);
 
 // A section tool's line on standard error when `left_out` whole sections (of left_out + kept)
-// held samples the channel's validity companion marks invalid; nothing when none did.
-void report_left_out(const std::string& program, long long left_out, std::size_t kept);
+// were left out, for `reason` (by default: they held samples the channel's validity companion
+// marks invalid); nothing when none were.
+inline constexpr const char* kLeftOutInvalid =
+    "they hold samples the channel's _valid companion marks invalid";
+void report_left_out(const std::string& program, long long left_out, std::size_t kept,
+                     const char* reason = kLeftOutInvalid);
 
 // The profile channel a condition tool reads when none is named: profile_left, profile, or the
 // first other channel in m that is not the position or a companion. DataError if there is none.
