@@ -370,6 +370,14 @@ $(C)/est_cnn/%.rtw: $(OUT)/aligned/%.rtw $(MODELS)/default.rtwm
 $(C)/est_dint/%.rtw: $(OUT)/aligned/%.rtw
 	@mkdir -p $(@D)
 	$(STEP_dint)
+# ... and the strongest simple baseline and the information limit, for the roughness: the Wiener
+# filter (e) and the oracle.
+$(C)/est_wiener/%.rtw: $(OUT)/aligned/%.rtw $(OUT)/wiener.response
+	@mkdir -p $(@D)
+	$(STEP_wiener)
+$(C)/est_oracle/%.rtw: $(OUT)/aligned/%.rtw $(OUT)/oracle.response
+	@mkdir -p $(@D)
+	$(STEP_wiener)
 $(CD)/aba/fused.csv: $(TEST_AL)
 	@mkdir -p $(@D)
 	rtw-defects $^ -o $@
@@ -398,6 +406,12 @@ $(C)/rough_cnn/%.csv: $(C)/est_cnn/%.rtw
 $(C)/rough_dint/%.csv: $(C)/est_dint/%.rtw
 	@mkdir -p $(@D)
 	rtw-roughness --channel profile -i $< -o $@
+$(C)/rough_wiener/%.csv: $(C)/est_wiener/%.rtw
+	@mkdir -p $(@D)
+	rtw-roughness --channel profile -i $< -o $@
+$(C)/rough_oracle/%.csv: $(C)/est_oracle/%.rtw
+	@mkdir -p $(@D)
+	rtw-roughness --channel profile -i $< -o $@
 $(CD)/rough_trolley/%.csv: $(OUT)/aligned/%.rtw
 	@mkdir -p $(@D)
 	rtw-roughness --channel profile_left -i $< -o $@
@@ -417,8 +431,9 @@ $(CD)/rough_aba/%.csv: $(OUT)/aligned/%.rtw $(CD)/roughness.transfer
 	@mkdir -p $(@D)
 	rtw-roughness --from-aba --transfer $(word 2,$^) --lowpass 1000 --channel aba_left -i $< -o $@
 ROUGH_ABA := $(foreach j,$(TEST_J),$(CD)/rough_aba/$(j).csv)
-$(R)/roughness_aba.md: $(ROUGH_ABA) $(CONDITION) $(S)/manifest.csv roughness_score.py scoring.py
-	./roughness_score.py --manifest $(S)/manifest.csv --truth $(CD)/rough_truth.csv --method "ABA (spectral)=$(CD)/rough_aba" --method CNN=$(C)/rough_cnn --method "double integration=$(C)/rough_dint" --method trolley=$(CD)/rough_trolley --journeys $(TEST_J) --csv $(R)/roughness_error.csv -o $@
+ROUGH_BASELINES := $(foreach m,wiener oracle,$(foreach j,$(TEST_J),$(C)/rough_$(m)/$(j).csv))
+$(R)/roughness_aba.md: $(ROUGH_ABA) $(CONDITION) $(ROUGH_BASELINES) $(S)/manifest.csv roughness_score.py scoring.py
+	./roughness_score.py --manifest $(S)/manifest.csv --truth $(CD)/rough_truth.csv --method "ABA (spectral)=$(CD)/rough_aba" --method CNN=$(C)/rough_cnn --method "Wiener filter=$(C)/rough_wiener" --method "oracle=$(C)/rough_oracle" --method "double integration=$(C)/rough_dint" --method trolley=$(CD)/rough_trolley --journeys $(TEST_J) --csv $(R)/roughness_error.csv -o $@
 # The spectral route alone, scored against the truth (for a data set without the CNN's or the
 # double integration's condition runs, such as another seed's): `make roughness-aba`.
 $(R)/roughness_aba_only.md: $(ROUGH_ABA) $(CD)/rough_truth.csv $(S)/manifest.csv roughness_score.py scoring.py
