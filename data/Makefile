@@ -19,7 +19,8 @@ OUT      ?= work
 SEED     ?= 1
 SYNTH    ?=
 # The CNNs are trained with rtw-train's defaults (linear paths initialised from the
-# Wiener filter, whole journeys, early stopping on the validation journeys); TRAIN adds options.
+# Wiener filter, whole journeys, early stopping on the validation journeys), each with its
+# physics term named (--physics); TRAIN adds options.
 TRAIN    ?= --threads 2
 # Empty: rtw-train's default (tests/programs/study.sh scales the study down with it).
 EPOCHS   ?=
