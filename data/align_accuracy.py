@@ -26,6 +26,21 @@ from scipy import signal
 import rtwstream  # python/ on PYTHONPATH (data/Makefile exports it)
 
 
+def recorded_position(h, d):
+    """The position as recorded: rtw-align keeps it as position_recorded (older ones did not)."""
+    names = rtwstream.names(h)
+    return rtwstream.column(h, d, "position_recorded" if "position_recorded" in names else "position").astype(float)
+
+
+def corrected_position(h, d, report):
+    """The position rtw-align wrote (align_position: corrected), else the recorded one less the
+    report's correction, as an older rtw-align left it to the user."""
+    if rtwstream.get(h, "align_position") == "corrected":
+        return rtwstream.column(h, d, "position").astype(float)
+    x = recorded_position(h, d)
+    return x - correction(report, x)
+
+
 def correction(report, x):
     if report.get("mode") != "drift":
         return np.full_like(x, report["shift_m"])
@@ -111,11 +126,10 @@ def measure(a, aligned_dir):
             report = json.load(f)
         h, d = rtwstream.read(os.path.join(aligned_dir, j + ".rtw"))
         t = rtwstream.axis(h, len(d))
-        x = rtwstream.column(h, d, "position").astype(float)
         th, td = rtwstream.read(os.path.join(a.synth, "truth", "journey_%s.rtw" % j))
         true_x = np.interp(t, rtwstream.axis(th, len(td)), rtwstream.column(th, td, "position"))
         # The reference at position p shows the rail at p + trolley offset.
-        err = x - correction(report, x) + trolley - true_x
+        err = corrected_position(h, d, report) + trolley - true_x
         row = {"journey": j, "split": m["split"], "direction": m["direction"],
                "mode": report.get("mode", "rigid"),
                "position_rms_mm": 1e3 * float(np.sqrt(np.mean(err ** 2))),

@@ -26,7 +26,7 @@ from scipy import signal
 
 import rtwstream  # python/ on PYTHONPATH (data/Makefile exports it)
 
-from align_accuracy import correction  # this folder; the drift curve, as DriftCurve applies it
+from align_accuracy import corrected_position  # this folder
 
 
 def main():
@@ -60,14 +60,14 @@ def main():
         r = s["report"]
         lo, hi = s["frame_first"], s["frame_last"] + 1
         kept = np.flatnonzero(np.isfinite(rtwstream.column(h, d, "profile_left")[lo:hi])) + lo
-        x = rtwstream.column(h, d, "position")[kept]
+        x = corrected_position(h, d, r)[kept]
         ph, pd = rtwstream.read(os.path.join(a.synth, "truth", "passage_%s.rtw" % nn))
         pt = rtwstream.axis(ph, len(pd))
         px = rtwstream.column(ph, pd, "position")
         true_x = np.interp(t[kept], pt, px)
         trolley = float(seg["trolley_offset"])
         # The reference at position p shows the rail at p + trolley offset.
-        err = x - correction(r, x) + trolley - true_x
+        err = x + trolley - true_x
         row = {"segment": nn, "status": "aligned", "mode": r.get("mode"),
                "low_confidence": bool(r.get("low_confidence")),
                "frames_held": hi - lo, "frames_kept": int(len(kept)),

@@ -12,6 +12,7 @@ import argparse, csv, json, os, sys
 import numpy as np
 
 import rtwstream  # python/ on PYTHONPATH (data/Makefile exports it)
+from align_accuracy import recorded_position  # this folder
 
 
 def main():
@@ -23,7 +24,7 @@ def main():
     with open(a.parameters) as f:
         trolley = next(float(r[1]) for r in csv.reader(f) if r and r[0] == "trolley_offset")
     h, d = rtwstream.read(a.aligned)
-    x = rtwstream.column(h, d, "position").astype(float)
+    x = recorded_position(h, d)  # the windows' distances are recorded positions
     t = rtwstream.axis(h, len(d))
     th, td = rtwstream.read(a.truth_journey)
     true_x = np.interp(t, rtwstream.axis(th, len(td)), rtwstream.column(th, td, "position"))

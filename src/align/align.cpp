@@ -19,6 +19,11 @@ int find_channel(const Header& h, const std::string& name, const std::string& so
   return with_source(source, [&] { return h.channel_index(name); });
 }
 
+bool has_recorded_position(const Header& h) {
+  const auto names = h.names();
+  return std::find(names.begin(), names.end(), stage::kRecordedPosition) != names.end();
+}
+
 // The channel pairs: as given, or aba_left/aba_right with profile_left/profile_right where
 // the streams have them, or the first ABA channel with the first reference channel.
 std::vector<Pair> choose_pairs(const Header& aba, const std::string& aba_src, const Header& ref,
@@ -432,25 +437,32 @@ Signal aligned_output(const Job& j, const Eigen::VectorXd& position, AlignReport
                                                      {o.band_lo, o.bandpass_hi(j.rate)}, j.rate);
   if (kept <= dsp::default_padlen(time_band))
     throw DataError(j.aba_src + ": the overlap is too short");
-  Signal out{aba.header,
-             Frames(kept, aba.frames.cols() + static_cast<Eigen::Index>(j.pairs.size()))};
-  out.frames.leftCols(aba.frames.cols()) = aba.frames.middleRows(first, kept);
-  for (std::size_t p = 0; p < j.pairs.size(); ++p) {
-    const auto& pr = report.pairs[p];
+  const Eigen::Index cols = aba.frames.cols(), pairs = static_cast<Eigen::Index>(j.pairs.size());
+  const int pos = find_channel(aba.header, o.position, j.aba_src);
+  const bool has_recorded = detail::has_recorded_position(aba.header);
+  Signal out{aba.header, Frames(kept, cols + pairs + (has_recorded ? 0 : 1))};
+  out.frames.leftCols(cols) = aba.frames.middleRows(first, kept);
+  for (Eigen::Index p = 0; p < pairs; ++p) {
+    const auto& pr = report.pairs[static_cast<std::size_t>(p)];
     Eigen::VectorXd correction(kept);
     for (Eigen::Index i = 0; i < kept; ++i) correction[i] = pr.correction(position[first + i]);
+    Eigen::VectorXd at = position.segment(first, kept) - correction;
     if (p == 0) {
       const double mean = correction.mean();
       report.correction_rms = std::sqrt((correction.array() - mean).square().mean());
       report.correction_p2p = correction.maxCoeff() - correction.minCoeff();
+      out.frames.col(pos) = at;  // the corrected position: the first pair's (rtw-align(1))
     }
-    Eigen::VectorXd at = position.segment(first, kept) - correction;
     Eigen::VectorXd sampled = dsp::to_time(j.ref_lo, j.ref_rate, j.ref.frames.col(j.pairs[p].ref),
                                            at, dsp::Interp::linear);
-    out.frames.col(aba.frames.cols() + static_cast<Eigen::Index>(p)) =
-        dsp::filtfilt(time_band, sampled);
+    out.frames.col(cols + p) = dsp::filtfilt(time_band, sampled);
     out.header.add_channel(pr.out_name, "m");
   }
+  if (!has_recorded) {
+    out.frames.col(cols + pairs) = aba.frames.col(pos).segment(first, kept);
+    out.header.add_channel(stage::kRecordedPosition, "m");
+  }
+  out.header.set(stage::kPositionKey, stage::kPositionCorrected);
   out.header.set_start(aba.header.axis(first));
   out.header.set("align_shift", format_number(report.shift_m));
   out.header.set("align_mode", report.mode);

@@ -16,6 +16,9 @@ struct Pair {
 
 int find_channel(const Header& h, const std::string& name, const std::string& source);
 
+// The stream already has position_recorded (aligned before): it is kept, not added again.
+bool has_recorded_position(const Header& h);
+
 // The channel pairs: as given, or aba_left/aba_right with profile_left/profile_right where
 // the streams have them, or the first ABA channel with the first reference channel.
 std::vector<Pair> choose_pairs(const Header& aba, const std::string& aba_src, const Header& ref,

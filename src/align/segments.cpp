@@ -95,6 +95,13 @@ class SegmentStage : public stage::Stage {
     report_.references = segments_.size();
     Header out = in;
     for (const auto& n : names) out.add_channel(n, "m");
+    if (!detail::has_recorded_position(in)) {
+      recorded_ = out.channels();
+      out.add_channel(stage::kRecordedPosition, "m");
+    } else {
+      recorded_ = in.channel_index(stage::kRecordedPosition);
+    }
+    out.set(stage::kPositionKey, stage::kPositionCorrected);
     held_ = HeldFrames(out.channels());
     return out;
   }
@@ -102,6 +109,7 @@ class SegmentStage : public stage::Stage {
   Frames push(const Frames& in) override {
     const Eigen::Index begin = held_.end();
     held_.append(in);
+    if (recorded_ >= in.cols()) held_.rows(begin, in.rows()).col(recorded_) = in.col(pos_);
     const double margin = 2 * o_.max_shift;
     for (Eigen::Index r = 0; r < in.rows(); ++r) {
       const Eigen::Index i = begin + r;
@@ -161,6 +169,7 @@ class SegmentStage : public stage::Stage {
       if (pass.written) {
         held_.rows(kept_first, kept).rightCols(out.frames.cols() - cols) =
             out.frames.rightCols(out.frames.cols() - cols);
+        correct_positions(s.first, kept_first, kept, last, out.frames.col(pos_));
       } else {
         pass.align.warnings.push_back(
             "a later pass over the reference, not written (one reference writes its first pass; "
@@ -178,6 +187,27 @@ class SegmentStage : public stage::Stage {
       pass.written = false;
     }
     report_.passes.push_back(std::move(pass));
+  }
+
+  // The position of a pass's kept span (frames kept_first .. + kept - 1) is the corrected one;
+  // over the held frames before it (from `first`) and after it (to `last`) the correction ramps
+  // linearly from zero to its value at the span's end and back, so that the position stays
+  // continuous and monotone from the recorded one outside to the corrected one inside.
+  void correct_positions(Eigen::Index first, Eigen::Index kept_first, Eigen::Index kept,
+                         Eigen::Index last, const Eigen::Ref<const Eigen::VectorXd>& corrected) {
+    const Eigen::Index kept_last = kept_first + kept - 1;
+    held_.rows(kept_first, kept).col(pos_) = corrected;
+    auto recorded = [&](Eigen::Index i) { return held_.rows(i, 1)(0, recorded_); };
+    const double before = recorded(kept_first) - corrected[0],
+                 after = recorded(kept_last) - corrected[kept - 1];
+    const auto ramp_in = static_cast<double>(kept_first - first + 1),
+               ramp_out = static_cast<double>(last - kept_last + 1);
+    for (Eigen::Index i = first; i < kept_first; ++i)
+      held_.rows(i, 1)(0, pos_) =
+          recorded(i) - before * static_cast<double>(i - first + 1) / ramp_in;
+    for (Eigen::Index i = kept_last + 1; i <= last; ++i)
+      held_.rows(i, 1)(0, pos_) =
+          recorded(i) - after * static_cast<double>(last - i + 1) / ramp_out;
   }
 
   // The held frames that no pass can still need, up to `upto`: written (one reference: those
@@ -200,7 +230,7 @@ class SegmentStage : public stage::Stage {
   Header in_;
   std::optional<Header> header_;
   HeldFrames held_;
-  int pos_ = 0;
+  int pos_ = 0, recorded_ = 0;  // the position column, the recorded position's
   Eigen::Index context_ = 0, kept_first_ = 0, kept_last_ = -1;
   bool single_ = true, written_ = false;
   double lowest_ = std::numeric_limits<double>::infinity(), highest_ = -lowest_;

@@ -18,7 +18,7 @@ MarksWriter::MarksWriter(const Header& journey, const std::vector<Detection>& de
                          const DefectsOptions& o)
     : header_(journey), defects_(defects) {
   position_ = journey.channel_index(o.track.position);
-  shift_ = align_shift(journey);
+  shift_ = track_shift(journey);
   for (const auto& c : defect_channels(journey, o.channels)) {
     if (std::find(rails_.begin(), rails_.end(), c.second) != rails_.end()) continue;
     rails_.push_back(c.second);

@@ -144,7 +144,7 @@ class WindowRuns {
       : step_(window / 2),
         max_change_(max_change),
         min_speed_(t.min_speed),
-        shift_(align_shift(h)),
+        shift_(track_shift(h)),
         position_(h.channel_index(t.position)),
         speed_(h.channel_index(t.speed)),
         columns_(std::move(columns)),

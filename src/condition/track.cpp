@@ -10,6 +10,7 @@
 #include "rtw/dsp/integrate.hpp"
 #include "rtw/error.hpp"
 #include "rtw/stage/companions.hpp"
+#include "rtw/stage/stage.hpp"
 
 namespace rtw::condition {
 
@@ -30,7 +31,8 @@ void TrackOptions::validate() const {
   if (!(drift_wavelength > 0)) throw UsageError("--drift-wavelength must be positive");
 }
 
-double align_shift(const Header& h) {
+double track_shift(const Header& h) {
+  if (h.get(stage::kPositionKey) == std::optional<std::string>(stage::kPositionCorrected)) return 0;
   if (auto shift = h.get("align_shift")) {
     auto v = parse_number(*shift);
     if (!v || !std::isfinite(*v)) throw DataError("align_shift '" + *shift + "' is not a number");
@@ -44,7 +46,7 @@ MovingFrames::MovingFrames(const Header& h, const TrackOptions& o, Admit admit)
       position_(h.channel_index(o.position)),
       speed_(-1),
       channels_(h.channels()),
-      shift_(align_shift(h)),
+      shift_(track_shift(h)),
       rate_(h.rate()),
       min_speed_(o.min_speed),
       row_(static_cast<std::size_t>(h.channels())) {
@@ -91,8 +93,7 @@ void MovingFrames::finish() {
 Eigen::VectorXd track_position(const Signal& s, const std::string& position_channel) {
   const int p = s.header.channel_index(position_channel);
   Eigen::VectorXd x = s.frames.col(p);
-  if (s.header.get("align_shift"))
-    x.array() -= align_shift(s.header);  // rtw-align(1): shift = reported position - true position
+  x.array() -= track_shift(s.header);
   return x;
 }
 
@@ -155,7 +156,7 @@ std::string default_profile_channel(const Header& h) {
   for (const char* n : {"profile_left", "profile"})
     if (std::find(names.begin(), names.end(), n) != names.end()) return n;
   for (std::size_t c = 0; c < names.size(); ++c)
-    if (units[c] == "m" && names[c] != "position" && !stage::is_companion(names[c]))
+    if (units[c] == "m" && !stage::is_position(names[c]) && !stage::is_companion(names[c]))
       return names[c];
   throw DataError("no profile channel (unit m): name one with --channel");
 }

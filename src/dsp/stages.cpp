@@ -316,7 +316,8 @@ void RateOptions::validate() const {
 
 namespace {
 
-// Every channel through the polyphase resampler but the position channel, which is interpolated
+// Every channel through the polyphase resampler but the positions (the position channel and
+// rtw-align's position_recorded), which are interpolated
 // (LinearRateResampler: a filtered position steps backwards), and the trust companions: a
 // validity channel by ValidityRateResampler (valid where the filter's whole span is), an SD
 // channel interpolated (an error bar is not a band-limited signal: filtered, it rings below 0).
@@ -338,7 +339,7 @@ class RateStage : public stage::Stage {
     const auto names = in.names();
     for (int c = 0; c < in.channels(); ++c) {
       const std::string& name = names[static_cast<std::size_t>(c)];
-      if (pc && c == *pc)
+      if ((pc && c == *pc) || name == stage::kRecordedPosition)
         position.cols.push_back(c);
       else if (stage::is_validity(name))
         validity.cols.push_back(c);
@@ -349,7 +350,7 @@ class RateStage : public stage::Stage {
     }
     auto width = [](const Part& p) { return static_cast<int>(p.cols.size()); };
     if (!position.cols.empty())
-      position.kernel = std::make_unique<LinearRateResampler>(r.up, r.down, 1);
+      position.kernel = std::make_unique<LinearRateResampler>(r.up, r.down, width(position));
     if (!signal.cols.empty())
       signal.kernel =
           std::make_unique<PolyphaseResampler>(r.up, r.down, width(signal), o_.fir, o_.threads);

@@ -92,12 +92,16 @@ std::vector<int> place_channels(Header& h, const std::vector<int>& from,
   return to;
 }
 
+bool is_position(const std::string& name) {
+  return name == "position" || name == kRecordedPosition;
+}
+
 std::vector<int> select_channels(const Header& h, const std::vector<std::string>& names) {
   std::vector<int> idx;
   if (names.empty()) {
     const auto all = h.names();
     for (int c = 0; c < h.channels(); ++c)
-      if (all[c] != "position" && !is_companion(all[c])) idx.push_back(c);
+      if (!is_position(all[c]) && !is_companion(all[c])) idx.push_back(c);
   } else {
     for (const auto& n : names) {
       const int c = h.channel_index(n);

@@ -92,7 +92,29 @@ fails 2 'F:S pairs' rtw-align --reference ref.rtw --phase-delay 0.01 -i journey.
 fails 2 'sleepers must lie in' rtw-align --reference ref.rtw --sleepers -1 -i journey.rtw -o out.rtw
 no_file out.rtw
 info=$(rtw-info aligned.rtw)
-echo "$info" | grep -qx '  names: aba_left position profile_left' || die "channels: $info"
+echo "$info" | grep -qx '  names: aba_left position profile_left position_recorded' || die "channels: $info"
+echo "$info" | grep -qx '  align_position: corrected' || die "align_position key: $info"
+# The position written is the recorded one corrected by the shift found (reported minus true).
+/usr/bin/python3 -c '
+import numpy as np, rtwstream
+h, d = rtwstream.read("aligned.rtw")
+x, raw = rtwstream.column(h, d, "position"), rtwstream.column(h, d, "position_recorded")
+assert np.max(np.abs(raw - x - (-1.2345))) < 3e-3, np.max(np.abs(raw - x + 1.2345))
+' || die "corrected position"
+# ... so that a program mapping onto the track puts the aligned profile where the rail has it.
+check rtw-resample --to-space --position position -i aligned.rtw -o aligned_space.rtw
+/usr/bin/python3 - <<'PY' || die "the aligned profile in space is not at the rail's positions"
+import numpy as np, rtwstream
+rng = np.random.default_rng(4)  # the rail of the journey above
+lam = 0.1 * 30 ** rng.random(25); k = 2 * np.pi / lam; a = 2e-4 * lam; phi = 2 * np.pi * rng.random(25)
+h = lambda x: (a * np.sin(np.outer(x, k) + phi)).sum(1)
+hd, d = rtwstream.read("aligned_space.rtw")
+x = rtwstream.axis(hd, len(d))
+z = rtwstream.column(hd, d, "profile_left")
+corr = lambda u, v: float(np.corrcoef(u, v)[0, 1])
+assert corr(z, h(x)) > 0.95, corr(z, h(x))
+assert corr(z, h(x + 1.2345)) < 0.5, corr(z, h(x + 1.2345))  # where the recorded position puts it
+PY
 echo "$info" | grep -qx '  vehicle: shunter' || die "unknown key lost"
 echo "$info" | grep -q '^  history: rtw-align --reference ref.rtw' || die "history"
 echo "$info" | grep -q '^  align_shift: -1.234' || die "align_shift key"

@@ -60,11 +60,25 @@ for s, (lo, shift) in zip(seg, ((300, 1.25), (900, -0.85), (1500, 2.05))):
     assert (s["frame_last"] - s["frame_first"]) / 2667 < (80 + 20) / 8 + 20, s
 h, f = rtwstream.read(n + ".out.rtw")
 inp = rtwstream.read(n + ".rtw")[1]
-assert f.shape == (inp.shape[0], 6) and rtwstream.names(h)[4:] == ["profile_left", "profile_right"], f.shape
+assert f.shape == (inp.shape[0], 7), f.shape
+assert rtwstream.names(h)[4:] == ["profile_left", "profile_right", "position_recorded"], rtwstream.names(h)
+assert rtwstream.get(h, "align_position") == "corrected"
 finite = np.isfinite(f[:, 4])
-assert np.array_equal(f[:, :4], inp) and np.array_equal(finite, np.isfinite(f[:, 5])), "pass-through"
+assert np.array_equal(f[:, [0, 1, 3]], inp[:, [0, 1, 3]]) and np.array_equal(finite, np.isfinite(f[:, 5])), "pass-through"
+assert np.array_equal(f[:, 6], inp[:, 2]), "the recorded position"
 kept = sum(int(np.sum(finite[s["frame_first"]:s["frame_last"] + 1])) for s in seg[:3])
 assert kept == int(finite.sum()) and kept > 3 * 0.9 * 80 / 9 * 2667, kept
+# The corrected position: the recorded one less each pass's shift over its kept span, the
+# recorded one away from every pass, and no step larger than the recorded ones nearby.
+held = np.zeros(len(f), bool)
+for s, (lo, shift) in zip(seg, ((300, 1.25), (900, -0.85), (1500, 2.05))):
+    held[s["frame_first"]:s["frame_last"] + 1] = True
+    span = np.flatnonzero(finite[s["frame_first"]:s["frame_last"] + 1]) + s["frame_first"]
+    assert np.max(np.abs(f[span, 6] - f[span, 2] - shift)) < 1e-2, (lo, shift)
+assert np.array_equal(f[~held, 2], inp[~held, 2]), "the position away from the passes"
+steps, recorded_steps = np.diff(f[:, 2]), np.diff(inp[:, 2])
+ulp = float(np.spacing(np.float32(np.max(np.abs(inp[:, 2])))))  # the stream is f32
+assert np.max(np.abs(steps - recorded_steps)) < 2.1 / (10 * 2667) + 2 * ulp, np.max(np.abs(steps - recorded_steps))
 PY
 done
 short=$(cat short.rss) long=$(cat long.rss)

@@ -74,8 +74,12 @@ TEST_P(AlignJourney, ShiftWithinOneMillimetreWithoutNoise) {
   EXPECT_NEAR(report.shift_m, shift, 1e-3);
   EXPECT_FALSE(report.low_confidence);
   EXPECT_EQ(report.pairs.size(), 2u);
-  EXPECT_EQ(out.header.names().back(), "profile_right");
+  const auto names = out.header.names();
+  ASSERT_EQ(names.size(), 6u);  // the ABA's three, the two profiles, the recorded position
+  EXPECT_EQ(names[names.size() - 2], "profile_right");
+  EXPECT_EQ(names.back(), "position_recorded");
   EXPECT_EQ(out.header.units().back(), "m");
+  EXPECT_EQ(out.header.get("align_position").value_or(""), "corrected");
   EXPECT_GT(out.frames.rows(), j.aba.frames.rows() * 9 / 10);
 }
 
@@ -109,18 +113,21 @@ TEST(Align, AlignedProfileFollowsTheTrueProfileAtEachFrame) {
   EXPECT_GT(tc.dot(gc) / (tc.norm() * gc.norm()), 0.99);
 }
 
-// The residual position error of the aligned frames: reported position minus the applied
-// correction against the true position, RMS and largest, over the frames rtw-align kept.
+// The residual position error of the aligned frames: the written (corrected) position against
+// the true position, RMS and largest, over the frames rtw-align kept. The written position must
+// be the recorded one (kept as position_recorded) minus the correction the report states.
 struct Residual {
   double rms = 0, max = 0;
 };
 Residual residual(const Journey& j, const Signal& out, const AlignReport& r) {
   const auto first = static_cast<Eigen::Index>(
       std::llround((out.header.start() - j.aba.header.start()) * j.aba.header.rate()));
+  const int recorded = out.header.channel_index("position_recorded");
   double sum = 0, worst = 0;
   for (Eigen::Index i = 0; i < out.frames.rows(); ++i) {
-    const double x = out.frames(i, 2);
-    const double e = x - r.pairs[0].correction(x) - j.true_position[first + i];
+    const double x = out.frames(i, 2), raw = out.frames(i, recorded);
+    EXPECT_NEAR(x, raw - r.pairs[0].correction(raw), 1e-12) << "frame " << i;
+    const double e = x - j.true_position[first + i];
     sum += e * e;
     worst = std::max(worst, std::abs(e));
   }

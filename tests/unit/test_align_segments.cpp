@@ -138,7 +138,29 @@ TEST(AlignSegments, EachPassAlignedWithinTheDriftBoundsAndTheMissedOneReported) 
     const Signal out = run_stage(*st, rec.aba);
     // Every frame written, the references NaN outside the segments.
     ASSERT_EQ(out.frames.rows(), rec.aba.frames.rows());
-    ASSERT_EQ(out.header.names().back(), "profile_right");
+    ASSERT_EQ(out.header.names().back(), "position_recorded");
+    ASSERT_EQ(out.header.names()[out.header.names().size() - 2], "profile_right");
+    const Eigen::Index recorded = out.frames.cols() - 1;
+    EXPECT_EQ(out.header.get("align_position").value_or(""), "corrected");
+    // The position moves on without a jump: its steps depart from the true ones no more than
+    // the recorded steps do, and a correction ramped in over the held context (at least kContext
+    // seconds) adds to that.
+    double departure = 0, recorded_departure = 0, largest_correction = 0;
+    for (Eigen::Index i = 1; i < out.frames.rows(); ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      const double true_step = rec.true_position[k] - rec.true_position[k - 1];
+      departure =
+          std::max(departure, std::abs(out.frames(i, 2) - out.frames(i - 1, 2) - true_step));
+      largest_correction =
+          std::max(largest_correction, std::abs(out.frames(i, recorded) - out.frames(i, 2)));
+      recorded_departure =
+          std::max(recorded_departure,
+                   std::abs(out.frames(i, recorded) - out.frames(i - 1, recorded) - true_step));
+      EXPECT_EQ(out.frames(i, recorded), rec.aba.frames(i, 2)) << i;
+    }
+    EXPECT_GT(largest_correction, 0.05);
+    EXPECT_LT(departure,
+              recorded_departure + largest_correction / (kContext * rec.aba.header.rate()));
     ASSERT_EQ(report.passes.size(), 4u);
     EXPECT_EQ(report.references, 4u);
     EXPECT_EQ(report.passes[3].status, "not passed");
@@ -160,9 +182,9 @@ TEST(AlignSegments, EachPassAlignedWithinTheDriftBoundsAndTheMissedOneReported) 
       Eigen::Index count = 0;
       for (Eigen::Index i = p.frame_first; i <= p.frame_last; ++i) {
         if (!std::isfinite(out.frames(i, 3))) continue;
-        const double x = out.frames(i, 2);
-        const double e =
-            x - p.align.pairs[0].correction(x) - rec.true_position[static_cast<std::size_t>(i)];
+        const double x = out.frames(i, 2), raw = out.frames(i, recorded);
+        EXPECT_NEAR(x, raw - p.align.pairs[0].correction(raw), 1e-12) << i;
+        const double e = x - rec.true_position[static_cast<std::size_t>(i)];
         sum += e * e, worst = std::max(worst, std::abs(e)), ++count;
         EXPECT_TRUE(std::isfinite(out.frames(i, 4)));
       }

@@ -141,6 +141,24 @@ TEST(Track, TheAbaRouteRecoversTheProfileOfASine) {
   EXPECT_LT(err, 0.01 * a);
 }
 
+// A stream whose positions rtw-align corrected (align_position: corrected) is taken as it is:
+// its align_shift is a record, not subtracted again; an older stream's align_shift is.
+TEST(Track, CorrectedPositionsAreTakenAsTheyAre) {
+  Signal s = journey(
+      5, 2, 1000, [](double) { return 0.0; }, 1.5);
+  EXPECT_NEAR(track_position(s, "position")[0], 0, 1e-12);
+  s.header.set("align_position", "corrected");
+  EXPECT_NEAR(track_position(s, "position")[0], 1.5, 1e-12);
+  EXPECT_EQ(track_shift(s.header), 0);
+}
+
+// position_recorded is a position, never the profile a condition program takes by default.
+TEST(Track, TheRecordedPositionIsNoProfile) {
+  Header h = Header::make(3, Domain::time, 100);
+  h.set_channels({"position", "position_recorded", "estimate"}, {"m", "m", "m"});
+  EXPECT_EQ(default_profile_channel(h), "estimate");
+}
+
 TEST(Track, ChannelsOfTheWrongUnitAreRefused) {
   Signal s = journey(
       5, 2, 1000, [](double) { return 0.0; }, 0);

@@ -131,6 +131,10 @@ TEST(ChannelStage, DefaultSelectionLeavesThePositionAlone) {
   Header p = Header::make(1, Domain::time, 100);
   p.set_channels({"position"}, {"m"});
   EXPECT_THROW(stage::select_channels(p, {}), DataError);
+  // ... and rtw-align's recorded position.
+  Header aligned = Header::make(3, Domain::time, 100);
+  aligned.set_channels({"aba", "position", "position_recorded"}, {"m/s^2", "m", "m"});
+  EXPECT_EQ(stage::select_channels(aligned, {}), (std::vector<int>{0}));
 }
 
 TEST(ChannelStage, DefaultSelectionLeavesTheCompanionsAlone) {

@@ -46,8 +46,8 @@ struct TrackProfile {
   double end() const { return x(z.size() - 1); }
 };
 
-// The position on the track of every frame: the position channel minus the stream's
-// `align_shift` (written by rtw-align(1): the GNSS error found against the trolley reference).
+// The position on the track of every frame: the position channel minus track_shift (rtw-align(1)
+// corrects the position for the GNSS error it finds against the trolley reference).
 Eigen::VectorXd track_position(const Signal& s, const std::string& position_channel);
 
 // The frames at or above the minimum speed, as a stream arrives (track_profile's rule, decided
@@ -74,8 +74,10 @@ class MovingFrames {
   std::vector<double> row_, cur_row_;
 };
 
-// The header key align_shift (rtw-align(1)) as a number, 0 without it; DataError if not one.
-double align_shift(const Header& h);
+// What to subtract from the position channel to get the position on the track: 0 where
+// rtw-align(1) corrected the positions (align_position: corrected), else the header key
+// align_shift (an older rtw-align's rigid shift) as a number, 0 without it; DataError if not one.
+double track_shift(const Header& h);
 
 // A section tool's line on standard error when `left_out` whole sections (of left_out + kept)
 // were left out, for `reason` (by default: they held samples the channel's validity companion

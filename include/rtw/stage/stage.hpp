@@ -106,10 +106,20 @@ std::vector<int> place_channels(Header& h, const std::vector<int>& from,
                                 std::vector<Channel> derived, const OutputChannels& policy,
                                 const std::vector<Channel>& extra = {});
 
+// The GNSS position as recorded, kept by rtw-align(1) beside the corrected `position`, and the
+// header key and value it writes to say so: a program that maps onto the track then takes the
+// position as it is, and no longer subtracts align_shift.
+inline constexpr const char* kRecordedPosition = "position_recorded";
+inline constexpr const char* kPositionKey = "align_position";
+inline constexpr const char* kPositionCorrected = "corrected";
+// A position channel: "position" or kRecordedPosition. A position is never filtered,
+// integrated or inverted, and never taken for a profile.
+bool is_position(const std::string& name);
+
 // The columns of the named channels (by name, or by index as a fallback), in stream order;
-// with no names, every channel except those called "position" (a position is never filtered,
-// integrated or inverted) and the trust companions NAME_valid and NAME_sd (companions.hpp). Throws
-// DataError (no source) for an unknown channel or when nothing is left.
+// with no names, every channel except the positions (is_position) and the trust companions
+// NAME_valid and NAME_sd (companions.hpp). Throws DataError (no source) for an unknown channel or
+// when nothing is left.
 std::vector<int> select_channels(const Header& h, const std::vector<std::string>& names);
 
 // A per-channel operation on the columns of a matrix (frames x channels). Its output may lag its
