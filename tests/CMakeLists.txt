@@ -107,6 +107,8 @@ set_tests_properties(program.demo PROPERTIES LABELS slow TIMEOUT 1500)
 rtw_add_unit_test(test_condition unit/test_condition.cpp unit/test_roughness_stream.cpp
                   unit/test_defects_stream.cpp unit/test_indices.cpp
                   unit/test_roughness_aba.cpp)
+rtw_add_unit_test(test_map unit/test_map.cpp)
+rtw_add_program_test(map)
 rtw_add_program_test(defects)
 rtw_add_program_test(roughness)
 rtw_add_program_test(indices)

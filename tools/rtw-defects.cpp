@@ -9,8 +9,8 @@ const char* kUsage =
     "                   [--min-depth M] [--tolerance M] [--marks OUT.rtw] [-o DEFECTS.csv]\n"
     "Finds welds, dipped joints, squats and corrugation along the track: the ABA as curvature\n"
     "a / v^2 integrated twice over distance (or a profile channel as it is), then a bank of\n"
-    "matched filters in the space domain. Positions are on the track: the position channel less\n"
-    "rtw-align's align_shift. Several journeys are fused: a defect seen at the same place on\n"
+    "matched filters in the space domain. Positions are on the track: the position channel as\n"
+    "rtw-align corrected it. Several journeys are fused: a defect seen at the same place on\n"
     "several of them is one line with a higher confidence. Writes CSV: rail, kind, position,\n"
     "length, depth (m, + a dip), wavelength, confidence, journeys, passes, score. Reads standard\n"
     "input without JOURNEY.\n";

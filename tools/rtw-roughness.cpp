@@ -9,7 +9,7 @@ const char* kUsage =
     "Third-octave band roughness levels in dB re 1 um (EN 15610 processing: the spectrum of the\n"
     "profile along the track, 40 cm to 3.15 mm) for every whole section of M metres\n"
     "on the track, beside the ISO 3095 limit. The input is a profile (unit m) in the space\n"
-    "domain, or in the time domain with a position channel (less rtw-align's align_shift).\n"
+    "domain, or in the time domain with a position channel (as rtw-align corrected it).\n"
     "CSV, one row per band: wavelength, limit, one column per section (s<START>), all, exceed.\n"
     "\n"
     "       rtw-roughness --from-aba --transfer FILE [--channel ABA] [--window M]\n"
