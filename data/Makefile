@@ -11,6 +11,8 @@
 #                             section indices, scored
 #   make -C data -j2 efficiency  after the demo: every data-driven method trained on less and
 #                             less reference data (docs/nn.md), its table and figure
+#   make -C data map          after the demo: the test journeys' estimates fused into one track
+#                             map by rtw-map for 1, 2, 4 and all passes, scored (docs/map.md)
 #
 # Every recipe is one line of rtw programs that can be copied into a pipeline of one's own.
 # Outputs go below $(OUT); nothing is rebuilt unless an input changed. Variables:
@@ -495,6 +497,24 @@ condition: ; $(MAKE) RUN=demo MODELS=models condition-results
 condition-results: $(R)/condition.md $(R)/roughness_aba.md $(R)/indices.md
 	@cat $^
 	@echo "figures: $(abspath $(CFIGURES))"
+
+# The track map (rtw-map, make -C data map) after the demo: the test journeys' estimates of the
+# CNN and the Wiener filter (trust/: with their SD and validity, at the recorded positions),
+# fused for 1, 2, 4 and all passes, registered by rtw-map itself; scored against the truth on the
+# true track (data/map_score.py), and the map of all passes drawn.
+MAP_METHODS := cnn wiener
+MAP_SPACE   := $() $()
+MAP_ALL      = $(V)/map/cnn/$(subst $(MAP_SPACE),-,$(strip $(TEST_J))).rtw
+$(R)/map.md: $(foreach m,$(MAP_METHODS),$(foreach j,$(TEST_J),$(V)/trust/$(m)/$(j).rtw)) map_score.py $(S)/manifest.csv
+	@mkdir -p $(@D)
+	./map_score.py --synth $(S) $(foreach m,$(MAP_METHODS),--method $(m)=$(V)/trust/$(m)) --journeys $(TEST_J) --out $(V)/map --csv $(R)/map.csv -o $@
+$(R)/fig_map.png: $(R)/map.md
+	rtw-plot -o $@ --title "Left rail$(,) the CNN's estimates of the $(words $(TEST_J)) test journeys fused by rtw-map (journey $(FIRST_TEST)'s positions)" $(MAP_ALL):profile:map --panel $(MAP_ALL):profile_sd:SD --panel $(MAP_ALL):passes:passes
+.PHONY: map map-results
+map: ; $(MAKE) RUN=demo MODELS=models map-results
+map-results: $(R)/map.md $(R)/fig_map.png
+	@cat $<
+	@echo "figure: $(abspath $(R)/fig_map.png)"
 
 # The data-efficiency study (make -C data -j2 efficiency), after the demo.
 include efficiency.mk

@@ -246,6 +246,10 @@ Map fuse(const std::vector<GridPass>& passes, const MapOptions& o, MapReport& re
     for (Eigen::Index i = 0; i < var.rows(); ++i)
       if (!std::isfinite(var(i, b))) var(i, b) = count ? mean / count : 1;
   }
+  // Equal weights: every pass's variance in a band the mean of theirs, so that the weights are
+  // equal and the fused variance is the plain mean's, sum v / n^2.
+  if (o.weights == "equal")
+    for (Eigen::Index b = 0; b < var.cols(); ++b) var.col(b).setConstant(var.col(b).mean());
   const Eigen::MatrixXd w = var.cwiseInverse();
   for (std::size_t u = 0; u < used.size(); ++u) {
     PassReport& r = report.passes[index[u]];

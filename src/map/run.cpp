@@ -24,6 +24,8 @@ void MapOptions::register_on(cli::Parser& p) {
       cli::Default::value(
           std::vector<std::string>{format_number(wavelength_min), format_number(wavelength_max)}));
   p.flag("no-register", &no_register, "take every pass's positions as they are");
+  p.option("weights", &weights, "hat|equal",
+           "each band's weights: from the passes' mutual differences, or equal");
   std::vector<std::string> shown;
   for (double b : bands) shown.push_back(format_number(b));
   p.option(
@@ -38,6 +40,8 @@ void MapOptions::register_on(cli::Parser& p) {
 void MapOptions::validate() const {
   track.validate();
   if (channel.empty()) throw UsageError("--channel must name a channel");
+  if (weights != "hat" && weights != "equal")
+    throw UsageError("--weights must be hat or equal, not '" + weights + "'");
   if (!(max_shift > 0 && max_shift <= 100)) throw UsageError("--max-shift must lie in (0, 100] m");
   if (!(wavelength_min > 2 * track.spacing && wavelength_max > wavelength_min))
     throw UsageError("--wavelengths LO HI: LO above twice --spacing, HI above LO");

@@ -150,4 +150,22 @@ rows = [r for r in csv.DictReader(open(sys.argv[1])) if r["speed_kmh"] == "all"]
 best = lambda index: min(float(r["mean_rel_error_pct"]) for r in rows if r["index"] == index)
 assert best("rms_1-3m_mm") <= 15 and best("peak_1-3m_mm") <= 20, (best("rms_1-3m_mm"), best("peak_1-3m_mm"))
 PY
+# The track map (make map): docs/map.md's table is this run's, and its claims hold: every pass
+# registered, ten CNN passes fused by rtw-map to at most 0.75 of one pass's error and within
+# 2 % of their plain mean at the true positions, the oracle's weights below both.
+make -s -C "$RTW_SOURCE/data" BIN="$RTW_BIN" OUT="$WORK/out" map > map.txt 2> map.err \
+  || die "make map failed: $(tail -5 map.err)"
+grep -q "^figure: .*fig_map.png" map.txt || die "no map figure"
+table=$(grep '^|' "$WORK/out/demo/results/map.md")
+shown=$(sed -n '/^<!-- map table -->/,/^<!-- end -->/p' "$RTW_SOURCE/docs/map.md" | grep '^|')
+[ "$table" = "$shown" ] || die "docs/map.md's table is not this run's: $table"
+/usr/bin/python3 - "$WORK/out/demo/results/map.csv" <<'PY' || die "map claims: $(cat "$WORK/out/demo/results/map.csv")"
+import csv, sys
+rows = {(r["method"], int(r["passes"])): r for r in csv.DictReader(open(sys.argv[1]))}
+assert all(int(r["left_out"]) == 0 for r in rows.values()), rows
+ten = rows[("cnn", 10)]
+fused, plain, oracle = (float(ten[k]) for k in ("fused_mm", "plain_true_mm", "oracle_weights_mm"))
+assert float(ten["fused_over_single"]) <= 0.75 and abs(fused / plain - 1) < 0.02, ten
+assert oracle < min(fused, plain), ten
+PY
 echo "demo: ok"

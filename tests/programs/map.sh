@@ -30,13 +30,13 @@ for name, offset, sigma, seed in (("a", 0.0, 1e-5, 1), ("b", 0.21, 2e-5, 1), ("c
     hdr.append(("journey", name))
     rtwstream.write(name + ".rtw", hdr, np.column_stack([z, sd, x + offset, np.full(len(x), v), np.zeros(len(x))]))
 PY
-check rtw-map a.rtw b.rtw c.rtw --report map.json -o map.rtw
+check rtw-map --weights hat a.rtw b.rtw c.rtw --report map.json -o map.rtw
 info=$(rtw-info map.rtw)
 echo "$info" | grep -qx '  domain: space' || die "not a space stream: $info"
 echo "$info" | grep -qx '  rate: 500' || die "not on the 2 mm grid: $info"
 echo "$info" | grep -qx '  names: profile profile_sd profile_valid passes' || die "channels: $info"
 echo "$info" | grep -qx '  journey: a' || die "the first pass's keys not kept: $info"
-echo "$info" | grep -q '^  history: rtw-map a.rtw b.rtw c.rtw' || die "history: $info"
+echo "$info" | grep -q '^  history: rtw-map --weights hat a.rtw b.rtw c.rtw' || die "history: $info"
 /usr/bin/python3 - <<'PY' || die "the map"
 import json, numpy as np, rtwstream
 r = json.load(open("map.json"))
@@ -70,6 +70,12 @@ assert 0.85 < np.sqrt(np.mean(sd ** 2)) / rms < 1.15, (np.sqrt(np.mean(sd ** 2))
 assert rtwstream.get(h, "map_sd") == "bands + shared", rtwstream.get(h, "map_sd")
 assert np.array_equal(rtwstream.column(h, d, "profile_valid"), (passes > 0).astype(float))
 PY
+# The default weights are equal: the plain mean of the registered passes.
+check rtw-map a.rtw b.rtw c.rtw --report equal.json -o equal.rtw
+/usr/bin/python3 -c '
+import json; p = json.load(open("equal.json"))["passes"]
+assert all(abs(w - 1 / 3) < 1e-12 for q in p for w in q["weight"]), p
+' || die "equal weights"
 # A pass of another rail does not register: reported, warned of, left out; the map goes on.
 rtw-map a.rtw other.rtw b.rtw --report other.json -o other_map.rtw 2> other.err || die "$(cat other.err)"
 grep -q "^rtw-map: warning: other.rtw: left out: does not correlate clearly" other.err || die "warning: $(cat other.err)"
@@ -89,5 +95,6 @@ no_file bad.rtw
 fails 2 "bands" rtw-map --bands 0.1 1 a.rtw -o bad.rtw
 fails 2 "PASS" rtw-map -o bad.rtw
 fails 2 "max-shift" rtw-map --max-shift 0 a.rtw -o bad.rtw
+fails 2 "weights must be hat or equal" rtw-map --weights best a.rtw -o bad.rtw
 no_file bad.rtw
 echo "map: ok"

@@ -124,7 +124,9 @@ TEST(MapFuse, KnownNoisePerBandGivesThePredictedSd) {
         pass_of(0, n, [&](double x) { return rail()(x) + waves(x) + noise[i].first * g(rng); }));
     report.passes.push_back({.source = "p" + std::to_string(i), .status = "registered"});
   }
-  const Map map = fuse(passes, MapOptions{}, report);
+  MapOptions hat;
+  hat.weights = "hat";
+  const Map map = fuse(passes, hat, report);
   ASSERT_EQ(map.profile.size(), n);
   double err2 = 0, sd2 = 0, mean2 = 0;
   std::vector<double> pass2(passes.size(), 0);
@@ -152,6 +154,32 @@ TEST(MapFuse, KnownNoisePerBandGivesThePredictedSd) {
   EXPECT_GT(p[3].weight.back(), p[1].weight.back());
   EXPECT_GT(p[1].weight.back(), p[2].weight.back());
   for (const auto& r : p) EXPECT_EQ(r.samples, n);
+}
+
+// Equal weights: the map is the plain mean of the passes (the bands sum to each pass), and its SD
+// the plain mean's, sqrt(sum s_i^2) / n, with the passes' independent errors known.
+TEST(MapFuse, EqualWeightsAreThePlainMean) {
+  const Eigen::Index n = 50000;
+  const std::vector<double> noise = {1e-5, 2e-5, 4e-6};
+  std::vector<GridPass> passes;
+  MapReport report;
+  std::mt19937 rng(4);
+  std::normal_distribution<double> g(0, 1);
+  for (double s : noise) {
+    passes.push_back(pass_of(0, n, [&](double x) { return rail()(x) + s * g(rng); }));
+    report.passes.push_back({.status = "registered"});
+  }
+  const Map map = fuse(passes, MapOptions{}, report);
+  double worst = 0, sd2 = 0;
+  for (Eigen::Index k = 1000; k < n - 1000; ++k) {
+    const double mean = (passes[0].z[k] + passes[1].z[k] + passes[2].z[k]) / 3;
+    worst = std::max(worst, std::abs(map.profile[k] - mean));
+    sd2 += map.sd[k] * map.sd[k] / static_cast<double>(n - 2000);
+  }
+  EXPECT_LT(worst, 1e-12);
+  const double plain = std::sqrt(1e-10 + 4e-10 + 1.6e-11) / 3;
+  EXPECT_NEAR(std::sqrt(sd2) / plain, 1, 0.1);
+  for (const auto& r : report.passes) EXPECT_NEAR(r.weight[2], 1.0 / 3, 1e-12);
 }
 
 // A pass invalid over a stretch is not counted there; the others carry the map.

@@ -2,7 +2,7 @@
 """Paste a demo run's tables into docs/study.md and docs/condition.md, between their markers.
 
 Usage: tools/dev/paste_tables.py RESULTS  (RESULTS: OUT/demo/results of `make -C data demo
-alignment condition`). tests/programs/demo.sh checks that those tables are a run's; this
+alignment condition map`). tests/programs/demo.sh checks that those tables are a run's; this
 writes them, so that a rerun is pasted by a program, never by hand.
 """
 import pathlib
@@ -17,6 +17,7 @@ PASTES = [  # (file, marker, result file)
     ("docs/condition.md", "roughness aba table", "roughness_aba.md"),
     ("docs/condition.md", "indices table", "indices.md"),
     ("docs/trust.md", "trust table", "trust.md"),
+    ("docs/map.md", "map table", "map.md"),
 ]
 
 

@@ -20,10 +20,13 @@ namespace rtw::map {
 struct MapOptions {
   std::string channel = "profile";  // the estimate; its NAME_sd and NAME_valid where present
   condition::TrackOptions track;    // --spacing (2 mm), --min-speed, --position, --speed
-  double max_shift = 1;             // m: registration's search about the recorded positions
+  double max_shift = 10;            // m: registration's search (twice rtw-align's: two GNSS errors)
   double wavelength_min = 0.1, wavelength_max = 3;  // registration band (m), rtw-align's
   align::DriftOptions drift;                        // the drift curve between passes
   bool no_register = false;                         // the positions as they are
+  // How the passes are weighted in each band: "equal" (the plain mean) or "hat" (inverse
+  // variances from the passes' mutual differences, for passes whose errors are independent).
+  std::string weights = "equal";
   // Fusion band edges, wavelengths (m), decreasing: bands longer than the first, between each
   // two, and shorter than the last.
   std::vector<double> bands = {3, 1, 0.3, 0.1, 0.03};
