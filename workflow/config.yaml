@@ -4,6 +4,9 @@
 manifest: ""
 # The methods run on every recording (dint, qcar, cnn_nophys, cnn).
 methods: [dint, qcar, cnn_nophys, cnn]
+# The method whose estimates rtw-map fuses into one map per segment and date (one of methods;
+# empty: cnn; a method not run: no maps).
+map_method: ""
 # Folder of default.rtwm and nophys.rtwm; empty: the shipped data/models.
 models: ""
 # Folder of the rtw programs, put first on PATH; empty: PATH as it is.

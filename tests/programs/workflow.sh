@@ -3,6 +3,7 @@
 # one clear line, handles a recording without a reference, and its view of the archive holds the
 # numbers of the scores it was made from. tests/programs/workflow_slurm.sh runs it on Slurm.
 source "$(dirname "$0")/lib.sh"
+export PYTHONPATH="$RTW_SOURCE/python"
 command -v snakemake >/dev/null || { echo "SKIP: snakemake not installed (scripts/install-deps --test)"; exit 77; }
 /usr/bin/python3 -c "import numpy" 2>/dev/null || { echo "SKIP: python3-numpy not installed"; exit 77; }
 SRC=$RTW_SOURCE
@@ -33,7 +34,10 @@ sed -e "s|$WORK/out/demo/||g; s|$WORK/out/synth/|../out/synth/|g; s|$WORK/out/||
     -e "s|qcar.params|qcar/loco1.params|g; s| models/| $SRC/data/models/|g" make.txt \
   | grep '^rtw-' | grep -v '^rtw-synth\|^rtw-plot\|--both --channel aba_right' \
   | grep -Ev '^rtw-wiener|est/wiener/|est/oracle/|est/dint_sensor/|/smooth/|/smooth_oo/|--objective profile|--output-only|est/fwd_|<\(rtw-filter|--sd-model|^rtw-calibrate' | sort -u > make.cmds
-grep '^rtw-' smk.txt | grep -v '^rtw-info' | sort -u > smk.cmds
+grep '^rtw-' smk.txt | grep -v '^rtw-info\|^rtw-map' | sort -u > smk.cmds
+# The map of each segment and date (not in the demo): one per date here, from its CNN estimates.
+[ "$(grep -c '^rtw-map ' smk.txt)" = "$(($(wc -l < "$WORK/out/synth/manifest.csv") - 1))" ] \
+  || die "not one rtw-map per segment and date: $(grep '^rtw-map' smk.txt | head -3)"
 [ "$(wc -l < make.cmds)" -ge 40 ] || die "make -n printed only $(wc -l < make.cmds) step commands"
 missing=$(comm -23 make.cmds smk.cmds)
 [ -z "$missing" ] || die "data/Makefile runs commands the workflow does not: $(echo "$missing" | head -3)"
@@ -97,6 +101,14 @@ for j in ("journey_01", "journey_02"):
     for m in ("dint", "cnn"):
         s = json.load(open(f"cmp/{m}/{j}.ref.json"))[0]
         assert close(journeys[j][f"{m}_ref_rmse_mm"], 1e3 * s["rmse"]), (j, m)
+# One map per segment and date: journeys 01 and 02 pass the segment on two dates.
+import rtwstream
+for j, d in (("journey_01", "2026-02-01"), ("journey_02", "2026-02-02")):
+    h, m = rtwstream.read(f"map/reference/{d}.rtw")
+    assert rtwstream.names(h) == ["profile", "profile_sd", "profile_valid", "passes"], rtwstream.names(h)
+    assert m[:, 3].max() == 1, d
+    p = json.load(open(f"map/reference/{d}.json"))["passes"]
+    assert [q["source"] for q in p] == [f"est/cnn/{j}.rtw"] and p[0]["status"] == "reference", p
 r3 = journeys["journey_03"]
 assert r3["align_confidence"] == "" and r3["dint_ref_rmse_mm"] == "" and r3["segment"] == "", r3
 assert float(r3["cnn_rms_mm"]) > 0 and float(r3["cnn_trust_physics_rms"]) > 0, r3
