@@ -132,6 +132,84 @@ def correlation_line(name, paths, speeds):
                 name, len(paths), min(every), max(every), min(same), max(same)))
 
 
+# Changes put into the later passes at true positions (m), depth (m, + deeper) and length (m):
+# raised-cosine dips on plain track, as a squat or a weld appearing or a joint dipping further.
+CHANGES = [(12, 1e-4, 0.3), (27, 2e-4, 0.3), (37, 1e-4, 1.0), (57, 2e-4, 1.0),
+           (67, 2e-4, 0.03), (82, 4e-4, 0.03), (92, 3e-4, 0.1)]
+
+
+def with_changes(path, truth_journey, out):
+    """The pass with CHANGES added at its frames' true positions (as if it followed them)."""
+    h, d = rtwstream.read(path)
+    t = rtwstream.axis(h, len(d))
+    th, td = rtwstream.read(truth_journey)
+    x = np.interp(t, rtwstream.axis(th, len(td)), rtwstream.column(th, td, "position"))
+    col = rtwstream.names(h).index("profile")
+    d = d.copy()
+    for c, depth, length in CHANGES:
+        u = (x - c) / length
+        d[:, col] -= np.where(np.abs(u) < 0.5, depth * 0.5 * (1 + np.cos(2 * np.pi * u)), 0)
+    rtwstream.write(out, h, d)
+
+
+def changes_of(before, after, out):
+    """rtw-map --compare's list and the km compared (its difference's valid points)."""
+    subprocess.run(["rtw-map", "--compare", before, after, "--difference", out + ".diff.rtw",
+                    "--report", out + ".json", "-o", out], check=True, stderr=subprocess.DEVNULL)
+    with open(out) as f:
+        rows = [{k: float(v) for k, v in r.items()} for r in csv.DictReader(f)]
+    h, d = rtwstream.read(out + ".diff.rtw")
+    km = float(np.sum(rtwstream.column(h, d, "difference_valid") > 0.5)) * SPACING / 1000
+    return rows, km
+
+
+def change_study(name, folder, journeys, tj, out):
+    """Disjoint halves of the passes mapped and compared: unchanged (false alarms per km), and
+    with CHANGES in the later half (recall, precision, depth error), five splits."""
+    n = len(journeys) // 2
+    found = {"km": 0.0, "false": 0, "true": 0, "hits": 0, "listed": 0, "depth_err": []}
+    for r in range(5):
+        order = journeys[r:] + journeys[:r]
+        a, b = order[:n], order[n:2 * n]
+        base = os.path.join(out, "%s_split%d" % (name, r))
+        A, B, C = base + "_a.rtw", base + "_b.rtw", base + "_b_changed.rtw"
+        subprocess.run(["rtw-map", *[os.path.join(folder, j + ".rtw") for j in a], "-o", A], check=True)
+        subprocess.run(["rtw-map", *[os.path.join(folder, j + ".rtw") for j in b], "-o", B], check=True)
+        changed = []
+        for j in b:
+            changed.append(base + "_%s_changed_pass.rtw" % j)
+            with_changes(os.path.join(folder, j + ".rtw"), tj[j], changed[-1])
+        subprocess.run(["rtw-map", *changed, "-o", C], check=True)
+        rows, km = changes_of(A, B, base + "_unchanged.csv")
+        found["km"] += km
+        found["false"] += len(rows)
+        # The injected changes in A's frame: A's first journey's true position to recorded.
+        rec, true = true_of_recorded(os.path.join(folder, a[0] + ".rtw"), tj[a[0]])
+        rows, _ = changes_of(A, C, base + "_changed.csv")
+        found["listed"] += len(rows)
+        for c, depth, length in CHANGES:
+            at = float(np.interp(c, true, rec))
+            near = [r for r in rows if abs(r["position"] - at) <= max(length, 0.3)]
+            found["true"] += 1
+            key = "deep" if depth >= 2e-4 else "shallow"
+            found["true_" + key] = found.get("true_" + key, 0) + 1
+            if near:
+                found["hits"] += 1
+                found["hits_" + key] = found.get("hits_" + key, 0) + 1
+                best = max(near, key=lambda r: r["score"])
+                found["depth_err"].append(abs(best["depth_change"] - depth))
+        found["false_changed"] = found.get("false_changed", 0) + sum(
+            1 for r in rows if not any(abs(r["position"] - float(np.interp(c, true, rec))) <= max(l, 0.3)
+                                       for c, _, l in CHANGES))
+    return {"method": name, "km_compared": found["km"],
+            "false_per_km": found["false"] / found["km"],
+            "recall": found["hits"] / found["true"],
+            "recall_0.1mm": found.get("hits_shallow", 0) / found["true_shallow"],
+            "recall_0.2mm_up": found.get("hits_deep", 0) / found["true_deep"],
+            "precision": (found["listed"] - found["false_changed"]) / max(1, found["listed"]),
+            "median_depth_err_mm": 1e3 * float(np.median(found["depth_err"])) if found["depth_err"] else float("nan")}
+
+
 def groups(journeys):
     out = {1: [[j] for j in journeys]}
     for size in (2, 4):
@@ -178,6 +256,15 @@ def main():
         for r in rows:
             if r["method"] == name:
                 r["fused_over_single"] = r["fused_mm"] / single
+    change_rows = []
+    for spec in a.method:
+        name, folder = spec.split("=", 1)
+        change_rows.append(change_study(name, folder, a.journeys, tj, os.path.join(a.out, name)))
+    if a.csv:
+        with open(a.csv.replace(".csv", "_changes.csv"), "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=list(change_rows[0]))
+            w.writeheader()
+            w.writerows(change_rows)
     if a.csv:
         with open(a.csv, "w", newline="") as f:
             w = csv.DictWriter(f, fieldnames=list(rows[0]))
@@ -198,6 +285,19 @@ def main():
         lines.append("| %s | %d | %d | %d | %.4f | %.2f | %.4f | %.4f |" % (
             r["method"], r["passes"], r["groups"], r["left_out"], r["fused_mm"],
             r["fused_over_single"], r["plain_true_mm"], r["oracle_weights_mm"]))
+    lines += ["", "Changes (rtw-map --compare) between maps of disjoint halves of the passes (%d "
+              "passes each, five splits): unchanged, and with %d changes of 0.1-0.4 mm over "
+              "0.03-1 m put into the later half at their true positions (%s)." % (
+                  len(a.journeys) // 2, len(CHANGES),
+                  ", ".join("%g mm over %g m" % (1e3 * d, l) for _, d, l in CHANGES)),
+              "",
+              "| method | km compared | false alarms per km | recall | recall, 0.1 mm | recall, 0.2-0.4 mm "
+              "| precision | median depth error (mm) |",
+              "|---|---|---|---|---|---|---|---|"]
+    for r in change_rows:
+        lines.append("| %s | %.2f | %.1f | %.2f | %.2f | %.2f | %.2f | %.3f |" % (
+            r["method"], r["km_compared"], r["false_per_km"], r["recall"], r["recall_0.1mm"],
+            r["recall_0.2mm_up"], r["precision"], r["median_depth_err_mm"]))
     text = "\n".join(lines + [""] + notes) + "\n"
     if a.output == "-":
         sys.stdout.write(text)

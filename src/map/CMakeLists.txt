@@ -1,2 +1,2 @@
 # map: one track map from many passes, registered to each other and fused per wavelength band.
-target_sources(rtw PRIVATE map.cpp run.cpp)
+target_sources(rtw PRIVATE map.cpp compare.cpp run.cpp)

@@ -79,14 +79,109 @@ std::string MapReport::json() const {
 
 void MapRun::register_on(cli::Parser& p) {
   p.option("report", &report, "FILE", "write a JSON report of every pass here");
+  p.flag("compare", &compare, "compare two maps, BEFORE and AFTER: write the changes (CSV)");
+  p.option("difference", &difference, "FILE", "with --compare: write the difference map here");
+  std::vector<std::string> shown;
+  for (double l : changes.lengths) shown.push_back(format_number(l));
+  p.option(
+      "lengths", cli::Parser::kMany, "M...", "with --compare: the changes' lengths looked for, m",
+      [this](auto v) {
+        changes.lengths.clear();
+        for (const auto& s : v) changes.lengths.push_back(cli::to_double("--lengths", s));
+      },
+      cli::Default::value(shown));
+  p.option("threshold", &changes.threshold, "S",
+           "with --compare: the least score (robust SDs) of a change listed");
+  p.option("min-depth", &changes.min_depth, "M",
+           "with --compare: the least depth change listed, m");
   p.output(&output);
   p.positional(&passes, "PASS", 1);
 }
 
-void run_map(const MapRun& run, const MapOptions& o) {
+namespace {
+
+void validate(const MapRun& run, const MapOptions& o) {
   o.validate();
+  if (!run.compare) {
+    if (!run.difference.empty()) throw UsageError("--difference needs --compare");
+    return;
+  }
+  if (run.passes.size() != 2)
+    throw UsageError("--compare takes two maps, BEFORE and AFTER, not " +
+                     std::to_string(run.passes.size()));
+  for (double l : run.changes.lengths)
+    if (!(l >= o.track.spacing && l <= 100))
+      throw UsageError("--lengths: each from --spacing to 100 m");
+  if (!(run.changes.threshold > 0)) throw UsageError("--threshold must be positive");
+  if (!(run.changes.min_depth >= 0)) throw UsageError("--min-depth must be >= 0");
+}
+
+std::string compare_json(const PassReport& r, const Comparison& c, const CompareOptions& o) {
+  json::Array lengths, noise;
+  for (double l : o.lengths) lengths.add(l);
+  for (double v : c.noise) noise.add(v);
+  json::Object root;
+  root.add("status", r.status);
+  if (!r.reason.empty()) root.add("reason", r.reason);
+  root.add("mode", r.mode)
+      .add("shift_m", r.shift_m)
+      .add("peak", r.peak)
+      .add("confidence", r.confidence)
+      .add("correction_rms_m", r.correction_rms)
+      .add("lengths_m", lengths)
+      .add("noise_m", noise)
+      .add("threshold", o.threshold)
+      .add("changes", c.changes.size());
+  return root.str() + "\n";
+}
+
+// rtw-map --compare: AFTER registered onto BEFORE, the changes and the difference written.
+void run_compare(const MapRun& run, const MapOptions& o, std::optional<Output>& report_file) {
+  std::vector<GridPass> maps;
+  Header first;
+  for (const auto& path : run.passes) {
+    Input in(path);
+    StreamReader reader(in);
+    with_source(reader.source(), [&] {
+      const Signal s{reader.header(), reader.read_all()};
+      if (maps.empty()) first = s.header;
+      maps.push_back(to_grid(s, reader.source(), o));
+    });
+  }
+  PassReport r{.source = run.passes[1], .status = "registered"};
+  if (!o.no_register) register_pass(maps[0], maps[1], o.track.spacing, o, r);
+  if (r.status == "left out")
+    throw DataError(run.passes[1] + ": " + r.reason + " (compare them with --no-register)");
+  const Comparison c = compare(maps[0], maps[1], o.track.spacing, run.changes);
+  std::optional<Output> difference;
+  if (!run.difference.empty()) difference.emplace(run.difference);
+  Output out(run.output);
+  out.write(changes_csv(c.changes));
+  if (difference) {
+    Header h = first;
+    h.set_start(static_cast<double>(c.first) * o.track.spacing);
+    h.set_channels({"difference", "difference_sd", "difference_valid"}, {"m", "m", "-"});
+    h.add_history(run.history);
+    Frames f(c.difference.size(), 3);
+    f.col(0) = c.difference, f.col(1) = c.sd, f.col(2) = c.valid;
+    StreamWriter writer(*difference, h);
+    writer.write(f);
+    difference->commit();
+  }
+  out.commit();
+  if (report_file) {
+    report_file->write(compare_json(r, c, run.changes));
+    report_file->commit();
+  }
+}
+
+}  // namespace
+
+void run_map(const MapRun& run, const MapOptions& o) {
+  validate(run, o);
   std::optional<Output> report_file;
   if (!run.report.empty()) report_file.emplace(run.report);
+  if (run.compare) return run_compare(run, o, report_file);
   std::vector<GridPass> passes;
   MapReport report;
   Header first;

@@ -168,4 +168,10 @@ fused, plain, oracle = (float(ten[k]) for k in ("fused_mm", "plain_true_mm", "or
 assert float(ten["fused_over_single"]) <= 0.75 and abs(fused / plain - 1) < 0.02, ten
 assert oracle < min(fused, plain), ten
 PY
+/usr/bin/python3 - "$WORK/out/demo/results/map_changes.csv" <<'PY' || die "change claims: $(cat "$WORK/out/demo/results/map_changes.csv")"
+import csv, sys
+cnn = next(r for r in csv.DictReader(open(sys.argv[1])) if r["method"] == "cnn")
+assert float(cnn["false_per_km"]) <= 1 and float(cnn["precision"]) >= 0.9, cnn
+assert float(cnn["recall_0.2mm_up"]) >= 0.8 and float(cnn["recall_0.1mm"]) < 0.5, cnn
+PY
 echo "demo: ok"

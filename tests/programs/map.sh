@@ -87,6 +87,42 @@ assert p[1]["samples"] == 0 and p[1]["weight"] == [], p[1]
 # --no-register: the positions as they are (b's 0.21 m then blurs the map).
 check rtw-map --no-register a.rtw b.rtw --report raw.json -o raw.rtw
 grep -q '"mode": "none"' raw.json || die "no-register mode: $(cat raw.json)"
+# --compare: the map of a, b, c against that of the same passes with a joint dipping 0.3 mm
+# deeper at 80 m (in every pass: a change on the track): one change, at 80 m, its depth.
+/usr/bin/python3 - <<'PY' || die "making the later passes failed"
+import numpy as np, rtwstream
+for name in ("a", "b", "c"):
+    h, d = rtwstream.read(name + ".rtw")
+    x = rtwstream.column(h, d, "position") - {"a": 0.0, "b": 0.21, "c": -0.13}[name]  # the true x
+    u = (x - 80) / 0.6
+    d[:, 0] -= np.where(np.abs(u) < 0.5, 3e-4 * 0.5 * (1 + np.cos(2 * np.pi * u)), 0)
+    rtwstream.write(name + "_later.rtw", h, d)
+PY
+check rtw-map a.rtw b.rtw c.rtw -o before.rtw
+check rtw-map a_later.rtw b_later.rtw c_later.rtw -o after.rtw
+check rtw-map --compare before.rtw after.rtw --difference diff.rtw --report cmp.json -o changes.csv
+/usr/bin/python3 - <<'PY' || die "the changes: $(cat changes.csv)"
+import csv, json, numpy as np, rtwstream
+rows = list(csv.DictReader(open("changes.csv")))
+assert list(rows[0]) == ["position", "length", "depth_change", "score", "sd"], rows[0]
+assert len(rows) == 1, rows
+r = rows[0]
+assert abs(float(r["position"]) - 80) < 0.3 and abs(float(r["depth_change"]) - 3e-4) < 0.3 * 3e-4, r
+assert float(r["score"]) > 5.5 and float(r["sd"]) > 0, r
+h, d = rtwstream.read("diff.rtw")
+assert rtwstream.names(h) == ["difference", "difference_sd", "difference_valid"], rtwstream.names(h)
+x = rtwstream.axis(h, len(d))
+assert np.min(d[np.abs(x - 80) < 0.1, 0]) < -2e-4, "the dip is not in the difference"
+c = json.load(open("cmp.json"))
+assert c["status"] == "registered" and abs(c["shift_m"]) < 2e-3 and c["changes"] == 1, c
+assert len(c["noise_m"]) == 4, c
+PY
+# ... and a map against itself: no change.
+check rtw-map --compare before.rtw before.rtw -o none.csv
+[ "$(wc -l < none.csv)" = 1 ] || die "a map differs from itself: $(cat none.csv)"
+fails 2 "compare takes two maps" rtw-map --compare before.rtw -o bad.csv
+fails 2 "difference needs --compare" rtw-map --difference d.rtw a.rtw -o bad.rtw
+no_file bad.csv
 # Bad input: one line, the file named, no output.
 fails 1 "a.rtw: no channel 'estimate'" rtw-map --channel estimate a.rtw b.rtw -o bad.rtw
 no_file bad.rtw

@@ -200,6 +200,53 @@ TEST(MapFuse, AnInvalidStretchIsNotCounted) {
   EXPECT_EQ(map.passes[51500], 1);
 }
 
+// A raised-cosine dip of `depth` (m, + down) and `length` centred at c.
+double dip(double x, double c, double length, double depth) {
+  const double u = (x - c) / length;
+  return std::abs(u) < 0.5 ? -depth * 0.5 * (1 + std::cos(2 * kPi * u)) : 0;
+}
+
+// Two maps of one rail with noise of their own; the later one with a joint dipping 0.15 mm
+// deeper over 0.3 m, a new 3 cm squat of 0.1 mm and a 1 m weld rising 0.1 mm: the three
+// found where they are, their depth changes within 35 %, nothing else over 300 m.
+TEST(MapCompare, KnownChangesAreFoundAndNothingElse) {
+  const Eigen::Index n = 150000;
+  std::mt19937 rng(16);
+  std::normal_distribution<double> g(0, 1);
+  auto noisy = [&](double s) { return [&, s](double x) { return rail()(x) + s * g(rng); }; };
+  GridPass before = pass_of(0, n, noisy(2e-5));
+  GridPass after = pass_of(0, n, [&](double x) {
+    return rail()(x) + 2e-5 * g(rng) + dip(x, 80, 0.3, 1.5e-4) + dip(x, 160, 0.03, 1e-4) +
+           dip(x, 240, 1, -1e-4);
+  });
+  const Comparison c = compare(before, after, kSpacing, CompareOptions{});
+  ASSERT_EQ(c.changes.size(), 3u);
+  const std::vector<std::tuple<double, double, double>> truth = {
+      {80, 1.5e-4, 0.3}, {160, 0.5e-4, 0.03}, {240, -1e-4, 1}};  // a 3 cm squat reads half
+  for (std::size_t i = 0; i < 3; ++i) {
+    const auto [x, depth, length] = truth[i];
+    EXPECT_NEAR(c.changes[i].position, x, length / 2) << i;
+    EXPECT_NEAR(c.changes[i].depth_change, depth, 0.35 * std::abs(depth)) << i;
+    EXPECT_GT(c.changes[i].score, CompareOptions{}.threshold) << i;
+  }
+  EXPECT_EQ(c.noise.size(), 4u);
+  EXPECT_EQ(c.difference.size(), n);
+}
+
+// Two maps of an unchanged rail with Gaussian noise: no change in 3 km of comparisons (at 5
+// robust SDs there were two).
+TEST(MapCompare, AnUnchangedRailGivesNoChange) {
+  std::mt19937 rng(8);
+  std::normal_distribution<double> g(0, 1);
+  int found = 0;
+  for (int k = 0; k < 10; ++k) {
+    const GridPass before = pass_of(0, 150000, [&](double x) { return rail()(x) + 2e-5 * g(rng); });
+    const GridPass after = pass_of(0, 150000, [&](double x) { return rail()(x) + 2e-5 * g(rng); });
+    found += static_cast<int>(compare(before, after, kSpacing, CompareOptions{}).changes.size());
+  }
+  EXPECT_EQ(found, 0);
+}
+
 TEST(MapFuse, NoPassIsAnError) {
   std::vector<GridPass> passes{pass_of(0, 1000, rail())};
   MapReport report;

@@ -94,10 +94,48 @@ struct Map {
 // weight.
 Map fuse(const std::vector<GridPass>& passes, const MapOptions& o, MapReport& report);
 
-// rtw-map as a program: the passes, the output and the report.
+// What changed between two maps of one track (rtw-map --compare).
+struct CompareOptions {
+  // m: the lengths of the changes looked for (running means of the difference: the matched
+  // filter of a change of that length); a squat's, a weld's, a joint's.
+  std::vector<double> lengths = {0.03, 0.1, 0.3, 1};
+  double threshold = 5.5;   // a change is listed where its score (robust SDs) is above this
+  double highpass = 3;      // m: the difference is high-passed at this wavelength
+  double min_depth = 3e-5;  // m: a change of less depth is not listed, whatever its score
+};
+
+struct Change {
+  double position = 0, length = 0;  // m: the centre, and the length it was found at
+  double depth_change = 0;  // m: before minus after at its extreme (+: the rail dips deeper)
+  double score = 0;         // |change| over the noise of its length (robust SDs)
+  double sd = 0;            // m: the maps' SDs at the change, over the length
+};
+
+struct Comparison {
+  Eigen::Index first = 0;                 // grid index of sample 0
+  Eigen::VectorXd difference, sd, valid;  // after - before (high-passed), its SD, both valid
+  std::vector<double> noise;    // m: the robust SD of each length's running mean, shortest first
+  std::vector<Change> changes;  // by position
+};
+
+// The difference of two maps on one grid (`after` registered onto `before`, register_pass) and
+// the changes where it stands out of its own noise: at each length the running mean of the
+// high-passed difference over that length, scored against its robust SD over the whole
+// comparison (1.4826 x the median absolute deviation: most of a track does not change); a run of
+// points whose best score exceeds the threshold is one change, at its highest score.
+Comparison compare(const GridPass& before, const GridPass& after, double spacing,
+                   const CompareOptions& o);
+
+// The change list as CSV: position, length, depth_change, score, sd (m), one row per change.
+std::string changes_csv(const std::vector<Change>& changes);
+
+// rtw-map as a program: the passes, the output and the report; with --compare two maps, the
+// change list (CSV) and the difference map.
 struct MapRun {
   std::vector<std::string> passes;
-  std::string output = "-", report, history;
+  std::string output = "-", report, history, difference;
+  bool compare = false;
+  CompareOptions changes;
   void register_on(cli::Parser& p);
 };
 void run_map(const MapRun& run, const MapOptions& o);
