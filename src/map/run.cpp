@@ -135,19 +135,26 @@ std::string compare_json(const PassReport& r, const Comparison& c, const Compare
   return root.str() + "\n";
 }
 
-// rtw-map --compare: AFTER registered onto BEFORE, the changes and the difference written.
-void run_compare(const MapRun& run, const MapOptions& o, std::optional<Output>& report_file) {
-  std::vector<GridPass> maps;
-  Header first;
-  for (const auto& path : run.passes) {
+// Every file on the grid (to_grid), errors named by file; `first` gets the first one's header.
+std::vector<GridPass> read_grids(const std::vector<std::string>& paths, const MapOptions& o,
+                                 Header& first) {
+  std::vector<GridPass> grids;
+  for (const auto& path : paths) {
     Input in(path);
     StreamReader reader(in);
     with_source(reader.source(), [&] {
       const Signal s{reader.header(), reader.read_all()};
-      if (maps.empty()) first = s.header;
-      maps.push_back(to_grid(s, reader.source(), o));
+      if (grids.empty()) first = s.header;
+      grids.push_back(to_grid(s, reader.source(), o));
     });
   }
+  return grids;
+}
+
+// rtw-map --compare: AFTER registered onto BEFORE, the changes and the difference written.
+void run_compare(const MapRun& run, const MapOptions& o, std::optional<Output>& report_file) {
+  Header first;
+  std::vector<GridPass> maps = read_grids(run.passes, o, first);
   PassReport r{.source = run.passes[1], .status = "registered"};
   if (!o.no_register) register_pass(maps[0], maps[1], o.track.spacing, o, r);
   if (r.status == "left out")
@@ -182,19 +189,10 @@ void run_map(const MapRun& run, const MapOptions& o) {
   std::optional<Output> report_file;
   if (!run.report.empty()) report_file.emplace(run.report);
   if (run.compare) return run_compare(run, o, report_file);
-  std::vector<GridPass> passes;
-  MapReport report;
   Header first;
-  for (const auto& path : run.passes) {
-    Input in(path);
-    StreamReader reader(in);
-    with_source(reader.source(), [&] {
-      const Signal s{reader.header(), reader.read_all()};
-      if (passes.empty()) first = s.header;
-      passes.push_back(to_grid(s, reader.source(), o));
-    });
-    report.passes.push_back({.source = reader.source()});
-  }
+  std::vector<GridPass> passes = read_grids(run.passes, o, first);
+  MapReport report;
+  for (const auto& p : passes) report.passes.push_back({.source = p.source});
   for (std::size_t i = 1; i < passes.size(); ++i) {
     PassReport& r = report.passes[i];
     r.status = "registered";
