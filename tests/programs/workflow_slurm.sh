@@ -134,13 +134,22 @@ sleep 1
 before=$(outputs slurm)
 [ -n "$before" ] || die "the killed run left nothing"
 [ "$before" != "$(outputs local)" ] || die "the killed run had finished everything"
-# What the killed run had finished (not marked incomplete by Snakemake) must stay untouched.
-incomplete=$(cd slurm && /usr/bin/python3 -c '
-import base64, os
-for f in os.listdir(".snakemake/incomplete") if os.path.isdir(".snakemake/incomplete") else []:
-    try: print("./" + base64.urlsafe_b64decode(f.encode()).decode())
-    except Exception: pass' | sort)
-kept=$(comm -23 <(echo "$before") <(echo "$incomplete"))
+# What the killed run had finished must stay untouched: the outputs Snakemake recorded as made
+# (their metadata) and did not mark incomplete. (A job that ended on the cluster while the run
+# was being killed has outputs but no record: the run never saw it finish, and remakes it.)
+records() {
+  (cd slurm && /usr/bin/python3 -c '
+import base64, os, sys
+top = os.path.join(".snakemake", sys.argv[1])
+for root, _, files in os.walk(top):
+    for f in files:
+        name = os.path.relpath(os.path.join(root, f), top).replace(os.sep, "")
+        try: print("./" + base64.urlsafe_b64decode(name.encode()).decode())
+        except Exception: pass' "$1" | sort)
+}
+incomplete=$(records incomplete)
+made=$(records metadata)
+kept=$(comm -23 <(comm -12 <(echo "$before") <(echo "$made")) <(echo "$incomplete"))
 [ -n "$kept" ] || die "nothing finished before the kill"
 (cd slurm && stat -c '%n %Y %i' $kept) > kept.before
 (cd slurm && "${smk[@]}" --profile "$SRC/workflow/profiles/slurm" > ../resume.log 2>&1) \
