@@ -130,6 +130,12 @@ wait $run && die "the cluster run ended before it was killed: $(tail -5 killed.l
 grep -q "^Submitted group job" killed.log || die "no job went through sbatch: $(tail -5 killed.log)"
 for _ in $(seq 100); do [ -z "$(squeue -h -o %i)" ] && break; sleep 0.2; done
 [ -z "$(squeue -h -o %i)" ] || die "jobs left in the queue after the interrupt: $(squeue -h)"
+# A cancelled job's process can outlive its job here (this slurmd tracks processes by parent,
+# not by cgroup, as a cluster does): end what is left of the killed run's jobs, as a cluster's
+# scancel would, before anything is listed.
+pkill -f -- "$WORK/slurm/.snakemake/" 2>/dev/null || true
+for _ in $(seq 50); do pgrep -f -- "$WORK/slurm/.snakemake/" > /dev/null || break; sleep 0.2; done
+pkill -9 -f -- "$WORK/slurm/.snakemake/" 2>/dev/null || true
 sleep 1
 before=$(outputs slurm)
 [ -n "$before" ] || die "the killed run left nothing"
